@@ -1,0 +1,87 @@
+"""The ``kgp`` command line: a thin layer over the library. Nothing imports it.
+
+:func:`main` turns every known error into one line on stderr and a non-zero
+exit (2 for bad input); ``KGP_DEBUG=1`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import typer
+
+from kgp import __version__
+from kgp.cli import workspace as workspace_cli
+
+app = typer.Typer(
+    name="kgp",
+    help="KG-Planner: knowledge-informed graph neural motion planning for the UR5e.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+app.add_typer(workspace_cli.app, name="workspace")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"kgp {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version and exit."),
+) -> None:
+    """KG-Planner for the UR5e: workspaces, oracle data, training, planning, benchmarks."""
+
+
+def _run(argv: list[str] | None) -> int:
+    import click
+
+    from kgp.errors import KgpError
+
+    debug = os.environ.get("KGP_DEBUG", "") not in ("", "0")
+    try:
+        result = app(args=argv, prog_name="kgp", standalone_mode=False)
+        return int(result) if isinstance(result, int) else 0
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    except click.ClickException as exc:
+        exc.show()
+        return exc.exit_code
+    except click.exceptions.Abort:
+        print("kgp: aborted", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        print("kgp: interrupted", file=sys.stderr)
+        return 130
+    except KgpError as exc:
+        if debug:
+            raise
+        print(f"kgp: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except OSError as exc:
+        if debug:
+            raise
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"kgp: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # noqa: BLE001 - the one place that catches everything
+        if debug:
+            raise
+        print(f"kgp: internal error: {exc.__class__.__name__}: {exc} (run with KGP_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 1
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    code = _run(argv)
+    # OMPL's nanobind bindings print "leaked ..." lines at interpreter exit; end
+    # the process without running that teardown, after flushing what we wrote.
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    finally:
+        os._exit(code)

@@ -1,0 +1,37 @@
+"""Option aliases and helpers shared by the command groups."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+
+from kgp.errors import ConfigurationError, FileExistsKgpError
+
+#: Tables and progress go to stderr? No: results go to stdout, diagnostics to stderr.
+console = Console()
+err_console = Console(stderr=True)
+
+Force = Annotated[bool, typer.Option("--force", help="Overwrite existing output files.")]
+Seed = Annotated[int, typer.Option("--seed", help="Seed of every random choice.")]
+Jobs = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (default: all cores).", min=0)]
+
+
+def refuse_overwrite(path: Path, force: bool) -> None:
+    if path.exists() and not force:
+        raise FileExistsKgpError(path)
+
+
+def parse_configuration(text: str, degrees: bool = False, what: str = "configuration") -> np.ndarray:
+    """``"q1,...,q6"`` -> array (6,) [rad]."""
+    parts = [p for p in text.replace(" ", ",").split(",") if p]
+    try:
+        values = np.array([float(p) for p in parts])
+    except ValueError:
+        raise ConfigurationError(f"{what} must be 6 comma-separated numbers, got {text!r}") from None
+    if values.shape != (6,):
+        raise ConfigurationError(f"{what} must have 6 joint values, got {len(values)}")
+    return np.radians(values) if degrees else values

@@ -1,0 +1,85 @@
+"""``kgp workspace``: write, check and render workspace files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from kgp.cli._common import Force, Seed, console, parse_configuration, refuse_overwrite
+
+app = typer.Typer(help="Write, check and render workspace YAML files.", no_args_is_help=True)
+
+
+@app.command("new")
+def new(
+    path: Annotated[Path, typer.Argument(help="Where to write the workspace YAML.")],
+    template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell) or random.")] = "disassembly",
+    seed: Seed = 0,
+    name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the file's stem).")] = None,
+    force: Force = False,
+) -> None:
+    """Write a new workspace from a template."""
+    from kgp.collision import CollisionChecker
+    from kgp.scenes import make_workspace
+    from kgp.workspace import save_workspace
+
+    refuse_overwrite(path, force)
+    workspace = make_workspace(template, seed, name=name or path.stem)
+    CollisionChecker(workspace).close()  # rejects a box cutting into the base
+    save_workspace(workspace, path)
+    console.print(f"wrote {path} ({template}, seed {seed}, {len(workspace.obstacles)} obstacles)")
+
+
+@app.command("check")
+def check(
+    paths: Annotated[list[Path], typer.Argument(help="Workspace YAML files.")],
+    samples: Annotated[int, typer.Option("--samples", min=10, help="Uniform configurations sampled per workspace.")] = 2000,
+    pairs: Annotated[int, typer.Option("--pairs", min=0, help="Random valid start/goal pairs tried per workspace.")] = 200,
+    seed: Seed = 0,
+) -> None:
+    """Validate workspaces and print how much of the joint space is free."""
+    from kgp.collision import CollisionChecker, workspace_stats
+    from kgp.workspace import load_workspace
+
+    table = Table(title="workspaces")
+    for column in ("file", "name", "obstacles", "free", "non-trivial pairs"):
+        table.add_column(column, justify="right" if column in ("obstacles", "free", "non-trivial pairs") else "left")
+    for path in paths:
+        workspace = load_workspace(path)
+        with CollisionChecker(workspace) as checker:
+            stats = workspace_stats(checker, np.random.default_rng(seed), samples, pairs)
+        table.add_row(
+            str(path), workspace.name, str(len(workspace.obstacles)), f"{stats.free_fraction:.1%}",
+            "-" if stats.pairs == 0 else f"{stats.nontrivial_fraction:.1%} of {stats.pairs}",
+        )
+    console.print(table)
+
+
+@app.command("show")
+def show(
+    path: Annotated[Path, typer.Argument(help="Workspace YAML file.")],
+    out: Annotated[Path, typer.Option("--out", help="PNG to write.")] = Path("scene.png"),
+    config: Annotated[Optional[str], typer.Option("--config", help="Robot configuration q1,...,q6 [rad] (default zeros).")] = None,
+    degrees: Annotated[bool, typer.Option("--degrees", help="--config is in degrees.")] = False,
+    width: Annotated[int, typer.Option("--width", min=16, max=4096)] = 640,
+    height: Annotated[int, typer.Option("--height", min=16, max=4096)] = 480,
+    force: Force = False,
+) -> None:
+    """Render the workspace with the robot to a PNG (offscreen)."""
+    from kgp.collision import CollisionChecker
+    from kgp.render import render_scene
+    from kgp.robot import get_robot
+    from kgp.workspace import load_workspace
+
+    workspace = load_workspace(path)
+    q = np.zeros(6) if config is None else get_robot(workspace.robot).validate(parse_configuration(config, degrees, "--config"), "--config")
+    refuse_overwrite(out, force)
+    render_scene(workspace, out, q=q, width=width, height=height)
+    with CollisionChecker(workspace) as checker:
+        touching = checker.contacts(q)
+    note = "" if not touching else f" (in collision: {', '.join(sorted({f'{a}-{b}' for a, b, _ in touching}))})"
+    console.print(f"wrote {out}{note}")

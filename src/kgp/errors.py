@@ -1,0 +1,42 @@
+"""One root exception; each subclass says what was wrong and what is allowed.
+
+The CLI turns every :class:`KgpError` into one line on stderr and exit code 2
+(input errors) or 1 (runtime failures); ``KGP_DEBUG=1`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+
+class KgpError(Exception):
+    """Root of every error kgp raises on purpose."""
+
+    exit_code = 1
+
+
+class InputError(KgpError):
+    """Bad input from the user: a file, an option or a value that is not allowed."""
+
+    exit_code = 2
+
+
+class WorkspaceError(InputError):
+    """A workspace file or value is invalid."""
+
+
+class FormatError(InputError):
+    """A file is not of the expected kgp format (wrong tag, truncated, other robot)."""
+
+
+class ConfigurationError(InputError):
+    """A joint configuration is invalid (wrong length, NaN, outside limits, in collision)."""
+
+
+class FileExistsKgpError(InputError):
+    """Refusing to overwrite an existing file without ``--force``."""
+
+    def __init__(self, path) -> None:
+        super().__init__(f"{path} exists; pass --force to overwrite it")
+
+
+class SettingsMismatchError(InputError):
+    """An existing output was made with other settings than the ones given now."""
