@@ -37,21 +37,30 @@ def _root(
     """KG-Planner for the UR5e: workspaces, oracle data, training, planning, benchmarks."""
 
 
-def _run(argv: list[str] | None) -> int:
-    import click
+def _click_exceptions():
+    """The click exception module typer raises from (recent typer vendors click)."""
+    try:
+        from typer._click import exceptions
+    except ImportError:  # typer that depends on the click package
+        from click import exceptions
+    return exceptions
 
+
+def _run(argv: list[str] | None) -> int:
     from kgp.errors import KgpError
+
+    click = _click_exceptions()
 
     debug = os.environ.get("KGP_DEBUG", "") not in ("", "0")
     try:
         result = app(args=argv, prog_name="kgp", standalone_mode=False)
         return int(result) if isinstance(result, int) else 0
-    except click.exceptions.Exit as exc:
+    except typer.Exit as exc:
         return exc.exit_code
     except click.ClickException as exc:
         exc.show()
         return exc.exit_code
-    except click.exceptions.Abort:
+    except typer.Abort:
         print("kgp: aborted", file=sys.stderr)
         return 130
     except KeyboardInterrupt:

@@ -1,0 +1,57 @@
+"""The 15 shipped workspaces load, render and meet the difficulty figures.
+
+The figures are those in docs/workspaces.md, recomputed with the same seed and
+sample sizes (regenerate both with: python tools/make_workspaces.py).
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from kgp.collision import CollisionChecker, workspace_stats
+from kgp.render import SceneRenderer
+from kgp.workspace import load_workspace
+
+from conftest import REPO, SHIPPED
+
+FILES = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/*.yaml"))
+
+
+def documented() -> dict[str, tuple[float, float]]:
+    text = (REPO / "docs" / "workspaces.md").read_text()
+    rows = re.findall(r"^\| (train|unseen) \| (\w+) \| \d+ \| ([0-9.]+) \| ([0-9.]+) \|$", text, flags=re.M)
+    return {name: (float(free), float(hard)) for _, name, free, hard in rows}
+
+
+def test_there_are_twelve_training_and_three_unseen_workspaces():
+    assert [f.stem for f in FILES] == [f"ws{i:02d}" for i in range(1, 13)] + ["a", "b", "c"]
+    assert (REPO / "workspaces" / "train" / "ws01.yaml").exists()  # the repo-level view
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
+def test_shipped_workspace_meets_the_difficulty_figures(path):
+    import sys
+
+    sys.path.insert(0, str(REPO / "tools"))
+    try:
+        import make_workspaces as generator
+    finally:
+        sys.path.pop(0)
+    workspace = load_workspace(path)
+    assert workspace.name == path.stem
+    assert [b.name for b in workspace.obstacles] == ["table", "desktop", "monitor", "screwdriver_box", "container"]
+    with CollisionChecker(workspace) as checker:
+        stats = workspace_stats(checker, np.random.default_rng(generator.STATS_SEED), generator.CONFIGS, generator.PAIRS)
+    assert stats.free_fraction >= 0.30 and stats.nontrivial_fraction >= 0.25
+    free, hard = documented()[workspace.name]
+    assert (round(stats.free_fraction, 3), round(stats.nontrivial_fraction, 3)) == (free, hard)
+
+
+def test_shipped_workspace_renders():
+    with SceneRenderer(load_workspace(FILES[0]), width=64, height=48) as renderer:
+        image = renderer.frame(np.zeros(6))
+    assert image.shape == (48, 64, 3) and image.std() > 5  # not a blank frame
