@@ -40,3 +40,7 @@ class FileExistsKgpError(InputError):
 
 class SettingsMismatchError(InputError):
     """An existing output was made with other settings than the ones given now."""
+
+
+class MotionError(InputError):
+    """A human-motion file or value is invalid (header, numbers, times)."""

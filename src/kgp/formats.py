@@ -11,3 +11,72 @@ WORKSPACE_FORMAT = "kgp-workspace/1"
 WORKSPACE_KEYS = ("format", "name", "robot", "base", "obstacles")
 BOX_KEYS = ("name", "center", "size", "rpy")
 BOX_REQUIRED = ("name", "center", "size")
+#: Version 2 adds the optional ``human`` section; a file without one is still written as /1.
+WORKSPACE_FORMAT_V2 = "kgp-workspace/2"
+WORKSPACE_FORMATS = (WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2)
+WORKSPACE_KEYS_V2 = WORKSPACE_KEYS + ("human",)
+HUMAN_KEYS = ("shoulder", "upper_arm", "forearm", "hand", "radii", "side", "motion")
+HUMAN_REQUIRED = ("shoulder",)
+
+# --- human motion CSV (kgp.human) --------------------------------------------------
+#: The header, exactly; rows are one sample each: time [s], then the 4 joints' x, y, z [m].
+MOTION_COLUMNS = ("t",) + tuple(
+    f"{joint}_{axis}" for joint in ("shoulder", "elbow", "wrist", "hand") for axis in "xyz"
+)
+
+# --- model checkpoint (torch.save dict, loaded with weights_only=True) ------------
+MODEL_FORMAT = "kgp-model/1"
+CHECKPOINT_KEYS = (
+    "format",        # MODEL_FORMAT
+    "kgp_version",   # kgp.__version__ that wrote it
+    "robot",         # robot model name, e.g. "ur5e"
+    "config",        # ModelConfig.to_dict(): arch, hidden, layers, step, robot, feature stats
+    "state_dict",    # model parameters (tensors)
+    "optimizer",     # optimizer state dict
+    "epoch",         # epochs completed (1-based count)
+    "train_loss",    # mean training loss of the last epoch
+    "val_loss",      # validation loss of the last epoch
+    "best_val_loss", # best validation loss so far
+    "history",       # list of per-epoch dicts (the rows of train_log.csv)
+    "dataset",       # {"path": str, "sha256": str}
+    "training",      # TrainConfig.to_dict(): epochs, batch size, lr, seed, ...
+    "rng",           # {"torch": ByteTensor, "numpy": {...} as str/int}
+)
+CHECKPOINT_REQUIRED = ("format", "robot", "config", "state_dict")
+
+# --- oracle HDF5 (kgp.oracle.dataset) --------------------------------------------
+ORACLE_FORMAT = "kgp-oracle/1"
+#: Root attributes; every one but ``created_utc`` and ``kgp_version`` must match to resume a file.
+ORACLE_ROOT_ATTRS = (
+    "format", "kgp_version", "robot", "planner", "time_limit_s", "simplify", "seed",
+    "resolution_rad", "allow_trivial", "created_utc",
+)
+ORACLE_WORKSPACES = "workspaces"  # group; one subgroup per workspace
+ORACLE_WORKSPACE_YAML = "yaml"  # attr of /workspaces/<name>: the full workspace YAML
+ORACLE_WORKSPACE_INDEX = "index"  # attr of /workspaces/<name>: its position in the run (part of the seeds)
+ORACLE_PROBLEMS = "problems"  # group of per-problem arrays, all of length P
+ORACLE_PROBLEM_KEYS = (
+    "workspace", "index", "start", "goal", "seed", "split", "status",
+    "planning_time_s", "cost_ee_m", "cost_joint_rad",
+)
+ORACLE_HUMAN = "human"  # optional /problems/human (P, 4, 3), added by a later stage
+ORACLE_PATHS = "paths"  # group: offsets (P+1,), waypoints (W, 6)
+ORACLE_PATH_KEYS = ("offsets", "waypoints")
+#: First line of ``<out>.journal`` carries this tag; later lines are one finished problem each.
+ORACLE_JOURNAL_FORMAT = "kgp-oracle-journal/1"
+
+# --- path JSON --------------------------------------------------------------------
+PATH_FORMAT = "kgp-path/1"
+
+# --- benchmark outputs (kgp.bench) -------------------------------------------------
+#: First line of ``<out>/runs.jsonl`` (the resumable journal); later lines are one finished problem each.
+BENCH_JOURNAL_FORMAT = "kgp-bench-journal/1"
+#: Tag of ``summary.json``.
+BENCH_SUMMARY_FORMAT = "kgp-bench-summary/1"
+#: Columns of ``runs.csv``, in order: one row per planner row x problem.
+BENCH_RUN_COLUMNS = (
+    "planner", "base_planner", "margin", "workspace", "problem", "success", "status",
+    "planning_time_s", "ee_path_length_m", "joint_path_length_rad", "collision_checks",
+    "network_calls", "attempts", "waypoints", "reference_cost_m", "reference_source",
+    "target_cost_m", "reason",
+)

@@ -1,0 +1,151 @@
+"""``kgp oracle``: plan the imitation dataset with OMPL's RRT*; ``kgp oracle info`` summarises one."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from kgp.cli._common import Jobs, Seed, console, err_console
+
+#: Default RRT* budget per problem [s]; docs/oracle.md has the measurement behind it.
+DEFAULT_TIME_S = 1.0
+
+app = typer.Typer(
+    help="Plan oracle paths (RRT* by default) for seeded start/goal problems into an HDF5 dataset.",
+    invoke_without_command=True,
+)
+
+
+@app.callback(invoke_without_command=True)
+def oracle(
+    ctx: typer.Context,
+    workspaces: Annotated[
+        list[str],
+        typer.Option(
+            "--workspaces",
+            help="N (the first N training workspaces; past 12, seeded disassembly layouts) or workspace YAML files; repeatable.",
+        ),
+    ] = ["12"],  # noqa: B006 - typer reads the default, never mutates it
+    per: Annotated[int, typer.Option("--per", min=0, help="Problems per workspace.")] = 800,
+    out: Annotated[Path, typer.Option("--out", help="HDF5 dataset to write or resume.")] = Path("data/oracle.h5"),
+    planner: Annotated[str, typer.Option("--planner", help="rrtstar, rrt, rrtconnect, bfmt, bitstar or informed-rrtstar.")] = "rrtstar",
+    time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Planning time per problem [s].")] = DEFAULT_TIME_S,
+    no_simplify: Annotated[bool, typer.Option("--no-simplify", help="Skip OMPL's path simplification.")] = False,
+    allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="Keep pairs whose straight motion is already valid.")] = False,
+    jobs: Jobs = 0,
+    ray: Annotated[Optional[str], typer.Option("--ray", help="Run as Ray tasks on this cluster: 'auto' or HOST:PORT (pip install 'kgp\\[ray]').")] = None,
+    seed: Seed = 0,
+) -> None:
+    """Plan PER problems in each workspace into OUT; rerunning the same command resumes it."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from kgp.oracle.dataset import OracleSettings
+    from kgp.oracle.planners import get_planner
+    from kgp.oracle.run import resolve_workspaces, run_oracle
+
+    get_planner(planner)
+    settings = OracleSettings(
+        planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial
+    )
+    chosen = resolve_workspaces(workspaces)
+    counts = {"solved": 0, "failed": 0}
+    columns = (
+        TextColumn("[bold]oracle[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("[green]{task.fields[solved]} solved[/] [red]{task.fields[failed]} failed[/]"),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    # The bar starts once the file is opened and its settings checked, so an error stays one line.
+    progress = Progress(*columns, console=err_console, transient=False)
+    bar = progress.add_task("oracle", total=None, solved=0, failed=0, rate="")
+    started = time.perf_counter()
+
+    def on_start(done: int, total: int) -> None:
+        progress.update(bar, total=total, completed=done)
+        progress.start()
+
+    def on_result(outcome) -> None:
+        counts["solved" if outcome.record.status == "solved" else "failed"] += 1
+        planned = counts["solved"] + counts["failed"]
+        rate = planned / max(time.perf_counter() - started, 1e-9)
+        progress.update(bar, advance=1, solved=counts["solved"], failed=counts["failed"], rate=f"{rate:.2f} problems/s")
+
+    try:
+        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result)
+    except KeyboardInterrupt:
+        progress.stop()
+        err_console.print(f"kgp: interrupted; every finished problem is saved in {out}: rerun the same command to resume", soft_wrap=True)
+        raise typer.Exit(130) from None
+    finally:
+        progress.stop()
+
+    table = Table(title=f"oracle -> {out}")
+    table.add_column("")
+    table.add_column("value", justify="right")
+    table.add_row("problems in file", str(summary.total))
+    table.add_row("planned now", str(summary.planned))
+    table.add_row("solved in file", f"{summary.solved} ({summary.solved / max(summary.total, 1):.1%})")
+    if summary.planned:
+        table.add_row("wall time", f"{summary.wall_s:.1f} s")
+        table.add_row("throughput", f"{summary.planned / summary.wall_s:.2f} problems/s")
+        table.add_row("parallel efficiency", f"{summary.parallel_efficiency:.1%} of {summary.workers} workers")
+    console.print(table)
+
+
+def _stats(values: np.ndarray, unit: str) -> str:
+    values = values[np.isfinite(values)]
+    if not len(values):
+        return "-"
+    return f"{values.mean():.3f} ± {values.std():.3f} {unit} (median {np.median(values):.3f})"
+
+
+@app.command("info")
+def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) -> None:
+    """Counts per workspace and split, success rate, cost and time statistics."""
+    from kgp.oracle.dataset import read_dataset
+    from kgp.oracle.journal import journal_path, read_journal
+
+    data = read_dataset(path)
+    s = data.settings
+    console.print(
+        f"{path}: {data.attrs.get('format')}, planner {s.planner}, {s.time_limit_s:g} s, "
+        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, "
+        f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, created {data.attrs.get('created_utc')}"
+    )
+    table = Table(title="problems")
+    for column in ("workspace", "train", "test", "solved", "success", "cost ee [m]", "time [s]"):
+        table.add_column(column, justify="left" if column == "workspace" else "right")
+    names = list(data.workspaces) + ["all"]
+    for name in names:
+        mask = np.ones(len(data), dtype=bool) if name == "all" else data.workspace == name
+        solved = mask & data.solved
+        count = int(mask.sum())
+        table.add_row(
+            name,
+            f"{int((solved & (data.split == 'train')).sum())}/{int((mask & (data.split == 'train')).sum())}",
+            f"{int((solved & (data.split == 'test')).sum())}/{int((mask & (data.split == 'test')).sum())}",
+            str(int(solved.sum())),
+            f"{solved.sum() / count:.1%}" if count else "-",
+            f"{np.nanmean(data.cost_ee_m[solved]):.3f}" if solved.any() else "-",
+            f"{np.mean(data.planning_time_s[mask]):.2f}" if count else "-",
+        )
+    console.print(table)
+    statuses = {str(k): int(v) for k, v in zip(*np.unique(data.status, return_counts=True))}
+    console.print("status: " + (", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) or "none"))
+    console.print(f"cost ee: {_stats(data.cost_ee_m[data.solved], 'm')}")
+    console.print(f"cost joint: {_stats(data.cost_joint_rad[data.solved], 'rad')}")
+    console.print(f"planning time: {_stats(data.planning_time_s, 's')}")
+    console.print(f"waypoints: {len(data.waypoints)} stored")
+    _, pending = read_journal(journal_path(path))
+    if pending:
+        console.print(f"[yellow]{len(pending)} more problem(s) wait in {journal_path(path)}: the run is unfinished; rerun it to resume[/]")

@@ -1,0 +1,352 @@
+"""The oracle dataset: problems, their outcomes and paths, in one self-contained HDF5 file.
+
+The layout is described in docs/formats.md ("Oracle dataset"); key names live
+in :mod:`kgp.formats`. Paths are stored as the planner's (simplified)
+waypoints; consumers densify them (:func:`kgp.metrics.densify`) as needed.
+Files are always written whole and atomically, so a reader never sees half of one.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, fields
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from kgp import __version__
+from kgp._io import atomic_path
+from kgp.errors import FormatError, SettingsMismatchError
+from kgp.formats import (
+    ORACLE_FORMAT,
+    ORACLE_HUMAN,
+    ORACLE_PATHS,
+    ORACLE_PROBLEMS,
+    ORACLE_WORKSPACE_INDEX,
+    ORACLE_WORKSPACE_YAML,
+    ORACLE_WORKSPACES,
+)
+from kgp.workspace import Workspace
+
+
+@dataclass(frozen=True)
+class OracleSettings:
+    """Everything that decides what a run computes; a file is only resumed with equal settings.
+
+    Attributes:
+        planner: OMPL planner name (see :data:`kgp.oracle.planners.PLANNERS`).
+        time_limit_s: solve budget per problem [s].
+        simplify: whether OMPL's path simplification ran after each solve.
+        seed: run seed; problem seeds derive from it.
+        resolution_rad: joint step [rad] of motion validation.
+        allow_trivial: whether start/goal pairs joined by a valid straight motion were kept.
+        robot: robot model name.
+    """
+
+    planner: str = "rrtstar"
+    time_limit_s: float = 1.0
+    simplify: bool = True
+    seed: int = 0
+    resolution_rad: float = 0.01
+    allow_trivial: bool = False
+    robot: str = "ur5e"
+
+    def to_attrs(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_attrs(cls, attrs: dict[str, Any], source: str) -> "OracleSettings":
+        values = {}
+        for f in fields(cls):
+            if f.name not in attrs:
+                raise FormatError(f"{source}: missing root attribute {f.name!r}")
+            raw = attrs[f.name]
+            values[f.name] = _plain(raw, f.type)
+        return cls(**values)
+
+    def check_same(self, other: "OracleSettings", source: str) -> None:
+        """Raise SettingsMismatchError naming every setting where ``other`` (now) differs from self (file)."""
+        diffs = []
+        for f in fields(self):
+            mine, theirs = getattr(self, f.name), getattr(other, f.name)
+            same = math.isclose(mine, theirs, rel_tol=0, abs_tol=1e-12) if isinstance(mine, float) else mine == theirs
+            if not same:
+                diffs.append(f"{f.name} {mine!r} there, {theirs!r} now")
+        if diffs:
+            raise SettingsMismatchError(
+                f"{source} was made with other settings ({'; '.join(diffs)}); "
+                "rerun with the file's settings to resume it, or choose another --out"
+            )
+
+
+def _plain(value: Any, kind: Any) -> Any:
+    """HDF5 attribute -> Python value of the dataclass field's type."""
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, np.generic):
+        value = value.item()
+    kind = kind if isinstance(kind, str) else getattr(kind, "__name__", str(kind))
+    return {"str": str, "float": float, "int": int, "bool": bool}.get(kind, lambda v: v)(value)
+
+
+@dataclass(frozen=True, eq=False)
+class OracleRecord:
+    """One finished problem: the query and the oracle's outcome.
+
+    Attributes:
+        workspace: workspace name.
+        index: problem number within the workspace.
+        seed: per-problem seed.
+        start, goal: [rad], (6,).
+        split: ``train`` or ``test``.
+        status: ``solved`` | ``failed`` | ``approximate`` | ``invalid``.
+        planning_time_s: solve + simplification wall time [s].
+        cost_ee_m: flange path length [m] (NaN unless solved).
+        cost_joint_rad: joint path length [rad] (NaN unless solved).
+        waypoints: (N, 6) [rad]; only solved problems keep theirs in the file, (0, 6) otherwise.
+    """
+
+    workspace: str
+    index: int
+    seed: int
+    start: np.ndarray
+    goal: np.ndarray
+    split: str
+    status: str
+    planning_time_s: float
+    cost_ee_m: float
+    cost_joint_rad: float
+    waypoints: np.ndarray
+
+    @property
+    def key(self) -> tuple[str, int]:
+        return (self.workspace, self.index)
+
+    def to_json(self) -> dict[str, Any]:
+        # JSON floats are written with repr(), so they round-trip bit for bit.
+        return {
+            "workspace": self.workspace,
+            "index": self.index,
+            "seed": self.seed,
+            "start": [float(v) for v in self.start],
+            "goal": [float(v) for v in self.goal],
+            "split": self.split,
+            "status": self.status,
+            "planning_time_s": self.planning_time_s,
+            "cost_ee_m": None if math.isnan(self.cost_ee_m) else self.cost_ee_m,
+            "cost_joint_rad": None if math.isnan(self.cost_joint_rad) else self.cost_joint_rad,
+            "waypoints": np.asarray(self.waypoints, dtype=float).tolist(),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "OracleRecord":
+        return cls(
+            workspace=str(data["workspace"]),
+            index=int(data["index"]),
+            seed=int(data["seed"]),
+            start=np.asarray(data["start"], dtype=float),
+            goal=np.asarray(data["goal"], dtype=float),
+            split=str(data["split"]),
+            status=str(data["status"]),
+            planning_time_s=float(data["planning_time_s"]),
+            cost_ee_m=math.nan if data["cost_ee_m"] is None else float(data["cost_ee_m"]),
+            cost_joint_rad=math.nan if data["cost_joint_rad"] is None else float(data["cost_joint_rad"]),
+            waypoints=np.asarray(data["waypoints"], dtype=float).reshape(-1, 6),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class OracleDataset:
+    """An oracle dataset in memory. Per-problem arrays have length P, in workspace then index order.
+
+    Attributes:
+        settings: the run's settings (root attributes).
+        attrs: every root attribute as read (``format``, ``kgp_version``, ``created_utc`` ...).
+        workspaces: name -> workspace, in run order.
+        workspace: (P,) str, workspace name of each problem.
+        index: (P,) int64, problem number within its workspace.
+        start: (P, 6) float64 [rad].
+        goal: (P, 6) float64 [rad].
+        seed: (P,) int64 per-problem seed.
+        split: (P,) str, ``train`` | ``test``.
+        status: (P,) str, ``solved`` | ``failed`` | ``approximate`` | ``invalid``.
+        planning_time_s: (P,) float64 [s].
+        cost_ee_m: (P,) float64 [m], NaN unless solved.
+        cost_joint_rad: (P,) float64 [rad], NaN unless solved.
+        offsets: (P+1,) int64; path ``p`` is ``waypoints[offsets[p]:offsets[p+1]]``.
+        waypoints: (W, 6) float64 [rad].
+        human: (P, 4, 3) float64 [m] human arm joints, or None when the file has none.
+    """
+
+    settings: OracleSettings
+    workspaces: dict[str, Workspace]
+    workspace: np.ndarray
+    index: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    seed: np.ndarray
+    split: np.ndarray
+    status: np.ndarray
+    planning_time_s: np.ndarray
+    cost_ee_m: np.ndarray
+    cost_joint_rad: np.ndarray
+    offsets: np.ndarray
+    waypoints: np.ndarray
+    human: np.ndarray | None = None
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.workspace)
+
+    def path(self, p: int) -> np.ndarray:
+        """Waypoints of problem ``p`` [rad], (n, 6); n = 0 unless it was solved."""
+        return self.waypoints[self.offsets[p] : self.offsets[p + 1]]
+
+    @property
+    def solved(self) -> np.ndarray:
+        """(P,) bool."""
+        return self.status == "solved"
+
+    def records(self) -> list[OracleRecord]:
+        return [
+            OracleRecord(
+                workspace=str(self.workspace[p]),
+                index=int(self.index[p]),
+                seed=int(self.seed[p]),
+                start=self.start[p],
+                goal=self.goal[p],
+                split=str(self.split[p]),
+                status=str(self.status[p]),
+                planning_time_s=float(self.planning_time_s[p]),
+                cost_ee_m=float(self.cost_ee_m[p]),
+                cost_joint_rad=float(self.cost_joint_rad[p]),
+                waypoints=self.path(p),
+            )
+            for p in range(len(self))
+        ]
+
+
+def build_dataset(
+    settings: OracleSettings, workspaces: dict[str, Workspace], records: Iterable[OracleRecord], attrs: dict[str, Any] | None = None
+) -> OracleDataset:
+    """Assemble a dataset from records (any order; sorted by workspace order, then index)."""
+    order = {name: i for i, name in enumerate(workspaces)}
+    rows = sorted(records, key=lambda r: (order[r.workspace], r.index))
+    lengths = [len(r.waypoints) if r.status == "solved" else 0 for r in rows]
+    offsets = np.zeros(len(rows) + 1, dtype=np.int64)
+    offsets[1:] = np.cumsum(lengths)
+    paths = [np.asarray(r.waypoints, dtype=float).reshape(-1, 6) for r, n in zip(rows, lengths) if n]
+    return OracleDataset(
+        settings=settings,
+        workspaces=dict(workspaces),
+        workspace=np.array([r.workspace for r in rows], dtype=str),
+        index=np.array([r.index for r in rows], dtype=np.int64),
+        start=np.array([r.start for r in rows], dtype=float).reshape(-1, 6),
+        goal=np.array([r.goal for r in rows], dtype=float).reshape(-1, 6),
+        seed=np.array([r.seed for r in rows], dtype=np.int64),
+        split=np.array([r.split for r in rows], dtype=str),
+        status=np.array([r.status for r in rows], dtype=str),
+        planning_time_s=np.array([r.planning_time_s for r in rows], dtype=float),
+        cost_ee_m=np.array([r.cost_ee_m for r in rows], dtype=float),
+        cost_joint_rad=np.array([r.cost_joint_rad for r in rows], dtype=float),
+        offsets=offsets,
+        waypoints=np.concatenate(paths) if paths else np.zeros((0, 6)),
+        attrs=dict(attrs or {}),
+    )
+
+
+def write_dataset(path: str | os.PathLike, dataset: OracleDataset) -> None:
+    """Write ``dataset`` to ``path`` as a whole, atomically (old file or new, never half)."""
+    import h5py  # noqa: PLC0415
+
+    text = h5py.string_dtype()
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            root = {"kgp_version": __version__, "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+            root.update({k: v for k, v in dataset.attrs.items() if k in ("created_utc",)})
+            root.update(dataset.settings.to_attrs())
+            root["format"] = ORACLE_FORMAT
+            for key, value in root.items():
+                f.attrs[key] = value
+            group = f.create_group(ORACLE_WORKSPACES)
+            for i, (name, workspace) in enumerate(dataset.workspaces.items()):
+                sub = group.create_group(name)
+                sub.attrs[ORACLE_WORKSPACE_YAML] = workspace.to_yaml()
+                sub.attrs[ORACLE_WORKSPACE_INDEX] = i
+            problems = f.create_group(ORACLE_PROBLEMS)
+            for key in ("workspace", "split", "status"):
+                problems.create_dataset(key, data=np.asarray(getattr(dataset, key), dtype=object), dtype=text)
+            problems.create_dataset("index", data=dataset.index.astype(np.int64))
+            problems.create_dataset("seed", data=dataset.seed.astype(np.int64))
+            for key in ("start", "goal", "planning_time_s", "cost_ee_m", "cost_joint_rad"):
+                problems.create_dataset(key, data=np.asarray(getattr(dataset, key), dtype=np.float64))
+            if dataset.human is not None:
+                problems.create_dataset(ORACLE_HUMAN, data=np.asarray(dataset.human, dtype=np.float64))
+            paths = f.create_group(ORACLE_PATHS)
+            paths.create_dataset("offsets", data=dataset.offsets.astype(np.int64))
+            paths.create_dataset("waypoints", data=np.asarray(dataset.waypoints, dtype=np.float64).reshape(-1, 6))
+
+
+def read_dataset(path: str | os.PathLike) -> OracleDataset:
+    """Read an oracle file; FormatError with one clear line for anything that is not one."""
+    import h5py  # noqa: PLC0415
+
+    path = Path(path)
+    if not path.exists():
+        raise FormatError(f"{path}: no such file")
+    try:
+        handle = h5py.File(path, "r")
+    except OSError:
+        raise FormatError(f"{path}: not an HDF5 file, or a truncated one; expected a {ORACLE_FORMAT} dataset") from None
+    with handle as f:
+        tag = f.attrs.get("format")
+        tag = tag.decode() if isinstance(tag, bytes) else tag
+        if tag != ORACLE_FORMAT:
+            raise FormatError(f"{path}: format is {tag!r}, expected {ORACLE_FORMAT!r} (a `kgp oracle` dataset)")
+        try:
+            attrs = {k: _plain(v, "") for k, v in f.attrs.items()}
+            settings = OracleSettings.from_attrs(attrs, str(path))
+            workspaces_group = f[ORACLE_WORKSPACES]
+            named = []
+            for name in workspaces_group:
+                sub = workspaces_group[name]
+                ws = Workspace.from_yaml(sub.attrs[ORACLE_WORKSPACE_YAML], source=f"{path}:/{ORACLE_WORKSPACES}/{name}")
+                named.append((int(sub.attrs.get(ORACLE_WORKSPACE_INDEX, len(named))), name, ws))
+            workspaces = {name: ws for _, name, ws in sorted(named)}
+            problems = f[ORACLE_PROBLEMS]
+            paths = f[ORACLE_PATHS]
+
+            def strings(key: str) -> np.ndarray:
+                return np.array(problems[key].asstr()[()], dtype=str).reshape(-1)
+
+            dataset = OracleDataset(
+                settings=settings,
+                workspaces=workspaces,
+                workspace=strings("workspace"),
+                index=problems["index"][()].astype(np.int64),
+                start=problems["start"][()].reshape(-1, 6),
+                goal=problems["goal"][()].reshape(-1, 6),
+                seed=problems["seed"][()].astype(np.int64),
+                split=strings("split"),
+                status=strings("status"),
+                planning_time_s=problems["planning_time_s"][()],
+                cost_ee_m=problems["cost_ee_m"][()],
+                cost_joint_rad=problems["cost_joint_rad"][()],
+                offsets=paths["offsets"][()].astype(np.int64),
+                waypoints=paths["waypoints"][()].reshape(-1, 6),
+                human=problems[ORACLE_HUMAN][()] if ORACLE_HUMAN in problems else None,
+                attrs=attrs,
+            )
+        except KeyError as exc:
+            raise FormatError(f"{path}: missing {exc.args[0] if exc.args else 'a dataset'}; the file is not a complete {ORACLE_FORMAT} dataset") from None
+    p = len(dataset.workspace)
+    sizes = {k: len(getattr(dataset, k)) for k in ("index", "start", "goal", "seed", "split", "status", "planning_time_s", "cost_ee_m", "cost_joint_rad")}
+    if any(n != p for n in sizes.values()) or len(dataset.offsets) != p + 1 or (p and dataset.offsets[-1] != len(dataset.waypoints)):
+        raise FormatError(f"{path}: /problems arrays and /paths/offsets disagree in length; the file is damaged")
+    unknown = sorted(set(dataset.workspace) - set(workspaces))
+    if unknown:
+        raise FormatError(f"{path}: problems name workspace(s) {', '.join(unknown)} that /workspaces does not hold")
+    return dataset

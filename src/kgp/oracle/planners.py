@@ -1,0 +1,292 @@
+"""OMPL's geometric planners behind one registry, planning in a pybullet-checked joint space.
+
+Every stage that runs an OMPL planner (the oracle, the planner baselines, the
+benchmark) goes through :func:`plan_ompl`, so all of them see the same state
+space, the same validity checking and the same definition of success.
+
+Validity is the :class:`~kgp.collision.CollisionChecker`'s: OMPL calls the
+checker for single states, and a Python motion validator hands every straight
+motion to :meth:`CollisionChecker.is_motion_valid`, which checks it at the
+checker's resolution (0.01 rad of the largest joint change by default). OMPL's
+own discrete motion validator is not used: its resolution is a fraction of the
+space's extent measured in Euclidean distance (``0.01`` would mean 0.154 rad
+here), which would not match the checker that re-validates the stored paths.
+
+A solve counts as ``solved`` only when OMPL reports an exact solution, the
+path starts exactly at the start and ends exactly at the goal, and the
+checker re-validates every densified segment. Anything else keeps its status
+(``approximate``, ``failed``, ``invalid``) and is never passed off as a success.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.metrics import ee_path_length, joint_path_length
+
+log = logging.getLogger(__name__)
+
+#: Status of a plan: an exact, re-validated path from start to goal.
+SOLVED = "solved"
+#: OMPL returned a path that stops short of the goal.
+APPROXIMATE = "approximate"
+#: No path within the time limit (or the planner gave up).
+FAILED = "failed"
+#: A path was returned but the checker rejects it, or it misses the start/goal.
+INVALID = "invalid"
+#: Every status a result may carry.
+STATUSES = (SOLVED, APPROXIMATE, FAILED, INVALID)
+
+_ompl_ready = False
+
+
+def _ompl():
+    """Import OMPL once, with its console logging reduced to errors."""
+    global _ompl_ready
+    from ompl import base as ob, geometric as og, util as ou  # noqa: PLC0415 - heavy, optional at import
+
+    if not _ompl_ready:
+        ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+        _ompl_ready = True
+    return ob, og
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """A registered OMPL planner.
+
+    Attributes:
+        name: registry key (``rrtstar``, ...).
+        ompl_class: the ``ompl.geometric`` class name it builds.
+        anytime: whether more time keeps improving the path (RRT*, BIT*, ...).
+        description: one line for ``--help`` texts and docs.
+    """
+
+    name: str
+    ompl_class: str
+    anytime: bool
+    description: str
+
+    def create(self, space_information):
+        """A fresh planner instance on ``space_information``."""
+        _, og = _ompl()
+        return getattr(og, self.ompl_class)(space_information)
+
+
+#: Planner name -> spec. Later stages pick OMPL planners from here by name.
+PLANNERS: dict[str, PlannerSpec] = {
+    spec.name: spec
+    for spec in (
+        PlannerSpec("rrtstar", "RRTstar", True, "RRT* (Karaman & Frazzoli 2011), the oracle"),
+        PlannerSpec("rrt", "RRT", False, "RRT (LaValle 1998): first path found"),
+        PlannerSpec("rrtconnect", "RRTConnect", False, "bidirectional RRT-Connect: first path found"),
+        PlannerSpec("bfmt", "BFMT", False, "bidirectional FMT* (Starek et al. 2015), fixed sample batch"),
+        PlannerSpec("bitstar", "BITstar", True, "BIT* (Gammell et al. 2015)"),
+        PlannerSpec("informed-rrtstar", "InformedRRTstar", True, "Informed RRT* (Gammell et al. 2014)"),
+    )
+}
+
+
+def get_planner(name: str) -> PlannerSpec:
+    """The registered planner called ``name``, or InputError listing the allowed names."""
+    try:
+        return PLANNERS[name]
+    except KeyError:
+        raise InputError(f"unknown planner {name!r}; allowed: {', '.join(PLANNERS)}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """The outcome of one OMPL solve.
+
+    Attributes:
+        status: one of :data:`STATUSES`.
+        waypoints: the planner's (simplified) path [rad], (N, 6); (0, 6) when
+            OMPL returned nothing. Kept for approximate/invalid solves too, for
+            diagnosis; only a ``solved`` path is guaranteed valid.
+        planning_time_s: wall time of the solve plus the simplification [s].
+        simplify_time_s: the simplification's share of it [s].
+        checks: configurations the checker tested during planning and validation.
+        ompl_status: OMPL's own status string (``Exact solution``, ``Timeout`` ...).
+        cost_ee_m: flange path length [m] of the densified path (NaN unless solved).
+        cost_joint_rad: joint-space path length [rad] (NaN unless solved).
+        reason: why a path was rejected (empty when solved).
+    """
+
+    status: str
+    waypoints: np.ndarray
+    planning_time_s: float
+    simplify_time_s: float = 0.0
+    checks: int = 0
+    ompl_status: str = ""
+    cost_ee_m: float = math.nan
+    cost_joint_rad: float = math.nan
+    reason: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.status == SOLVED
+
+
+@dataclass
+class _Space:
+    """An OMPL SimpleSetup bound to one checker; rebuilt per solve (cheap) so solves stay independent."""
+
+    checker: CollisionChecker
+    setup: object = field(init=False)
+    space: object = field(init=False)
+
+    def __post_init__(self) -> None:
+        ob, og = _ompl()
+        robot = self.checker.robot
+        space = ob.RealVectorStateSpace(robot.dof)
+        bounds = ob.RealVectorBounds(robot.dof)
+        for i in range(robot.dof):
+            bounds.setLow(i, float(robot.lower[i]))
+            bounds.setHigh(i, float(robot.upper[i]))
+        space.setBounds(bounds)
+        setup = og.SimpleSetup(space)
+        checker = self.checker
+        dof = robot.dof
+
+        def state_valid(state) -> bool:
+            return checker.is_valid([state[i] for i in range(dof)])
+
+        setup.setStateValidityChecker(state_valid)
+        si = setup.getSpaceInformation()
+
+        class _CheckerMotionValidator(ob.MotionValidator):
+            def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 - OMPL's name
+                return checker.is_motion_valid([s1[i] for i in range(dof)], [s2[i] for i in range(dof)])
+
+        # Keep a Python reference: OMPL holds the validator through a shared pointer.
+        self._validator = _CheckerMotionValidator(si)
+        si.setMotionValidator(self._validator)
+        self.space = space
+        self.setup = setup
+
+    def state(self, q: np.ndarray):
+        s = self.space.allocState()
+        for i, value in enumerate(q):
+            s[i] = float(value)
+        return s
+
+
+def _path_array(path, dof: int) -> np.ndarray:
+    states = path.getStates()
+    if not states:
+        return np.zeros((0, dof))
+    return np.array([[s[i] for i in range(dof)] for s in states], dtype=float)
+
+
+def plan_ompl(
+    checker: CollisionChecker,
+    start: np.ndarray,
+    goal: np.ndarray,
+    planner: str = "rrtstar",
+    time_limit: float = 1.0,
+    simplify: bool = True,
+    stop: Callable[[], bool] | None = None,
+    configure: Callable[[object], None] | None = None,
+) -> PlanResult:
+    """Plan from ``start`` to ``goal`` (both (6,) [rad]) with a registered OMPL planner.
+
+    Args:
+        checker: validity of states and motions (its resolution is used for motions).
+        planner: a key of :data:`PLANNERS`.
+        time_limit: wall-clock budget of the solve [s]; anytime planners use all of it.
+        simplify: run OMPL's path simplification afterwards (as MoveIt does).
+        stop: polled during the solve; returning True ends it early (e.g. when
+            an anytime planner's best cost reaches a target).
+        configure: called with the fresh OMPL planner before solving (e.g.
+            ``lambda p: p.setNumSamples(2000)`` for BFMT*).
+
+    Returns:
+        A :class:`PlanResult`; its status is ``solved`` only for an exact,
+        re-validated path that starts at ``start`` and ends at ``goal`` exactly.
+    """
+    ob, og = _ompl()
+    spec = get_planner(planner)
+    if not (time_limit > 0 and math.isfinite(time_limit)):
+        raise InputError(f"time limit must be a positive number of seconds, got {time_limit}")
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    dof = checker.robot.dof
+    checks_before = checker.checks
+    bound = _Space(checker)
+    setup = bound.setup
+    setup.setStartAndGoalStates(bound.state(start), bound.state(goal))
+    instance = spec.create(setup.getSpaceInformation())
+    if configure is not None:
+        configure(instance)
+    setup.setPlanner(instance)
+
+    condition = ob.timedPlannerTerminationCondition(float(time_limit))
+    if stop is not None:
+        condition = ob.plannerOrTerminationCondition(condition, ob.PlannerTerminationCondition(stop))
+    t0 = time.perf_counter()
+    status = setup.solve(condition)
+    solve_time = time.perf_counter() - t0
+    ompl_status = status.asString() if hasattr(status, "asString") else str(status)
+
+    def result(state: str, waypoints: np.ndarray, simplify_time: float = 0.0, reason: str = "", **costs) -> PlanResult:
+        return PlanResult(
+            status=state,
+            waypoints=waypoints,
+            planning_time_s=solve_time + simplify_time,
+            simplify_time_s=simplify_time,
+            checks=checker.checks - checks_before,
+            ompl_status=ompl_status,
+            reason=reason,
+            **costs,
+        )
+
+    if not setup.haveSolutionPath():
+        return result(FAILED, np.zeros((0, dof)), reason="no path within the time limit")
+    if not setup.haveExactSolutionPath():
+        return result(APPROXIMATE, _path_array(setup.getSolutionPath(), dof), reason="the path stops short of the goal")
+
+    simplify_time = 0.0
+    if simplify:
+        t1 = time.perf_counter()
+        setup.simplifySolution(float(time_limit))
+        simplify_time = time.perf_counter() - t1
+    waypoints = _path_array(setup.getSolutionPath(), dof)
+    reason = validate_path(checker, waypoints, start, goal)
+    if reason:
+        log.warning("planner %s returned an invalid path: %s", planner, reason)
+        return result(INVALID, waypoints, simplify_time, reason=reason)
+    return result(
+        SOLVED,
+        waypoints,
+        simplify_time,
+        cost_ee_m=ee_path_length(waypoints, checker.workspace.base),
+        cost_joint_rad=joint_path_length(waypoints),
+    )
+
+
+def validate_path(checker: CollisionChecker, waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray) -> str:
+    """Why ``waypoints`` (N, 6) is not a valid path from ``start`` to ``goal``; ``""`` if it is.
+
+    The endpoints must match exactly (bit for bit), and every segment, densified
+    at the checker's resolution, must be collision-free.
+    """
+    waypoints = np.asarray(waypoints, dtype=float)
+    if waypoints.ndim != 2 or waypoints.shape[1] != 6 or len(waypoints) < 2:
+        return f"a path needs at least 2 waypoints of 6 joints, got shape {waypoints.shape}"
+    if not np.array_equal(waypoints[0], start):
+        return "the path does not start exactly at the start"
+    if not np.array_equal(waypoints[-1], goal):
+        return "the path does not end exactly at the goal"
+    bad = checker.first_invalid_segment(waypoints)
+    if bad is not None:
+        return "the start state is invalid" if bad == -1 else f"segment {bad} -> {bad + 1} collides"
+    return ""

@@ -1,0 +1,126 @@
+"""Seeded planning problems: collision-free start/goal pairs per workspace.
+
+Problem ``i`` of workspace ``w`` depends only on ``(seed, w, i)`` (and the
+workspace's roadmap, itself seeded with ``seed``), so a dataset is the same
+whatever the number of processes or machines, and a run can be extended (more
+workspaces, more problems per workspace) without changing the problems it
+already holds.
+
+Both ends of a problem must lie in the largest component of the free joint
+space (:class:`kgp.reachability.Roadmap`): the table-mounted arm has islands
+no motion reaches, and a pair across them would cost the oracle its whole time
+budget for a certain failure.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kgp.collision import CollisionChecker
+from kgp.reachability import Roadmap, RoadmapConfig
+
+#: Share of each workspace's problems held out for testing (the paper's 90/10).
+TEST_FRACTION = 0.1
+#: Problems are split in blocks of this size; exactly one per block is a test problem.
+SPLIT_BLOCK = 10
+TRAIN, TEST = "train", "test"
+#: Tags that keep the random streams of problems, splits and generated layouts apart.
+_PROBLEM_STREAM, _SPLIT_STREAM = 0, 1
+#: Rejection sampling gives up after this many tries (a workspace with no free space).
+MAX_TRIES = 100_000
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One planning query.
+
+    Attributes:
+        workspace: workspace name.
+        workspace_index: position of the workspace in the run (part of the seed).
+        index: problem number within its workspace, from 0.
+        seed: the problem's own seed; ``problem_from_seed`` regenerates it alone.
+        start: start configuration [rad], (6,).
+        goal: goal configuration [rad], (6,).
+        split: ``"train"`` or ``"test"``.
+    """
+
+    workspace: str
+    workspace_index: int
+    index: int
+    seed: int
+    start: np.ndarray
+    goal: np.ndarray
+    split: str
+
+
+def problem_seed(seed: int, workspace_index: int, index: int) -> int:
+    """The per-problem seed (a non-negative int64) derived from the run seed."""
+    state = np.random.SeedSequence([seed, workspace_index, index, _PROBLEM_STREAM]).generate_state(1, np.uint64)[0]
+    return int(state >> np.uint64(1))
+
+
+def split_of(seed: int, workspace_index: int, index: int) -> str:
+    """``"test"`` for exactly one problem in every block of :data:`SPLIT_BLOCK`, seeded.
+
+    Blocks make the split exactly 10% for any multiple of 10 problems and keep
+    it unchanged when a run is extended with more problems.
+    """
+    block, position = divmod(index, SPLIT_BLOCK)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, workspace_index, block, _SPLIT_STREAM]))
+    return TEST if position == int(rng.integers(SPLIT_BLOCK)) else TRAIN
+
+
+def problem_roadmap(checker: CollisionChecker, seed: int) -> Roadmap:
+    """The roadmap that decides which configurations problems of run ``seed`` may use."""
+    return Roadmap(checker, RoadmapConfig(seed=seed))
+
+
+def sample_pair(
+    checker: CollisionChecker, rng: np.random.Generator, allow_trivial: bool = False, roadmap: Roadmap | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """A valid start and goal [rad], (6,) each, drawn uniformly within the joint limits.
+
+    With a ``roadmap``, both must be reachable (in its largest component).
+    Unless ``allow_trivial``, pairs whose straight joint-space motion is already
+    valid are rejected: they teach an imitation learner nothing.
+    """
+    for _ in range(MAX_TRIES):
+        start = checker.robot.sample(rng)
+        if not checker.is_valid(start):
+            continue
+        goal = checker.robot.sample(rng)
+        if not checker.is_valid(goal):
+            continue
+        if roadmap is not None and not (roadmap.reachable(start) and roadmap.reachable(goal)):
+            continue
+        if allow_trivial or not checker.is_motion_valid(start, goal):
+            return start, goal
+    raise RuntimeError(f"{checker.workspace.name}: no valid start/goal pair in {MAX_TRIES} tries")
+
+
+def make_problem(
+    checker: CollisionChecker,
+    seed: int,
+    workspace_index: int,
+    index: int,
+    allow_trivial: bool = False,
+    roadmap: Roadmap | None = None,
+) -> Problem:
+    """Problem ``index`` of the workspace at ``workspace_index`` (the checker's) for run ``seed``.
+
+    The oracle passes ``problem_roadmap(checker, seed)``; without a roadmap the
+    pair may straddle unreachable islands.
+    """
+    own_seed = problem_seed(seed, workspace_index, index)
+    start, goal = sample_pair(checker, np.random.default_rng(own_seed), allow_trivial, roadmap)
+    return Problem(
+        workspace=checker.workspace.name,
+        workspace_index=workspace_index,
+        index=index,
+        seed=own_seed,
+        start=start,
+        goal=goal,
+        split=split_of(seed, workspace_index, index),
+    )

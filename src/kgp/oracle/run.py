@@ -1,0 +1,430 @@
+"""Running the oracle: problems out to workers, results back to one writer.
+
+The main process is the only writer. Workers (a local process pool, or Ray
+tasks on a cluster) first generate the pending problems, one task per
+workspace (its reachability roadmap is built once there), then plan one
+problem per task with their own pybullet checker and send back an
+:class:`OracleRecord`. The writer
+appends each record to the journal (flushed), rewrites the HDF5 file
+atomically every ``checkpoint_s`` seconds, and once more at the end, when the
+journal is deleted. Rerunning the same command resumes: finished problems are
+read back from the file and the journal, and only the rest are planned.
+"""
+
+from __future__ import annotations
+
+import collections
+import gc
+import logging
+import math
+import multiprocessing
+import os
+import queue
+import signal
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Callable, Iterable, Iterator
+
+import numpy as np
+
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError, SettingsMismatchError
+from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
+from kgp.oracle.journal import Journal, journal_path, read_journal
+from kgp.oracle.planners import SOLVED, get_planner, plan_ompl
+from kgp.oracle.problems import Problem, make_problem, problem_roadmap
+from kgp.scenes import disassembly
+from kgp.workspace import Workspace, load_workspace
+
+log = logging.getLogger(__name__)
+
+#: Seconds between atomic rewrites of the HDF5 file during a run.
+CHECKPOINT_S = 30.0
+#: Disassembly-template seed of generated workspace ``n`` (1-based) is this plus ``n``.
+GENERATED_SEED_BASE = 10_000
+
+
+#: The shipped training workspaces' folder (ws01.yaml ... ws12.yaml).
+SHIPPED_TRAIN = resources.files("kgp") / "assets" / "workspaces" / "train"
+
+
+def shipped_training_workspaces() -> list[Workspace]:
+    """The shipped training workspaces ws01..ws12, in order."""
+    files = sorted((entry for entry in SHIPPED_TRAIN.iterdir() if entry.name.endswith(".yaml")), key=lambda e: e.name)
+    return [Workspace.from_yaml(entry.read_text(), source=f"workspaces/train/{entry.name}") for entry in files]
+
+
+def training_workspaces(count: int) -> list[Workspace]:
+    """The first ``count`` shipped training workspaces; past those, seeded disassembly layouts ``gen13`` ...."""
+    if count < 0:
+        raise InputError(f"--workspaces must be >= 0, got {count}")
+    shipped = shipped_training_workspaces()
+    out = shipped[:count]
+    for n in range(len(shipped) + 1, count + 1):
+        workspace = disassembly(GENERATED_SEED_BASE + n, name=f"gen{n:02d}")
+        CollisionChecker(workspace).close()  # rejects a layout cutting into the base
+        out.append(workspace)
+    return out
+
+
+def resolve_workspaces(specs: Iterable[str]) -> list[Workspace]:
+    """``--workspaces`` values: an integer N (the first N training workspaces) or workspace YAML files."""
+    out: list[Workspace] = []
+    for spec in specs:
+        for part in (p for p in str(spec).split(",") if p.strip()):
+            part = part.strip()
+            if part.isdigit():
+                out.extend(training_workspaces(int(part)))
+            else:
+                out.append(load_workspace(part))
+    names = [w.name for w in out]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise InputError(f"workspace name(s) {', '.join(twice)} given twice; every workspace of a run needs its own name")
+    if not out:
+        raise InputError("no workspaces: pass --workspaces N or workspace YAML files")
+    return out
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A finished problem as a worker returns it: the record, its checker work and its wall time [s]."""
+
+    record: OracleRecord
+    checks: int
+    task_time_s: float
+
+
+# -- the worker side: module globals hold the run's workspaces and checkers ---------
+_worker_workspaces: list[Workspace] = []
+_worker_settings: OracleSettings | None = None
+_worker_key: str | None = None
+_worker_checkers: dict[str, CollisionChecker] = {}
+#: Checkers a worker keeps open; tasks arrive in workspace order, so a few suffice.
+_CHECKERS_KEPT = 4
+
+
+def _init_worker(workspaces: list[Workspace], settings: OracleSettings, ignore_interrupt: bool = True) -> None:
+    global _worker_workspaces, _worker_settings
+    if ignore_interrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer handles Ctrl-C and stops the pool
+    _worker_workspaces = list(workspaces)
+    _worker_settings = settings
+
+
+def _checker(workspace: Workspace, resolution: float) -> CollisionChecker:
+    """One checker (pybullet client) per workspace per worker, built on first use."""
+    key = workspace.to_yaml()
+    checker = _worker_checkers.get(key)
+    if checker is None:
+        if len(_worker_checkers) >= _CHECKERS_KEPT:
+            oldest = next(iter(_worker_checkers))
+            _worker_checkers.pop(oldest).close()
+        checker = _worker_checkers[key] = CollisionChecker(workspace, resolution=resolution)
+    return checker
+
+
+def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
+    """Worker task: the problems ``indices`` of workspace number ``workspace_index``.
+
+    Each workspace's roadmap is built once here, not once per problem.
+    """
+    workspace_index, indices = item
+    settings = _worker_settings
+    assert settings is not None
+    checker = _checker(_worker_workspaces[workspace_index], settings.resolution_rad)
+    roadmap = problem_roadmap(checker, settings.seed)
+    return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap) for i in indices]
+
+
+def solve_problem(problem: Problem) -> Outcome:
+    """Worker task: plan ``problem`` with the run's oracle settings."""
+    settings = _worker_settings
+    assert settings is not None
+    t0 = time.perf_counter()
+    checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad)
+    checks_before = checker.checks
+    result = plan_ompl(checker, problem.start, problem.goal, settings.planner, settings.time_limit_s, simplify=settings.simplify)
+    record = OracleRecord(
+        workspace=problem.workspace,
+        index=problem.index,
+        seed=problem.seed,
+        start=problem.start,
+        goal=problem.goal,
+        split=problem.split,
+        status=result.status,
+        planning_time_s=result.planning_time_s,
+        cost_ee_m=result.cost_ee_m,
+        cost_joint_rad=result.cost_joint_rad,
+        waypoints=result.waypoints if result.status == SOLVED else np.zeros((0, 6)),
+    )
+    return Outcome(record, checker.checks - checks_before, time.perf_counter() - t0)
+
+
+# -- backends: ``submit`` a worker task, ``next`` returns (tag, result) of a finished one ------
+class _LocalBackend:
+    """``jobs`` spawned processes (or this process for ``jobs == 1``)."""
+
+    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, jobs: int) -> None:
+        self.workers = jobs
+        self._pool = None
+        self._done: queue.Queue = queue.Queue()
+        if jobs == 1:
+            _init_worker(workspaces, settings, ignore_interrupt=False)
+        else:
+            # spawn, not fork: the writer may already run threads (the progress bar) and OMPL.
+            context = multiprocessing.get_context("spawn")
+            self._pool = context.Pool(jobs, initializer=_init_worker, initargs=(workspaces, settings))
+
+    def submit(self, tag: str, function: Callable, item) -> None:
+        if self._pool is None:
+            self._done.put((tag, function(item)))
+            return
+        self._pool.apply_async(
+            function, (item,), callback=lambda result: self._done.put((tag, result)),
+            error_callback=lambda error: self._done.put(("error", error)),
+        )
+
+    def next(self):
+        while True:
+            try:
+                tag, result = self._done.get(timeout=0.5)  # a timeout keeps Ctrl-C responsive
+            except queue.Empty:
+                continue
+            if tag == "error":
+                raise result
+            return tag, result
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+            # Release the pool's semaphores now: the CLI ends with os._exit, and the
+            # resource tracker would otherwise warn about them on the user's terminal.
+            gc.collect()
+
+
+def _ray_call(function: Callable, workspace_yamls: list[str], settings: dict, item):
+    """Ray task body: set up this worker process for the run (once), then run ``function(item)``."""
+    global _worker_key
+    key = repr((workspace_yamls, settings))
+    if _worker_key != key:
+        _init_worker([Workspace.from_yaml(text) for text in workspace_yamls], OracleSettings(**settings), ignore_interrupt=False)
+        _worker_key = key
+    return function(item)
+
+
+class _RayBackend:
+    """Ray tasks on an existing cluster (``address``), or on the instance this process already started."""
+
+    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, address: str) -> None:
+        try:
+            import ray  # noqa: PLC0415
+        except ImportError:
+            raise InputError("--ray needs the optional Ray extra: pip install 'kgp[ray]'") from None
+        self._ray = ray
+        if not ray.is_initialized():
+            ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+        self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._remote = ray.remote(num_cpus=1)(_ray_call)
+        self._workspaces = ray.put([w.to_yaml() for w in workspaces])
+        self._settings = settings.to_attrs()
+        self._running: dict = {}
+
+    def submit(self, tag: str, function: Callable, item) -> None:
+        self._running[self._remote.remote(function, self._workspaces, self._settings, item)] = tag
+
+    def next(self):
+        ready, _ = self._ray.wait(list(self._running), num_returns=1)
+        tag = self._running.pop(ready[0])
+        return tag, self._ray.get(ready[0])
+
+    def close(self) -> None:
+        for ref in self._running:
+            self._ray.cancel(ref, force=True)
+        self._running = {}
+
+
+def _schedule(backend, pending: dict[int, list[int]]) -> Iterator[Outcome]:
+    """Run the pending problems on ``backend``; yield each outcome as it arrives.
+
+    One workspace's problems are generated (roadmap and all) while the other
+    workers plan the previous workspace's problems, so the roadmaps cost one
+    worker's time, not everyone's. At most ``2 x workers`` tasks are in flight,
+    so a stop loses little and results stream back in order of completion.
+    """
+    generate = [(w, tuple(indices)) for w, indices in pending.items()]
+    generate.reverse()
+    problems: collections.deque[Problem] = collections.deque()
+    window = 2 * backend.workers
+    in_flight = generating = 0
+    while generate or problems or in_flight:
+        while in_flight < window:
+            if generate and not generating and len(problems) < window:
+                backend.submit("generate", generate_problems, generate.pop())
+                generating = 1
+            elif problems:
+                backend.submit("solve", solve_problem, problems.popleft())
+            else:
+                break
+            in_flight += 1
+        tag, result = backend.next()
+        in_flight -= 1
+        if tag == "generate":
+            generating = 0
+            problems.extend(sorted(result, key=lambda p: p.index))
+        else:
+            yield result
+
+
+# -- the writer ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class RunSummary:
+    """What a run did.
+
+    Attributes:
+        total: problems the file holds now.
+        planned: problems planned by this run (the rest were already done).
+        solved: solved problems in the file.
+        wall_s: wall time of this run's planning [s].
+        planning_time_s: sum of the planned problems' planning times [s].
+        task_time_s: sum of the workers' whole task times (generation, planning, validation) [s].
+        workers: processes (or Ray CPUs) that planned.
+    """
+
+    total: int
+    planned: int
+    solved: int
+    wall_s: float
+    planning_time_s: float
+    task_time_s: float
+    workers: int
+
+    @property
+    def parallel_efficiency(self) -> float:
+        """Sum of planning times / (wall time x workers)."""
+        denominator = self.wall_s * self.workers
+        return self.planning_time_s / denominator if denominator > 0 else math.nan
+
+
+def _merge_workspaces(existing: dict[str, Workspace], wanted: list[Workspace], source: str) -> dict[str, Workspace]:
+    """Workspaces of the file plus the requested ones, refusing any that moved or changed."""
+    merged = list(existing.items())
+    for i, workspace in enumerate(wanted):
+        if i < len(merged):
+            name, there = merged[i]
+            if name != workspace.name or there.to_yaml() != workspace.to_yaml():
+                what = "a different layout" if name == workspace.name else f"workspace {name!r}"
+                raise SettingsMismatchError(
+                    f"{source} holds {what} at workspace position {i + 1} where this run has {workspace.name!r}; "
+                    "problem seeds depend on the position, so the same workspaces must come in the same order"
+                )
+        else:
+            if workspace.name in existing:
+                raise SettingsMismatchError(f"{source} holds {workspace.name!r} at another position")
+            merged.append((workspace.name, workspace))
+    return dict(merged)
+
+
+def run_oracle(
+    out: str | os.PathLike,
+    workspaces: list[Workspace],
+    per: int,
+    settings: OracleSettings,
+    jobs: int = 0,
+    ray_address: str | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    on_result: Callable[[Outcome], None] | None = None,
+    checkpoint_s: float = CHECKPOINT_S,
+) -> RunSummary:
+    """Plan ``per`` problems in each workspace into ``out``, resuming whatever it already holds.
+
+    Args:
+        out: the HDF5 file; ``<out>.journal`` sits beside it while a run is unfinished.
+        jobs: local worker processes; 0 means all cores. Ignored with ``ray_address``.
+        ray_address: run the problems as Ray tasks on this cluster (``auto`` or host:port).
+        on_start: called once with (problems already done, problems in the run).
+        on_result: called with every finished problem, in the writer.
+
+    Raises:
+        SettingsMismatchError: ``out`` (or its journal) was made with other settings.
+    """
+    out = Path(out)
+    if per < 0:
+        raise InputError(f"--per must be >= 0, got {per}")
+    get_planner(settings.planner)
+    journal_file = journal_path(out)
+    records: dict[tuple[str, int], OracleRecord] = {}
+    known: dict[str, Workspace] = {}
+    attrs: dict = {}
+    if out.exists():
+        existing = read_dataset(out)
+        existing.settings.check_same(settings, str(out))
+        known = existing.workspaces
+        attrs = existing.attrs
+        records.update((r.key, r) for r in existing.records())
+    journal_settings, journal_records = read_journal(journal_file)
+    if journal_settings is not None:
+        journal_settings.check_same(settings, str(journal_file))
+        records.update((r.key, r) for r in journal_records)
+    merged = _merge_workspaces(known, workspaces, str(out))
+    unknown = {r.workspace for r in records.values()} - set(merged)
+    if unknown:
+        # A journal written before its workspaces reached the HDF5 file: they must be requested now.
+        raise SettingsMismatchError(f"{journal_file} holds problems of {', '.join(sorted(unknown))}, which this run does not name")
+    index_of = {name: i for i, name in enumerate(merged)}
+    tasks = [(index_of[w.name], i) for w in workspaces for i in range(per) if (w.name, i) not in records]
+    total = len(records) + len(tasks)
+    if on_start is not None:
+        on_start(len(records), total)
+
+    def checkpoint() -> None:
+        write_dataset(out, build_dataset(settings, merged, records.values(), attrs))
+
+    checkpoint()  # the file opens from the first second on, and holds the journal's records
+    if not tasks:
+        journal_file.unlink(missing_ok=True)
+        return RunSummary(len(records), 0, sum(r.status == SOLVED for r in records.values()), 0.0, 0.0, 0.0, 0)
+    journal = Journal(journal_file, settings)
+    ordered = list(merged.values())
+    pending: dict[int, list[int]] = {}
+    for workspace_index, index in tasks:
+        pending.setdefault(workspace_index, []).append(index)
+    if ray_address is not None:
+        backend = _RayBackend(ordered, settings, ray_address)
+    else:
+        workers = jobs if jobs > 0 else (os.cpu_count() or 1)
+        backend = _LocalBackend(ordered, settings, min(workers, len(tasks)))
+    planned = 0
+    planning_time = task_time = 0.0
+    t0 = time.perf_counter()
+    last_checkpoint = time.monotonic()
+    try:
+        for outcome in _schedule(backend, pending):
+            journal.append(outcome.record)
+            records[outcome.record.key] = outcome.record
+            planned += 1
+            planning_time += outcome.record.planning_time_s
+            task_time += outcome.task_time_s
+            if on_result is not None:
+                on_result(outcome)
+            if time.monotonic() - last_checkpoint >= checkpoint_s:
+                checkpoint()
+                journal.reset()
+                last_checkpoint = time.monotonic()
+        wall = time.perf_counter() - t0
+    except BaseException:
+        # Ctrl-C or an error: keep what finished (the journal already has it), then stop.
+        backend.close()
+        checkpoint()
+        journal.remove()
+        raise
+    backend.close()
+    checkpoint()
+    journal.remove()
+    solved = sum(r.status == SOLVED for r in records.values())
+    log.info("oracle: %d planned in %.1f s, %d of %d solved", planned, wall, solved, len(records))
+    return RunSummary(len(records), planned, solved, wall, planning_time, task_time, backend.workers)
