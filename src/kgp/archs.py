@@ -1,0 +1,38 @@
+"""The motion generator's named variants (torch-free, so the CLI can list them fast)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Arch:
+    """A named network variant.
+
+    Attributes:
+        features: node-feature kind (a key of :data:`kgp.graph.FEATURES`).
+        residual: predict the step ``q_next - q`` in units of ``step`` instead of ``q_next``.
+        description: one line for docs and ``--help``.
+        joint_readout: read out the six current-joint embeddings (concatenated, in joint
+            order) beside the paper's sum over all nodes.
+        straight_prior: (with ``residual``) the network corrects the straight step toward
+            the goal, ``q + (g - q) * min(1, step / |g - q|)``, instead of staying put.
+    """
+
+    features: str
+    residual: bool
+    description: str
+    joint_readout: bool = False
+    straight_prior: bool = False
+
+
+#: The registry of architectures.
+ARCHS: dict[str, Arch] = {
+    "paper": Arch("paper", False, "the paper: raw zero-padded features, predicts q_next"),
+    "rich": Arch("rich", False, "sin/cos + normalised features, node identity, goal offset; predicts q_next"),
+    "residual-sum": Arch("rich", True, "rich features; predicts the step (q_next - q) / step; sum read-out"),
+    "residual": Arch("rich", True, "rich features; predicts the step; read-out: sum over nodes + the 6 joint embeddings", True),
+    "residual-goal": Arch("rich", True, "as residual, correcting the straight step toward the goal", True, True),
+}
+#: The default architecture (the winner of the validation ablation in docs/model.md).
+DEFAULT_ARCH = "residual-goal"

@@ -1,0 +1,66 @@
+"""``kgp train``: train the graph motion generator on an oracle dataset."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from kgp.cli._common import Seed, console, err_console
+from kgp.archs import ARCHS, DEFAULT_ARCH
+
+
+def train(
+    data: Annotated[Path, typer.Option("--data", help="Oracle dataset (kgp-oracle/1 HDF5).")] = Path("data/oracle.h5"),
+    out: Annotated[Path, typer.Option("--out", help="Run folder: last.pt, best.pt, train_log.csv, loss.png.")] = Path("runs/default"),
+    epochs: Annotated[int, typer.Option("--epochs", min=1, help="Total epochs (a resumed run continues up to this).")] = 30,
+    batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Motions per batch.")] = 32,
+    lr: Annotated[float, typer.Option("--lr", min=0.0, help="Adam learning rate.")] = 1e-3,
+    arch: Annotated[str, typer.Option("--arch", help=f"Network variant: {', '.join(ARCHS)}.")] = DEFAULT_ARCH,
+    hidden: Annotated[int, typer.Option("--hidden", min=1, help="Width of the graph-convolution layers.")] = 64,
+    layers: Annotated[int, typer.Option("--layers", min=1, help="Number of graph-convolution layers.")] = 3,
+    step: Annotated[float, typer.Option("--step", min=0.0, help="Largest joint-space step [rad] between targets.")] = 0.1,
+    device: Annotated[str, typer.Option("--device", help="auto, cpu or cuda.")] = "auto",
+    threads: Annotated[int, typer.Option("--threads", min=0, help="Torch CPU threads (0: torch's default).")] = 0,
+    seed: Seed = 0,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
+) -> None:
+    """Train KG-Planner's motion generator; writes checkpoints every epoch."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from kgp.errors import InputError
+    from kgp.model import ModelConfig
+    from kgp.train import TrainConfig
+    from kgp.train import train as run_training
+
+    if arch not in ARCHS:
+        raise InputError(f"--arch {arch!r} is not known; allowed: {', '.join(ARCHS)}")
+    if not step > 0:
+        raise InputError(f"--step must be a positive number of radians, got {step}")
+    model_config = ModelConfig(arch=arch, hidden=hidden, layers=layers, step=step)
+    config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads)
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} batches"),
+        TextColumn("loss {task.fields[loss]:.4g}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=err_console, transient=False) as bar:
+        tasks: dict[str, int] = {}
+
+        def progress(phase: str, done: int, total: int, loss: float) -> None:
+            if phase not in tasks:
+                tasks[phase] = bar.add_task(phase, total=total, loss=float("nan"))
+            bar.update(tasks[phase], completed=done, loss=loss)
+
+        result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress)
+    if result.history:
+        last = result.history[-1]
+        console.print(
+            f"{out}: epoch {last.epoch}, train loss {last.train_loss:.4g}, validation loss {last.val_loss:.4g} "
+            f"(best {result.best_val_loss:.4g}), {result.motions_per_s:.0f} motions/s"
+        )

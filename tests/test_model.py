@@ -1,0 +1,144 @@
+"""The motion generator: layers, the planner's numpy entry, checkpoints and their refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from kgp.errors import FormatError
+from kgp.formats import MODEL_FORMAT
+from kgp.graph import CORNERS
+from kgp.model import ARCHS, GraphConvolution, KGNet, ModelConfig, load_checkpoint, load_model, save_checkpoint
+
+
+def small_model(arch: str = "residual", seed: int = 0, **kw) -> KGNet:
+    torch.manual_seed(seed)
+    return KGNet(ModelConfig(arch=arch, hidden=8, layers=2, **kw)).eval()
+
+
+def test_layer_shapes_and_reset(rng):
+    layer = GraphConvolution(3, 5)
+    x = torch.randn(2, 7, 3)
+    adjacency = torch.eye(7).expand(2, 7, 7)
+    out = layer(x, adjacency)
+    assert out.shape == (2, 7, 5) and torch.all(out >= 0)
+    torch.manual_seed(1)
+    layer.reset_parameters()
+    first = layer.weight.detach().clone()
+    torch.manual_seed(1)
+    layer.reset_parameters()
+    assert torch.equal(first, layer.weight)
+
+
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_predict_batches_forward_and_backward(arch, rng):
+    model = small_model(arch)
+    corners = rng.uniform(-1, 1, (4, CORNERS, 3))
+    a, b = rng.uniform(-np.pi, np.pi, (2, 6))
+    both = model.predict(np.stack([a, b]), np.stack([b, a]), corners)
+    assert both.shape == (2, 6) and both.dtype == np.float64
+    np.testing.assert_allclose(both[0], model.predict(a, b, corners), atol=1e-6)
+    np.testing.assert_allclose(both[1], model.predict(b, a, corners), atol=1e-6)
+    other = model.predict(a, b, corners + 0.3)  # the structure cache must not serve a stale workspace
+    assert not np.allclose(other, both[0])
+
+
+def test_residual_starts_near_the_current_state(rng):
+    model = small_model("residual", step=0.05)
+    q = rng.uniform(-1, 1, (3, 6))
+    out = model.predict(q, -q, rng.uniform(-1, 1, (2, CORNERS, 3)))
+    assert np.all(np.abs(out - q) < 1.0)
+
+
+def test_checkpoint_round_trip(tmp_path, rng):
+    model = small_model("paper", obstacle_mean=(0.1, 0.2, 0.3), obstacle_std=(1.0, 2.0, 3.0))
+    path = tmp_path / "m.pt"
+    save_checkpoint(path, model, epoch=3, history=[{"epoch": 1, "val_loss": 0.5}])
+    raw = torch.load(path, weights_only=True)
+    assert raw["format"] == MODEL_FORMAT and raw["robot"] == "ur5e" and raw["epoch"] == 3
+    loaded = load_model(path)
+    assert loaded.config == model.config
+    q = rng.uniform(-1, 1, (2, 6))
+    corners = rng.uniform(-1, 1, (3, CORNERS, 3))
+    np.testing.assert_array_equal(loaded.predict(q, q[::-1], corners), model.predict(q, q[::-1], corners))
+    assert not list(tmp_path.glob(".*.tmp")), "the atomic write leaves no temporary file"
+
+
+def test_refuses_a_file_that_is_not_a_checkpoint(tmp_path):
+    text = tmp_path / "notes.pt"
+    text.write_text("hello")
+    with pytest.raises(FormatError, match="not a readable kgp checkpoint"):
+        load_model(text)
+    other = tmp_path / "other.pt"
+    torch.save({"weights": torch.zeros(3)}, other)
+    with pytest.raises(FormatError, match="not a kgp checkpoint"):
+        load_model(other)
+    with pytest.raises(FormatError, match="no such checkpoint"):
+        load_model(tmp_path / "missing.pt")
+
+
+def test_refuses_a_truncated_checkpoint(tmp_path):
+    path = tmp_path / "m.pt"
+    save_checkpoint(path, small_model())
+    data = path.read_bytes()
+    for cut in (len(data) // 2, len(data) - 30):
+        broken = tmp_path / f"cut{cut}.pt"
+        broken.write_bytes(data[:cut])
+        with pytest.raises(FormatError, match="truncated"):
+            load_model(broken)
+
+
+def test_refuses_another_robot(tmp_path):
+    path = tmp_path / "m.pt"
+    save_checkpoint(path, small_model(robot="ur10"))
+    with pytest.raises(FormatError, match="robot 'ur10'"):
+        load_model(path)
+    assert load_checkpoint(path, robot=None)["robot"] == "ur10"
+
+
+def test_refuses_objects_that_weights_only_cannot_load(tmp_path):
+    path = tmp_path / "m.pt"
+    torch.save({"format": MODEL_FORMAT, "thing": np.zeros(2, dtype=object)}, path)
+    with pytest.raises(FormatError):
+        load_model(path)
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="allowed"):
+        ModelConfig(arch="transformer")
+    with pytest.raises(ValueError):
+        ModelConfig(step=0.0)
+    config = ModelConfig(arch="paper", hidden=4)
+    assert ModelConfig.from_dict(config.to_dict()) == config
+
+
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_predict_equals_the_dense_forward(arch, rng):
+    from kgp.graph import build_graph
+
+    model = small_model(arch, obstacle_mean=(0.2, 0.0, 0.1), obstacle_std=(0.5, 0.5, 0.3))
+    current = rng.uniform(-np.pi, np.pi, (2, 6))
+    goal = current[::-1].copy()
+    corners = rng.uniform(-1, 1, (3, CORNERS, 3))
+    human = rng.uniform(-1, 1, (4, 3))
+    graph = build_graph(current, goal, corners, human=np.broadcast_to(human, (2, 4, 3)).copy(), kind=model.config.spec.features, stats=model.config.stats)
+    with torch.no_grad():
+        dense = model(graph, torch.as_tensor(current, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)).numpy()
+    np.testing.assert_allclose(model.predict(current, goal, corners, human=human), dense, atol=1e-5)
+    np.testing.assert_allclose(model.predict(current, goal, corners[None].repeat(2, 0), human=np.broadcast_to(human, (2, 4, 3))), dense, atol=1e-5)
+
+
+def test_predict_sees_new_weights(rng):
+    """predict caches per-workspace work; an optimizer step (in-place) must invalidate it."""
+    model = small_model("residual-goal")
+    q = rng.uniform(-1, 1, (2, 6))
+    corners = rng.uniform(-1, 1, (2, CORNERS, 3))
+    before = model.predict(q, q[::-1], corners)
+    with torch.no_grad():
+        model.convs[0].weight.add_(0.5)
+    after = model.predict(q, q[::-1], corners)
+    assert not np.allclose(before, after)
+    fresh = small_model("residual-goal")
+    fresh.load_state_dict(model.state_dict())
+    np.testing.assert_allclose(after, fresh.predict(q, q[::-1], corners), atol=1e-6)

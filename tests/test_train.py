@@ -1,0 +1,113 @@
+"""Training: resampling, the train/validation split, the loss falling, exact resume and
+``kgp train`` end to end, on small real oracle datasets (tests/learning_data.py)."""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+
+import numpy as np
+import pytest
+import torch
+
+from learning_data import make_dataset
+from kgp.cli import _run
+from kgp.errors import InputError, SettingsMismatchError
+from kgp.formats import CHECKPOINT_KEYS, MODEL_FORMAT
+from kgp.model import ModelConfig, load_model
+from kgp.oracle.dataset import read_dataset
+from kgp.train import BEST, LAST, LOG_COLUMNS, LOG_CSV, LOSS_PNG, TrainConfig, motion_set, resample, split_motions, train
+
+TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
+
+
+@pytest.fixture(scope="module")
+def dataset_path(tmp_path_factory):
+    return make_dataset(tmp_path_factory.mktemp("oracle"), per=10, seed=3)
+
+
+@pytest.mark.parametrize("step", [0.05, 0.13, 0.5])
+def test_resample_keeps_ends_and_bounds_the_step(step, rng):
+    for _ in range(20):
+        path = np.cumsum(rng.uniform(-0.4, 0.4, (rng.integers(2, 6), 6)), axis=0)
+        out = resample(path, step)
+        np.testing.assert_array_equal(out[0], path[0])
+        np.testing.assert_array_equal(out[-1], path[-1])
+        gaps = np.linalg.norm(np.diff(out, axis=0), axis=1)
+        assert gaps.max() <= step + 1e-12
+        length = np.linalg.norm(np.diff(path, axis=0), axis=1).sum()
+        assert len(out) - 1 == int(np.ceil(length / step - 1e-9))
+
+
+def test_only_the_train_split_is_learned_from(dataset_path):
+    dataset = read_dataset(dataset_path)
+    data = motion_set(dataset, 0.2)
+    assert set(dataset.split[data.problem]) == {"train"}
+    assert len(data) == int(np.sum(dataset.split == "train"))
+    np.testing.assert_allclose(data.current[data.offsets[:-1]], dataset.start[data.problem])
+    np.testing.assert_allclose(data.target[data.offsets[1:] - 1], dataset.goal[data.problem])
+    train_idx, val_idx = split_motions(len(data), 0.25, seed=0)
+    assert len(val_idx) >= 1 and not set(train_idx) & set(val_idx)
+    assert sorted(np.concatenate([train_idx, val_idx])) == list(range(len(data)))
+
+
+def test_loss_falls_and_checkpoints_load(dataset_path, tmp_path):
+    result = train(dataset_path, tmp_path / "run", TINY, TrainConfig(epochs=6, batch_size=4, lr=1e-2, seed=1, device="cpu", threads=1))
+    losses = [r.val_loss for r in result.history]
+    assert losses[-1] < losses[0]
+    raw = torch.load(tmp_path / "run" / LAST, weights_only=True)
+    assert raw["format"] == MODEL_FORMAT and set(raw) <= set(CHECKPOINT_KEYS)
+    assert raw["dataset"]["sha256"] == hashlib.sha256(dataset_path.read_bytes()).hexdigest()
+    assert raw["epoch"] == 6 and len(raw["history"]) == 6
+    best = torch.load(tmp_path / "run" / BEST, weights_only=True)
+    assert best["val_loss"] == min(losses)
+    model = load_model(tmp_path / "run" / BEST)
+    assert model.config.obstacle_std != (1.0, 1.0, 1.0), "feature statistics come from the data"
+
+
+def test_resume_is_exact(dataset_path, tmp_path):
+    config = TrainConfig(epochs=4, batch_size=3, lr=5e-3, seed=2, device="cpu", threads=1)
+    whole = train(dataset_path, tmp_path / "whole", TINY, config)
+    train(dataset_path, tmp_path / "split", TINY, TrainConfig(**{**config.to_dict(), "epochs": 2}))
+    resumed = train(dataset_path, tmp_path / "split", ModelConfig(arch="paper"), config, resume=True)
+    a = torch.load(tmp_path / "whole" / LAST, weights_only=True)
+    b = torch.load(tmp_path / "split" / LAST, weights_only=True)
+    assert a["state_dict"].keys() == b["state_dict"].keys()
+    for key in a["state_dict"]:
+        assert torch.equal(a["state_dict"][key], b["state_dict"][key]), key
+    assert [r.val_loss for r in whole.history] == [r.val_loss for r in resumed.history]
+    assert [r.train_loss for r in whole.history] == [r.train_loss for r in resumed.history]
+    assert torch.equal(a["rng"]["torch"], b["rng"]["torch"]) and a["rng"]["numpy"] == b["rng"]["numpy"]
+
+
+def test_refuses_to_clobber_or_resume_with_other_settings(dataset_path, tmp_path):
+    config = TrainConfig(epochs=1, batch_size=4, seed=0, device="cpu", threads=1)
+    train(dataset_path, tmp_path / "run", TINY, config)
+    with pytest.raises(InputError, match="--resume"):
+        train(dataset_path, tmp_path / "run", TINY, config)
+    with pytest.raises(SettingsMismatchError, match="lr"):
+        train(dataset_path, tmp_path / "run", TINY, TrainConfig(epochs=2, batch_size=4, lr=0.5, device="cpu", threads=1), resume=True)
+    other = make_dataset(tmp_path, per=5, seed=9, names=("small",))
+    with pytest.raises(SettingsMismatchError, match="another dataset"):
+        train(other, tmp_path / "run", TINY, TrainConfig(epochs=2, batch_size=4, device="cpu", threads=1), resume=True)
+
+
+def test_cli_end_to_end(dataset_path, tmp_path, capsys):
+    out = tmp_path / "runs" / "tiny"
+
+    def args(epochs: int, *extra: str) -> list[str]:
+        return ["train", "--data", str(dataset_path), "--out", str(out), "--epochs", str(epochs), "--batch-size", "4",
+                "--hidden", "8", "--layers", "2", "--step", "0.2", "--device", "cpu", "--seed", "0", *extra]
+
+    assert _run(args(2)) == 0
+    for name in (LAST, BEST, LOG_CSV, LOSS_PNG):
+        assert (out / name).is_file(), name
+    assert (out / LOSS_PNG).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "validation loss" in capsys.readouterr().out
+    assert _run(args(3)) == 2  # an existing run needs --resume or --force
+    assert _run(args(3, "--resume")) == 0
+    with open(out / LOG_CSV) as handle:
+        rows = list(csv.DictReader(handle))
+    assert [int(r["epoch"]) for r in rows] == [1, 2, 3] and tuple(rows[0]) == LOG_COLUMNS
+    assert _run(args(1, "--arch", "nonsense", "--force")) == 2
+    assert load_model(out / LAST).config.hidden == 8
