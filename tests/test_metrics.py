@@ -14,7 +14,7 @@ def test_densify_keeps_waypoints_and_bounds_steps(rng):
         dense = densify(path, 0.01)
         assert np.max(np.abs(np.diff(dense, axis=0))) <= 0.01 + 1e-12
         for waypoint in path:
-            assert np.min(np.max(np.abs(dense - waypoint), axis=1)) < 1e-12
+            assert np.min(np.max(np.abs(dense - waypoint), axis=1)) == 0.0
 
 
 def test_ee_length_bounds(rng):

@@ -88,7 +88,9 @@ def interpolate(q0: np.ndarray, q1: np.ndarray, resolution: float = DEFAULT_RESO
     q1 = np.asarray(q1, dtype=float)
     n = max(1, math.ceil(float(np.max(np.abs(q1 - q0))) / resolution - 1e-9))
     t = np.linspace(0.0, 1.0, n + 1)[:, None]
-    return q0 + t * (q1 - q0)
+    states = q0 + t * (q1 - q0)
+    states[-1] = q1  # the end itself, bit for bit
+    return states
 
 
 class CollisionChecker:

@@ -17,7 +17,7 @@ def densify(path: np.ndarray, resolution: float = METRIC_RESOLUTION) -> np.ndarr
         path: waypoints [rad], shape (N, 6), N >= 1.
 
     Returns:
-        The densified path, shape (M, 6), M >= N, containing every original waypoint.
+        The densified path, shape (M, 6), M >= N, containing every original waypoint exactly.
     """
     path = np.atleast_2d(np.asarray(path, dtype=float))
     if len(path) < 2:
@@ -25,9 +25,11 @@ def densify(path: np.ndarray, resolution: float = METRIC_RESOLUTION) -> np.ndarr
     deltas = np.diff(path, axis=0)
     steps = np.maximum(1, np.ceil(np.max(np.abs(deltas), axis=1) / resolution - 1e-9)).astype(int)
     pieces = [path[:1]]
-    for start, delta, n in zip(path[:-1], deltas, steps):
+    for start, end, delta, n in zip(path[:-1], path[1:], deltas, steps):
         t = (np.arange(1, n + 1) / n)[:, None]
-        pieces.append(start + t * delta)
+        piece = start + t * delta
+        piece[-1] = end  # the waypoint itself, bit for bit
+        pieces.append(piece)
     return np.concatenate(pieces)
 
 

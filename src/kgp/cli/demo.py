@@ -1,0 +1,74 @@
+"""``kgp demo``: the shipped model against RRT on a few random queries, and a GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from kgp.cli._common import Seed, console, err_console
+
+
+def demo(
+    out: Annotated[Path, typer.Option("--out", help="Folder for the GIF and the path files.")] = Path("."),
+    queries: Annotated[int, typer.Option("--queries", min=1, max=200, help="Random queries per workspace.")] = 5,
+    workspaces: Annotated[int, typer.Option("--workspaces", min=1, max=15, help="How many shipped workspaces (training ones first, then unseen).")] = 2,
+    model: Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
+    time_limit: Annotated[float, typer.Option("--time", min=0.01, help="Per-query limit [s].")] = 2.0,
+    seed: Seed = 0,
+) -> None:
+    """Plan random queries with kg-b, kg-hybrid and RRT on shipped workspaces; compare; render one."""
+    from importlib import resources
+
+    from kgp.collision import CollisionChecker
+    from kgp.planner.base import make_planner
+    from kgp.planner.models import resolve_model
+    from kgp.planner.pathfile import write_path
+    from kgp.planner.queries import random_query
+    from kgp.reachability import Roadmap, RoadmapConfig
+    from kgp.render import render_path
+    from kgp.workspace import load_workspace
+
+    network = resolve_model(model)
+    names = ("kg-b", "kg-hybrid", "rrt")
+    planners = {name: make_planner(name, model=network) for name in names}
+    folder = resources.files("kgp") / "assets" / "workspaces"
+    files = sorted((folder / "train").iterdir(), key=lambda p: p.name) + sorted((folder / "unseen").iterdir(), key=lambda p: p.name)
+    files = [Path(str(f)) for f in files if f.name.endswith(".yaml")][:workspaces]
+    results: dict[str, list] = {name: [] for name in names}
+    best = None
+    rng = np.random.default_rng(seed)
+    for path in files:
+        scene = load_workspace(path)
+        with CollisionChecker(scene) as checker:
+            roadmap = Roadmap(checker, RoadmapConfig(nodes=600, seed=seed))
+            for _ in range(queries):
+                start, goal = random_query(checker, rng, roadmap=roadmap)
+                for name, planner in planners.items():
+                    result = planner.plan(checker, start, goal, time_limit=time_limit, seed=seed)
+                    results[name].append(result)
+                    if name == "kg-b" and result.success and (best is None or len(result.waypoints) > len(best[1].waypoints)):
+                        best = (scene, result, start, goal)
+        err_console.print(f"planned {queries} queries on {scene.name}")
+    table = Table(title=f"{queries * len(files)} random queries on {', '.join(f.stem for f in files)}")
+    for column in ("planner", "success", "median time [ms]", "mean flange path [m]"):
+        table.add_column(column, justify="left" if column == "planner" else "right")
+    for name in names:
+        done = [r for r in results[name] if r.success]
+        table.add_row(
+            name,
+            f"{len(done)}/{len(results[name])}",
+            f"{np.median([r.planning_time_s for r in results[name]]) * 1000:.1f}",
+            f"{np.mean([r.ee_path_length_m for r in done]):.3f}" if done else "-",
+        )
+    console.print(table)
+    out.mkdir(parents=True, exist_ok=True)
+    if best is not None:
+        scene, result, start, goal = best
+        gif = out / "kgp-demo.gif"
+        render_path(scene, result.waypoints, gif)
+        write_path(out / "kgp-demo.json", result, scene.name, start, goal)
+        console.print(f"wrote {gif} (kg-b on {scene.name}) and {out / 'kgp-demo.json'}")

@@ -1,0 +1,92 @@
+"""``kgp plan``: plan one query with any registered planner."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from kgp.cli._common import Force, Seed, console, parse_configuration, refuse_overwrite
+
+PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
+ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")]
+
+
+def _configuration(text: str, what: str, degrees: bool, checker) -> np.ndarray | None:
+    from kgp.errors import ConfigurationError
+
+    if text == "random":
+        return None
+    q = checker.robot.validate(parse_configuration(text, degrees, what), what)
+    if not checker.is_valid(q):
+        touching = ", ".join(sorted({f"{a}-{b}" for a, b, _ in checker.contacts(q)})) or "?"
+        raise ConfigurationError(f"{what} is in collision ({touching})")
+    return q
+
+
+def plan(
+    workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML.")],
+    start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
+    goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
+    planner: PlannerName = "kg-b",
+    model: ModelPath = None,
+    time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Wall-clock limit [s].")] = 2.0,
+    out: Annotated[Optional[Path], typer.Option("--out", help="Write the path JSON here.")] = None,
+    render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the motion here.")] = None,
+    seed: Seed = 0,
+    degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
+    force: Force = False,
+) -> None:
+    """Plan a collision-free motion and print a summary."""
+    from kgp.collision import CollisionChecker
+    from kgp.planner.base import is_neural, make_planner
+    from kgp.planner.models import resolve_model
+    from kgp.planner.pathfile import write_path
+    from kgp.planner.queries import random_query
+    from kgp.workspace import load_workspace
+
+    scene = load_workspace(workspace)
+    for target in (out, render):
+        if target is not None:
+            refuse_overwrite(target, force)
+    network = resolve_model(model, scene.robot) if is_neural(planner) else None
+    chosen = make_planner(planner, model=network)
+    with CollisionChecker(scene) as checker:
+        q_start = _configuration(start, "--start", degrees, checker)
+        q_goal = _configuration(goal, "--goal", degrees, checker)
+        if q_start is None or q_goal is None:
+            drawn_start, drawn_goal = random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
+            q_start = drawn_start if q_start is None else q_start
+            q_goal = drawn_goal if q_goal is None else q_goal
+        result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
+    table = Table(title=f"{planner} on {scene.name}", show_header=False)
+    table.add_row("status", ("[green]" if result.success else "[red]") + result.status + ("" if not result.reason else f" ({result.reason})"))
+    table.add_row("start \\[rad]", np.array2string(q_start, precision=3, separator=", "))
+    table.add_row("goal \\[rad]", np.array2string(q_goal, precision=3, separator=", "))
+    table.add_row("planning time", f"{result.planning_time_s * 1000:.1f} ms")
+    if result.success:
+        table.add_row("waypoints", str(len(result.waypoints)))
+        table.add_row("flange path", f"{result.ee_path_length_m:.3f} m")
+        table.add_row("joint path", f"{result.joint_path_length_rad:.3f} rad")
+    table.add_row("collision checks", str(result.collision_checks))
+    if result.network_calls:
+        table.add_row("network calls", str(result.network_calls))
+    if result.repaired:
+        table.add_row("repaired stretches", ", ".join(f"{i}-{j}" for i, j in result.repaired))
+    console.print(table)
+    if out is not None:
+        write_path(out, result, scene.name, q_start, q_goal)
+        console.print(f"wrote {out}")
+    if render is not None:
+        if not result.success:
+            console.print("no motion to render (the plan failed)")
+        else:
+            from kgp.render import render_path
+
+            render_path(scene, result.waypoints, render)
+            console.print(f"wrote {render}")
+    if not result.success:
+        raise typer.Exit(1)

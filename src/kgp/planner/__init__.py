@@ -1,0 +1,7 @@
+"""Online planning: KG-Planner A and B (the paper), named improvements, and the
+OMPL planners, all behind one interface (:class:`~kgp.planner.base.Planner`)
+and one result type (:class:`~kgp.planner.base.PlanResult`)."""
+
+from kgp.planner.base import PLANNER_NAMES, PlanResult, Planner, make_planner
+
+__all__ = ["PLANNER_NAMES", "PlanResult", "Planner", "make_planner"]
