@@ -1,0 +1,122 @@
+"""The benchmark's problems: an oracle dataset's test split, or fresh seeded queries.
+
+A :class:`BenchProblem` carries what every planner row sees (workspace,
+start, goal) and the fallback reference cost for the margin rule (the
+oracle's stored EE cost, NaN for fresh problems). Problems are interleaved
+across workspaces (problem 0 of every workspace, then problem 1, ...), so
+``--limit`` keeps every workspace in a short run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.oracle.dataset import read_dataset
+from kgp.planner.queries import random_query
+from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.workspace import Workspace
+
+#: Tag that keeps the fresh problems' random stream apart from others seeded alike.
+_FRESH_STREAM = 7
+#: Roadmap nodes for the reachability test of fresh problems.
+ROADMAP_NODES = 600
+
+
+@dataclass(frozen=True, eq=False)
+class BenchProblem:
+    """One query of the benchmark.
+
+    Attributes:
+        workspace: workspace name.
+        index: problem number within its workspace (the dataset's index for dataset problems).
+        start, goal: [rad], (6,).
+        oracle_cost_m: the oracle's EE path cost [m] on it (NaN if unknown or unsolved).
+    """
+
+    workspace: str
+    index: int
+    start: np.ndarray
+    goal: np.ndarray
+    oracle_cost_m: float = math.nan
+
+    @property
+    def key(self) -> tuple[str, int]:
+        return (self.workspace, self.index)
+
+
+@dataclass(frozen=True)
+class ProblemSet:
+    """Problems and the workspaces they live in.
+
+    Attributes:
+        source: ``dataset:<path>`` or ``fresh``.
+        resolution_rad: the motion-check resolution the problems were made with [rad].
+    """
+
+    source: str
+    workspaces: dict[str, Workspace]
+    problems: tuple[BenchProblem, ...]
+    resolution_rad: float = 0.01
+
+
+def interleave(problems: list[BenchProblem], order: list[str]) -> list[BenchProblem]:
+    """Round-robin over workspaces in ``order``, each in index order."""
+    by = {name: sorted((p for p in problems if p.workspace == name), key=lambda p: p.index) for name in order}
+    out: list[BenchProblem] = []
+    for i in range(max((len(v) for v in by.values()), default=0)):
+        out.extend(by[name][i] for name in order if i < len(by[name]))
+    return out
+
+
+def _limited(problems: list[BenchProblem], limit: int | None) -> list[BenchProblem]:
+    if limit is not None and limit < 0:
+        raise InputError(f"--limit must be >= 0, got {limit}")
+    return problems if limit is None else problems[:limit]
+
+
+def dataset_problems(path: str | os.PathLike, split: str = "test", limit: int | None = None) -> ProblemSet:
+    """The ``split`` problems of an oracle dataset (all of them: ``split="all"``)."""
+    data = read_dataset(path)
+    if split not in ("train", "test", "all"):
+        raise InputError(f"split must be train, test or all, got {split!r}")
+    chosen = [p for p in range(len(data)) if split == "all" or data.split[p] == split]
+    if not chosen:
+        raise InputError(f"{path}: no {split} problems")
+    problems = [
+        BenchProblem(str(data.workspace[p]), int(data.index[p]), data.start[p].copy(), data.goal[p].copy(),
+                     float(data.cost_ee_m[p]) if data.status[p] == "solved" else math.nan)
+        for p in chosen
+    ]
+    ordered = interleave(problems, list(data.workspaces))
+    return ProblemSet(f"dataset:{path}", dict(data.workspaces), tuple(_limited(ordered, limit)), data.settings.resolution_rad)
+
+
+def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolution: float = 0.01,
+                   limit: int | None = None) -> ProblemSet:
+    """``per`` seeded, reachable, non-trivial queries in each workspace.
+
+    Problem ``i`` of the ``w``-th workspace depends only on (seed, w, the
+    workspace's layout): queries are drawn one after another from one
+    generator per workspace, and reachability comes from a seeded roadmap.
+    """
+    if per < 1:
+        raise InputError(f"--per must be >= 1, got {per}")
+    names = [w.name for w in workspaces]
+    if len(set(names)) != len(names):
+        raise InputError("every workspace of a benchmark needs its own name")
+    problems: list[BenchProblem] = []
+    for w, workspace in enumerate(workspaces):
+        rng = np.random.default_rng(np.random.SeedSequence([seed, w, _FRESH_STREAM]))
+        with CollisionChecker(workspace, resolution=resolution) as checker:
+            roadmap = Roadmap(checker, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
+            for i in range(per):
+                start, goal = random_query(checker, rng, roadmap=roadmap)
+                problems.append(BenchProblem(workspace.name, i, start, goal))
+    ordered = interleave(problems, names)
+    return ProblemSet("fresh", {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)

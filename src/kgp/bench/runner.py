@@ -1,0 +1,401 @@
+"""Running the benchmark: problems out to workers, rows back to one writer, resumable.
+
+The unit of work is one problem: a worker runs every row on it in order
+(neural rows first, so KG-Planner B's cost is known before the margin rows
+need it) with one collision checker per workspace, and returns the rows. The
+main process is the only writer: it appends each finished problem to
+``<out>/runs.jsonl`` (flushed), so a rerun of the same command skips the
+problems already there and plans only the rest. The local pool (``spawn``)
+and the bounded Ray window follow :mod:`kgp.oracle.run`.
+
+Warm timing: each worker loads the model, imports OMPL, and runs one network
+call before its first problem; checkers are built outside the timed calls.
+OMPL's random generator accepts a seed only before its first use, so it is
+seeded once per worker process with the run seed; the neural planners and the
+problems take theirs from the run seed and the problem.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import multiprocessing
+import os
+import signal
+import time
+import zlib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+
+from kgp.bench.problems import BenchProblem, ProblemSet
+from kgp.bench.protocol import Row, run_row
+from kgp.collision import CollisionChecker
+from kgp.errors import FormatError, InputError, SettingsMismatchError
+from kgp.formats import BENCH_JOURNAL_FORMAT
+from kgp.oracle.planners import plan_ompl
+from kgp.workspace import Workspace
+
+log = logging.getLogger(__name__)
+
+JOURNAL_NAME = "runs.jsonl"
+#: Reference sources, in the order they are tried.
+REFERENCE_KG_B, REFERENCE_ORACLE, REFERENCE_LONG_RRTSTAR, REFERENCE_NONE = "kg-b", "oracle", "rrtstar-long", "none"
+
+
+@dataclass(frozen=True)
+class BenchSettings:
+    """Everything that decides what a benchmark computes; a run is resumed only with equal settings.
+
+    Attributes:
+        rows: row labels (``kg-b``, ``rrt``, ``rrtstar@10%`` ...), in run order.
+        max_time_s: time limit of every row on every problem [s].
+        seed: seeds OMPL (per worker) and the neural planners.
+        resolution_rad: motion-check resolution of every planner and of validation [rad].
+        reference_time_s: RRT* time [s] for the reference where neither kg-b nor the oracle has a cost.
+        source: where the problems came from.
+        model: the model's path (or a stand-in's name), recorded for provenance.
+    """
+
+    rows: tuple[str, ...]
+    max_time_s: float = 8.0
+    seed: int = 0
+    resolution_rad: float = 0.01
+    reference_time_s: float = 8.0
+    source: str = ""
+    model: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rows", tuple(self.rows))
+        for name in ("max_time_s", "reference_time_s", "resolution_rad"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise InputError(f"{name} must be a positive number, got {value}")
+
+    @property
+    def parsed_rows(self) -> list[Row]:
+        return [Row.parse(label) for label in self.rows]
+
+    def to_json(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["rows"] = list(self.rows)
+        return out
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> "BenchSettings":
+        return cls(**{k: (tuple(v) if k == "rows" else v) for k, v in data.items()})
+
+    def check_same(self, other: "BenchSettings", source: str) -> None:
+        diffs = [f"{k} {v!r} there, {getattr(other, k)!r} now" for k, v in self.to_json().items()
+                 if (list(getattr(other, k)) if k == "rows" else getattr(other, k)) != v]
+        if diffs:
+            raise SettingsMismatchError(f"{source} was made with other settings ({'; '.join(diffs)}); "
+                                        "rerun with those settings to resume, or choose another --out")
+
+
+@dataclass(frozen=True)
+class ProblemOutcome:
+    """A finished problem: one dict per row (keys: :data:`kgp.formats.BENCH_RUN_COLUMNS`), and its wall time [s]."""
+
+    workspace: str
+    problem: int
+    rows: list[dict[str, Any]]
+    task_time_s: float = 0.0
+
+
+# -- one problem ----------------------------------------------------------------------
+def _number(value: float) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def _record(row: Row, problem: BenchProblem, attempt, reference: float, source: str) -> dict[str, Any]:
+    return {
+        "planner": row.label,
+        "base_planner": row.planner,
+        "margin": row.margin,
+        "workspace": problem.workspace,
+        "problem": problem.index,
+        "success": attempt.success,
+        "status": attempt.status,
+        "planning_time_s": attempt.planning_time_s,
+        "ee_path_length_m": _number(attempt.ee_path_length_m),
+        "joint_path_length_rad": _number(attempt.joint_path_length_rad),
+        "collision_checks": attempt.collision_checks,
+        "network_calls": attempt.network_calls,
+        "attempts": attempt.attempts,
+        "waypoints": len(attempt.waypoints),
+        "reference_cost_m": _number(reference) if row.margin is not None else None,
+        "reference_source": source if row.margin is not None else "",
+        "target_cost_m": _number(attempt.target_cost_m),
+        "reason": attempt.reason,
+    }
+
+
+def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: BenchSettings, model=None) -> ProblemOutcome:
+    """Run every row of ``settings`` on ``problem`` (neural rows first) and record them."""
+    t0 = time.perf_counter()
+    rows = settings.parsed_rows
+    seed = int(np.random.SeedSequence([settings.seed, problem.index, zlib.crc32(problem.workspace.encode())]).generate_state(1)[0])
+    done: dict[str, Any] = {}
+    for row in (r for r in rows if r.neural):
+        done[row.label] = run_row(row, checker, problem.start, problem.goal, settings.max_time_s, model=model, seed=seed)
+    reference, source = math.nan, REFERENCE_NONE
+    if any(r.margin is not None for r in rows):
+        kg_b = done.get("kg-b")
+        if kg_b is None and model is not None:  # not a row, but the margin rule needs its cost
+            kg_b = run_row(Row("kg-b"), checker, problem.start, problem.goal, settings.max_time_s, model=model, seed=seed)
+        if kg_b is not None and kg_b.success:
+            reference, source = kg_b.ee_path_length_m, REFERENCE_KG_B
+        elif math.isfinite(problem.oracle_cost_m):
+            reference, source = problem.oracle_cost_m, REFERENCE_ORACLE
+        else:
+            long_run = plan_ompl(checker, problem.start, problem.goal, "rrtstar", settings.reference_time_s, simplify=True)
+            if long_run.success:
+                reference, source = long_run.cost_ee_m, REFERENCE_LONG_RRTSTAR
+    for row in (r for r in rows if not r.neural):
+        done[row.label] = run_row(row, checker, problem.start, problem.goal, settings.max_time_s, reference_cost=reference)
+    records = [_record(row, problem, done[row.label], reference, source) for row in rows]
+    return ProblemOutcome(problem.workspace, problem.index, records, time.perf_counter() - t0)
+
+
+# -- the worker side ----------------------------------------------------------------------
+_state: dict[str, Any] = {"checkers": {}, "models": {}, "ompl_seeded": False}
+
+
+def _seed_ompl(seed: int) -> None:
+    if _state["ompl_seeded"]:
+        return
+    from ompl import util as ou  # noqa: PLC0415
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # a second seed in one process would log an error; it is harmless
+    ou.RNG.setSeed(int(seed) % (2**31) or 1)
+    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+    _state["ompl_seeded"] = True
+
+
+def _model(source):
+    """A model from a checkpoint path (loaded once per process) or the object itself."""
+    if source is None or hasattr(source, "predict"):
+        return source
+    models = _state["models"]
+    if source not in models:
+        from kgp.planner.models import resolve_model  # noqa: PLC0415
+
+        models[source] = resolve_model(Path(source))
+    return models[source]
+
+
+def _checker(workspace: Workspace, resolution: float) -> CollisionChecker:
+    key = (workspace.to_yaml(), resolution)
+    checkers = _state["checkers"]
+    if key not in checkers:
+        if len(checkers) >= 4:
+            checkers.pop(next(iter(checkers))).close()
+        checkers[key] = CollisionChecker(workspace, resolution=resolution)
+    return checkers[key]
+
+
+def _warm_up(model, workspace: Workspace) -> None:
+    """One network call and an OMPL import, so no timed query pays for first use."""
+    from kgp.oracle.planners import _ompl  # noqa: PLC0415 - the same quiet import the planners use
+
+    _ompl()
+    if model is not None:
+        q = np.zeros((2, 6))
+        model.predict(q, q, workspace.corners())
+
+
+def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, model_source, pooled: bool = True) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer handles Ctrl-C and stops the pool
+    if pooled:
+        import torch  # noqa: PLC0415
+
+        torch.set_num_threads(1)  # one core per worker: torch's own threads would fight the other workers
+    _state["workspaces"], _state["settings"] = workspaces, settings
+    _state["model"] = _model(model_source)
+    _seed_ompl(settings.seed)
+    _warm_up(_state["model"], next(iter(workspaces.values())))
+
+
+def _solve(problem: BenchProblem) -> ProblemOutcome:
+    settings: BenchSettings = _state["settings"]
+    checker = _checker(_state["workspaces"][problem.workspace], settings.resolution_rad)
+    return bench_problem(problem, checker, settings, _state["model"])
+
+
+def _run_local(problems: list[BenchProblem], workspaces, settings, model_source, jobs: int) -> Iterator[ProblemOutcome]:
+    if jobs == 1:
+        _init_worker(workspaces, settings, model_source, pooled=False)
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # in-process: Ctrl-C must reach the writer
+        for problem in problems:
+            yield _solve(problem)
+        return
+    # spawn, not fork: the writer may already run threads (the progress bar), torch and OMPL.
+    context = multiprocessing.get_context("spawn")
+    pool = context.Pool(jobs, initializer=_init_worker, initargs=(workspaces, settings, model_source))
+    try:
+        yield from pool.imap_unordered(_solve, problems, chunksize=1)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+def _ray_solve(problem: BenchProblem, workspaces: dict[str, Workspace], settings: BenchSettings, model_source) -> ProblemOutcome:
+    if "settings" not in _state or _state["settings"] != settings:
+        import torch  # noqa: PLC0415
+
+        torch.set_num_threads(1)
+        _state["workspaces"], _state["settings"] = workspaces, settings
+        _state["model"] = _model(model_source)
+        _seed_ompl(settings.seed)
+        _warm_up(_state["model"], next(iter(workspaces.values())))
+    return _solve(problem)
+
+
+def _run_ray(problems: list[BenchProblem], workspaces, settings, model_source, address: str) -> Iterator[ProblemOutcome]:
+    try:
+        import ray  # noqa: PLC0415
+    except ImportError:
+        raise InputError("--ray needs the optional Ray extra: pip install 'kgp[ray]'") from None
+    if not ray.is_initialized():
+        ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING, include_dashboard=False)
+    remote = ray.remote(num_cpus=1)(_ray_solve)
+    shared = ray.put(workspaces), ray.put(settings), ray.put(model_source)
+    window = max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
+    queue = list(reversed(problems))
+    running: list = []
+    try:
+        while queue or running:
+            while queue and len(running) < window:
+                running.append(remote.remote(queue.pop(), *shared))
+            ready, running = ray.wait(running, num_returns=1)
+            for ref in ready:
+                yield ray.get(ref)
+    finally:
+        for ref in running:
+            ray.cancel(ref, force=True)
+
+
+# -- the journal ---------------------------------------------------------------------------
+def read_journal(path: Path) -> tuple[BenchSettings | None, list[ProblemOutcome]]:
+    """Settings and finished problems of ``<out>/runs.jsonl``; a torn last line is ignored."""
+    if not path.exists():
+        return None, []
+    lines = [line for line in path.read_text(encoding="utf-8").split("\n") if line.strip()]
+    if not lines:
+        return None, []
+    try:
+        header = json.loads(lines[0])
+    except json.JSONDecodeError:
+        raise FormatError(f"{path}: the first line is not a {BENCH_JOURNAL_FORMAT} header") from None
+    if not isinstance(header, dict) or header.get("format") != BENCH_JOURNAL_FORMAT:
+        raise FormatError(f"{path}: not a {BENCH_JOURNAL_FORMAT} journal")
+    settings = BenchSettings.from_json(header["settings"])
+    outcomes = []
+    for i, line in enumerate(lines[1:]):
+        try:
+            data = json.loads(line)
+            outcomes.append(ProblemOutcome(data["workspace"], int(data["problem"]), data["rows"], data.get("task_time_s", 0.0)))
+        except (json.JSONDecodeError, KeyError, TypeError):
+            if i == len(lines) - 2:
+                log.info("%s: ignoring a torn last line", path)
+                continue
+            raise FormatError(f"{path}: line {i + 2} is damaged; delete it to re-run that problem") from None
+    return settings, outcomes
+
+
+@dataclass(frozen=True)
+class BenchRun:
+    """What a benchmark run holds after it finished.
+
+    Attributes:
+        settings: the run's settings.
+        outcomes: every finished problem (this run's and resumed ones), in problem order.
+        planned: problems run by this call (the rest were resumed).
+        wall_s: wall time of this call's planning [s].
+        workers: processes (or Ray CPUs) that ran problems.
+    """
+
+    settings: BenchSettings
+    outcomes: list[ProblemOutcome]
+    planned: int
+    wall_s: float
+    workers: int
+    workspaces: dict[str, Workspace] = field(default_factory=dict)
+
+    @property
+    def records(self) -> list[dict[str, Any]]:
+        return [row for outcome in self.outcomes for row in outcome.rows]
+
+
+def run_bench(
+    out: str | os.PathLike,
+    problems: ProblemSet,
+    settings: BenchSettings,
+    model_source=None,
+    jobs: int = 0,
+    ray_address: str | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    on_result: Callable[[ProblemOutcome], None] | None = None,
+) -> BenchRun:
+    """Run every row on every problem into ``out`` (a folder), resuming what ``out/runs.jsonl`` holds.
+
+    Args:
+        model_source: a checkpoint path (each worker loads it) or a model object with ``predict``.
+        jobs: local worker processes; 0 means all cores. Ignored with ``ray_address``.
+        on_start: called with (problems already done, problems in the run).
+        on_result: called in the writer with every finished problem.
+
+    Raises:
+        SettingsMismatchError: ``out`` holds a run made with other settings.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    journal = out / JOURNAL_NAME
+    if any(Row.parse(r).neural for r in settings.rows) and model_source is None:
+        raise InputError("neural planners need a model (--model)")
+    old_settings, old = read_journal(journal)
+    if old_settings is not None:
+        old_settings.check_same(settings, str(journal))
+    wanted = {p.key for p in problems.problems}
+    finished = {(o.workspace, o.problem): o for o in old if (o.workspace, o.problem) in wanted}
+    todo = [p for p in problems.problems if p.key not in finished]
+    if on_start is not None:
+        on_start(len(finished), len(problems.problems))
+    if old_settings is None:
+        with open(journal, "w", encoding="utf-8") as handle:
+            handle.write(json.dumps({"format": BENCH_JOURNAL_FORMAT, "settings": settings.to_json()}) + "\n")
+    elif old and journal.read_bytes()[-1:] != b"\n":
+        with open(journal, "a", encoding="utf-8") as handle:  # end a torn last line before appending
+            handle.write("\n")
+    workers = 0
+    t0 = time.perf_counter()
+    if todo:
+        if ray_address is not None:
+            stream = _run_ray(todo, problems.workspaces, settings, model_source, ray_address)
+        else:
+            workers = min(jobs if jobs > 0 else (os.cpu_count() or 1), len(todo))
+            stream = _run_local(todo, problems.workspaces, settings, model_source, workers)
+        with open(journal, "a", encoding="utf-8") as handle:
+            try:
+                for outcome in stream:
+                    handle.write(json.dumps({"workspace": outcome.workspace, "problem": outcome.problem,
+                                             "task_time_s": outcome.task_time_s, "rows": outcome.rows}, allow_nan=False) + "\n")
+                    handle.flush()
+                    finished[(outcome.workspace, outcome.problem)] = outcome
+                    if on_result is not None:
+                        on_result(outcome)
+            finally:
+                if hasattr(stream, "close"):
+                    stream.close()
+        if ray_address is not None:
+            import ray  # noqa: PLC0415
+
+            workers = int(ray.cluster_resources().get("CPU", 1))
+    wall = time.perf_counter() - t0
+    ordered = [finished[p.key] for p in problems.problems if p.key in finished]
+    return BenchRun(settings, ordered, len(todo), wall, max(workers, 1), dict(problems.workspaces))

@@ -1,0 +1,127 @@
+"""``kgp bench``: the paper's comparison (Table, unseen-workspace table) in one command."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated, Any, List, Optional
+
+import typer
+from typer.core import TyperCommand
+
+from kgp.cli._common import Jobs, Seed, console, err_console
+
+#: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
+GREEDY = ("--planners", "--against", "--margins", "--workspace", "-w")
+
+
+class BenchCommand(TyperCommand):
+    """Lets the list options take space-separated values: ``--against rrt rrtstar`` = ``--against rrt --against rrtstar``."""
+
+    def parse_args(self, ctx, args: list[str]) -> list[str]:
+        expanded: list[str] = []
+        current = None
+        for token in args:
+            if token.startswith("-") and not _number(token):
+                current = token if token in GREEDY else None
+                expanded.append(token)
+            elif current is not None and expanded[-1] != current:
+                expanded += [current, token]
+            else:
+                expanded.append(token)
+        return super().parse_args(ctx, expanded)
+
+
+def _number(token: str) -> bool:
+    try:
+        float(token)
+        return True
+    except ValueError:
+        return False
+
+
+def bench(
+    data: Annotated[Path, typer.Option("--data", help="Oracle dataset whose test split is benchmarked.")] = Path("data/oracle.h5"),
+    workspace: Annotated[Optional[List[Path]], typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
+    per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
+    limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
+    planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them).")] = None,
+    against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar.")] = None,
+    margins: Annotated[Optional[List[float]], typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
+    max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
+    reference_time: Annotated[float, typer.Option("--reference-time", min=0.001, help="RRT* time [s] for the reference cost where kg-b and the oracle have none.")] = 8.0,
+    model: Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output folder; rerunning the same command resumes it.")] = Path("bench"),
+    split: Annotated[str, typer.Option("--split", help="Dataset split: test, train or all.")] = "test",
+    resolution: Annotated[Optional[float], typer.Option("--resolution", min=1e-6, help="Motion-check resolution [rad] (default: the dataset's, else 0.01).")] = None,
+    seed: Seed = 0,
+    jobs: Jobs = 0,
+    ray: Annotated[bool, typer.Option("--ray", help="Run the problems as Ray tasks (the optional extra).")] = False,
+    ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
+    fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
+) -> None:
+    """Benchmark the neural planners against OMPL's under the paper's protocol; write runs.csv, summaries, plots, ompl.db."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.table import Table
+
+    from kgp.bench.ompldb import write_ompl_db
+    from kgp.bench.problems import dataset_problems, fresh_problems
+    from kgp.bench.protocol import make_rows
+    from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows, write_report
+    from kgp.bench.runner import JOURNAL_NAME, BenchSettings, run_bench
+    from kgp.planner.base import planner_names
+    from kgp.workspace import load_workspace
+
+    neural = planners if planners else planner_names(neural=True)
+    rows = make_rows(neural, against if against is not None else ["rrt", "rrtstar", "bfmt"],
+                     margins if margins is not None else [0.1, 0.3])
+    if workspace:
+        scenes = [load_workspace(path) for path in workspace]
+        problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit)
+    else:
+        problems = dataset_problems(data, split=split, limit=limit)
+    model_source: Any = None
+    model_name = ""
+    if any(r.neural for r in rows) or any(r.margin is not None for r in rows):
+        from kgp.planner.models import resolve_model, shipped_model_path
+
+        path = model if model is not None else shipped_model_path()
+        resolve_model(model)  # fail early, in one line, on a missing or broken checkpoint
+        model_source, model_name = str(path), str(path)
+    settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
+                             resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
+                             source=problems.source, model=model_name)
+    if fresh:
+        (out / JOURNAL_NAME).unlink(missing_ok=True)
+    progress = Progress(TextColumn("[bold]bench"), BarColumn(), MofNCompleteColumn(), TextColumn("problems"),
+                        TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), console=err_console, transient=True)
+    task = None
+
+    def started(done: int, total: int) -> None:
+        nonlocal task
+        task = progress.add_task("bench", total=total, completed=done)
+
+    with progress:
+        run = run_bench(out, problems, settings, model_source, jobs=jobs, ray_address=ray_address if ray else None,
+                        on_start=started, on_result=lambda _outcome: progress.advance(task))
+    meta = {"source": problems.source, "max_time_s": max_time, "seed": seed, "resolution_rad": settings.resolution_rad,
+            "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
+            "planned": run.planned, "cpus": os.cpu_count()}
+    records = run.records
+    summary = write_report(out, records, list(settings.rows), meta)
+    write_ompl_db(out, records, list(settings.rows), meta)
+    table = Table(title=f"kgp bench: {summary['problems']} problems, {run.planned} run now in {run.wall_s:.1f} s on {run.workers} worker(s)")
+    for column in TABLE_HEADER:
+        table.add_column(column, justify="left" if column == "Planner" else "right")
+    for cells in table_rows(summary):
+        table.add_row(*cells)
+    console.print(table)
+    header, wrows = workspace_rows(summary)
+    per_ws = Table(title="success per workspace")
+    for column in header:
+        per_ws.add_column(column)
+    for cells in wrows:
+        per_ws.add_row(*cells)
+    console.print(per_ws)
+    console.print(f"wrote {out}/runs.csv, summary.md, summary.json, workspaces.csv, cost.png, time.png, "
+                  "success_by_workspace.png, ompl-logs/, ompl.db")

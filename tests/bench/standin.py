@@ -1,0 +1,18 @@
+"""A stand-in motion generator for the benchmark tests (importable, so worker processes can unpickle it)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class StepToward:
+    """A fixed-size joint step toward the target, with the network's ``predict`` interface."""
+
+    def __init__(self, step: float = 0.25) -> None:
+        self.step = step
+
+    def predict(self, current, goal, corners):
+        current, goal = np.atleast_2d(current), np.atleast_2d(goal)
+        delta = goal - current
+        norm = np.linalg.norm(delta, axis=1, keepdims=True)
+        return current + delta / np.maximum(norm, 1e-12) * np.minimum(norm, self.step)
