@@ -63,6 +63,11 @@ class SceneRenderer:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @property
+    def client(self) -> int:
+        """The pybullet client id, for adding bodies (e.g. :func:`kgp.human.add_arm`) to the scene."""
+        return self._client
+
     def set_configuration(self, q) -> None:
         self._p.resetJointStatesMultiDof(self._robot, list(range(6)), [[float(v)] for v in q], physicsClientId=self._client)
 
