@@ -12,6 +12,12 @@ import sys
 import typer
 
 from kgp import __version__
+from kgp.cli import bench as bench_cli
+from kgp.cli import demo as demo_cli
+from kgp.cli import oracle as oracle_cli
+from kgp.cli import human as human_cli
+from kgp.cli import plan as plan_cli
+from kgp.cli import train as train_cli
 from kgp.cli import workspace as workspace_cli
 
 app = typer.Typer(
@@ -22,6 +28,12 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(workspace_cli.app, name="workspace")
+app.add_typer(human_cli.app, name="human")
+app.add_typer(oracle_cli.app, name="oracle")
+app.command("train")(train_cli.train)
+app.command("plan")(plan_cli.plan)
+app.command("demo")(demo_cli.demo)
+app.command("bench", cls=bench_cli.BenchCommand)(bench_cli.bench)
 
 
 def _version(value: bool) -> None:
