@@ -130,3 +130,27 @@ def test_checkers_are_independent(make_workspace, make_checker):
     blocked = make_checker(make_workspace(Box("pierce", tuple(forearm_midpoint(UPRIGHT)), (0.04,) * 3)))
     free = make_checker(make_workspace())
     assert not blocked.is_valid(UPRIGHT) and free.is_valid(UPRIGHT)
+
+
+def test_the_workers_arm_blocks_only_where_it_is(make_workspace, make_checker):
+    from kgp.human import HumanArm
+
+    arm = HumanArm(shoulder=(0.6, -0.6, 0.45))
+    base = make_workspace()
+    workspace = Workspace(name="with-arm", obstacles=base.obstacles, human=arm)
+    checker = make_checker(workspace)
+    assert checker.is_valid(UPRIGHT) and checker.human_joints is None  # parked at first
+    flange = link_frames(UPRIGHT)[7, :3, 3]
+    # the hand reaching to the robot's flange, the arm hanging from a shoulder beside it
+    shoulder = flange + np.array([0.0, -0.6, 0.0])
+    joints = np.array([shoulder, shoulder + [0, 0.3, 0], shoulder + [0, 0.57, 0], shoulder + [0, 0.76, 0]])
+    checker.set_human(joints)
+    assert not checker.is_valid(UPRIGHT)
+    assert checker.is_valid(UPRIGHT + np.array([np.pi / 2, 0, 0, 0, 0, 0]))  # panned away from the hand
+    checker.set_human(None)
+    assert checker.is_valid(UPRIGHT)
+
+
+def test_set_human_without_a_human_section_is_an_error(make_checker):
+    with pytest.raises(WorkspaceError, match="no human section"):
+        make_checker(Workspace("empty")).set_human(np.zeros((4, 3)))

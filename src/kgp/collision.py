@@ -100,8 +100,14 @@ class CollisionChecker:
         workspace: the scene to check against.
         resolution: largest joint step [rad] between checked states of a motion.
 
+    A workspace with a ``human`` section also gets the worker's arm (three
+    capsules). It starts parked out of reach; :meth:`set_human` moves it to a
+    pose (4, 3) [m], after which every check includes it. Like the boxes, the
+    arm is not checked against the base link, which cannot move out of its way.
+
     Attributes:
         checks: number of configurations checked so far (each costs one pybullet query).
+        human_joints: the arm's current pose (4, 3) [m], or None while parked / absent.
     """
 
     def __init__(self, workspace: Workspace, resolution: float = DEFAULT_RESOLUTION) -> None:
@@ -117,8 +123,33 @@ class CollisionChecker:
         self._box_ids = [add_box(self._client, box) for box in workspace.obstacles]
         self._joints = list(range(self.robot.dof))
         self._check_base()
-        for body in self._box_ids:
+        self._arm_ids: tuple[int, ...] = ()
+        self.human_joints: np.ndarray | None = None
+        if workspace.human is not None:
+            from kgp.human import add_arm
+
+            self._arm_ids = add_arm(self._client, workspace.human, joints=self._parked_arm())
+        for body in (*self._box_ids, *self._arm_ids):
             self._p.setCollisionFilterPair(self._robot_id, body, -1, -1, 0, physicsClientId=self._client)
+
+    def _parked_arm(self) -> np.ndarray:
+        """A pose of the arm far below the cell, where nothing can touch it."""
+        arm = self.workspace.human
+        return np.asarray(arm.shoulder) + np.array([0.0, 0.0, -100.0]) - np.outer([0.0, *np.cumsum(arm.lengths)], [0.0, 0.0, 1.0])
+
+    def set_human(self, joints) -> None:
+        """Put the worker's arm at ``joints`` (4, 3) [m] (shoulder, elbow, wrist, hand), or park it (None)."""
+        if not self._arm_ids:
+            raise WorkspaceError(f"{self.workspace.name} has no human section; there is no arm to move")
+        from kgp.human import set_arm_pose
+
+        if joints is None:
+            set_arm_pose(self._client, self._arm_ids, self._parked_arm())
+            self.human_joints = None
+        else:
+            joints = np.asarray(joints, dtype=float)
+            set_arm_pose(self._client, self._arm_ids, joints)
+            self.human_joints = joints
 
     # -- lifecycle -----------------------------------------------------------------
     def close(self) -> None:
