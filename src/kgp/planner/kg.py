@@ -93,7 +93,13 @@ class _Neural:
         self.options = KGOptions(**{**base.__dict__, **overrides}) if overrides else base
 
     def _predict(self, checker: CollisionChecker, current: np.ndarray, target: np.ndarray) -> np.ndarray:
-        return np.asarray(self.model.predict(current, target, checker.workspace.corners()), dtype=float)
+        corners = checker.workspace.corners()
+        if getattr(self.model, "human_nodes", 0):
+            # a model trained with the worker's arm gets its joints where they are now
+            if checker.human_joints is None:
+                raise InputError("this model was trained with a human arm; the workspace has none in view")
+            return np.asarray(self.model.predict(current, target, corners, human=checker.human_joints), dtype=float)
+        return np.asarray(self.model.predict(current, target, corners), dtype=float)
 
 
 class KGPlannerA(_Neural):
