@@ -16,8 +16,16 @@ def shipped_model_path() -> Path:
 
 
 def resolve_model(path: Path | None, robot: str = "ur5e"):
-    """Load ``path`` (or the shipped model) as a network with ``predict``."""
+    """Load ``path`` (or the shipped model) as a network with ``predict``.
+
+    Planning feeds the network batches of two graphs; one torch thread is
+    fastest for that (more threads only add synchronisation), so it is set here.
+    """
+    import torch
+
     from kgp.model import load_model
+
+    torch.set_num_threads(1)
 
     if path is None:
         path = shipped_model_path()
