@@ -60,7 +60,7 @@ def load_robot(client: int, robot: Robot, base) -> int:
         )
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=None)  # n <= 2 pi / resolution distinct values: a few hundred small arrays
 def _bisection_order(n: int) -> np.ndarray:
     """Indices 1..n ordered coarse-to-fine (n first, then midpoints), to find collisions early."""
     order = [n]
