@@ -21,6 +21,7 @@ from kgp.cli import train as train_cli
 from kgp.cli import workspace as workspace_cli
 
 app = typer.Typer(
+    rich_markup_mode=None,
     name="kgp",
     help="KG-Planner: knowledge-informed graph neural motion planning for the UR5e.",
     no_args_is_help=True,

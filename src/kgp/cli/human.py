@@ -11,7 +11,7 @@ import typer
 
 from kgp.cli._common import Force, Seed, console, parse_configuration, refuse_overwrite
 
-app = typer.Typer(help="Human worker's arm: synthesise motions (CSV) and render them.", no_args_is_help=True)
+app = typer.Typer(rich_markup_mode=None, help="Human worker's arm: synthesise motions (CSV) and render them.", no_args_is_help=True)
 
 WorkspaceOption = Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML (its human: section, if any, gives the arm).")]
 #: The robot's usual "home" pose, upright, for pictures of the arm around it [rad].

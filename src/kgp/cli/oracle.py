@@ -17,6 +17,7 @@ from kgp.cli._common import Jobs, Seed, console, err_console
 DEFAULT_TIME_S = 1.0
 
 app = typer.Typer(
+    rich_markup_mode=None,
     help="Plan oracle paths (RRT* by default) for seeded start/goal problems into an HDF5 dataset.",
     invoke_without_command=True,
 )

@@ -11,7 +11,7 @@ from rich.table import Table
 
 from kgp.cli._common import Force, Seed, console, parse_configuration, refuse_overwrite
 
-app = typer.Typer(help="Write, check and render workspace YAML files.", no_args_is_help=True)
+app = typer.Typer(rich_markup_mode=None, help="Write, check and render workspace YAML files.", no_args_is_help=True)
 
 
 @app.command("new")
