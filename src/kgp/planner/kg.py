@@ -210,7 +210,9 @@ class KGHybrid(_Neural):
             remaining = time_limit - (time.perf_counter() - started)
             if remaining <= 0:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=TIMEOUT, reason="time limit")
-            raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining, simplify=True)
+            # no OMPL simplification: it could run past the time limit, and the
+            # contraction below shortens the whole path anyway
+            raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining, simplify=False)
             if not raw.success:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
                               reason=f"repair failed: {raw.reason or raw.status}")
