@@ -129,6 +129,18 @@ def test_output_is_invariant_to_box_and_corner_order(arch, rng):
 
 
 @pytest.mark.parametrize("arch", ARCH_NAMES)
+def test_human_nodes_matter_and_box_order_still_does_not(arch, rng):
+    """With the worker's arm (4 joint nodes): moving it changes the output, permuting boxes does not."""
+    model = double_model(arch)
+    current, goal, corners, human = random_inputs(rng, 4, 5, humans=4)
+    base = output(model, current, goal, corners, human=human)
+    moved = human + rng.normal(0.0, 0.2, human.shape)
+    assert np.all(np.abs(output(model, current, goal, corners, human=moved) - base).max(axis=1) > 1e-9)
+    boxes = corners[:, rng.permutation(5)]
+    np.testing.assert_allclose(output(model, current, goal, boxes, human=human), base, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("arch", ARCH_NAMES)
 def test_padded_batch_equals_unbatched(arch, rng):
     """Graphs with 1, 3 and 5 boxes, padded to 6 in scattered slots, versus one at a time."""
     model = double_model(arch)

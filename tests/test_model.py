@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.errors import FormatError
+from kgp.errors import FormatError, InputError
 from kgp.formats import MODEL_FORMAT
 from kgp.graph import CORNERS
 from kgp.model import ARCHS, GraphConvolution, KGNet, ModelConfig, load_checkpoint, load_model, save_checkpoint
@@ -117,7 +117,7 @@ def test_config_validation():
 def test_predict_equals_the_dense_forward(arch, rng):
     from kgp.graph import build_graph
 
-    model = small_model(arch, obstacle_mean=(0.2, 0.0, 0.1), obstacle_std=(0.5, 0.5, 0.3))
+    model = small_model(arch, obstacle_mean=(0.2, 0.0, 0.1), obstacle_std=(0.5, 0.5, 0.3), human_nodes=4)
     current = rng.uniform(-np.pi, np.pi, (2, 6))
     goal = current[::-1].copy()
     corners = rng.uniform(-1, 1, (3, CORNERS, 3))
@@ -142,3 +142,47 @@ def test_predict_sees_new_weights(rng):
     fresh = small_model("residual-goal")
     fresh.load_state_dict(model.state_dict())
     np.testing.assert_allclose(after, fresh.predict(q, q[::-1], corners), atol=1e-6)
+
+
+@pytest.mark.parametrize("arch", sorted(ARCHS))
+def test_a_model_with_human_nodes_sees_the_arm_and_not_the_box_order(arch, rng):
+    model = small_model(arch, human_nodes=4)
+    assert model.human_nodes == 4
+    corners = rng.uniform(-1, 1, (5, CORNERS, 3))
+    q, goal = rng.uniform(-np.pi, np.pi, (2, 3, 6))
+    arm = rng.uniform(-1, 1, (4, 3))
+    base = model.predict(q, goal, corners, human=arm)
+    moved = model.predict(q, goal, corners, human=arm + rng.normal(0.0, 0.2, arm.shape))
+    assert np.all(np.abs(moved - base).max(axis=1) > 1e-7)
+    np.testing.assert_allclose(model.predict(q, goal, corners[rng.permutation(5)], human=arm), base, atol=1e-6)
+    per_graph = model.predict(q, goal, corners, human=np.broadcast_to(arm, (3, 4, 3)))
+    np.testing.assert_allclose(per_graph, base, atol=1e-6)
+
+
+def test_predict_refuses_a_missing_or_unexpected_arm(rng):
+    corners = rng.uniform(-1, 1, (2, CORNERS, 3))
+    q = rng.uniform(-1, 1, 6)
+    with pytest.raises(InputError, match="trained with the worker's arm"):
+        small_model(human_nodes=4).predict(q, q, corners)
+    with pytest.raises(InputError, match=r"shape \(4, 3\)"):
+        small_model(human_nodes=4).predict(q, q, corners, human=np.zeros((3, 3)))
+    with pytest.raises(InputError, match="without a human"):
+        small_model().predict(q, q, corners, human=np.zeros((4, 3)))
+    assert small_model().human_nodes == 0
+    with pytest.raises(ValueError, match="human_nodes"):
+        ModelConfig(human_nodes=-1)
+
+
+def test_human_nodes_round_trip_and_old_checkpoints_load_with_none(tmp_path, rng):
+    model = small_model(human_nodes=4)
+    save_checkpoint(tmp_path / "h.pt", model)
+    loaded = load_model(tmp_path / "h.pt")
+    assert loaded.human_nodes == 4 and torch.load(tmp_path / "h.pt", weights_only=True)["config"]["human_nodes"] == 4
+    q, arm, corners = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, (4, 3)), rng.uniform(-1, 1, (2, CORNERS, 3))
+    np.testing.assert_array_equal(loaded.predict(q, -q, corners, human=arm), model.predict(q, -q, corners, human=arm))
+    old = small_model()
+    save_checkpoint(tmp_path / "old.pt", old)
+    raw = torch.load(tmp_path / "old.pt", weights_only=True)
+    del raw["config"]["human_nodes"]  # as written before the key existed
+    torch.save(raw, tmp_path / "old.pt")
+    assert load_model(tmp_path / "old.pt").human_nodes == 0

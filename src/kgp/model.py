@@ -21,7 +21,7 @@ from torch import nn
 
 from kgp._io import atomic_path
 from kgp.archs import ARCHS, DEFAULT_ARCH, Arch  # noqa: F401 - Arch, DEFAULT_ARCH re-exported
-from kgp.errors import FormatError
+from kgp.errors import FormatError, InputError
 from kgp.formats import CHECKPOINT_REQUIRED, MODEL_FORMAT
 from kgp.graph import FEATURES, JOINTS, FeatureStats, Graph, node_features, node_mask, structure
 
@@ -44,6 +44,8 @@ class ModelConfig:
         robot: robot model name.
         obstacle_mean: mean obstacle corner position [m] (feature normalisation).
         obstacle_std: its per-axis standard deviation [m].
+        human_nodes: human-arm joint nodes per graph (4 for a model trained with the
+            worker's arm, 0 without); :meth:`KGNet.predict` then needs (refuses) ``human``.
     """
 
     arch: str = DEFAULT_ARCH
@@ -53,6 +55,7 @@ class ModelConfig:
     robot: str = "ur5e"
     obstacle_mean: tuple[float, float, float] = (0.0, 0.0, 0.0)
     obstacle_std: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    human_nodes: int = 0
 
     def __post_init__(self) -> None:
         if self.arch not in ARCHS:
@@ -61,6 +64,8 @@ class ModelConfig:
             raise ValueError("hidden and layers must be >= 1")
         if not (self.step > 0 and math.isfinite(self.step)):
             raise ValueError(f"step must be a positive number of radians, got {self.step}")
+        if isinstance(self.human_nodes, bool) or not isinstance(self.human_nodes, int) or self.human_nodes < 0:
+            raise ValueError(f"human_nodes must be an integer >= 0, got {self.human_nodes!r}")
         object.__setattr__(self, "obstacle_mean", tuple(float(v) for v in self.obstacle_mean))
         object.__setattr__(self, "obstacle_std", tuple(float(v) for v in self.obstacle_std))
 
@@ -163,6 +168,11 @@ class KGNet(nn.Module):
             conv.reset_parameters()
         self.output.reset_parameters()
 
+    @property
+    def human_nodes(self) -> int:
+        """Human-arm joint nodes the model was trained with (0: a static model)."""
+        return self.config.human_nodes
+
     def forward(self, graph: Graph, current: torch.Tensor, goal: torch.Tensor | None = None) -> torch.Tensor:
         """The literal computation: dense ``A_hat @ (H W)`` with the graph's adjacency."""
         h = graph.features
@@ -259,7 +269,12 @@ class KGNet(nn.Module):
 
         Returns:
             (B, 6) or (6,) [rad], float64.
+
+        Raises:
+            InputError: ``human`` is missing for a model with human nodes, given to
+                one without, or has another number of joints than the model's.
         """
+        self._check_human(human)
         current = np.asarray(current, dtype=np.float32)
         single = current.ndim == 1
         current_t = torch.from_numpy(np.atleast_2d(current))
@@ -270,6 +285,20 @@ class KGNet(nn.Module):
         own = self.features(current_t, goal_t, current_t.new_zeros(batch, 0, 8, 3))
         out = self._propagate_planned(own, plan, current_t, goal_t).double().numpy()
         return out[0] if single else out
+
+    def _check_human(self, human) -> None:
+        wanted = self.config.human_nodes
+        if human is None:
+            if wanted:
+                raise InputError(
+                    f"this model was trained with the worker's arm ({wanted} human nodes); pass human= its joints (H, 3) or (B, H, 3) [m]"
+                )
+            return
+        if not wanted:
+            raise InputError("this model was trained without a human (human_nodes 0); call predict without human=")
+        shape = np.shape(human)
+        if len(shape) not in (2, 3) or shape[-2:] != (wanted, 3):
+            raise InputError(f"human must have shape ({wanted}, 3) or (B, {wanted}, 3) [m] for this model, got {shape}")
 
     def _plan(self, shared: torch.Tensor, shared_mask: torch.Tensor, batch: int) -> dict[str, Any]:
         """What :meth:`propagate_grouped` computes from the shared nodes alone, per layer,

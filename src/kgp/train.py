@@ -333,7 +333,8 @@ def train(
         data_path: a ``kgp-oracle/1`` dataset.
         run_dir: the run folder (created).
         model_config: the network; its feature statistics are replaced by the
-            training motions' own. Ignored on resume (the checkpoint's is used).
+            training motions' own and ``human_nodes`` by the dataset's (4 with
+            ``/problems/human``, else 0). Ignored on resume (the checkpoint's is used).
         config: training settings. On resume only ``epochs`` and ``device`` may differ.
         resume: continue from ``run_dir/last.pt``.
         force: start afresh even if ``run_dir`` already holds a run.
@@ -377,7 +378,10 @@ def train(
     train_idx, val_idx = split_motions(len(data), config.val_fraction, config.seed)
     if checkpoint is None:
         stats = FeatureStats.from_corners(data.corners[data.box_mask])
-        model_config = ModelConfig(**{**model_config.to_dict(), "obstacle_mean": stats.mean, "obstacle_std": stats.std, "robot": robot})
+        humans = 0 if data.human is None else int(data.human.shape[1])  # the worker's arm joints, if the data has them
+        model_config = ModelConfig(
+            **{**model_config.to_dict(), "obstacle_mean": stats.mean, "obstacle_std": stats.std, "robot": robot, "human_nodes": humans}
+        )
     if model_config.robot != robot:
         raise FormatError(f"the model is for robot {model_config.robot!r}, the dataset for {robot!r}")
 

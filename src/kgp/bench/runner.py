@@ -205,7 +205,11 @@ def _warm_up(model, workspace: Workspace) -> None:
     _ompl()
     if model is not None:
         q = np.zeros((2, 6))
-        model.predict(q, q, workspace.corners())
+        humans = getattr(model, "human_nodes", 0)
+        if humans:  # a model trained with the worker's arm needs its joints
+            model.predict(q, q, workspace.corners(), human=np.zeros((humans, 3)))
+        else:
+            model.predict(q, q, workspace.corners())
 
 
 def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, model_source, pooled: bool = True) -> None:

@@ -30,6 +30,7 @@ def oracle(
         list[str],
         typer.Option(
             "--workspaces",
+            "--workspace",
             help="N (the first N training workspaces; past 12, seeded disassembly layouts) or workspace YAML files; repeatable.",
         ),
     ] = ["12"],  # noqa: B006 - typer reads the default, never mutates it
@@ -41,6 +42,13 @@ def oracle(
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="Keep pairs whose straight motion is already valid.")] = False,
     jobs: Jobs = 0,
     ray: Annotated[Optional[str], typer.Option("--ray", help="Run as Ray tasks on this cluster: 'auto' or HOST:PORT (pip install 'kgp\\[ray]').")] = None,
+    human: Annotated[
+        Optional[Path],
+        typer.Option(
+            "--human",
+            help="Worker's motion CSV (kgp human new): each problem sees the arm at a seeded time of it, as an obstacle.",
+        ),
+    ] = None,
     seed: Seed = 0,
 ) -> None:
     """Plan PER problems in each workspace into OUT; rerunning the same command resumes it."""
@@ -51,6 +59,12 @@ def oracle(
     from kgp.oracle.run import resolve_workspaces, run_oracle
 
     get_planner(planner)
+    motion = None
+    if human is not None:
+        from kgp.human import read_motion_csv
+        from kgp.oracle.human import OracleMotion
+
+        motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
     settings = OracleSettings(
         planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial
     )
@@ -82,7 +96,7 @@ def oracle(
         progress.update(bar, advance=1, solved=counts["solved"], failed=counts["failed"], rate=f"{rate:.2f} problems/s")
 
     try:
-        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result)
+        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result, human=motion)
     except KeyboardInterrupt:
         progress.stop()
         err_console.print(f"kgp: interrupted; every finished problem is saved in {out}: rerun the same command to resume", soft_wrap=True)
@@ -141,6 +155,14 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
             f"{np.mean(data.planning_time_s[mask]):.2f}" if count else "-",
         )
     console.print(table)
+    if data.motion is not None or data.human is not None:
+        where = data.motion.describe() if data.motion is not None else "no stored motion"
+        line = f"human: arm poses for {len(data)} problems from {where}"
+        if data.human_time_s is not None and len(data):
+            line += f", times {np.min(data.human_time_s):.2f}-{np.max(data.human_time_s):.2f} s"
+        console.print(line)
+    else:
+        console.print("human: none (static workspaces)")
     statuses = {str(k): int(v) for k, v in zip(*np.unique(data.status, return_counts=True))}
     console.print("status: " + (", ".join(f"{k} {v}" for k, v in sorted(statuses.items())) or "none"))
     console.print(f"cost ee: {_stats(data.cost_ee_m[data.solved], 'm')}")

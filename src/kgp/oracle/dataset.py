@@ -23,12 +23,20 @@ from kgp.errors import FormatError, SettingsMismatchError
 from kgp.formats import (
     ORACLE_FORMAT,
     ORACLE_HUMAN,
+    ORACLE_HUMAN_TIME,
+    ORACLE_MOTION,
+    ORACLE_MOTION_JOINTS,
+    ORACLE_MOTION_SHA256,
+    ORACLE_MOTION_SOURCE,
+    ORACLE_MOTION_TIMES,
     ORACLE_PATHS,
     ORACLE_PROBLEMS,
     ORACLE_WORKSPACE_INDEX,
     ORACLE_WORKSPACE_YAML,
     ORACLE_WORKSPACES,
 )
+from kgp.human import HumanMotion
+from kgp.oracle.human import OracleMotion
 from kgp.workspace import Workspace
 
 
@@ -107,6 +115,8 @@ class OracleRecord:
         cost_ee_m: flange path length [m] (NaN unless solved).
         cost_joint_rad: joint path length [rad] (NaN unless solved).
         waypoints: (N, 6) [rad]; only solved problems keep theirs in the file, (0, 6) otherwise.
+        human: the worker's arm joints (4, 3) [m] the problem was planned around, or None (no human).
+        human_time_s: the motion time of that pose [s]; NaN without a human.
     """
 
     workspace: str
@@ -120,6 +130,8 @@ class OracleRecord:
     cost_ee_m: float
     cost_joint_rad: float
     waypoints: np.ndarray
+    human: np.ndarray | None = None
+    human_time_s: float = math.nan
 
     @property
     def key(self) -> tuple[str, int]:
@@ -127,7 +139,7 @@ class OracleRecord:
 
     def to_json(self) -> dict[str, Any]:
         # JSON floats are written with repr(), so they round-trip bit for bit.
-        return {
+        out = {
             "workspace": self.workspace,
             "index": self.index,
             "seed": self.seed,
@@ -140,6 +152,10 @@ class OracleRecord:
             "cost_joint_rad": None if math.isnan(self.cost_joint_rad) else self.cost_joint_rad,
             "waypoints": np.asarray(self.waypoints, dtype=float).tolist(),
         }
+        if self.human is not None:  # a static run's lines stay exactly as they were
+            out["human"] = np.asarray(self.human, dtype=float).tolist()
+            out["human_time_s"] = float(self.human_time_s)
+        return out
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "OracleRecord":
@@ -155,6 +171,8 @@ class OracleRecord:
             cost_ee_m=math.nan if data["cost_ee_m"] is None else float(data["cost_ee_m"]),
             cost_joint_rad=math.nan if data["cost_joint_rad"] is None else float(data["cost_joint_rad"]),
             waypoints=np.asarray(data["waypoints"], dtype=float).reshape(-1, 6),
+            human=np.asarray(data["human"], dtype=float).reshape(4, 3) if data.get("human") is not None else None,
+            human_time_s=float(data["human_time_s"]) if data.get("human") is not None else math.nan,
         )
 
 
@@ -178,7 +196,9 @@ class OracleDataset:
         cost_joint_rad: (P,) float64 [rad], NaN unless solved.
         offsets: (P+1,) int64; path ``p`` is ``waypoints[offsets[p]:offsets[p+1]]``.
         waypoints: (W, 6) float64 [rad].
-        human: (P, 4, 3) float64 [m] human arm joints, or None when the file has none.
+        human: (P, 4, 3) float64 [m] the worker's arm joints of each problem, or None when the file has none.
+        human_time_s: (P,) float64 [s] the motion time of each pose, or None.
+        motion: the motion the poses were sampled from (``/human``), or None.
     """
 
     settings: OracleSettings
@@ -196,6 +216,8 @@ class OracleDataset:
     offsets: np.ndarray
     waypoints: np.ndarray
     human: np.ndarray | None = None
+    human_time_s: np.ndarray | None = None
+    motion: OracleMotion | None = None
     attrs: dict[str, Any] = field(default_factory=dict)
 
     def __len__(self) -> int:
@@ -224,17 +246,31 @@ class OracleDataset:
                 cost_ee_m=float(self.cost_ee_m[p]),
                 cost_joint_rad=float(self.cost_joint_rad[p]),
                 waypoints=self.path(p),
+                human=None if self.human is None else self.human[p],
+                human_time_s=math.nan if self.human_time_s is None else float(self.human_time_s[p]),
             )
             for p in range(len(self))
         ]
 
 
 def build_dataset(
-    settings: OracleSettings, workspaces: dict[str, Workspace], records: Iterable[OracleRecord], attrs: dict[str, Any] | None = None
+    settings: OracleSettings,
+    workspaces: dict[str, Workspace],
+    records: Iterable[OracleRecord],
+    attrs: dict[str, Any] | None = None,
+    motion: OracleMotion | None = None,
 ) -> OracleDataset:
-    """Assemble a dataset from records (any order; sorted by workspace order, then index)."""
+    """Assemble a dataset from records (any order; sorted by workspace order, then index).
+
+    With a ``motion`` (a run with the worker's arm) every record must carry its
+    arm pose; without one, none may.
+    """
     order = {name: i for i, name in enumerate(workspaces)}
     rows = sorted(records, key=lambda r: (order[r.workspace], r.index))
+    posed = sum(r.human is not None for r in rows)
+    if posed != (len(rows) if motion is not None else 0):
+        what = "a motion, but problems without an arm pose" if motion is not None else "no motion, but problems with arm poses"
+        raise ValueError(f"build_dataset: {what} ({posed} of {len(rows)} posed)")
     lengths = [len(r.waypoints) if r.status == "solved" else 0 for r in rows]
     offsets = np.zeros(len(rows) + 1, dtype=np.int64)
     offsets[1:] = np.cumsum(lengths)
@@ -254,6 +290,9 @@ def build_dataset(
         cost_joint_rad=np.array([r.cost_joint_rad for r in rows], dtype=float),
         offsets=offsets,
         waypoints=np.concatenate(paths) if paths else np.zeros((0, 6)),
+        human=None if motion is None else np.array([r.human for r in rows], dtype=float).reshape(-1, 4, 3),
+        human_time_s=None if motion is None else np.array([r.human_time_s for r in rows], dtype=float),
+        motion=motion,
         attrs=dict(attrs or {}),
     )
 
@@ -284,7 +323,15 @@ def write_dataset(path: str | os.PathLike, dataset: OracleDataset) -> None:
             for key in ("start", "goal", "planning_time_s", "cost_ee_m", "cost_joint_rad"):
                 problems.create_dataset(key, data=np.asarray(getattr(dataset, key), dtype=np.float64))
             if dataset.human is not None:
-                problems.create_dataset(ORACLE_HUMAN, data=np.asarray(dataset.human, dtype=np.float64))
+                problems.create_dataset(ORACLE_HUMAN, data=np.asarray(dataset.human, dtype=np.float64).reshape(-1, 4, 3))
+            if dataset.human_time_s is not None:
+                problems.create_dataset(ORACLE_HUMAN_TIME, data=np.asarray(dataset.human_time_s, dtype=np.float64))
+            if dataset.motion is not None:
+                group = f.create_group(ORACLE_MOTION)
+                group.attrs[ORACLE_MOTION_SOURCE] = dataset.motion.source
+                group.attrs[ORACLE_MOTION_SHA256] = dataset.motion.sha256
+                group.create_dataset(ORACLE_MOTION_TIMES, data=dataset.motion.motion.times)
+                group.create_dataset(ORACLE_MOTION_JOINTS, data=dataset.motion.motion.joints)
             paths = f.create_group(ORACLE_PATHS)
             paths.create_dataset("offsets", data=dataset.offsets.astype(np.int64))
             paths.create_dataset("waypoints", data=np.asarray(dataset.waypoints, dtype=np.float64).reshape(-1, 6))
@@ -337,16 +384,32 @@ def read_dataset(path: str | os.PathLike) -> OracleDataset:
                 cost_joint_rad=problems["cost_joint_rad"][()],
                 offsets=paths["offsets"][()].astype(np.int64),
                 waypoints=paths["waypoints"][()].reshape(-1, 6),
-                human=problems[ORACLE_HUMAN][()] if ORACLE_HUMAN in problems else None,
+                human=problems[ORACLE_HUMAN][()].reshape(-1, 4, 3) if ORACLE_HUMAN in problems else None,
+                human_time_s=problems[ORACLE_HUMAN_TIME][()] if ORACLE_HUMAN_TIME in problems else None,
+                motion=_read_motion(f[ORACLE_MOTION], path) if ORACLE_MOTION in f else None,
                 attrs=attrs,
             )
         except KeyError as exc:
             raise FormatError(f"{path}: missing {exc.args[0] if exc.args else 'a dataset'}; the file is not a complete {ORACLE_FORMAT} dataset") from None
     p = len(dataset.workspace)
     sizes = {k: len(getattr(dataset, k)) for k in ("index", "start", "goal", "seed", "split", "status", "planning_time_s", "cost_ee_m", "cost_joint_rad")}
+    for key in ("human", "human_time_s"):
+        if getattr(dataset, key) is not None:
+            sizes[key] = len(getattr(dataset, key))
     if any(n != p for n in sizes.values()) or len(dataset.offsets) != p + 1 or (p and dataset.offsets[-1] != len(dataset.waypoints)):
         raise FormatError(f"{path}: /problems arrays and /paths/offsets disagree in length; the file is damaged")
     unknown = sorted(set(dataset.workspace) - set(workspaces))
     if unknown:
         raise FormatError(f"{path}: problems name workspace(s) {', '.join(unknown)} that /workspaces does not hold")
     return dataset
+
+
+def _read_motion(group, path: Path) -> OracleMotion:
+    """The ``/human`` group: the motion, its source and its digest (checked against the arrays)."""
+    motion = HumanMotion(times=group[ORACLE_MOTION_TIMES][()], joints=group[ORACLE_MOTION_JOINTS][()])
+    source = _plain(group.attrs.get(ORACLE_MOTION_SOURCE, ""), "str")
+    stored = _plain(group.attrs.get(ORACLE_MOTION_SHA256, ""), "str")
+    out = OracleMotion(motion, source)
+    if stored and stored != out.sha256:
+        raise FormatError(f"{path}: /{ORACLE_MOTION} does not match its own sha256 attribute; the file is damaged")
+    return out

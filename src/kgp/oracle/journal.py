@@ -2,7 +2,8 @@
 
 Between two atomic rewrites of the HDF5 file, every finished problem is
 appended here and flushed, so a crash (even ``kill -9``) loses at most the
-problems still being planned. The first line holds the run's settings; a torn
+problems still being planned. The first line holds the run's settings (and,
+for a run with the worker's arm, the motion's sha256 and source); a torn
 last line (the process died mid-write) is ignored when the journal is replayed.
 """
 
@@ -28,6 +29,28 @@ def journal_path(out: str | os.PathLike) -> Path:
     return out.with_name(out.name + ".journal")
 
 
+def _header(path: Path, line: str) -> dict:
+    try:
+        header = json.loads(line)
+    except json.JSONDecodeError:
+        raise FormatError(f"{path}: the first line is not a journal header; delete the journal to start over") from None
+    if not isinstance(header, dict) or header.get("format") != ORACLE_JOURNAL_FORMAT:
+        raise FormatError(f"{path}: not a {ORACLE_JOURNAL_FORMAT} journal")
+    return header
+
+
+def journal_motion(path: Path) -> dict | None:
+    """``{"sha256": ..., "source": ...}`` of the motion a journal's run used; None without a human or a journal."""
+    if not path.exists():
+        return None
+    with open(path, encoding="utf-8") as handle:
+        first = handle.readline()
+    if not first.strip():
+        return None
+    human = _header(path, first).get("human")
+    return dict(human) if isinstance(human, dict) else None
+
+
 def read_journal(path: Path) -> tuple[OracleSettings | None, list[OracleRecord]]:
     """The settings and records in a journal; (None, []) if there is none."""
     if not path.exists():
@@ -35,12 +58,7 @@ def read_journal(path: Path) -> tuple[OracleSettings | None, list[OracleRecord]]
     lines = path.read_text().split("\n")
     if not lines or not lines[0].strip():
         return None, []
-    try:
-        header = json.loads(lines[0])
-    except json.JSONDecodeError:
-        raise FormatError(f"{path}: the first line is not a journal header; delete the journal to start over") from None
-    if not isinstance(header, dict) or header.get("format") != ORACLE_JOURNAL_FORMAT:
-        raise FormatError(f"{path}: not a {ORACLE_JOURNAL_FORMAT} journal")
+    header = _header(path, lines[0])
     settings = OracleSettings.from_attrs(header.get("settings", {}), str(path))
     records = []
     body = lines[1:]
@@ -61,9 +79,12 @@ def read_journal(path: Path) -> tuple[OracleSettings | None, list[OracleRecord]]
 class Journal:
     """Appends records to ``path``, one flushed JSON line each."""
 
-    def __init__(self, path: Path, settings: OracleSettings) -> None:
+    def __init__(self, path: Path, settings: OracleSettings, motion: dict | None = None) -> None:
         self.path = path
-        self._header = json.dumps({"format": ORACLE_JOURNAL_FORMAT, "settings": settings.to_attrs()}) + "\n"
+        header: dict = {"format": ORACLE_JOURNAL_FORMAT, "settings": settings.to_attrs()}
+        if motion is not None:  # a static run's header stays exactly as it was
+            header["human"] = motion
+        self._header = json.dumps(header) + "\n"
         self._handle: IO[str] | None = None
         self.reset()
 

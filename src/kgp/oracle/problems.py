@@ -10,15 +10,24 @@ Both ends of a problem must lie in the largest component of the free joint
 space (:class:`kgp.reachability.Roadmap`): the table-mounted arm has islands
 no motion reaches, and a pair across them would cost the oracle its whole time
 budget for a certain failure.
+
+With the worker's arm (:mod:`kgp.oracle.human`), problem ``i`` also gets a
+time of the motion from its own seed, and its start and goal must be valid,
+reachable and (unless trivial pairs are allowed) not joined straight *with
+the arm in place at that time*; the roadmap itself is built with the arm
+parked, once per workspace.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.human import HumanMotion
+from kgp.oracle.human import human_time
 from kgp.reachability import Roadmap, RoadmapConfig
 
 #: Share of each workspace's problems held out for testing (the paper's 90/10).
@@ -44,6 +53,8 @@ class Problem:
         start: start configuration [rad], (6,).
         goal: goal configuration [rad], (6,).
         split: ``"train"`` or ``"test"``.
+        human: the worker's arm joints (4, 3) [m] during this problem, or None (no human).
+        human_time_s: the motion time of that pose [s]; NaN without a human.
     """
 
     workspace: str
@@ -53,6 +64,8 @@ class Problem:
     start: np.ndarray
     goal: np.ndarray
     split: str
+    human: np.ndarray | None = None
+    human_time_s: float = math.nan
 
 
 def problem_seed(seed: int, workspace_index: int, index: int) -> int:
@@ -73,7 +86,13 @@ def split_of(seed: int, workspace_index: int, index: int) -> str:
 
 
 def problem_roadmap(checker: CollisionChecker, seed: int) -> Roadmap:
-    """The roadmap that decides which configurations problems of run ``seed`` may use."""
+    """The roadmap that decides which configurations problems of run ``seed`` may use.
+
+    Built with the worker's arm (if the checker has one) parked: the arm moves,
+    the roadmap is the static free space.
+    """
+    if checker.workspace.human is not None:
+        checker.set_human(None)
     return Roadmap(checker, RoadmapConfig(seed=seed))
 
 
@@ -107,13 +126,21 @@ def make_problem(
     index: int,
     allow_trivial: bool = False,
     roadmap: Roadmap | None = None,
+    motion: HumanMotion | None = None,
 ) -> Problem:
     """Problem ``index`` of the workspace at ``workspace_index`` (the checker's) for run ``seed``.
 
     The oracle passes ``problem_roadmap(checker, seed)``; without a roadmap the
-    pair may straddle unreachable islands.
+    pair may straddle unreachable islands. With a ``motion`` (the checker's
+    workspace must have a human arm) the arm is put at the problem's time and
+    left there; the pair is drawn against it.
     """
     own_seed = problem_seed(seed, workspace_index, index)
+    pose, time_s = None, math.nan
+    if motion is not None:
+        time_s = human_time(own_seed, motion)
+        pose = motion.at(time_s)
+        checker.set_human(pose)
     start, goal = sample_pair(checker, np.random.default_rng(own_seed), allow_trivial, roadmap)
     return Problem(
         workspace=checker.workspace.name,
@@ -123,4 +150,6 @@ def make_problem(
         start=start,
         goal=goal,
         split=split_of(seed, workspace_index, index),
+        human=pose,
+        human_time_s=time_s,
     )

@@ -9,6 +9,10 @@ appends each record to the journal (flushed), rewrites the HDF5 file
 atomically every ``checkpoint_s`` seconds, and once more at the end, when the
 journal is deleted. Rerunning the same command resumes: finished problems are
 read back from the file and the journal, and only the rest are planned.
+
+With the worker's motion (``human``, :class:`kgp.oracle.human.OracleMotion`)
+every workspace gets an arm (:func:`kgp.oracle.human.with_arm`) and every
+problem a pose of it, which generation, planning and validation all see.
 """
 
 from __future__ import annotations
@@ -32,7 +36,8 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError, SettingsMismatchError
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
-from kgp.oracle.journal import Journal, journal_path, read_journal
+from kgp.oracle.human import OracleMotion, with_arm
+from kgp.oracle.journal import Journal, journal_motion, journal_path, read_journal
 from kgp.oracle.planners import SOLVED, get_planner, plan_ompl
 from kgp.oracle.problems import Problem, make_problem, problem_roadmap
 from kgp.scenes import disassembly
@@ -100,18 +105,22 @@ class Outcome:
 # -- the worker side: module globals hold the run's workspaces and checkers ---------
 _worker_workspaces: list[Workspace] = []
 _worker_settings: OracleSettings | None = None
+_worker_motion: OracleMotion | None = None
 _worker_key: str | None = None
 _worker_checkers: dict[str, CollisionChecker] = {}
 #: Checkers a worker keeps open; tasks arrive in workspace order, so a few suffice.
 _CHECKERS_KEPT = 4
 
 
-def _init_worker(workspaces: list[Workspace], settings: OracleSettings, ignore_interrupt: bool = True) -> None:
-    global _worker_workspaces, _worker_settings
+def _init_worker(
+    workspaces: list[Workspace], settings: OracleSettings, motion: OracleMotion | None = None, ignore_interrupt: bool = True
+) -> None:
+    global _worker_workspaces, _worker_settings, _worker_motion
     if ignore_interrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer handles Ctrl-C and stops the pool
     _worker_workspaces = list(workspaces)
     _worker_settings = settings
+    _worker_motion = motion
 
 
 def _checker(workspace: Workspace, resolution: float) -> CollisionChecker:
@@ -136,7 +145,8 @@ def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
     assert settings is not None
     checker = _checker(_worker_workspaces[workspace_index], settings.resolution_rad)
     roadmap = problem_roadmap(checker, settings.seed)
-    return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap) for i in indices]
+    motion = None if _worker_motion is None else _worker_motion.motion
+    return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap, motion) for i in indices]
 
 
 def solve_problem(problem: Problem) -> Outcome:
@@ -145,6 +155,8 @@ def solve_problem(problem: Problem) -> Outcome:
     assert settings is not None
     t0 = time.perf_counter()
     checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad)
+    if checker.workspace.human is not None:
+        checker.set_human(problem.human)  # None parks it: a static problem in a workspace with an arm
     checks_before = checker.checks
     result = plan_ompl(checker, problem.start, problem.goal, settings.planner, settings.time_limit_s, simplify=settings.simplify)
     record = OracleRecord(
@@ -159,6 +171,8 @@ def solve_problem(problem: Problem) -> Outcome:
         cost_ee_m=result.cost_ee_m,
         cost_joint_rad=result.cost_joint_rad,
         waypoints=result.waypoints if result.status == SOLVED else np.zeros((0, 6)),
+        human=problem.human,
+        human_time_s=problem.human_time_s,
     )
     return Outcome(record, checker.checks - checks_before, time.perf_counter() - t0)
 
@@ -167,16 +181,16 @@ def solve_problem(problem: Problem) -> Outcome:
 class _LocalBackend:
     """``jobs`` spawned processes (or this process for ``jobs == 1``)."""
 
-    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, jobs: int) -> None:
+    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, jobs: int, motion: OracleMotion | None = None) -> None:
         self.workers = jobs
         self._pool = None
         self._done: queue.Queue = queue.Queue()
         if jobs == 1:
-            _init_worker(workspaces, settings, ignore_interrupt=False)
+            _init_worker(workspaces, settings, motion, ignore_interrupt=False)
         else:
             # spawn, not fork: the writer may already run threads (the progress bar) and OMPL.
             context = multiprocessing.get_context("spawn")
-            self._pool = context.Pool(jobs, initializer=_init_worker, initargs=(workspaces, settings))
+            self._pool = context.Pool(jobs, initializer=_init_worker, initargs=(workspaces, settings, motion))
 
     def submit(self, tag: str, function: Callable, item) -> None:
         if self._pool is None:
@@ -207,12 +221,12 @@ class _LocalBackend:
             gc.collect()
 
 
-def _ray_call(function: Callable, workspace_yamls: list[str], settings: dict, item):
+def _ray_call(function: Callable, workspace_yamls: list[str], settings: dict, motion: OracleMotion | None, item):
     """Ray task body: set up this worker process for the run (once), then run ``function(item)``."""
     global _worker_key
-    key = repr((workspace_yamls, settings))
+    key = repr((workspace_yamls, settings, None if motion is None else motion.sha256))
     if _worker_key != key:
-        _init_worker([Workspace.from_yaml(text) for text in workspace_yamls], OracleSettings(**settings), ignore_interrupt=False)
+        _init_worker([Workspace.from_yaml(text) for text in workspace_yamls], OracleSettings(**settings), motion, ignore_interrupt=False)
         _worker_key = key
     return function(item)
 
@@ -220,7 +234,7 @@ def _ray_call(function: Callable, workspace_yamls: list[str], settings: dict, it
 class _RayBackend:
     """Ray tasks on an existing cluster (``address``), or on the instance this process already started."""
 
-    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, address: str) -> None:
+    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, address: str, motion: OracleMotion | None = None) -> None:
         try:
             import ray  # noqa: PLC0415
         except ImportError:
@@ -232,10 +246,11 @@ class _RayBackend:
         self._remote = ray.remote(num_cpus=1)(_ray_call)
         self._workspaces = ray.put([w.to_yaml() for w in workspaces])
         self._settings = settings.to_attrs()
+        self._motion = ray.put(motion)
         self._running: dict = {}
 
     def submit(self, tag: str, function: Callable, item) -> None:
-        self._running[self._remote.remote(function, self._workspaces, self._settings, item)] = tag
+        self._running[self._remote.remote(function, self._workspaces, self._settings, self._motion, item)] = tag
 
     def next(self):
         ready, _ = self._ray.wait(list(self._running), num_returns=1)
@@ -329,6 +344,23 @@ def _merge_workspaces(existing: dict[str, Workspace], wanted: list[Workspace], s
     return dict(merged)
 
 
+def _check_same_motion(sha256: str | None, source: str | None, human: OracleMotion | None, where: str) -> None:
+    """Refuse to resume a file (or journal) made with another motion than ``human`` (or none / one)."""
+    mine = None if human is None else human.sha256
+    if sha256 == mine:
+        return
+    if sha256 is None:
+        raise SettingsMismatchError(f"{where} was planned without a human; drop --human to resume it, or choose another --out")
+    if mine is None:
+        raise SettingsMismatchError(
+            f"{where} was planned with the worker's motion {source} (sha256 {sha256[:12]}); resume it with --human and that motion"
+        )
+    raise SettingsMismatchError(
+        f"{where} was planned with another motion ({source}, sha256 {sha256[:12]}) than {human.source} (sha256 {mine[:12]}); "
+        "resume it with the same motion, or choose another --out"
+    )
+
+
 def run_oracle(
     out: str | os.PathLike,
     workspaces: list[Workspace],
@@ -339,6 +371,7 @@ def run_oracle(
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[Outcome], None] | None = None,
     checkpoint_s: float = CHECKPOINT_S,
+    human: OracleMotion | None = None,
 ) -> RunSummary:
     """Plan ``per`` problems in each workspace into ``out``, resuming whatever it already holds.
 
@@ -348,14 +381,19 @@ def run_oracle(
         ray_address: run the problems as Ray tasks on this cluster (``auto`` or host:port).
         on_start: called once with (problems already done, problems in the run).
         on_result: called with every finished problem, in the writer.
+        human: the worker's motion; each problem then sees the arm at a seeded time of it
+            (workspaces without a ``human:`` section get :func:`kgp.human.default_arm`).
 
     Raises:
-        SettingsMismatchError: ``out`` (or its journal) was made with other settings.
+        SettingsMismatchError: ``out`` (or its journal) was made with other settings,
+            or with another motion (or with one where this run has none, or the reverse).
     """
     out = Path(out)
     if per < 0:
         raise InputError(f"--per must be >= 0, got {per}")
     get_planner(settings.planner)
+    if human is not None:
+        workspaces = [with_arm(w) for w in workspaces]
     journal_file = journal_path(out)
     records: dict[tuple[str, int], OracleRecord] = {}
     known: dict[str, Workspace] = {}
@@ -363,12 +401,16 @@ def run_oracle(
     if out.exists():
         existing = read_dataset(out)
         existing.settings.check_same(settings, str(out))
+        _check_same_motion(existing.motion.sha256 if existing.motion else None,
+                           existing.motion.source if existing.motion else None, human, str(out))
         known = existing.workspaces
         attrs = existing.attrs
         records.update((r.key, r) for r in existing.records())
     journal_settings, journal_records = read_journal(journal_file)
     if journal_settings is not None:
         journal_settings.check_same(settings, str(journal_file))
+        there = journal_motion(journal_file)
+        _check_same_motion(there.get("sha256") if there else None, there.get("source") if there else None, human, str(journal_file))
         records.update((r.key, r) for r in journal_records)
     merged = _merge_workspaces(known, workspaces, str(out))
     unknown = {r.workspace for r in records.values()} - set(merged)
@@ -382,22 +424,22 @@ def run_oracle(
         on_start(len(records), total)
 
     def checkpoint() -> None:
-        write_dataset(out, build_dataset(settings, merged, records.values(), attrs))
+        write_dataset(out, build_dataset(settings, merged, records.values(), attrs, human))
 
     checkpoint()  # the file opens from the first second on, and holds the journal's records
     if not tasks:
         journal_file.unlink(missing_ok=True)
         return RunSummary(len(records), 0, sum(r.status == SOLVED for r in records.values()), 0.0, 0.0, 0.0, 0)
-    journal = Journal(journal_file, settings)
+    journal = Journal(journal_file, settings, None if human is None else {"sha256": human.sha256, "source": human.source})
     ordered = list(merged.values())
     pending: dict[int, list[int]] = {}
     for workspace_index, index in tasks:
         pending.setdefault(workspace_index, []).append(index)
     if ray_address is not None:
-        backend = _RayBackend(ordered, settings, ray_address)
+        backend = _RayBackend(ordered, settings, ray_address, human)
     else:
         workers = jobs if jobs > 0 else (os.cpu_count() or 1)
-        backend = _LocalBackend(ordered, settings, min(workers, len(tasks)))
+        backend = _LocalBackend(ordered, settings, min(workers, len(tasks)), human)
     planned = 0
     planning_time = task_time = 0.0
     t0 = time.perf_counter()
