@@ -59,7 +59,14 @@ ORACLE_PROBLEM_KEYS = (
     "workspace", "index", "start", "goal", "seed", "split", "status",
     "planning_time_s", "cost_ee_m", "cost_joint_rad",
 )
-ORACLE_HUMAN = "human"  # optional /problems/human (P, 4, 3), added by a later stage
+ORACLE_HUMAN = "human"  # optional /problems/human (P, 4, 3): the worker's arm joints of each problem [m]
+ORACLE_HUMAN_TIME = "human_time_s"  # optional /problems/human_time_s (P,): the motion time of that pose [s]
+#: Optional group /human: the motion the arm poses were sampled from (a run with ``--human``).
+ORACLE_MOTION = "human"
+ORACLE_MOTION_TIMES = "times"  # /human/times (T,) [s]
+ORACLE_MOTION_JOINTS = "joints"  # /human/joints (T, 4, 3) [m]
+ORACLE_MOTION_SOURCE = "source"  # attr of /human: the motion CSV as given on the command line
+ORACLE_MOTION_SHA256 = "sha256"  # attr of /human: motion_sha256 of times and joints; resuming needs the same
 ORACLE_PATHS = "paths"  # group: offsets (P+1,), waypoints (W, 6)
 ORACLE_PATH_KEYS = ("offsets", "waypoints")
 #: First line of ``<out>.journal`` carries this tag; later lines are one finished problem each.
@@ -80,3 +87,17 @@ BENCH_RUN_COLUMNS = (
     "network_calls", "attempts", "waypoints", "reference_cost_m", "reference_source",
     "target_cost_m", "reason",
 )
+
+# --- simulated execution among the worker's arm (kgp.simulate) ------------------------
+#: Tag of the episode JSON written by ``kgp simulate --out``.
+EPISODE_FORMAT = "kgp-episode/1"
+#: Tag of ``summary.json`` of ``kgp bench --dynamic``.
+DYNAMIC_SUMMARY_FORMAT = "kgp-bench-dynamic-summary/1"
+#: Columns of ``runs.csv`` of ``kgp bench --dynamic``: one row per planner row x episode.
+DYNAMIC_RUN_COLUMNS = (
+    "planner", "base_planner", "replan", "workspace", "episode", "t0_s", "success", "status",
+    "time_to_goal_s", "contacts", "first_contact_s", "replans", "replans_solved", "initial_plan_s",
+    "replan_latency_median_s", "replan_latency_max_s", "path_cost_m", "joint_path_rad", "wall_s", "reason",
+)
+#: Columns of ``replans.csv``: one row per planner call made during execution.
+DYNAMIC_REPLAN_COLUMNS = ("planner", "episode", "time_s", "latency_s", "success")

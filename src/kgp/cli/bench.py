@@ -45,13 +45,13 @@ def bench(
     workspace: Annotated[Optional[List[Path]], typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
     per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
-    planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them).")] = None,
+    planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
     against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar.")] = None,
     margins: Annotated[Optional[List[float]], typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
     max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
     reference_time: Annotated[float, typer.Option("--reference-time", min=0.001, help="RRT* time [s] for the reference cost where kg-b and the oracle have none.")] = 8.0,
     model: Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
-    out: Annotated[Path, typer.Option("--out", help="Output folder; rerunning the same command resumes it.")] = Path("bench"),
+    out: Annotated[Optional[Path], typer.Option("--out", help="Output folder (default: bench, or bench-dynamic with --dynamic); rerunning the same static command resumes it.")] = None,
     split: Annotated[str, typer.Option("--split", help="Dataset split: test, train or all.")] = "test",
     resolution: Annotated[Optional[float], typer.Option("--resolution", min=1e-6, help="Motion-check resolution [rad] (default: the dataset's, else 0.01).")] = None,
     seed: Seed = 0,
@@ -59,8 +59,29 @@ def bench(
     ray: Annotated[bool, typer.Option("--ray", help="Run the problems as Ray tasks (the optional extra).")] = False,
     ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
     fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
+    dynamic: Annotated[bool, typer.Option("--dynamic", help="Execute plans among the worker's moving arm (--human) with re-planning; rows kg-b kg-hybrid never-replan rrtconnect-replan.")] = False,
+    human: Annotated[Optional[Path], typer.Option("--human", help="--dynamic: motion CSV of the worker's arm (default: the workspace's human.motion).")] = None,
+    episodes: Annotated[int, typer.Option("--episodes", min=1, help="--dynamic: seeded episodes (start, goal, start time in the motion).")] = 100,
+    rate: Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="--dynamic: control rate [Hz].")] = 30.0,
+    speed: Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="--dynamic: largest joint speed [rad/s].")] = 1.0,
+    lookahead: Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s].")] = 0.5,
+    time_limit: Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s].")] = 30.0,
+    replan_time: Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s].")] = 0.05,
 ) -> None:
-    """Benchmark the neural planners against OMPL's under the paper's protocol; write runs.csv, summaries, plots, ompl.db."""
+    """Benchmark the neural planners against OMPL's under the paper's protocol; write runs.csv, summaries, plots, ompl.db.
+
+    With --dynamic: the paper's section V-B, executing plans among the worker's moving arm; writes runs.csv,
+    replans.csv, summary.md, summary.json.
+    """
+    if dynamic:
+        from kgp.simulate import SimulationConfig
+
+        config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
+                                  replan_time_s=replan_time)
+        _bench_dynamic(workspace, human, episodes, planners, model, out if out is not None else Path("bench-dynamic"),
+                       config, seed)
+        return
+    out = out if out is not None else Path("bench")
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
     from rich.table import Table
 
@@ -125,3 +146,50 @@ def bench(
     console.print(per_ws)
     console.print(f"wrote {out}/runs.csv, summary.md, summary.json, workspaces.csv, cost.png, time.png, "
                   "success_by_workspace.png, ompl-logs/, ompl.db")
+
+
+def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episodes: int, planners: Optional[List[str]],
+                   model: Optional[Path], out: Path, config, seed: int) -> None:
+    """``kgp bench --dynamic``: every row on the same seeded episodes, one after another in this process."""
+    import time
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.table import Table
+
+    from kgp.bench.dynamic import TABLE_HEADER, make_episodes, make_rows, run_dynamic, table_rows, write_dynamic_report
+    from kgp.cli.simulate import scene_with_arm
+    from kgp.collision import CollisionChecker
+    from kgp.errors import InputError
+
+    if not workspace or len(workspace) != 1:
+        raise InputError("--dynamic needs exactly one --workspace")
+    scene, motion, motion_path = scene_with_arm(workspace[0], human)
+    rows = make_rows(planners)
+    network = None
+    if any(r.neural for r in rows):
+        from kgp.planner.models import resolve_model, shipped_model_path
+
+        network = resolve_model(model, scene.robot)
+        model_name = str(model if model is not None else shipped_model_path())
+    else:
+        model_name = ""
+    with CollisionChecker(scene) as checker:
+        chosen = make_episodes(checker, motion, episodes, seed=seed, horizon_s=config.time_limit_s)
+    progress = Progress(TextColumn("[bold]bench --dynamic"), BarColumn(), MofNCompleteColumn(), TextColumn("episodes"),
+                        TimeElapsedColumn(), console=err_console, transient=True)
+    began = time.perf_counter()
+    with progress:
+        task = progress.add_task("episodes", total=len(rows) * len(chosen))
+        runs, calls = run_dynamic(scene, motion, chosen, rows, config, model=network, seed=seed,
+                                  on_result=lambda _record: progress.advance(task))
+    meta = {"workspace": scene.name, "motion": str(motion_path), "seed": seed, "config": config.to_dict(),
+            "model": model_name, "wall_s": time.perf_counter() - began, "cpus": os.cpu_count(), "workers": 1}
+    summary = write_dynamic_report(out, runs, calls, [r.label for r in rows], meta)
+    table = Table(title=f"kgp bench --dynamic: {summary['episodes']} episodes in {scene.name}, {meta['wall_s']:.1f} s "
+                  f"(paper: {summary['paper_success_rate'] * 100:.1f}% success)")
+    for column in TABLE_HEADER:
+        table.add_column(column, justify="left" if column in ("Planner", "Statuses") else "right")
+    for cells in table_rows(summary):
+        table.add_row(*cells)
+    console.print(table)
+    console.print(f"wrote {out}/runs.csv, replans.csv, summary.md, summary.json")

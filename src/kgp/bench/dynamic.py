@@ -1,0 +1,264 @@
+"""The dynamic benchmark (paper section V-B): executing plans among the worker's moving arm.
+
+Every row runs the same seeded episodes (start, goal, start time in the
+motion) through :func:`kgp.simulate.simulate`:
+
+- ``kg-b``, ``kg-hybrid``: plan, then re-plan with that planner whenever a
+  collision is coming;
+- ``never-replan``: kg-b's first plan, followed blindly (the paper's
+  baseline that "blindly pushes the human arm");
+- ``rrtconnect-replan``: RRTConnect (with OMPL's simplification) for the
+  plan and every re-plan.
+
+Episodes run one after another in this process, so re-planning latencies
+are measured without other workers competing for the cores. Outputs:
+``runs.csv`` (one row per row x episode), ``replans.csv`` (every planner
+call during execution), ``summary.json`` and ``summary.md``; the summary is
+computed from those two CSV files' records alone.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from kgp._io import atomic_write_text
+from kgp.bench.problems import ROADMAP_NODES
+from kgp.bench.report import _csv_value, _markdown, _num, _stats
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
+from kgp.human import HumanMotion
+from kgp.planner.base import make_planner
+from kgp.planner.queries import random_query
+from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.simulate.episode import EpisodeResult, SimulationConfig, simulate
+from kgp.workspace import Workspace
+
+#: The paper's simulated success rate of KG-Planner with re-planning (section V-B).
+PAPER_DYNAMIC_SUCCESS = 0.794
+_EPISODE_STREAM = 11
+
+
+@dataclass(frozen=True)
+class DynamicRow:
+    """One benchmark row: a planner and whether it re-plans."""
+
+    label: str
+    planner: str
+    replan: bool
+
+    @property
+    def neural(self) -> bool:
+        from kgp.planner.base import is_neural
+
+        return is_neural(self.planner)
+
+
+ROWS = {
+    "kg-b": DynamicRow("kg-b", "kg-b", True),
+    "kg-hybrid": DynamicRow("kg-hybrid", "kg-hybrid", True),
+    "never-replan": DynamicRow("never-replan", "kg-b", False),
+    "rrtconnect-replan": DynamicRow("rrtconnect-replan", "rrtconnect", True),
+}
+
+
+def make_rows(labels: Iterable[str] | None = None) -> list[DynamicRow]:
+    """The rows named ``labels`` (default: all four), in that order."""
+    out = []
+    for label in labels or ROWS:
+        if label not in ROWS:
+            raise InputError(f"unknown dynamic benchmark row {label!r}; allowed: {', '.join(ROWS)}")
+        out.append(ROWS[label])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class DynamicEpisode:
+    """One episode: a query and when in the motion it starts.
+
+    Attributes:
+        index: position in the benchmark.
+        start, goal: the query [rad] (6,), valid and reachable with the arm parked.
+        t0: motion time [s] at which the episode starts; the arm does not touch ``start`` then.
+        seed: seed of the planner calls.
+    """
+
+    index: int
+    start: np.ndarray
+    goal: np.ndarray
+    t0: float
+    seed: int
+
+
+def make_episodes(checker: CollisionChecker, motion: HumanMotion, count: int, seed: int = 0,
+                  horizon_s: float = 0.0) -> list[DynamicEpisode]:
+    """``count`` seeded episodes: random non-trivial queries of the static scene (arm parked) and start times.
+
+    Start times are uniform in the motion, ``horizon_s`` [s] (the episodes'
+    time limit) before its end where it is that long, so that no episode
+    runs into the still pose after the motion's end; one at which the arm
+    touches the start configuration is drawn again.
+    """
+    if count < 1:
+        raise InputError(f"--episodes must be >= 1, got {count}")
+    rng = np.random.default_rng(np.random.SeedSequence([seed, _EPISODE_STREAM]))
+    before = checker.human_joints
+    checker.set_human(None)
+    try:
+        roadmap = Roadmap(checker, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
+        queries = [random_query(checker, rng, roadmap=roadmap) for _ in range(count)]
+        episodes = []
+        for index, (start, goal) in enumerate(queries):
+            for _ in range(1000):
+                t0 = float(rng.uniform(motion.start, max(motion.start, motion.end - horizon_s)))
+                checker.set_human(motion.at(t0))
+                if checker.is_valid(start):
+                    break
+            else:
+                raise InputError(f"the arm touches episode {index}'s start configuration all through the motion")
+            episodes.append(DynamicEpisode(index, start, goal, t0, int(rng.integers(2**31))))
+        return episodes
+    finally:
+        checker.set_human(before)
+
+
+def _seed_ompl(seed: int) -> None:
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL takes a seed only before its first use; later ones are ignored
+    ou.RNG.setSeed(int(seed) % (2**31) or 1)
+    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+
+
+def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: EpisodeResult, wall_s: float) -> dict[str, Any]:
+    """The runs.csv record of one episode."""
+    latencies = result.replan_latencies_s
+    return {
+        "planner": row.label, "base_planner": row.planner, "replan": row.replan, "workspace": workspace,
+        "episode": episode.index, "t0_s": episode.t0, "success": result.success, "status": result.status,
+        "time_to_goal_s": result.time_to_goal_s, "contacts": result.contacts, "first_contact_s": result.first_contact_s,
+        "replans": len(result.replans), "replans_solved": sum(r.success for r in result.replans),
+        "initial_plan_s": result.initial_plan_s,
+        "replan_latency_median_s": float(np.median(latencies)) if len(latencies) else math.nan,
+        "replan_latency_max_s": float(latencies.max()) if len(latencies) else math.nan,
+        "path_cost_m": result.path_cost_m, "joint_path_rad": result.joint_path_rad, "wall_s": wall_s,
+        "reason": result.reason,
+    }
+
+
+def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[DynamicEpisode], rows: list[DynamicRow],
+                config: SimulationConfig, model=None, seed: int = 0,
+                on_result: Callable[[dict[str, Any]], None] | None = None) -> tuple[list[dict], list[dict]]:
+    """Run every row on every episode, sequentially; returns (run records, re-plan records)."""
+    if workspace.human is None:
+        raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
+    if any(r.neural for r in rows) and model is None:
+        raise InputError("the neural rows need a model (--model)")
+    _seed_ompl(seed)
+    runs, calls = [], []
+    with CollisionChecker(workspace) as checker:
+        for row in rows:
+            planner = make_planner(row.planner, model=model if row.neural else None,
+                                   **({} if row.neural else {"simplify": True}))
+            row_config = replace(config, replan=row.replan)
+            for episode in episodes:
+                began = time.perf_counter()
+                result = simulate(checker, motion, episode.start, episode.goal, planner, row_config, t0=episode.t0,
+                                  seed=episode.seed)
+                runs.append(record(row, workspace.name, episode, result, time.perf_counter() - began))
+                calls += [{"planner": row.label, "episode": episode.index, "time_s": r.time_s, "latency_s": r.latency_s,
+                           "success": r.success} for r in result.replans]
+                if on_result is not None:
+                    on_result(runs[-1])
+    return runs, calls
+
+
+# --- report -----------------------------------------------------------------------------------
+def summarize(runs: list[dict[str, Any]], calls: list[dict[str, Any]], rows: Iterable[str]) -> dict[str, Any]:
+    """Per-row statistics from the records of runs.csv and replans.csv."""
+    planners = {}
+    for label in rows:
+        mine = [r for r in runs if r["planner"] == label]
+        ok = [r for r in mine if r["success"]]
+        latencies = [c["latency_s"] for c in calls if c["planner"] == label]
+        planners[label] = {
+            "episodes": len(mine),
+            "successes": len(ok),
+            "success_rate": len(ok) / len(mine) if mine else None,
+            "collision_episodes": sum(r["contacts"] > 0 for r in mine),
+            "collision_rate": sum(r["contacts"] > 0 for r in mine) / len(mine) if mine else None,
+            "contact_ticks": _stats([float(r["contacts"]) for r in mine]),
+            "replans_per_episode": _stats([float(r["replans"]) for r in mine]),
+            "replan_latency_s": _stats(latencies),
+            "replan_latency_max_s": max(latencies) if latencies else None,
+            "initial_plan_s": _stats([r["initial_plan_s"] for r in mine if math.isfinite(r["initial_plan_s"])]),
+            "path_cost_m": _stats([r["path_cost_m"] for r in ok]),
+            "time_to_goal_s": _stats([r["time_to_goal_s"] for r in ok]),
+            "statuses": {s: sum(r["status"] == s for r in mine) for s in sorted({r["status"] for r in mine})},
+        }
+    return {"format": DYNAMIC_SUMMARY_FORMAT, "episodes": len({r["episode"] for r in runs}),
+            "paper_success_rate": PAPER_DYNAMIC_SUCCESS, "planners": planners}
+
+
+TABLE_HEADER = ["Planner", "Success rate", "Collisions", "Re-plans / episode", "Re-plan latency median (ms)",
+                "Re-plan latency p95 (ms)", "Path cost (m)", "Time to goal (s)", "Statuses"]
+
+
+def table_rows(summary: dict[str, Any]) -> list[list[str]]:
+    out = []
+    for label, s in summary["planners"].items():
+        rate = "-" if s["success_rate"] is None else f"{s['success_rate'] * 100:.1f}% ({s['successes']}/{s['episodes']})"
+        lat = s["replan_latency_s"]
+        ms = (lambda v: "-" if v is None else f"{v * 1000:.1f}")
+        cost = s["path_cost_m"]
+        out.append([label, rate, f"{s['collision_episodes']}/{s['episodes']}", _num(s["replans_per_episode"]["mean"], 1),
+                    ms(lat["median"]), ms(lat["p95"]),
+                    "-" if cost["mean"] is None else f"{cost['mean']:.3f} ± {cost['std']:.3f}",
+                    _num(s["time_to_goal_s"]["mean"], 2), ", ".join(f"{k} {v}" for k, v in s["statuses"].items())])
+    return out
+
+
+def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
+    config = meta.get("config", {})
+    return "\n\n".join([
+        f"# Dynamic benchmark summary\n\n{summary['episodes']} episodes in {meta.get('workspace', '?')} with the motion "
+        f"{meta.get('motion', '?')}; seed {meta.get('seed')}; control at {config.get('rate_hz')} Hz, joint speed <= "
+        f"{config.get('speed_rad_s')} rad/s, look-ahead {config.get('lookahead_s')} s, time limit {config.get('time_limit_s')} s, "
+        f"re-plan budget {config.get('replan_time_s')} s; {meta.get('wall_s', 0):.1f} s wall time, one process "
+        f"on {meta.get('cpus', '?')} CPU(s).",
+        "Success: goal reached, no contact, within the time limit (paper, section V-B: "
+        f"{PAPER_DYNAMIC_SUCCESS * 100:.1f}% for KG-Planner). Collisions: episodes with any contact. "
+        "Latency: wall-clock of every re-plan call. Path cost: flange path length of the executed motion, successful episodes.",
+        _markdown(TABLE_HEADER, table_rows(summary)),
+    ]) + "\n"
+
+
+def _write_csv(path: Path, columns: tuple[str, ...], records: list[dict[str, Any]]) -> None:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(columns)
+    for r in records:
+        writer.writerow([_csv_value(r.get(c)) for c in columns])
+    atomic_write_text(path, buffer.getvalue())
+
+
+def write_dynamic_report(out: Path, runs: list[dict], calls: list[dict], rows: list[str], meta: dict[str, Any]) -> dict[str, Any]:
+    """Write runs.csv, replans.csv, summary.json and summary.md into ``out``; return the summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_csv(out / "runs.csv", DYNAMIC_RUN_COLUMNS, runs)
+    _write_csv(out / "replans.csv", DYNAMIC_REPLAN_COLUMNS, calls)
+    summary = summarize(runs, calls, rows)
+    summary["run"] = meta
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    atomic_write_text(out / "summary.md", summary_markdown(summary, meta))
+    return summary

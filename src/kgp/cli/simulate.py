@@ -1,0 +1,110 @@
+"""``kgp simulate``: execute a plan among the worker's moving arm, re-planning when a collision is coming."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated, Optional
+
+import numpy as np
+import typer
+from rich.table import Table
+
+from kgp.cli._common import Force, Seed, console, refuse_overwrite
+from kgp.cli.plan import ModelPath, _configuration
+
+HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
+Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
+Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Largest joint speed [rad/s].")]
+Lookahead = Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s].")]
+TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
+ReplanTime = Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s].")]
+
+
+def scene_with_arm(workspace: Path, human: Path | None):
+    """The workspace (with its arm, or the default worker's) and the motion to follow."""
+    from kgp.errors import InputError
+    from kgp.human import default_arm, read_motion_csv
+    from kgp.workspace import load_workspace
+
+    scene = load_workspace(workspace)
+    if human is None:
+        if scene.human is None or scene.human.motion is None:
+            raise InputError(f"give --human MOTION.csv: {workspace} has no human.motion")
+        human = Path(scene.human.motion)
+    if scene.human is None:
+        scene = replace(scene, human=default_arm(scene))
+    return scene, read_motion_csv(human), human
+
+
+def simulate(
+    workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML (its human: section gives the arm; else the default worker).")],
+    human: HumanOption = None,
+    start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
+    goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
+    planner: Annotated[str, typer.Option("--planner", help="Planner of the first plan and every re-plan: kg-b, kg-hybrid, rrtconnect, ...")] = "kg-b",
+    no_replan: Annotated[bool, typer.Option("--no-replan", help="Follow the first plan blindly (the paper's baseline).")] = False,
+    model: ModelPath = None,
+    t0: Annotated[float, typer.Option("--t0", help="Motion time [s] at which the episode starts.")] = 0.0,
+    rate: Rate = 30.0,
+    speed: Speed = 1.0,
+    lookahead: Lookahead = 0.5,
+    time_limit: TimeLimit = 30.0,
+    replan_time: ReplanTime = 0.05,
+    out: Annotated[Optional[Path], typer.Option("--out", help="Write the episode JSON (kgp-episode/1) here.")] = None,
+    render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the episode here.")] = None,
+    fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
+    seed: Seed = 0,
+    degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
+    force: Force = False,
+) -> None:
+    """Plan, then follow the path at a bounded joint speed while the arm moves; re-plan when a collision is coming."""
+    from kgp.collision import CollisionChecker
+    from kgp.planner.base import is_neural, make_planner
+    from kgp.planner.models import resolve_model
+    from kgp.planner.queries import random_query
+    from kgp.simulate import SimulationConfig
+    from kgp.simulate import simulate as run_episode
+    from kgp.simulate.episodefile import write_episode
+
+    scene, motion, motion_path = scene_with_arm(workspace, human)
+    for target in (out, render):
+        if target is not None:
+            refuse_overwrite(target, force)
+    config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
+                              replan_time_s=replan_time, replan=not no_replan)
+    network = resolve_model(model, scene.robot) if is_neural(planner) else None
+    chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
+    with CollisionChecker(scene) as checker:
+        q_start = _configuration(start, "--start", degrees, checker)
+        q_goal = _configuration(goal, "--goal", degrees, checker)
+        if q_start is None or q_goal is None:
+            drawn_start, drawn_goal = random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
+            q_start = drawn_start if q_start is None else q_start
+            q_goal = drawn_goal if q_goal is None else q_goal
+        result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
+    latencies = result.replan_latencies_s
+    table = Table(title=f"{planner}{' (no re-planning)' if no_replan else ''} on {scene.name}, motion from t0 = {t0:g} s", show_header=False)
+    table.add_row("status", ("[green]" if result.success else "[red]") + result.status + (f" ({result.reason})" if result.reason else ""))
+    table.add_row("start \\[rad]", np.array2string(q_start, precision=3, separator=", "))
+    table.add_row("goal \\[rad]", np.array2string(q_goal, precision=3, separator=", "))
+    if np.isfinite(result.time_to_goal_s):
+        table.add_row("time to goal", f"{result.time_to_goal_s:.2f} s")
+    table.add_row("contact ticks", str(result.contacts))
+    table.add_row("initial plan", f"{result.initial_plan_s * 1000:.1f} ms" if np.isfinite(result.initial_plan_s) else "none")
+    table.add_row("re-plans", f"{len(result.replans)} ({sum(r.success for r in result.replans)} solved)")
+    if len(latencies):
+        table.add_row("re-plan latency", f"median {np.median(latencies) * 1000:.1f} ms, p95 {np.percentile(latencies, 95) * 1000:.1f} ms, "
+                      f"max {latencies.max() * 1000:.1f} ms")
+    table.add_row("executed flange path", f"{result.path_cost_m:.3f} m")
+    console.print(table)
+    if out is not None:
+        write_episode(out, result, scene.name, q_start, q_goal, config, motion=str(motion_path), seed=seed)
+        console.print(f"wrote {out}")
+    if render is not None:
+        from kgp.simulate.render import render_episode
+
+        render_episode(scene, motion, result, render, fps=fps)
+        console.print(f"wrote {render}")
+    if not result.success:
+        raise typer.Exit(1)
