@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from datetime import datetime, timedelta, timezone
 
 import numpy as np
 import pytest
@@ -56,13 +57,18 @@ def test_problems_do_not_depend_on_the_number_of_processes(tmp_path):
 def test_extending_keeps_done_problems_and_mismatch_is_refused(tmp_path):
     out = tmp_path / "o.h5"
     workspaces = resolve_workspaces(["1"])
+    began = datetime.now(timezone.utc).replace(microsecond=0)
     run_oracle(out, workspaces, 2, FAST, jobs=1)
     before = read_dataset(out)
+    # the first write of a run stamps the file; the final rewrite keeps that stamp
+    assert datetime.fromisoformat(before.attrs["created_utc"]) - began < timedelta(seconds=1.5)
+    time.sleep(1.1)  # a rewrite one second later must keep the creation time
     summary = run_oracle(out, resolve_workspaces(["2"]), 3, FAST, jobs=1)
     assert summary.planned == 4 and summary.total == 6
     after = read_dataset(out)
     assert np.array_equal(after.start[:2], before.start) and np.array_equal(after.path(0), before.path(0))
     assert list(after.workspaces) == ["ws01", "ws02"]
+    assert after.attrs["created_utc"] == before.attrs["created_utc"]
     with pytest.raises(SettingsMismatchError, match="time_limit_s 0.3 there, 0.5 now"):
         run_oracle(out, workspaces, 3, replace(FAST, time_limit_s=0.5), jobs=1)
     with pytest.raises(SettingsMismatchError, match="same order"):

@@ -27,6 +27,7 @@ import queue
 import signal
 import time
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from importlib import resources
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
@@ -422,6 +423,9 @@ def run_oracle(
     total = len(records) + len(tasks)
     if on_start is not None:
         on_start(len(records), total)
+
+    # the creation time is the first run's, not the last rewrite's
+    attrs = {**attrs, "created_utc": attrs.get("created_utc") or datetime.now(timezone.utc).isoformat(timespec="seconds")}
 
     def checkpoint() -> None:
         write_dataset(out, build_dataset(settings, merged, records.values(), attrs, human))
