@@ -51,6 +51,27 @@ def test_only_the_train_split_is_learned_from(dataset_path):
     assert sorted(np.concatenate([train_idx, val_idx])) == list(range(len(data)))
 
 
+def test_reverse_adds_every_motion_backwards(dataset_path):
+    dataset = read_dataset(dataset_path)
+    forward, both = motion_set(dataset, 0.2), motion_set(dataset, 0.2, reverse=True)
+    m = len(forward)
+    assert len(both) == 2 * m and np.array_equal(both.problem[m:], forward.problem)
+    for i in range(m):
+        ahead = np.vstack([forward.current[forward.offsets[i]:forward.offsets[i + 1]], forward.target[forward.offsets[i + 1] - 1]])
+        back = np.vstack([both.current[both.offsets[m + i]:both.offsets[m + i + 1]], both.target[both.offsets[m + i + 1] - 1]])
+        np.testing.assert_array_equal(back, ahead[::-1])
+        np.testing.assert_array_equal(both.goal[both.offsets[m + i]], forward.current[forward.offsets[i]])
+
+
+def test_reverse_training_validates_on_the_same_forward_motions(dataset_path, tmp_path):
+    config = TrainConfig(epochs=1, batch_size=4, seed=1, device="cpu", threads=1)
+    plain = train(dataset_path, tmp_path / "plain", TINY, config)
+    both = train(dataset_path, tmp_path / "both", TINY, TrainConfig(**{**config.__dict__, "reverse": True}))
+    assert both.history[0].motions == 2 * plain.history[0].motions
+    with pytest.raises(SettingsMismatchError, match="reverse"):
+        train(dataset_path, tmp_path / "plain", TINY, TrainConfig(**{**config.__dict__, "epochs": 2, "reverse": True}), resume=True)
+
+
 def test_loss_falls_and_checkpoints_load(dataset_path, tmp_path):
     result = train(dataset_path, tmp_path / "run", TINY, TrainConfig(epochs=6, batch_size=4, lr=1e-2, seed=1, device="cpu", threads=1))
     losses = [r.val_loss for r in result.history]

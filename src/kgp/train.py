@@ -55,6 +55,9 @@ class TrainConfig:
         seed: seeds initialisation, the validation split and the shuffling.
         device: ``auto`` | ``cpu`` | ``cuda``.
         threads: torch intra-op threads (0 keeps torch's default).
+        reverse: also learn every training motion backwards (goal to start): the
+            bi-directional planner's backward branch plans exactly such motions.
+            Validation stays on the held-out motions' forward direction.
     """
 
     epochs: int = 30
@@ -64,6 +67,7 @@ class TrainConfig:
     seed: int = 0
     device: str = "auto"
     threads: int = 0
+    reverse: bool = False
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1:
@@ -135,8 +139,11 @@ class MotionSet:
         return np.concatenate([np.arange(a, b) for a, b in zip(starts, ends)]) if len(motions) else np.zeros(0, int)
 
 
-def motion_set(dataset, step: float) -> MotionSet:
-    """Resample the dataset's solved *train-split* paths into samples."""
+def motion_set(dataset, step: float, reverse: bool = False) -> MotionSet:
+    """Resample the dataset's solved *train-split* paths into samples.
+
+    With ``reverse``, motions ``M .. 2M-1`` are motions ``0 .. M-1`` played backwards.
+    """
     names = list(dataset.workspaces)
     kmax = max((len(ws.obstacles) for ws in dataset.workspaces.values()), default=0)
     corners = np.zeros((len(names), kmax, CORNERS, 3))
@@ -148,10 +155,11 @@ def motion_set(dataset, step: float) -> MotionSet:
     index = {name: i for i, name in enumerate(names)}
     chosen = np.flatnonzero((dataset.split == "train") & (dataset.status == "solved"))
     current, target, goal, ws, human, offsets, problems = [], [], [], [], [], [0], []
-    for p in chosen:
-        states = resample(dataset.path(p), step)
-        if len(states) < 2:
-            continue
+    resampled = [(p, resample(dataset.path(p), step)) for p in chosen]
+    resampled = [(p, states) for p, states in resampled if len(states) >= 2]
+    if reverse:
+        resampled += [(p, states[::-1].copy()) for p, states in resampled]
+    for p, states in resampled:
         n = len(states) - 1
         current.append(states[:-1])
         target.append(states[1:])
@@ -366,7 +374,7 @@ def train(
                 f"{run_dir / LAST} was trained on another dataset ({checkpoint['dataset']['path']}); resume with that file"
             )
         saved = TrainConfig(**checkpoint["training"])
-        for key in ("batch_size", "lr", "val_fraction", "seed"):
+        for key in ("batch_size", "lr", "val_fraction", "seed", "reverse"):
             if getattr(saved, key) != getattr(config, key):
                 raise SettingsMismatchError(
                     f"{run_dir / LAST} was trained with {key} {getattr(saved, key)!r}, not {getattr(config, key)!r}; "
@@ -374,8 +382,11 @@ def train(
                 )
         model_config = ModelConfig.from_dict(checkpoint["config"])
 
-    data = motion_set(dataset, model_config.step)
-    train_idx, val_idx = split_motions(len(data), config.val_fraction, config.seed)
+    data = motion_set(dataset, model_config.step, reverse=config.reverse)
+    forward = len(data) // 2 if config.reverse else len(data)
+    train_idx, val_idx = split_motions(forward, config.val_fraction, config.seed)
+    if config.reverse:  # the held-out problems stay out in both directions; validation is forward only
+        train_idx = np.concatenate([train_idx, train_idx + forward])
     if checkpoint is None:
         stats = FeatureStats.from_corners(data.corners[data.box_mask])
         humans = 0 if data.human is None else int(data.human.shape[1])  # the worker's arm joints, if the data has them

@@ -24,6 +24,7 @@ def train(
     device: Annotated[str, typer.Option("--device", help="auto, cpu or cuda.")] = "auto",
     threads: Annotated[int, typer.Option("--threads", min=0, help="Torch CPU threads (0: torch's default).")] = 0,
     seed: Seed = 0,
+    reverse: Annotated[bool, typer.Option("--reverse/--no-reverse", help="Also learn each training motion backwards (goal to start).")] = False,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
 ) -> None:
@@ -40,7 +41,7 @@ def train(
     if not step > 0:
         raise InputError(f"--step must be a positive number of radians, got {step}")
     model_config = ModelConfig(arch=arch, hidden=hidden, layers=layers, step=step)
-    config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads)
+    config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
