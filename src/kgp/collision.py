@@ -183,7 +183,7 @@ class CollisionChecker:
 
     # -- single configurations ---------------------------------------------------
     def _set(self, q: np.ndarray) -> None:
-        self._p.resetJointStatesMultiDof(self._robot_id, self._joints, [[float(v)] for v in q], physicsClientId=self._client)
+        self._p.resetJointStatesMultiDof(self._robot_id, self._joints, [[v] for v in q.tolist()], physicsClientId=self._client)
 
     def _collision_free(self, q: np.ndarray) -> bool:
         self.checks += 1

@@ -196,6 +196,7 @@ def plan_ompl(
     simplify: bool = True,
     stop: Callable[[], bool] | None = None,
     configure: Callable[[object], None] | None = None,
+    simplify_time: float | None = None,
 ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both (6,) [rad]) with a registered OMPL planner.
 
@@ -208,6 +209,7 @@ def plan_ompl(
             an anytime planner's best cost reaches a target).
         configure: called with the fresh OMPL planner before solving (e.g.
             ``lambda p: p.setNumSamples(2000)`` for BFMT*).
+        simplify_time: budget of the simplification [s] (default: ``time_limit``).
 
     Returns:
         A :class:`PlanResult`; its status is ``solved`` only for an exact,
@@ -257,7 +259,7 @@ def plan_ompl(
     simplify_time = 0.0
     if simplify:
         t1 = time.perf_counter()
-        setup.simplifySolution(float(time_limit))
+        setup.simplifySolution(float(time_limit if simplify_time is None else simplify_time))
         simplify_time = time.perf_counter() - t1
     waypoints = _path_array(setup.getSolutionPath(), dof)
     reason = validate_path(checker, waypoints, start, goal)

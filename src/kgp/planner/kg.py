@@ -35,6 +35,8 @@ from kgp.errors import InputError
 from kgp.planner.base import FAILED, SOLVED, TIMEOUT, PlanResult, finish, register
 
 TARGET_MODES = ("frontier", "fixed")
+#: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair.
+REPAIR_SIMPLIFY_S = 0.02
 
 
 @dataclass(frozen=True)
@@ -210,9 +212,10 @@ class KGHybrid(_Neural):
             remaining = time_limit - (time.perf_counter() - started)
             if remaining <= 0:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=TIMEOUT, reason="time limit")
-            # no OMPL simplification: it could run past the time limit, and the
-            # contraction below shortens the whole path anyway
-            raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining, simplify=False)
+            # RRTConnect's raw path zigzags: OMPL's simplification shortens the
+            # stretch, with a budget that keeps the query inside its time limit
+            raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
+                            simplify=True, simplify_time=REPAIR_SIMPLIFY_S)
             if not raw.success:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
                               reason=f"repair failed: {raw.reason or raw.status}")
