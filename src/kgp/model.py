@@ -51,7 +51,7 @@ class ModelConfig:
     arch: str = DEFAULT_ARCH
     hidden: int = 64
     layers: int = 3
-    step: float = 0.1
+    step: float = 0.3
     robot: str = "ur5e"
     obstacle_mean: tuple[float, float, float] = (0.0, 0.0, 0.0)
     obstacle_std: tuple[float, float, float] = (1.0, 1.0, 1.0)

@@ -20,7 +20,7 @@ def train(
     arch: Annotated[str, typer.Option("--arch", help=f"Network variant: {', '.join(ARCHS)}.")] = DEFAULT_ARCH,
     hidden: Annotated[int, typer.Option("--hidden", min=1, help="Width of the graph-convolution layers.")] = 64,
     layers: Annotated[int, typer.Option("--layers", min=1, help="Number of graph-convolution layers.")] = 3,
-    step: Annotated[float, typer.Option("--step", min=0.0, help="Largest joint-space step [rad] between targets.")] = 0.1,
+    step: Annotated[float, typer.Option("--step", min=0.0, help="Largest joint-space step [rad] between targets.")] = 0.3,
     device: Annotated[str, typer.Option("--device", help="auto, cpu or cuda.")] = "auto",
     threads: Annotated[int, typer.Option("--threads", min=0, help="Torch CPU threads (0: torch's default).")] = 0,
     seed: Seed = 0,
