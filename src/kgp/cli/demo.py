@@ -50,8 +50,10 @@ def demo(
                 for name, planner in planners.items():
                     result = planner.plan(checker, start, goal, time_limit=time_limit, seed=seed)
                     results[name].append(result)
-                    if name == "kg-b" and result.success and (best is None or len(result.waypoints) > len(best[1].waypoints)):
-                        best = (scene, result, start, goal)
+                    # render a kg-b motion if there is one, else kg-hybrid's; the longest of them
+                    rank = {"kg-b": 2, "kg-hybrid": 1}.get(name, 0)
+                    if rank and result.success and (best is None or (rank, len(result.waypoints)) > (best[0], len(best[2].waypoints))):
+                        best = (rank, scene, result, start, goal)
         err_console.print(f"planned {queries} queries on {scene.name}")
     table = Table(title=f"{queries * len(files)} random queries on {', '.join(f.stem for f in files)}")
     for column in ("planner", "success", "median time [ms]", "mean flange path [m]"):
@@ -67,8 +69,8 @@ def demo(
     console.print(table)
     out.mkdir(parents=True, exist_ok=True)
     if best is not None:
-        scene, result, start, goal = best
+        _, scene, result, start, goal = best
         gif = out / "kgp-demo.gif"
         render_path(scene, result.waypoints, gif)
         write_path(out / "kgp-demo.json", result, scene.name, start, goal)
-        console.print(f"wrote {gif} (kg-b on {scene.name}) and {out / 'kgp-demo.json'}")
+        console.print(f"wrote {gif} ({result.planner} on {scene.name}) and {out / 'kgp-demo.json'}")
