@@ -24,7 +24,7 @@ def train(
     device: Annotated[str, typer.Option("--device", help="auto, cpu or cuda.")] = "auto",
     threads: Annotated[int, typer.Option("--threads", min=0, help="Torch CPU threads (0: torch's default).")] = 0,
     seed: Seed = 0,
-    reverse: Annotated[bool, typer.Option("--reverse/--no-reverse", help="Also learn each training motion backwards (goal to start).")] = False,
+    reverse: Annotated[bool, typer.Option("--reverse/--no-reverse", help="Also learn each training motion backwards (goal to start).")] = True,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
 ) -> None:
