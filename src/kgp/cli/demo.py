@@ -56,7 +56,7 @@ def demo(
                         best = (rank, scene, result, start, goal)
         err_console.print(f"planned {queries} queries on {scene.name}")
     table = Table(title=f"{queries * len(files)} random queries on {', '.join(f.stem for f in files)}")
-    for column in ("planner", "success", "median time [ms]", "mean flange path [m]"):
+    for column in ("planner", "success", "median time (ms)", "mean flange path (m)"):
         table.add_column(column, justify="left" if column == "planner" else "right")
     for name in names:
         done = [r for r in results[name] if r.success]
