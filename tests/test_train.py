@@ -73,13 +73,14 @@ def test_reverse_training_validates_on_the_same_forward_motions(dataset_path, tm
 
 
 def test_loss_falls_and_checkpoints_load(dataset_path, tmp_path):
-    result = train(dataset_path, tmp_path / "run", TINY, TrainConfig(epochs=6, batch_size=4, lr=1e-2, seed=1, device="cpu", threads=1))
+    result = train(dataset_path, tmp_path / "run", TINY, TrainConfig(epochs=6, batch_size=4, lr=1e-2, seed=1, device="cpu", threads=1),
+                   command="kgp train --data x.h5")
     losses = [r.val_loss for r in result.history]
     assert losses[-1] < losses[0]
     raw = torch.load(tmp_path / "run" / LAST, weights_only=True)
     assert raw["format"] == MODEL_FORMAT and set(raw) <= set(CHECKPOINT_KEYS)
     assert raw["dataset"]["sha256"] == hashlib.sha256(dataset_path.read_bytes()).hexdigest()
-    assert raw["epoch"] == 6 and len(raw["history"]) == 6
+    assert raw["epoch"] == 6 and len(raw["history"]) == 6 and raw["command"] == "kgp train --data x.h5"
     best = torch.load(tmp_path / "run" / BEST, weights_only=True)
     assert best["val_loss"] == min(losses)
     model = load_model(tmp_path / "run" / BEST)

@@ -41,6 +41,7 @@ CHECKPOINT_KEYS = (
     "dataset",       # {"path": str, "sha256": str}
     "training",      # TrainConfig.to_dict(): epochs, batch size, lr, seed, ...
     "rng",           # {"torch": ByteTensor, "numpy": {...} as str/int}
+    "command",       # the command line that trained it ("" from the library)
 )
 CHECKPOINT_REQUIRED = ("format", "robot", "config", "state_dict")
 

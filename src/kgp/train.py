@@ -334,6 +334,7 @@ def train(
     resume: bool = False,
     force: bool = False,
     progress: Callable[[str, int, int, float], None] | None = None,
+    command: str = "",
 ) -> TrainResult:
     """Train (or resume) a run.
 
@@ -346,6 +347,7 @@ def train(
         config: training settings. On resume only ``epochs`` and ``device`` may differ.
         resume: continue from ``run_dir/last.pt``.
         force: start afresh even if ``run_dir`` already holds a run.
+        command: the command line that started the run, stored in every checkpoint.
         progress: called as ``progress(phase, done, total, loss)`` for every batch
             (phase ``"epoch N/M"``) so a CLI can draw a bar.
 
@@ -452,6 +454,7 @@ def train(
             dataset={"path": str(data_path), "sha256": digest},
             training=config.to_dict(),
             rng={"torch": torch.get_rng_state(), "numpy": _numpy_state(rng)},
+            command=command,
         )
         save_checkpoint(run_dir / LAST, model, **fields)
         if improved:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shlex
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -58,7 +60,8 @@ def train(
                 tasks[phase] = bar.add_task(phase, total=total, loss=float("nan"))
             bar.update(tasks[phase], completed=done, loss=loss)
 
-        result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress)
+        command = " ".join(["kgp", *(shlex.quote(a) for a in sys.argv[1:])])
+        result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress, command=command)
     if result.history:
         last = result.history[-1]
         console.print(
