@@ -630,3 +630,27 @@ def set_arm_pose(client: int, bodies: tuple[int, int, int], joints) -> None:
     centers, quats = _segment_frames(joints)
     for body, center, quat in zip(bodies, centers, quats):
         p.resetBasePositionAndOrientation(body, center, quat, physicsClientId=client)
+
+
+def load_scene_with_arm(workspace: str | os.PathLike, motion: str | os.PathLike | None = None):
+    """A workspace file with its worker's arm, and the arm's motion.
+
+    The arm is the file's ``human:`` section, or :func:`default_arm` where it has
+    none; the motion is ``motion`` or the section's ``motion:`` file.
+
+    Returns:
+        (workspace with ``human`` set, :class:`HumanMotion`, the motion file's path).
+    """
+    from dataclasses import replace
+
+    from kgp.errors import InputError
+    from kgp.workspace import load_workspace
+
+    scene = load_workspace(workspace)
+    if motion is None:
+        if scene.human is None or scene.human.motion is None:
+            raise InputError(f"give --human MOTION.csv: {workspace} has no human.motion")
+        motion = scene.human.motion
+    if scene.human is None:
+        scene = replace(scene, human=default_arm(scene))
+    return scene, read_motion_csv(motion), Path(motion)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import numpy as np
 import typer
@@ -35,3 +35,17 @@ def parse_configuration(text: str, degrees: bool = False, what: str = "configura
     if values.shape != (6,):
         raise ConfigurationError(f"{what} must have 6 joint values, got {len(values)}")
     return np.radians(values) if degrees else values
+
+
+ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")]
+
+
+def query_configuration(text: str, what: str, degrees: bool, checker) -> np.ndarray | None:
+    """``--start``/``--goal``: None for ``random``, else a valid, collision-free (6,) [rad]."""
+    if text == "random":
+        return None
+    q = checker.robot.validate(parse_configuration(text, degrees, what), what)
+    if not checker.is_valid(q):
+        touching = ", ".join(sorted({f"{a}-{b}" for a, b, _ in checker.contacts(q)})) or "?"
+        raise ConfigurationError(f"{what} is in collision ({touching})")
+    return q

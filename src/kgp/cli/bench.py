@@ -157,13 +157,13 @@ def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episo
     from rich.table import Table
 
     from kgp.bench.dynamic import TABLE_HEADER, make_episodes, make_rows, run_dynamic, table_rows, write_dynamic_report
-    from kgp.cli.simulate import scene_with_arm
+    from kgp.human import load_scene_with_arm
     from kgp.collision import CollisionChecker
     from kgp.errors import InputError
 
     if not workspace or len(workspace) != 1:
         raise InputError("--dynamic needs exactly one --workspace")
-    scene, motion, motion_path = scene_with_arm(workspace[0], human)
+    scene, motion, motion_path = load_scene_with_arm(workspace[0], human)
     rows = make_rows(planners)
     network = None
     if any(r.neural for r in rows):

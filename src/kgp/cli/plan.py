@@ -9,24 +9,9 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Force, Seed, console, parse_configuration, refuse_overwrite
+from kgp.cli._common import Force, ModelPath, Seed, console, query_configuration, refuse_overwrite
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
-ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")]
-
-
-def _configuration(text: str, what: str, degrees: bool, checker) -> np.ndarray | None:
-    from kgp.errors import ConfigurationError
-
-    if text == "random":
-        return None
-    q = checker.robot.validate(parse_configuration(text, degrees, what), what)
-    if not checker.is_valid(q):
-        touching = ", ".join(sorted({f"{a}-{b}" for a, b, _ in checker.contacts(q)})) or "?"
-        raise ConfigurationError(f"{what} is in collision ({touching})")
-    return q
-
-
 def plan(
     workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML.")],
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
@@ -55,8 +40,8 @@ def plan(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene) as checker:
-        q_start = _configuration(start, "--start", degrees, checker)
-        q_goal = _configuration(goal, "--goal", degrees, checker)
+        q_start = query_configuration(start, "--start", degrees, checker)
+        q_goal = query_configuration(goal, "--goal", degrees, checker)
         if q_start is None or q_goal is None:
             drawn_start, drawn_goal = random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
             q_start = drawn_start if q_start is None else q_start

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -10,8 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Force, Seed, console, refuse_overwrite
-from kgp.cli.plan import ModelPath, _configuration
+from kgp.cli._common import Force, ModelPath, Seed, console, query_configuration, refuse_overwrite
 
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
@@ -19,22 +17,6 @@ Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Larg
 Lookahead = Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s].")]
 TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
 ReplanTime = Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s].")]
-
-
-def scene_with_arm(workspace: Path, human: Path | None):
-    """The workspace (with its arm, or the default worker's) and the motion to follow."""
-    from kgp.errors import InputError
-    from kgp.human import default_arm, read_motion_csv
-    from kgp.workspace import load_workspace
-
-    scene = load_workspace(workspace)
-    if human is None:
-        if scene.human is None or scene.human.motion is None:
-            raise InputError(f"give --human MOTION.csv: {workspace} has no human.motion")
-        human = Path(scene.human.motion)
-    if scene.human is None:
-        scene = replace(scene, human=default_arm(scene))
-    return scene, read_motion_csv(human), human
 
 
 def simulate(
@@ -60,6 +42,7 @@ def simulate(
 ) -> None:
     """Plan, then follow the path at a bounded joint speed while the arm moves; re-plan when a collision is coming."""
     from kgp.collision import CollisionChecker
+    from kgp.human import load_scene_with_arm
     from kgp.planner.base import is_neural, make_planner
     from kgp.planner.models import resolve_model
     from kgp.planner.queries import random_query
@@ -67,7 +50,7 @@ def simulate(
     from kgp.simulate import simulate as run_episode
     from kgp.simulate.episodefile import write_episode
 
-    scene, motion, motion_path = scene_with_arm(workspace, human)
+    scene, motion, motion_path = load_scene_with_arm(workspace, human)
     for target in (out, render):
         if target is not None:
             refuse_overwrite(target, force)
@@ -76,8 +59,8 @@ def simulate(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
     with CollisionChecker(scene) as checker:
-        q_start = _configuration(start, "--start", degrees, checker)
-        q_goal = _configuration(goal, "--goal", degrees, checker)
+        q_start = query_configuration(start, "--start", degrees, checker)
+        q_goal = query_configuration(goal, "--goal", degrees, checker)
         if q_start is None or q_goal is None:
             drawn_start, drawn_goal = random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
             q_start = drawn_start if q_start is None else q_start
