@@ -15,26 +15,7 @@ from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
 
 from conftest import SHIPPED
-
-
-class StepToward:
-    """A stand-in motion generator: a fixed-size joint step toward the target.
-
-    It has the network's ``predict`` interface, so the planners' logic
-    (acceptance, interpolation, stitching, repair) is exercised with a
-    predictor whose mistakes are easy to provoke: it walks straight into boxes.
-    """
-
-    def __init__(self, step: float = 0.25) -> None:
-        self.step = step
-        self.calls = 0
-
-    def predict(self, current, goal, corners):
-        self.calls += 1
-        current, goal = np.atleast_2d(current), np.atleast_2d(goal)
-        delta = goal - current
-        norm = np.linalg.norm(delta, axis=1, keepdims=True)
-        return current + delta / np.maximum(norm, 1e-12) * np.minimum(norm, self.step)
+from standin import StepToward
 
 
 @pytest.fixture(scope="module")

@@ -32,16 +32,3 @@ def crossing_motion(leave_at: float | None = None, duration: float = 8.0) -> Hum
         s = s - minimum_jerk((t - leave_at) / 0.6)
     hands = REST + s[:, None] * (REACH - REST)
     return HumanMotion(t, arm_poses(ARM, hands, np.radians(25.0), np.array([0.0, -1.0, 0.0])))
-
-
-class StepToward:
-    """A stand-in motion generator: a fixed-size joint step toward the target (it walks into the arm)."""
-
-    def __init__(self, step: float = 0.25) -> None:
-        self.step = step
-
-    def predict(self, current, goal, corners):
-        current, goal = np.atleast_2d(current), np.atleast_2d(goal)
-        delta = goal - current
-        norm = np.linalg.norm(delta, axis=1, keepdims=True)
-        return current + delta / np.maximum(norm, 1e-12) * np.minimum(norm, self.step)

@@ -17,7 +17,8 @@ from kgp.simulate.episode import advance, sample_along
 from kgp.workspace import load_workspace
 
 from conftest import SHIPPED
-from scenario import GOAL, START, WORKSPACE, StepToward, crossing_motion
+from scenario import GOAL, START, WORKSPACE, crossing_motion
+from standin import StepToward
 
 CONFIG = SimulationConfig(time_limit_s=8.0)
 
