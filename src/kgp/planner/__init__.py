@@ -2,6 +2,6 @@
 OMPL planners, all behind one interface (:class:`~kgp.planner.base.Planner`)
 and one result type (:class:`~kgp.planner.base.PlanResult`)."""
 
-from kgp.planner.base import PLANNER_NAMES, PlanResult, Planner, make_planner
+from kgp.planner.base import PlanResult, Planner, make_planner, planner_names
 
-__all__ = ["PLANNER_NAMES", "PlanResult", "Planner", "make_planner"]
+__all__ = ["PlanResult", "Planner", "make_planner", "planner_names"]

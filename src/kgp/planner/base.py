@@ -115,9 +115,6 @@ def planner_names(neural: bool | None = None) -> list[str]:
     return [n for n, e in _REGISTRY.items() if neural is None or e.neural == neural]
 
 
-PLANNER_NAMES = planner_names  # callable: the names are known once the modules are imported
-
-
 def is_neural(name: str) -> bool:
     _load_all()
     return name in _REGISTRY and _REGISTRY[name].neural
