@@ -122,7 +122,7 @@ def render_path(workspace: Workspace, path_states: np.ndarray, out: str | os.Pat
     dense = densify(states, 0.01)
     trace = tool_positions(dense, workspace.base)
     picks = np.linspace(0, len(dense) - 1, min(frames, len(dense))).round().astype(int)
-    with SceneRenderer(workspace, width, height) as renderer:
+    with SceneRenderer(workspace, width, height, distance=2.9) as renderer:  # room for the flange trace
         renderer.add_trace(trace, every=max(1, len(trace) // 150))
         images = [renderer.frame(dense[i]) for i in picks]
     save_gif(images, out, fps=fps)
