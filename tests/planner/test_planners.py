@@ -105,3 +105,10 @@ def test_registry():
         make_planner("astar")
     with pytest.raises(Exception, match="targets must be"):
         KGOptions(targets="sideways")
+
+
+def test_contraction_past_its_deadline_keeps_the_path(scene):
+    checker, queries = scene
+    raw = make_planner("rrtconnect").plan(checker, *queries[0], time_limit=1.0)
+    dense = densify(raw.waypoints, 0.2)
+    np.testing.assert_array_equal(contract(checker, dense, deadline=0.0), dense)

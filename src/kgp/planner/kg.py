@@ -62,11 +62,13 @@ def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarr
     return checker.is_valid(proposal) and checker.is_motion_valid(current, proposal)
 
 
-def contract(checker: CollisionChecker, path: np.ndarray) -> np.ndarray:
+def contract(checker: CollisionChecker, path: np.ndarray, deadline: float | None = None) -> np.ndarray:
     """Lazy states contraction: from each kept waypoint jump to the farthest one it sees directly.
 
     Args:
         path: a valid path (N, 6).
+        deadline: a ``time.perf_counter()`` value; past it the rest of the path is
+            kept as it is (still valid, only less short).
 
     Returns:
         A valid sub-sequence of ``path`` (M, 6), M <= N, with the same ends.
@@ -78,6 +80,9 @@ def contract(checker: CollisionChecker, path: np.ndarray) -> np.ndarray:
     i = 0
     last = len(path) - 1
     while i < last:
+        if deadline is not None and time.perf_counter() > deadline:
+            kept.extend(range(i + 1, last + 1))
+            break
         j = last
         while j > i + 1 and not checker.is_motion_valid(path[i], path[j]):
             j -= 1
@@ -225,7 +230,7 @@ class KGHybrid(_Neural):
         flags = np.zeros(len(path), dtype=bool)
         if repaired_from is not None:
             flags[repaired_from + 1: repaired_from + 1 + len(middle)] = True
-        contracted = contract(checker, path)
+        contracted = contract(checker, path, deadline=started + time_limit)
         repaired = _repaired_ranges(path, flags, contracted)
         return finish(self.name, checker, start, goal, contracted, started, checks, calls, repaired=repaired,
                       status=SOLVED)
