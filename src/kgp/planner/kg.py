@@ -35,7 +35,7 @@ from kgp.errors import InputError
 from kgp.planner.base import FAILED, SOLVED, TIMEOUT, PlanResult, finish, register
 
 TARGET_MODES = ("frontier", "fixed")
-#: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair.
+#: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair (at most a quarter of what is left).
 REPAIR_SIMPLIFY_S = 0.02
 
 
@@ -220,7 +220,7 @@ class KGHybrid(_Neural):
             # RRTConnect's raw path zigzags: OMPL's simplification shortens the
             # stretch, with a budget that keeps the query inside its time limit
             raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
-                            simplify=True, simplify_time=REPAIR_SIMPLIFY_S)
+                            simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining))
             if not raw.success:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
                               reason=f"repair failed: {raw.reason or raw.status}")
