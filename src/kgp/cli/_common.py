@@ -49,3 +49,15 @@ def query_configuration(text: str, what: str, degrees: bool, checker) -> np.ndar
         touching = ", ".join(sorted({f"{a}-{b}" for a, b, _ in checker.contacts(q)})) or "?"
         raise ConfigurationError(f"{what} is in collision ({touching})")
     return q
+
+
+def query(start: str, goal: str, degrees: bool, checker, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``--start``/``--goal`` as configurations [rad]; ``random`` ones drawn from ``seed``
+    (reachable and non-trivial, keeping the other end if it was given)."""
+    from kgp.planner.queries import random_query
+
+    q_start = query_configuration(start, "--start", degrees, checker)
+    q_goal = query_configuration(goal, "--goal", degrees, checker)
+    if q_start is None or q_goal is None:
+        return random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
+    return q_start, q_goal

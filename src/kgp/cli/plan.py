@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Force, ModelPath, Seed, console, query_configuration, refuse_overwrite
+from kgp.cli._common import Force, ModelPath, Seed, console, query, refuse_overwrite
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
 def plan(
@@ -30,7 +30,6 @@ def plan(
     from kgp.planner.base import is_neural, make_planner
     from kgp.planner.models import resolve_model
     from kgp.planner.pathfile import write_path
-    from kgp.planner.queries import random_query
     from kgp.workspace import load_workspace
 
     scene = load_workspace(workspace)
@@ -40,12 +39,7 @@ def plan(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene) as checker:
-        q_start = query_configuration(start, "--start", degrees, checker)
-        q_goal = query_configuration(goal, "--goal", degrees, checker)
-        if q_start is None or q_goal is None:
-            drawn_start, drawn_goal = random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
-            q_start = drawn_start if q_start is None else q_start
-            q_goal = drawn_goal if q_goal is None else q_goal
+        q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
     table = Table(title=f"{planner} on {scene.name}", show_header=False)
     table.add_row("status", ("[green]" if result.success else "[red]") + result.status + ("" if not result.reason else f" ({result.reason})"))

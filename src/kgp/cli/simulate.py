@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Force, ModelPath, Seed, console, query_configuration, refuse_overwrite
+from kgp.cli._common import Force, ModelPath, Seed, console, query, refuse_overwrite
 
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
@@ -45,7 +45,6 @@ def simulate(
     from kgp.human import load_scene_with_arm
     from kgp.planner.base import is_neural, make_planner
     from kgp.planner.models import resolve_model
-    from kgp.planner.queries import random_query
     from kgp.simulate import SimulationConfig
     from kgp.simulate import simulate as run_episode
     from kgp.simulate.episodefile import write_episode
@@ -59,12 +58,7 @@ def simulate(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
     with CollisionChecker(scene) as checker:
-        q_start = query_configuration(start, "--start", degrees, checker)
-        q_goal = query_configuration(goal, "--goal", degrees, checker)
-        if q_start is None or q_goal is None:
-            drawn_start, drawn_goal = random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
-            q_start = drawn_start if q_start is None else q_start
-            q_goal = drawn_goal if q_goal is None else q_goal
+        q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
     latencies = result.replan_latencies_s
     table = Table(title=f"{planner}{' (no re-planning)' if no_replan else ''} on {scene.name}, motion from t0 = {t0:g} s", show_header=False)
