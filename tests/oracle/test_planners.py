@@ -78,3 +78,20 @@ def test_unknown_planner_lists_the_allowed_ones():
     with pytest.raises(InputError, match="allowed: rrtstar, rrt, rrtconnect, bfmt, bitstar, informed-rrtstar"):
         get_planner("prm")
 
+
+
+def test_a_solve_that_spends_the_whole_limit_leaves_no_simplification_within_it(problem):
+    # RRT* is anytime: it uses all of its limit, so a simplification bounded by
+    # what the solve left must not run (OMPL would read a budget of 0 as "no limit")
+    checker, p = problem
+    result = plan_ompl(checker, p.start, p.goal, "rrtstar", time_limit=1.0, simplify=True, within_limit=True)
+    assert result.status == SOLVED
+    assert result.simplify_time_s == 0.0
+
+
+def test_the_simplification_budget_is_the_one_given(problem):
+    checker, p = problem
+    skipped = plan_ompl(checker, p.start, p.goal, "rrtconnect", time_limit=1.0, simplify=True, simplify_time=0.0)
+    ran = plan_ompl(checker, p.start, p.goal, "rrtconnect", time_limit=1.0, simplify=True, simplify_time=1.0)
+    assert skipped.status == ran.status == SOLVED
+    assert skipped.simplify_time_s == 0.0 and ran.simplify_time_s > 0.0

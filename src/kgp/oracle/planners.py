@@ -197,6 +197,7 @@ def plan_ompl(
     stop: Callable[[], bool] | None = None,
     configure: Callable[[object], None] | None = None,
     simplify_time: float | None = None,
+    within_limit: bool = False,
 ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both (6,) [rad]) with a registered OMPL planner.
 
@@ -209,7 +210,11 @@ def plan_ompl(
             an anytime planner's best cost reaches a target).
         configure: called with the fresh OMPL planner before solving (e.g.
             ``lambda p: p.setNumSamples(2000)`` for BFMT*).
-        simplify_time: budget of the simplification [s] (default: ``time_limit``).
+        simplify_time: budget of the simplification [s] (default: ``time_limit``);
+            0 or less: none.
+        within_limit: the simplification gets at most what the solve left of
+            ``time_limit``, so solve + simplification stay within it (the planner
+            interface's meaning of a time limit; the oracle gives both their own).
 
     Returns:
         A :class:`PlanResult`; its status is ``solved`` only for an exact,
@@ -256,20 +261,24 @@ def plan_ompl(
     if not setup.haveExactSolutionPath():
         return result(APPROXIMATE, _path_array(setup.getSolutionPath(), dof), reason="the path stops short of the goal")
 
-    simplify_time = 0.0
-    if simplify:
+    simplified_s = 0.0
+    budget = float(time_limit if simplify_time is None else simplify_time)
+    if within_limit:
+        budget = min(budget, time_limit - solve_time)
+    # OMPL reads a duration of 0 as "no limit" (simplifyMax): no time left means no simplification
+    if simplify and budget > 0:
         t1 = time.perf_counter()
-        setup.simplifySolution(float(time_limit if simplify_time is None else simplify_time))
-        simplify_time = time.perf_counter() - t1
+        setup.simplifySolution(budget)
+        simplified_s = time.perf_counter() - t1
     waypoints = _path_array(setup.getSolutionPath(), dof)
     reason = validate_path(checker, waypoints, start, goal)
     if reason:
         log.warning("planner %s returned an invalid path: %s", planner, reason)
-        return result(INVALID, waypoints, simplify_time, reason=reason)
+        return result(INVALID, waypoints, simplified_s, reason=reason)
     return result(
         SOLVED,
         waypoints,
-        simplify_time,
+        simplified_s,
         cost_ee_m=ee_path_length(waypoints, checker.workspace.base),
         cost_joint_rad=joint_path_length(waypoints),
     )

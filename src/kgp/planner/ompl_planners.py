@@ -14,7 +14,8 @@ from kgp.planner.base import PlanResult, register
 
 @dataclass
 class OmplPlanner:
-    """An OMPL geometric planner; ``simplify`` runs OMPL's path simplification after it.
+    """An OMPL geometric planner; ``simplify`` runs OMPL's path simplification after it,
+    within what the solve left of the time limit.
 
     Non-anytime planners (RRT, RRTConnect) return at their first solution;
     anytime ones (RRT*, BIT*, Informed RRT*) use the whole time limit unless
@@ -29,7 +30,8 @@ class OmplPlanner:
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None,
              stop: Callable[[], bool] | None = None, configure: Callable[[object], None] | None = None) -> PlanResult:
         raw = plan_ompl(checker, np.asarray(start, float), np.asarray(goal, float), planner=self.ompl_name,
-                        time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure)
+                        time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure,
+                        within_limit=True)
         solved = raw.success
         return PlanResult(
             planner=self.name,
