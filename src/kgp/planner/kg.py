@@ -99,8 +99,17 @@ class _Neural:
         base = options or KGOptions()
         self.options = KGOptions(**{**base.__dict__, **overrides}) if overrides else base
 
+    def _corners(self, checker: CollisionChecker) -> np.ndarray:
+        # the obstacles' corners change only with the workspace: computing them
+        # for every network call cost a third of a millisecond (profiled)
+        cached = getattr(self, "_corner_cache", None)
+        if cached is None or cached[0] is not checker.workspace:
+            cached = (checker.workspace, checker.workspace.corners())
+            self._corner_cache = cached
+        return cached[1]
+
     def _predict(self, checker: CollisionChecker, current: np.ndarray, target: np.ndarray) -> np.ndarray:
-        corners = checker.workspace.corners()
+        corners = self._corners(checker)
         if getattr(self.model, "human_nodes", 0):
             # a model trained with the worker's arm gets its joints where they are now
             if checker.human_joints is None:
@@ -220,7 +229,7 @@ class KGHybrid(_Neural):
             # RRTConnect's raw path zigzags: OMPL's simplification shortens the
             # stretch, with a budget that keeps the query inside its time limit
             raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
-                            simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining))
+                            simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining), within_limit=True)
             if not raw.success:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
                               reason=f"repair failed: {raw.reason or raw.status}")
