@@ -133,3 +133,58 @@ def test_cli_end_to_end(dataset_path, tmp_path, capsys):
     assert [int(r["epoch"]) for r in rows] == [1, 2, 3] and tuple(rows[0]) == LOG_COLUMNS
     assert _run(args(1, "--arch", "nonsense", "--force")) == 2
     assert load_model(out / LAST).config.hidden == 8
+
+
+def test_subgoals_add_prefixes_that_end_at_their_own_goal(dataset_path):
+    dataset = read_dataset(dataset_path)
+    full = motion_set(dataset, 0.2, reverse=True)
+    data = motion_set(dataset, 0.2, reverse=True, subgoals=3, seed=5)
+    assert data.full == len(full)
+    long_enough = [i for i in range(len(full)) if full.offsets[i + 1] - full.offsets[i] >= 2]
+    assert len(data) - data.full == 3 * len(long_enough)
+    assert sorted(set(data.parent[data.full:])) == long_enough
+    for j in range(data.full, len(data)):
+        i = data.parent[j]
+        a, b = data.offsets[j], data.offsets[j + 1]
+        steps = b - a
+        assert 1 <= steps < full.offsets[i + 1] - full.offsets[i]
+        np.testing.assert_array_equal(data.current[a:b], full.current[full.offsets[i]:full.offsets[i] + steps])
+        np.testing.assert_array_equal(data.target[a:b], full.target[full.offsets[i]:full.offsets[i] + steps])
+        np.testing.assert_array_equal(data.goal[a:b], np.broadcast_to(data.target[b - 1], (steps, 6)))
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_subgoals_noise_and_cosine_resume_exactly_after_an_interruption(dataset_path, tmp_path):
+    config = TrainConfig(epochs=4, batch_size=3, lr=5e-3, seed=2, device="cpu", threads=1, reverse=True,
+                         subgoals=2, noise=0.05, schedule="cosine")
+    whole = train(dataset_path, tmp_path / "whole", TINY, config)
+
+    def interrupt(phase, done, total, loss):
+        if phase.startswith("epoch 3/") and done == 2:
+            raise _Stop
+
+    with pytest.raises(_Stop):
+        train(dataset_path, tmp_path / "split", TINY, config, progress=interrupt)
+    resumed = train(dataset_path, tmp_path / "split", TINY, config, resume=True)
+    assert [r.train_loss for r in whole.history] == [r.train_loss for r in resumed.history]
+    assert [r.lr for r in whole.history] == pytest.approx([5e-3 * 0.5 * (1 + np.cos(np.pi * e / 4)) for e in range(4)])
+    a = torch.load(tmp_path / "whole" / LAST, weights_only=True)["state_dict"]
+    b = torch.load(tmp_path / "split" / LAST, weights_only=True)["state_dict"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    # the prefixes of held-out motions are not trained on
+    data = motion_set(read_dataset(dataset_path), TINY.step, reverse=True, subgoals=2, seed=2)
+    forward = data.full // 2
+    train_idx, _ = split_motions(forward, config.val_fraction, config.seed)
+    both = np.concatenate([train_idx, train_idx + forward])
+    assert whole.history[0].motions == len(both) + int(np.isin(data.parent[data.full:], both).sum())
+    with pytest.raises(SettingsMismatchError, match="noise"):
+        train(dataset_path, tmp_path / "split", TINY, TrainConfig(**{**config.to_dict(), "noise": 0.1}), resume=True)
+
+
+@pytest.mark.parametrize("bad", [dict(subgoals=-1), dict(noise=-0.1), dict(schedule="step")])
+def test_bad_training_settings_are_refused(bad):
+    with pytest.raises(InputError):
+        TrainConfig(**bad)

@@ -40,6 +40,8 @@ log = logging.getLogger(__name__)
 
 #: File names inside a run folder.
 LAST, BEST, LOG_CSV, LOSS_PNG = "last.pt", "best.pt", "train_log.csv", "loss.png"
+#: Learning-rate schedules (``TrainConfig.schedule``).
+SCHEDULES = ("constant", "cosine")
 LOG_COLUMNS = ("epoch", "train_loss", "val_loss", "val_step_error_rad", "motions", "samples", "seconds", "lr")
 
 
@@ -58,6 +60,18 @@ class TrainConfig:
         reverse: also learn every training motion backwards (goal to start): the
             bi-directional planner's backward branch plans exactly such motions.
             Validation stays on the held-out motions' forward direction.
+        subgoals: also learn this many prefixes of every training motion (each
+            direction), each ending at a random intermediate state that is then its
+            goal. A prefix of an oracle path is a good path to its own end, and the
+            bi-directional planner aims each branch at the other's frontier, which
+            is such an intermediate configuration, not at a problem's goal.
+        noise: standard deviation [rad] of Gaussian noise added to every training
+            input state, per joint, drawn afresh each epoch; the target stays the
+            path's next state, so the network learns to steer back onto the path
+            from where its own errors put it (0: off).
+        schedule: learning-rate schedule over ``epochs``: ``constant`` or ``cosine``
+            (from ``lr`` down to 0 by the last epoch; a function of the epoch, so a
+            resumed run follows it exactly).
     """
 
     epochs: int = 30
@@ -68,10 +82,19 @@ class TrainConfig:
     device: str = "auto"
     threads: int = 0
     reverse: bool = False
+    subgoals: int = 0
+    noise: float = 0.0
+    schedule: str = "constant"
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1:
             raise InputError("--epochs and --batch-size must be >= 1")
+        if isinstance(self.subgoals, bool) or not isinstance(self.subgoals, int) or not 0 <= self.subgoals <= 100:
+            raise InputError(f"--subgoals must be an integer in [0, 100], got {self.subgoals!r}")
+        if not (0.0 <= self.noise <= 1.0):
+            raise InputError(f"--noise must lie in [0, 1] rad, got {self.noise}")
+        if self.schedule not in SCHEDULES:
+            raise InputError(f"--schedule must be one of {', '.join(SCHEDULES)}, got {self.schedule!r}")
         if not (self.lr > 0 and math.isfinite(self.lr)):
             raise InputError(f"--lr must be a positive number, got {self.lr}")
         if not (0.0 < self.val_fraction < 1.0):
@@ -81,6 +104,12 @@ class TrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    def lr_at(self, epoch: int) -> float:
+        """The learning rate of ``epoch`` (1-based)."""
+        if self.schedule == "cosine":
+            return self.lr * 0.5 * (1.0 + math.cos(math.pi * (epoch - 1) / self.epochs))
+        return self.lr
 
 
 def resample(path: np.ndarray, step: float) -> np.ndarray:
@@ -118,6 +147,8 @@ class MotionSet:
         problem: (M,) index of each motion's problem in the dataset.
         corners: (W, K, 8, 3) [m], padded; box_mask: (W, K) bool.
         human: (S, H, 3) [m] or None.
+        parent: (M,) the full motion each motion was cut from (itself for a full one);
+            ``None`` means every motion is full.
     """
 
     current: np.ndarray
@@ -129,9 +160,15 @@ class MotionSet:
     corners: np.ndarray
     box_mask: np.ndarray
     human: np.ndarray | None = None
+    parent: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.problem)
+
+    @property
+    def full(self) -> int:
+        """Number of full motions (they come first; prefixes follow)."""
+        return len(self) if self.parent is None else int(np.count_nonzero(self.parent == np.arange(len(self))))
 
     def samples(self, motions: np.ndarray) -> np.ndarray:
         """Sample indices of the given motions, concatenated."""
@@ -139,10 +176,13 @@ class MotionSet:
         return np.concatenate([np.arange(a, b) for a, b in zip(starts, ends)]) if len(motions) else np.zeros(0, int)
 
 
-def motion_set(dataset, step: float, reverse: bool = False) -> MotionSet:
+def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, seed: int = 0) -> MotionSet:
     """Resample the dataset's solved *train-split* paths into samples.
 
     With ``reverse``, motions ``M .. 2M-1`` are motions ``0 .. M-1`` played backwards.
+    With ``subgoals`` (see :class:`TrainConfig`), each of those full motions of at
+    least two steps is followed, after all full motions, by that many prefixes cut
+    at a seeded random intermediate state; ``parent`` says which motion each came from.
     """
     names = list(dataset.workspaces)
     kmax = max((len(ws.obstacles) for ws in dataset.workspaces.values()), default=0)
@@ -159,6 +199,16 @@ def motion_set(dataset, step: float, reverse: bool = False) -> MotionSet:
     resampled = [(p, states) for p, states in resampled if len(states) >= 2]
     if reverse:
         resampled += [(p, states[::-1].copy()) for p, states in resampled]
+    parents = list(range(len(resampled)))
+    if subgoals:
+        rng = np.random.default_rng([seed, 11])
+        for i in range(len(resampled)):
+            p, states = resampled[i]
+            if len(states) < 3:
+                continue
+            for k in rng.integers(1, len(states) - 1, size=subgoals):  # cut at state k, 1 <= k <= n - 1
+                resampled.append((p, states[: k + 1]))
+                parents.append(i)
     for p, states in resampled:
         n = len(states) - 1
         current.append(states[:-1])
@@ -181,6 +231,7 @@ def motion_set(dataset, step: float, reverse: bool = False) -> MotionSet:
         corners=corners,
         box_mask=box_mask,
         human=np.concatenate(human) if human else None,
+        parent=np.asarray(parents),
     )
 
 
@@ -208,8 +259,10 @@ class _Tensors:
         self.nodes = node_mask(mask, humans).to(device)
         self.offsets = data.offsets
 
-    def squared_error(self, motions: np.ndarray) -> torch.Tensor:
+    def squared_error(self, motions: np.ndarray, noise: float = 0.0) -> torch.Tensor:
         """Per-sample squared error ||theta - theta_hat||^2 of the given motions' samples, (S,).
+
+        ``noise`` [rad]: Gaussian noise on the input states (torch's seeded generator).
 
         Obstacle / human node embeddings are computed once per motion (they do not
         depend on the joints), see :meth:`KGNet.propagate_grouped`.
@@ -224,6 +277,8 @@ class _Tensors:
         zeros = self.current.new_zeros(len(motions), 6)
         shared = self.model.features(zeros, zeros, self.corners[ws], human)[:, 2 * JOINTS :]
         current, goal = self.current[idx], self.goal[idx]
+        if noise > 0:
+            current = current + noise * torch.randn(current.shape, dtype=current.dtype).to(device)
         own = self.model.features(current, goal, self.corners.new_zeros(len(idx), 0, CORNERS, 3))
         pred = self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal)
         return ((pred - self.target[idx]) ** 2).sum(dim=1)
@@ -376,7 +431,7 @@ def train(
                 f"{run_dir / LAST} was trained on another dataset ({checkpoint['dataset']['path']}); resume with that file"
             )
         saved = TrainConfig(**checkpoint["training"])
-        for key in ("batch_size", "lr", "val_fraction", "seed", "reverse"):
+        for key in ("batch_size", "lr", "val_fraction", "seed", "reverse", "subgoals", "noise", "schedule"):
             if getattr(saved, key) != getattr(config, key):
                 raise SettingsMismatchError(
                     f"{run_dir / LAST} was trained with {key} {getattr(saved, key)!r}, not {getattr(config, key)!r}; "
@@ -384,11 +439,14 @@ def train(
                 )
         model_config = ModelConfig.from_dict(checkpoint["config"])
 
-    data = motion_set(dataset, model_config.step, reverse=config.reverse)
-    forward = len(data) // 2 if config.reverse else len(data)
+    data = motion_set(dataset, model_config.step, reverse=config.reverse, subgoals=config.subgoals, seed=config.seed)
+    forward = data.full // 2 if config.reverse else data.full
     train_idx, val_idx = split_motions(forward, config.val_fraction, config.seed)
     if config.reverse:  # the held-out problems stay out in both directions; validation is forward only
         train_idx = np.concatenate([train_idx, train_idx + forward])
+    if config.subgoals:  # prefixes of the training motions only; validation stays on full motions
+        cut = np.arange(data.full, len(data))
+        train_idx = np.concatenate([train_idx, cut[np.isin(data.parent[cut], train_idx)]])
     if checkpoint is None:
         stats = FeatureStats.from_corners(data.corners[data.box_mask])
         humans = 0 if data.human is None else int(data.human.shape[1])  # the worker's arm joints, if the data has them
@@ -421,13 +479,16 @@ def train(
     trained_motions = 0
     for epoch in range(first_epoch, config.epochs + 1):
         tick = time.perf_counter()
+        lr = config.lr_at(epoch)
+        for group in optimizer.param_groups:
+            group["lr"] = lr
         model.train()
         order = train_idx[rng.permutation(len(train_idx))]
         total, seen = 0.0, 0
         phase = f"epoch {epoch}/{config.epochs}"
         for b in range(n_batches):
             motions = order[b * config.batch_size : (b + 1) * config.batch_size]
-            loss = tensors.squared_error(motions).sum() / len(motions)
+            loss = tensors.squared_error(motions, noise=config.noise).sum() / len(motions)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
@@ -440,7 +501,7 @@ def train(
         seconds = time.perf_counter() - tick
         busy += seconds
         trained_motions += seen
-        record = EpochRecord(epoch, train_loss, val_loss, val_step, seen, int(len(data.samples(train_idx))), seconds, config.lr)
+        record = EpochRecord(epoch, train_loss, val_loss, val_step, seen, int(len(data.samples(train_idx))), seconds, lr)
         history.append(record)
         improved = val_loss < best
         best = min(best, val_loss)

@@ -27,6 +27,9 @@ def train(
     threads: Annotated[int, typer.Option("--threads", min=0, help="Torch CPU threads (0: torch's default).")] = 0,
     seed: Seed = 0,
     reverse: Annotated[bool, typer.Option("--reverse/--no-reverse", help="Also learn each training motion backwards (goal to start).")] = True,
+    subgoals: Annotated[int, typer.Option("--subgoals", min=0, max=100, help="Also learn this many prefixes of each training motion, each ending at a random intermediate state (its goal).")] = 0,
+    noise: Annotated[float, typer.Option("--noise", min=0.0, max=1.0, help="Std [rad] of Gaussian noise on the training input states (0: off).")] = 0.0,
+    schedule: Annotated[str, typer.Option("--schedule", help="Learning-rate schedule: constant or cosine (to 0 by the last epoch).")] = "constant",
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
 ) -> None:
@@ -43,7 +46,8 @@ def train(
     if not step > 0:
         raise InputError(f"--step must be a positive number of radians, got {step}")
     model_config = ModelConfig(arch=arch, hidden=hidden, layers=layers, step=step)
-    config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse)
+    config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse,
+                         subgoals=subgoals, noise=noise, schedule=schedule)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
