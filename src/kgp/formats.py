@@ -101,4 +101,4 @@ DYNAMIC_RUN_COLUMNS = (
     "replan_latency_median_s", "replan_latency_max_s", "path_cost_m", "joint_path_rad", "wall_s", "reason",
 )
 #: Columns of ``replans.csv``: one row per planner call made during execution.
-DYNAMIC_REPLAN_COLUMNS = ("planner", "episode", "time_s", "latency_s", "success")
+DYNAMIC_REPLAN_COLUMNS = ("planner", "episode", "time_s", "latency_s", "success", "scope")

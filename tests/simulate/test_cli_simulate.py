@@ -71,7 +71,7 @@ def test_bench_dynamic_writes_the_report(files, kgp, tmp_path):
     assert len(runs) == 8 and {r["replan"] for r in runs if r["planner"] == "never-replan"} == {"false"}
     assert (out / "summary.md").read_text().startswith("# Dynamic benchmark summary")
     with open(out / "replans.csv", newline="") as handle:
-        assert next(csv.reader(handle)) == ["planner", "episode", "time_s", "latency_s", "success"]
+        assert next(csv.reader(handle)) == ["planner", "episode", "time_s", "latency_s", "success", "scope"]
     wrong = kgp("bench", "--dynamic", "-w", files / "crossing.yaml", "--human", files / "motion.csv", "--planners", "astar",
                 "--out", out)
     assert wrong.returncode == 2 and "unknown dynamic benchmark row" in wrong.stderr

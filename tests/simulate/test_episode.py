@@ -71,6 +71,38 @@ def test_kg_hybrid_detours_around_a_hand_that_stays(checker):
     assert stuck.status == "timeout" and stuck.contacts == 0
 
 
+def test_a_local_replan_rejoins_the_path_past_the_hand(checker):
+    """With rejoin on, the detour is a short plan to the straight path past the hand; off, a plan to the goal."""
+    motion = crossing_motion()
+    local = run(checker, motion, name="kg-hybrid", replan_time_s=1.0)
+    assert_reached_cleanly(local)
+    assert "local" in {r.scope for r in local.replans if r.success}
+    full = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, rejoin=False)
+    assert_reached_cleanly(full)
+    assert {r.scope for r in full.replans} <= {"full", "none"}
+
+
+def test_the_rejoin_point_lies_past_the_blocked_stretch(checker):
+    from kgp.simulate.episode import _Scene
+
+    motion = crossing_motion()
+    scene = _Scene(checker, motion)
+    path = np.stack([START, GOAL])
+    t = 1.5  # the hand lies on the swing's middle
+    config = dataclasses.replace(CONFIG, rejoin_clear_rad=0.2)
+    rest = scene.rejoin(path, t, config)
+    assert rest is not None and np.array_equal(rest[-1], GOAL)
+    states, distances = sample_along(path, checker.resolution)
+    checker.set_human(motion.at(t))
+    clear = np.array([checker.is_valid(q) for q in states])
+    rejoin_at = np.max(np.abs(rest[0] - START))  # arc length along this one-segment path
+    first_blocked = distances[np.argmin(clear)]
+    assert not clear.all() and rejoin_at > first_blocked
+    stretch = (distances > rejoin_at - 0.2 + 1e-6) & (distances <= rejoin_at + 1e-9)
+    assert clear[stretch].all() and stretch.sum() >= 19
+    assert scene.rejoin(path, 0.0, dataclasses.replace(config, lookahead_s=0.0)) is None  # the hand at rest: nothing blocked
+
+
 def test_replan_latencies_are_recorded(checker):
     result = run(checker, crossing_motion(leave_at=2.0))
     latencies = result.replan_latencies_s

@@ -176,7 +176,7 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
                                   seed=episode.seed)
                 runs.append(record(row, workspace.name, episode, result, time.perf_counter() - began))
                 calls += [{"planner": row.label, "episode": episode.index, "time_s": r.time_s, "latency_s": r.latency_s,
-                           "success": r.success} for r in result.replans]
+                           "success": r.success, "scope": r.scope} for r in result.replans]
                 if on_result is not None:
                     on_result(runs[-1])
     return runs, calls

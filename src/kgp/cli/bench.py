@@ -66,7 +66,8 @@ def bench(
     speed: Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="--dynamic: largest joint speed [rad/s].")] = 1.0,
     lookahead: Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s].")] = 0.5,
     time_limit: Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s].")] = 30.0,
-    replan_time: Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s].")] = 0.05,
+    replan_time: Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s].")] = 0.04,
+    rejoin: Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="--dynamic: re-plan locally first, to the path past the blocked stretch; then to the goal.")] = True,
 ) -> None:
     """Benchmark the neural planners against OMPL's under the paper's protocol; write runs.csv, summaries, plots, ompl.db.
 
@@ -77,7 +78,7 @@ def bench(
         from kgp.simulate import SimulationConfig
 
         config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
-                                  replan_time_s=replan_time)
+                                  replan_time_s=replan_time, rejoin=rejoin)
         _bench_dynamic(workspace, human, episodes, planners, model, out if out is not None else Path("bench-dynamic"),
                        config, seed)
         return

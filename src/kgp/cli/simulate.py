@@ -17,6 +17,7 @@ Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Larg
 Lookahead = Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s].")]
 TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
 ReplanTime = Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s].")]
+Rejoin = Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="Re-plan locally first, to the path past the blocked stretch; then to the goal.")]
 
 
 def simulate(
@@ -32,7 +33,8 @@ def simulate(
     speed: Speed = 1.0,
     lookahead: Lookahead = 0.5,
     time_limit: TimeLimit = 30.0,
-    replan_time: ReplanTime = 0.05,
+    replan_time: ReplanTime = 0.04,
+    rejoin: Rejoin = True,
     out: Annotated[Optional[Path], typer.Option("--out", help="Write the episode JSON (kgp-episode/1) here.")] = None,
     render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the episode here.")] = None,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
@@ -54,7 +56,7 @@ def simulate(
         if target is not None:
             refuse_overwrite(target, force)
     config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
-                              replan_time_s=replan_time, replan=not no_replan)
+                              replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin)
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
     with CollisionChecker(scene) as checker:

@@ -138,11 +138,20 @@ class PlanResult:
 
 @dataclass
 class _Space:
-    """An OMPL SimpleSetup bound to one checker; rebuilt per solve (cheap) so solves stay independent."""
+    """An OMPL SimpleSetup bound to one checker; rebuilt per solve (cheap) so solves stay independent.
+
+    ``deadline`` (a ``time.perf_counter()`` value, or None): past it every state
+    and motion check answers *invalid*. OMPL polls its termination condition only
+    between iterations, and one RRTConnect iteration (a greedy connect of many
+    long motions) can take far longer than a re-planning budget; refusing
+    further checks makes it unwind at once. Answering invalid is conservative:
+    a path found still only uses motions that were checked and valid.
+    """
 
     checker: CollisionChecker
     setup: object = field(init=False)
     space: object = field(init=False)
+    deadline: float | None = None
 
     def __post_init__(self) -> None:
         ob, og = _ompl()
@@ -156,16 +165,20 @@ class _Space:
         setup = og.SimpleSetup(space)
         checker = self.checker
         dof = robot.dof
+        bound = self
+
+        def late() -> bool:
+            return bound.deadline is not None and time.perf_counter() > bound.deadline
 
         def state_valid(state) -> bool:
-            return checker.is_valid([state[i] for i in range(dof)])
+            return not late() and checker.is_valid([state[i] for i in range(dof)])
 
         setup.setStateValidityChecker(state_valid)
         si = setup.getSpaceInformation()
 
         class _CheckerMotionValidator(ob.MotionValidator):
             def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 - OMPL's name
-                return checker.is_motion_valid([s1[i] for i in range(dof)], [s2[i] for i in range(dof)])
+                return not late() and checker.is_motion_valid([s1[i] for i in range(dof)], [s2[i] for i in range(dof)])
 
         # Keep a Python reference: OMPL holds the validator through a shared pointer.
         self._validator = _CheckerMotionValidator(si)
@@ -198,6 +211,7 @@ def plan_ompl(
     configure: Callable[[object], None] | None = None,
     simplify_time: float | None = None,
     within_limit: bool = False,
+    validate: bool = True,
 ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both (6,) [rad]) with a registered OMPL planner.
 
@@ -212,9 +226,14 @@ def plan_ompl(
             ``lambda p: p.setNumSamples(2000)`` for BFMT*).
         simplify_time: budget of the simplification [s] (default: ``time_limit``);
             0 or less: none.
-        within_limit: the simplification gets at most what the solve left of
-            ``time_limit``, so solve + simplification stay within it (the planner
-            interface's meaning of a time limit; the oracle gives both their own).
+        within_limit: the whole call keeps to ``time_limit`` (the planner interface's
+            meaning of a time limit; the oracle gives solve and simplification their
+            own): the simplification gets at most what the solve left, and checks
+            past the deadline answer invalid so that neither runs over (see
+            :class:`_Space`).
+        validate: re-validate the path (densified) before calling it solved. Only a
+            caller that validates the path it builds from this one end to end itself
+            (kg-hybrid's repair) may pass False; its endpoints are still checked.
 
     Returns:
         A :class:`PlanResult`; its status is ``solved`` only for an exact,
@@ -240,6 +259,8 @@ def plan_ompl(
     if stop is not None:
         condition = ob.plannerOrTerminationCondition(condition, ob.PlannerTerminationCondition(stop))
     t0 = time.perf_counter()
+    if within_limit:
+        bound.deadline = t0 + time_limit
     status = setup.solve(condition)
     solve_time = time.perf_counter() - t0
     ompl_status = status.asString() if hasattr(status, "asString") else str(status)
@@ -270,8 +291,9 @@ def plan_ompl(
         t1 = time.perf_counter()
         setup.simplifySolution(budget)
         simplified_s = time.perf_counter() - t1
+    bound.deadline = None
     waypoints = _path_array(setup.getSolutionPath(), dof)
-    reason = validate_path(checker, waypoints, start, goal)
+    reason = validate_path(checker, waypoints, start, goal) if validate else _endpoint_problem(waypoints, start, goal)
     if reason:
         log.warning("planner %s returned an invalid path: %s", planner, reason)
         return result(INVALID, waypoints, simplified_s, reason=reason)
@@ -284,6 +306,16 @@ def plan_ompl(
     )
 
 
+def _endpoint_problem(waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray) -> str:
+    if waypoints.ndim != 2 or waypoints.shape[1] != 6 or len(waypoints) < 2:
+        return f"a path needs at least 2 waypoints of 6 joints, got shape {waypoints.shape}"
+    if not np.array_equal(waypoints[0], start):
+        return "the path does not start exactly at the start"
+    if not np.array_equal(waypoints[-1], goal):
+        return "the path does not end exactly at the goal"
+    return ""
+
+
 def validate_path(checker: CollisionChecker, waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray) -> str:
     """Why ``waypoints`` (N, 6) is not a valid path from ``start`` to ``goal``; ``""`` if it is.
 
@@ -291,12 +323,9 @@ def validate_path(checker: CollisionChecker, waypoints: np.ndarray, start: np.nd
     at the checker's resolution, must be collision-free.
     """
     waypoints = np.asarray(waypoints, dtype=float)
-    if waypoints.ndim != 2 or waypoints.shape[1] != 6 or len(waypoints) < 2:
-        return f"a path needs at least 2 waypoints of 6 joints, got shape {waypoints.shape}"
-    if not np.array_equal(waypoints[0], start):
-        return "the path does not start exactly at the start"
-    if not np.array_equal(waypoints[-1], goal):
-        return "the path does not end exactly at the goal"
+    problem = _endpoint_problem(waypoints, start, goal)
+    if problem:
+        return problem
     bad = checker.first_invalid_segment(waypoints)
     if bad is not None:
         return "the start state is invalid" if bad == -1 else f"segment {bad} -> {bad + 1} collides"

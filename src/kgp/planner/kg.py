@@ -229,7 +229,8 @@ class KGHybrid(_Neural):
             # RRTConnect's raw path zigzags: OMPL's simplification shortens the
             # stretch, with a budget that keeps the query inside its time limit
             raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
-                            simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining), within_limit=True)
+                            simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining), within_limit=True,
+                            validate=False)  # finish() validates the stitched path end to end
             if not raw.success:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
                               reason=f"repair failed: {raw.reason or raw.status}")

@@ -12,8 +12,10 @@ simulated time at ``rate_hz`` (see docs/simulate.md):
    off, the rest of the path is checked: the stretch the robot will traverse
    in the next ``lookahead_s`` against the arm at the matching times, the rest
    against the arm now. If a collision is coming, the planner re-plans from
-   the current configuration to the goal with the arm in place (its checker
-   sees the arm at ``motion.at(t)``). A new path is taken if the planner
+   the current configuration with the arm in place (its checker sees the arm
+   at ``motion.at(t)``): first locally (``rejoin``), to the first point of the
+   path past the blocked stretch, keeping the rest of the path; if that fails,
+   to the goal, within what is left of ``replan_time_s``. A new path is taken if the planner
    solves; the robot moves along it if its look-ahead is clear, else holds
    position if holding is clear over the look-ahead. A failed re-plan holds
    the robot where the look-ahead is blocked (and keeps it moving where only
@@ -65,8 +67,15 @@ class SimulationConfig:
         lookahead_s: how far ahead [s] the path is checked against the arm's motion.
         time_limit_s: simulated time [s] after ``t0`` by which the goal must be reached.
         plan_time_s: wall-clock budget [s] of the initial plan.
-        replan_time_s: wall-clock budget [s] of each re-plan.
+        replan_time_s: wall-clock budget [s] of each re-plan (all its planner calls).
         replan: re-plan when a collision is coming; False follows the first plan blindly.
+        rejoin: re-plan locally first: from the robot to the first point of its path
+            past the blocked stretch (``rejoin_clear_rad`` of clear path after it),
+            keeping the rest, with ``rejoin_share`` of the budget; the full re-plan to
+            the goal gets what is left when that fails. False: always the full re-plan.
+        rejoin_clear_rad: how much clear path [rad] must follow the blocked stretch
+            where the local re-plan rejoins it.
+        rejoin_share: the local re-plan's share of ``replan_time_s``.
     """
 
     rate_hz: float = 30.0
@@ -74,17 +83,22 @@ class SimulationConfig:
     lookahead_s: float = 0.5
     time_limit_s: float = 30.0
     plan_time_s: float = 1.0
-    replan_time_s: float = 0.05
+    replan_time_s: float = 0.04
     replan: bool = True
+    rejoin: bool = True
+    rejoin_clear_rad: float = 0.25
+    rejoin_share: float = 0.6
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("rate_hz", 1.0, 1000.0), ("speed_rad_s", 1e-3, 10.0), ("lookahead_s", 0.0, 10.0),
-                             ("time_limit_s", 1e-3, 3600.0), ("plan_time_s", 1e-3, 600.0), ("replan_time_s", 1e-3, 600.0)):
+                             ("time_limit_s", 1e-3, 3600.0), ("plan_time_s", 1e-3, 600.0), ("replan_time_s", 1e-3, 600.0),
+                             ("rejoin_clear_rad", 0.0, 10.0), ("rejoin_share", 0.05, 1.0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (lo <= value <= hi):
                 raise InputError(f"{name} must be a number in [{lo:g}, {hi:g}], got {value!r}")
             object.__setattr__(self, name, float(value))
         object.__setattr__(self, "replan", bool(self.replan))
+        object.__setattr__(self, "rejoin", bool(self.rejoin))
 
     @property
     def dt(self) -> float:
@@ -101,13 +115,17 @@ class Replan:
 
     Attributes:
         time_s: simulated time of the call [s] (motion time, like ``t0``).
-        latency_s: wall-clock duration of the call [s], the planner's own validation included.
+        latency_s: wall-clock duration of the re-plan [s]: finding where to rejoin the
+            path, every planner call it made and their own validation.
         success: whether it returned a path (a returned path is always taken).
+        scope: ``local`` (a path to a point past the blocked stretch, the rest kept),
+            ``full`` (a path to the goal), or ``none`` (failed).
     """
 
     time_s: float
     latency_s: float
     success: bool
+    scope: str = "full"
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,6 +273,34 @@ class _Scene:
                 return "rest"
         return ""
 
+    def rejoin(self, path: np.ndarray, t: float, config: SimulationConfig) -> np.ndarray | None:
+        """The rest of ``path`` from the first point past its first blocked stretch, or None.
+
+        States are checked along the path (against the arm when the robot would
+        get there within the look-ahead, the arm now beyond it, as in
+        :meth:`path_blocked`); the rejoin point is the last of the first
+        ``rejoin_clear_rad`` of clear path after the first blocked state. None
+        when nothing is blocked or the path does not clear before its end.
+        """
+        horizon = config.speed_rad_s * config.lookahead_s
+        states, distances = sample_along(path, self.checker.resolution)
+        if not len(states):
+            return None
+        times = np.where(distances <= horizon, t + distances / config.speed_rad_s, t)
+        poses = self.motion.at(times)
+        need = max(1, math.ceil(config.rejoin_clear_rad / self.checker.resolution - 1e-9))
+        blocked, run = False, 0
+        for q, pose, distance in zip(states, poses, distances):
+            self.checker.set_human(pose)
+            if not self.checker.is_valid(q):
+                blocked, run = True, 0
+            elif blocked:
+                run += 1
+                if run >= need:
+                    rest = advance(path, float(distance))
+                    return rest if len(rest) > 1 else None
+        return None
+
     def hold_blocked(self, q: np.ndarray, t: float, config: SimulationConfig) -> bool:
         """Whether the arm reaches ``q`` within the look-ahead if the robot stays there."""
         ticks = t + np.arange(1, max(1, math.ceil(config.lookahead_s / config.dt - 1e-9)) + 1) * config.dt
@@ -262,6 +308,42 @@ class _Scene:
 
 
 # --- the loop ---------------------------------------------------------------------------------
+#: Share of a re-plan's budget kept for the planners' own end-to-end validation of what they return.
+VALIDATION_SHARE = 0.2
+
+
+def _replan(scene: _Scene, planner: Planner, q: np.ndarray, path: np.ndarray, goal: np.ndarray, t: float,
+            config: SimulationConfig, seed: int) -> tuple[np.ndarray | None, str]:
+    """A new path from ``q`` (the robot now) to ``goal`` around the arm at ``t``; (path or None, scope).
+
+    With ``config.rejoin`` a short local plan to the point past the blocked
+    stretch comes first (the rest of the old path is kept); the full plan to
+    the goal gets what is left of the budget. Every planner call sees the arm
+    at ``motion.at(t)``.
+    """
+    checker = scene.checker
+    deadline = time.perf_counter() + config.replan_time_s
+    # a planner's time limit excludes the end-to-end validation of the path it
+    # returns: a fifth of the budget is kept for that
+    deadline_planning = deadline - VALIDATION_SHARE * config.replan_time_s
+    if config.rejoin:
+        rest = scene.rejoin(path, t, config)
+        checker.set_human(scene.motion.at(t))
+        if rest is not None and checker.is_valid(rest[0]):
+            budget = min(config.rejoin_share * config.replan_time_s, deadline_planning - time.perf_counter())
+            if budget > 0:
+                local = planner.plan(checker, q, rest[0], time_limit=budget, seed=seed)
+                if local.success:
+                    # the local path ends bit for bit at rest[0]
+                    return np.vstack([np.asarray(local.waypoints, dtype=float), rest[1:]]), "local"
+    checker.set_human(scene.motion.at(t))
+    left = deadline_planning - time.perf_counter()
+    if left <= 0:
+        return None, "none"
+    fresh = planner.plan(checker, q, goal, time_limit=left, seed=seed)
+    return (np.asarray(fresh.waypoints, dtype=float), "full") if fresh.success else (None, "none")
+
+
 def simulate(checker: CollisionChecker, motion: HumanMotion, start, goal, planner: Planner,
              config: SimulationConfig | None = None, t0: float = 0.0, seed: int = 0) -> EpisodeResult:
     """Run one episode from ``start`` to ``goal`` ((6,) [rad]) with the arm following ``motion`` from ``t0`` [s].
@@ -324,10 +406,11 @@ def _run(scene: _Scene, start: np.ndarray, goal: np.ndarray, planner: Planner, c
                 # with the arm on the goal or on the robot no path exists now: wait instead of asking
                 if checker.is_valid(goal) and checker.is_valid(q):
                     began = time.perf_counter()
-                    fresh = planner.plan(checker, q, goal, time_limit=config.replan_time_s, seed=seed + len(replans) + 1)
-                    replans.append(Replan(time_s=t, latency_s=time.perf_counter() - began, success=fresh.success))
-                    if fresh.success:
-                        path, plan_id = np.asarray(fresh.waypoints, dtype=float), plan_id + 1
+                    fresh, scope = _replan(scene, planner, q, path, goal, t, config, seed + len(replans) + 1)
+                    replans.append(Replan(time_s=t, latency_s=time.perf_counter() - began, success=fresh is not None,
+                                          scope=scope))
+                    if fresh is not None:
+                        path, plan_id = fresh, plan_id + 1
                         blocked = scene.path_blocked(path, t, config)
                 # hold where the arm is coming at the path (unless it is coming at the robot anyway);
                 # only the far part blocked: keep going, the next ticks re-plan again

@@ -40,7 +40,8 @@ def episode_document(result: EpisodeResult, workspace: str, start, goal, config:
         "path_cost_m": _number(result.path_cost_m),
         "joint_path_rad": _number(result.joint_path_rad),
         "initial_plan_s": _number(result.initial_plan_s),
-        "replans": [{"time_s": r.time_s, "latency_s": r.latency_s, "success": r.success} for r in result.replans],
+        "replans": [{"time_s": r.time_s, "latency_s": r.latency_s, "success": r.success, "scope": r.scope}
+                    for r in result.replans],
         "trajectory": {
             "times": np.asarray(result.times, dtype=float).tolist(),
             "configurations": np.asarray(result.configurations, dtype=float).tolist(),
