@@ -55,3 +55,21 @@ def test_shipped_workspace_renders():
     with SceneRenderer(load_workspace(FILES[0]), width=64, height=48) as renderer:
         image = renderer.frame(np.zeros(6))
     assert image.shape == (48, 64, 3) and image.std() > 5  # not a blank frame
+
+
+def test_the_shipped_dynamic_cell_is_ws01_with_the_default_worker_and_its_seed_1_motion():
+    """workspaces/dynamic/ws01-worker.yaml: ws01's boxes, the default worker, and the motion
+    `kgp human new -w workspaces/train/ws01.yaml --seed 1 --duration 120` wrote (docs/workspaces.md)."""
+    from kgp.human import default_arm, read_motion_csv, synthesize_motion
+
+    cell = load_workspace(SHIPPED / "dynamic" / "ws01-worker.yaml")
+    ws01 = load_workspace(SHIPPED / "train" / "ws01.yaml")
+    assert cell.obstacles == ws01.obstacles and cell.base == ws01.base
+    assert cell.human is not None and cell.human.motion is not None
+    arm = default_arm(ws01)
+    assert cell.human.shoulder == arm.shoulder and cell.human.radii == arm.radii and cell.human.side == arm.side
+    np.testing.assert_array_equal(cell.human.lengths, arm.lengths)
+    shipped = read_motion_csv(cell.human.motion)
+    again = synthesize_motion(ws01, arm, seed=1, duration=120.0)
+    np.testing.assert_allclose(shipped.times, again.times, atol=1e-12)
+    np.testing.assert_allclose(shipped.joints, again.joints, atol=1e-12)
