@@ -184,7 +184,21 @@ def test_subgoals_noise_and_cosine_resume_exactly_after_an_interruption(dataset_
         train(dataset_path, tmp_path / "split", TINY, TrainConfig(**{**config.to_dict(), "noise": 0.1}), resume=True)
 
 
-@pytest.mark.parametrize("bad", [dict(subgoals=-1), dict(noise=-0.1), dict(schedule="step")])
+def test_the_clearance_penalty_trains_and_is_recorded(dataset_path, tmp_path):
+    config = TrainConfig(epochs=2, batch_size=4, lr=1e-2, seed=1, device="cpu", threads=1, clearance=1e4, clearance_margin=0.05)
+    result = train(dataset_path, tmp_path / "clear", TINY, config)
+    raw = torch.load(tmp_path / "clear" / LAST, weights_only=True)
+    assert raw["training"]["clearance"] == 1e4 and raw["training"]["clearance_margin"] == 0.05
+    plain = train(dataset_path, tmp_path / "plain", TINY, TrainConfig(**{**config.to_dict(), "clearance": 0.0}))
+    # the training loss includes the penalty; the logged validation loss is the paper's alone
+    assert result.history[0].train_loss > plain.history[0].train_loss
+    assert result.history[0].val_loss != plain.history[0].val_loss
+    with pytest.raises(SettingsMismatchError, match="clearance"):
+        train(dataset_path, tmp_path / "clear", TINY, TrainConfig(**{**config.to_dict(), "epochs": 3, "clearance": 1.0}), resume=True)
+
+
+@pytest.mark.parametrize("bad", [dict(subgoals=-1), dict(noise=-0.1), dict(schedule="step"), dict(clearance=-1.0),
+                                 dict(clearance_margin=0.5)])
 def test_bad_training_settings_are_refused(bad):
     with pytest.raises(InputError):
         TrainConfig(**bad)

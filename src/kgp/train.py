@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from kgp._io import atomic_path, atomic_write_text
+from kgp.clearance import box_arrays, penetration
 from kgp.errors import FormatError, InputError, SettingsMismatchError
 from kgp.graph import CORNERS, JOINTS, FeatureStats, node_mask
 from kgp.model import KGNet, ModelConfig, load_checkpoint, save_checkpoint, sha256_file
@@ -72,6 +73,10 @@ class TrainConfig:
         schedule: learning-rate schedule over ``epochs``: ``constant`` or ``cosine``
             (from ``lr`` down to 0 by the last epoch; a function of the epoch, so a
             resumed run follows it exactly).
+        clearance: weight [1/m^2 per rad^2] of the clearance penalty on every predicted
+            configuration (:mod:`kgp.clearance`): how deep the robot's collision
+            spheres come within ``clearance_margin`` of a box; 0: the paper's loss alone.
+        clearance_margin: the clearance [m] below which the penalty starts.
     """
 
     epochs: int = 30
@@ -85,6 +90,8 @@ class TrainConfig:
     subgoals: int = 0
     noise: float = 0.0
     schedule: str = "constant"
+    clearance: float = 0.0
+    clearance_margin: float = 0.02
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1:
@@ -93,6 +100,10 @@ class TrainConfig:
             raise InputError(f"--subgoals must be an integer in [0, 100], got {self.subgoals!r}")
         if not (0.0 <= self.noise <= 1.0):
             raise InputError(f"--noise must lie in [0, 1] rad, got {self.noise}")
+        if not (0.0 <= self.clearance <= 1e6):
+            raise InputError(f"--clearance must lie in [0, 1e6], got {self.clearance}")
+        if not (0.0 <= self.clearance_margin <= 0.2):
+            raise InputError(f"--clearance-margin must lie in [0, 0.2] m, got {self.clearance_margin}")
         if self.schedule not in SCHEDULES:
             raise InputError(f"--schedule must be one of {', '.join(SCHEDULES)}, got {self.schedule!r}")
         if not (self.lr > 0 and math.isfinite(self.lr)):
@@ -149,6 +160,8 @@ class MotionSet:
         human: (S, H, 3) [m] or None.
         parent: (M,) the full motion each motion was cut from (itself for a full one);
             ``None`` means every motion is full.
+        boxes: per workspace (base, centre, rotation, half-extents, mask), as
+            :func:`kgp.clearance.box_arrays` gives them, for the clearance penalty.
     """
 
     current: np.ndarray
@@ -161,6 +174,7 @@ class MotionSet:
     box_mask: np.ndarray
     human: np.ndarray | None = None
     parent: np.ndarray | None = None
+    boxes: tuple | None = None
 
     def __len__(self) -> int:
         return len(self.problem)
@@ -232,6 +246,7 @@ def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, s
         box_mask=box_mask,
         human=np.concatenate(human) if human else None,
         parent=np.asarray(parents),
+        boxes=box_arrays(dataset.workspaces[name] for name in names),
     )
 
 
@@ -258,11 +273,17 @@ class _Tensors:
         self.corners = torch.as_tensor(data.corners, dtype=f32, device=device)
         self.nodes = node_mask(mask, humans).to(device)
         self.offsets = data.offsets
+        self.boxes = None if data.boxes is None else tuple(
+            torch.as_tensor(a, dtype=torch.bool if a.dtype == bool else f32, device=device) for a in data.boxes
+        )
 
-    def squared_error(self, motions: np.ndarray, noise: float = 0.0) -> torch.Tensor:
+    def squared_error(self, motions: np.ndarray, noise: float = 0.0, clearance: float = 0.0,
+                      margin: float = 0.02) -> torch.Tensor:
         """Per-sample squared error ||theta - theta_hat||^2 of the given motions' samples, (S,).
 
         ``noise`` [rad]: Gaussian noise on the input states (torch's seeded generator).
+        ``clearance``: plus that weight times the clearance penalty of each prediction
+        (:func:`kgp.clearance.penetration` with ``margin``).
 
         Obstacle / human node embeddings are computed once per motion (they do not
         depend on the joints), see :meth:`KGNet.propagate_grouped`.
@@ -281,7 +302,12 @@ class _Tensors:
             current = current + noise * torch.randn(current.shape, dtype=current.dtype).to(device)
         own = self.model.features(current, goal, self.corners.new_zeros(len(idx), 0, CORNERS, 3))
         pred = self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal)
-        return ((pred - self.target[idx]) ** 2).sum(dim=1)
+        error = ((pred - self.target[idx]) ** 2).sum(dim=1)
+        if clearance > 0:
+            sample_ws = self.workspace[idx]
+            base, centre, rotation, half, mask = (a[sample_ws] for a in self.boxes)
+            error = error + clearance * penetration(pred, base, centre, rotation, half, mask, margin)
+        return error
 
 
 @dataclass(frozen=True)
@@ -431,7 +457,8 @@ def train(
                 f"{run_dir / LAST} was trained on another dataset ({checkpoint['dataset']['path']}); resume with that file"
             )
         saved = TrainConfig(**checkpoint["training"])
-        for key in ("batch_size", "lr", "val_fraction", "seed", "reverse", "subgoals", "noise", "schedule"):
+        for key in ("batch_size", "lr", "val_fraction", "seed", "reverse", "subgoals", "noise", "schedule", "clearance",
+                    "clearance_margin"):
             if getattr(saved, key) != getattr(config, key):
                 raise SettingsMismatchError(
                     f"{run_dir / LAST} was trained with {key} {getattr(saved, key)!r}, not {getattr(config, key)!r}; "
@@ -488,7 +515,8 @@ def train(
         phase = f"epoch {epoch}/{config.epochs}"
         for b in range(n_batches):
             motions = order[b * config.batch_size : (b + 1) * config.batch_size]
-            loss = tensors.squared_error(motions, noise=config.noise).sum() / len(motions)
+            loss = tensors.squared_error(motions, noise=config.noise, clearance=config.clearance,
+                                         margin=config.clearance_margin).sum() / len(motions)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

@@ -30,6 +30,8 @@ def train(
     subgoals: Annotated[int, typer.Option("--subgoals", min=0, max=100, help="Also learn this many prefixes of each training motion, each ending at a random intermediate state (its goal).")] = 0,
     noise: Annotated[float, typer.Option("--noise", min=0.0, max=1.0, help="Std [rad] of Gaussian noise on the training input states (0: off).")] = 0.0,
     schedule: Annotated[str, typer.Option("--schedule", help="Learning-rate schedule: constant or cosine (to 0 by the last epoch).")] = "constant",
+    clearance: Annotated[float, typer.Option("--clearance", min=0.0, max=1e6, help="Weight of the clearance penalty on predicted configurations (0: the paper's loss alone).")] = 0.0,
+    clearance_margin: Annotated[float, typer.Option("--clearance-margin", min=0.0, max=0.2, help="Clearance [m] below which the penalty starts.")] = 0.02,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
 ) -> None:
@@ -47,7 +49,8 @@ def train(
         raise InputError(f"--step must be a positive number of radians, got {step}")
     model_config = ModelConfig(arch=arch, hidden=hidden, layers=layers, step=step)
     config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse,
-                         subgoals=subgoals, noise=noise, schedule=schedule)
+                         subgoals=subgoals, noise=noise, schedule=schedule,
+                         clearance=clearance, clearance_margin=clearance_margin)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),

@@ -1,0 +1,128 @@
+"""A differentiable clearance penalty: how far the robot's capsules reach into the boxes (torch).
+
+Training with it (``kgp train --clearance W``) adds to the paper's imitation
+loss ``W`` times, per predicted configuration, the sum over the robot's
+collision spheres and the workspace's boxes of ``relu(r + margin - d)^2``
+[m^2], ``d`` the signed distance from a sphere's centre to a box, ``r`` its
+radius. The oracle's paths graze obstacles (median smallest clearance 10 mm
+on the test split, a quarter under 2 mm), so a prediction a few hundredths
+of a radian off lands in a box; the penalty pulls predictions away from
+boxes where imitation alone cannot tell a side (docs/model.md measures it).
+
+Each capsule of :data:`kgp.robot.CAPSULES` is covered by spheres of its
+radius centred along its axis, at most half a radius apart: their union lies
+inside the capsule and misses at most 3.2% of its radius (1.9 mm on the
+upper arm) between two spheres. Self-collision and the worker's arm are not
+part of the penalty; the checker still decides what is feasible.
+
+Forward kinematics is :func:`kgp.robot.link_frames` written in torch (tested
+equal to it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from kgp.robot import _FIXED, CAPSULES, LINK_NAMES
+
+#: Largest distance between neighbouring spheres, as a fraction of the capsule radius.
+SPACING = 0.5
+
+
+def _spheres() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(link index (P,), centre in the link frame (P, 3), radius (P,)) of every sphere."""
+    links, centres, radii = [], [], []
+    for capsule in CAPSULES:
+        p0, p1 = np.asarray(capsule.p0), np.asarray(capsule.p1)
+        count = max(1, math.ceil(np.linalg.norm(p1 - p0) / (SPACING * capsule.radius) - 1e-9))
+        for s in np.linspace(0.0, 1.0, count + 1):
+            links.append(LINK_NAMES.index(capsule.link))
+            centres.append(p0 + s * (p1 - p0))
+            radii.append(capsule.radius)
+    return np.asarray(links), np.asarray(centres), np.asarray(radii)
+
+
+_LINKS, _CENTRES, _RADII = _spheres()
+
+
+def link_frames(q: torch.Tensor, base: torch.Tensor | None = None) -> torch.Tensor:
+    """World poses of every URDF link, (B, 8, 4, 4), for configurations (B, 6) [rad]; base (B, 3) or (3,) [m]."""
+    batch = q.shape[0]
+    fixed = torch.as_tensor(_FIXED, dtype=q.dtype, device=q.device)
+    current = torch.eye(4, dtype=q.dtype, device=q.device).expand(batch, 4, 4)
+    if base is not None:
+        offset = torch.zeros(batch, 4, 4, dtype=q.dtype, device=q.device)
+        offset[:, :3, 3] = base.to(q).expand(batch, 3)
+        current = current + offset
+    frames = [current]
+    c, s = torch.cos(q), torch.sin(q)
+    zero, one = torch.zeros_like(c[:, 0]), torch.ones_like(c[:, 0])
+    for i in range(6):
+        rz = torch.stack([
+            torch.stack([c[:, i], -s[:, i], zero, zero], dim=-1),
+            torch.stack([s[:, i], c[:, i], zero, zero], dim=-1),
+            torch.stack([zero, zero, one, zero], dim=-1),
+            torch.stack([zero, zero, zero, one], dim=-1),
+        ], dim=-2)
+        current = current @ rz
+        frames.append(current)
+        current = current @ fixed[i]
+    frames.append(current)
+    return torch.stack(frames, dim=1)
+
+
+def sphere_centres(q: torch.Tensor, base: torch.Tensor | None = None) -> torch.Tensor:
+    """World centres [m] of the collision spheres, (B, P, 3)."""
+    frames = link_frames(q, base)[:, torch.as_tensor(_LINKS)]  # (B, P, 4, 4)
+    local = torch.as_tensor(_CENTRES, dtype=q.dtype, device=q.device)
+    return (frames[..., :3, :3] @ local.unsqueeze(-1)).squeeze(-1) + frames[..., :3, 3]
+
+
+def sphere_radii(dtype=torch.float32, device=None) -> torch.Tensor:
+    """Radii [m] of the collision spheres, (P,)."""
+    return torch.as_tensor(_RADII, dtype=dtype, device=device)
+
+
+def box_signed_distance(points: torch.Tensor, centre: torch.Tensor, rotation: torch.Tensor, half: torch.Tensor) -> torch.Tensor:
+    """Signed distance [m] of points to boxes (negative inside).
+
+    Shapes: points (B, P, 3); centre (B, K, 3), rotation (B, K, 3, 3) (box to
+    world), half (B, K, 3) half-extents -> (B, P, K).
+    """
+    offset = points.unsqueeze(2) - centre.unsqueeze(1)  # (B, P, K, 3)
+    local = (offset.unsqueeze(-2) @ rotation.unsqueeze(1)).squeeze(-2)  # R^T (x - c), as a row vector times R
+    excess = local.abs() - half.unsqueeze(1)
+    outside = excess.clamp(min=0.0).norm(dim=-1)
+    inside = excess.max(dim=-1).values.clamp(max=0.0)
+    return outside + inside
+
+
+def penetration(q: torch.Tensor, base: torch.Tensor, centre: torch.Tensor, rotation: torch.Tensor, half: torch.Tensor,
+                mask: torch.Tensor, margin: float = 0.02) -> torch.Tensor:
+    """The penalty per configuration, ``sum relu(r + margin - d)^2`` [m^2] over spheres and present boxes, (B,).
+
+    Shapes: q (B, 6) [rad], base (B, 3) [m]; boxes as in :func:`box_signed_distance`; mask (B, K) bool.
+    """
+    points = sphere_centres(q, base)
+    distance = box_signed_distance(points, centre, rotation, half)  # (B, P, K)
+    reach = sphere_radii(q.dtype, q.device)[None, :, None] + margin - distance
+    return (reach.clamp(min=0.0) ** 2 * mask.unsqueeze(1).to(q.dtype)).sum(dim=(1, 2))
+
+
+def box_arrays(workspaces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(base (W, 3), centre (W, K, 3), rotation (W, K, 3, 3), half (W, K, 3), mask (W, K)) of workspaces, padded."""
+    workspaces = list(workspaces)
+    kmax = max((len(w.obstacles) for w in workspaces), default=0)
+    base = np.zeros((len(workspaces), 3))
+    centre = np.zeros((len(workspaces), kmax, 3))
+    rotation = np.broadcast_to(np.eye(3), (len(workspaces), kmax, 3, 3)).copy()
+    half = np.zeros((len(workspaces), kmax, 3))
+    mask = np.zeros((len(workspaces), kmax), dtype=bool)
+    for i, workspace in enumerate(workspaces):
+        base[i] = workspace.base
+        for k, box in enumerate(workspace.obstacles):
+            centre[i, k], rotation[i, k], half[i, k], mask[i, k] = box.center, box.rotation, np.asarray(box.size) / 2, True
+    return base, centre, rotation, half, mask
