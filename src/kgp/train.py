@@ -43,7 +43,8 @@ log = logging.getLogger(__name__)
 LAST, BEST, LOG_CSV, LOSS_PNG = "last.pt", "best.pt", "train_log.csv", "loss.png"
 #: Learning-rate schedules (``TrainConfig.schedule``).
 SCHEDULES = ("constant", "cosine")
-LOG_COLUMNS = ("epoch", "train_loss", "val_loss", "val_step_error_rad", "motions", "samples", "seconds", "lr")
+LOG_COLUMNS = ("epoch", "train_loss", "val_loss", "val_step_error_rad", "motions", "samples", "seconds", "lr",
+               "val_clearance_m2", "val_objective")
 
 
 @dataclass(frozen=True)
@@ -277,16 +278,12 @@ class _Tensors:
             torch.as_tensor(a, dtype=torch.bool if a.dtype == bool else f32, device=device) for a in data.boxes
         )
 
-    def squared_error(self, motions: np.ndarray, noise: float = 0.0, clearance: float = 0.0,
-                      margin: float = 0.02) -> torch.Tensor:
-        """Per-sample squared error ||theta - theta_hat||^2 of the given motions' samples, (S,).
-
-        ``noise`` [rad]: Gaussian noise on the input states (torch's seeded generator).
-        ``clearance``: plus that weight times the clearance penalty of each prediction
-        (:func:`kgp.clearance.penetration` with ``margin``).
+    def forward(self, motions: np.ndarray, noise: float = 0.0) -> tuple[torch.Tensor, torch.Tensor]:
+        """(predicted next states (S, 6), sample indices (S,)) for the given motions' samples.
 
         Obstacle / human node embeddings are computed once per motion (they do not
-        depend on the joints), see :meth:`KGNet.propagate_grouped`.
+        depend on the joints), see :meth:`KGNet.propagate_grouped`. ``noise`` [rad]:
+        Gaussian noise on the input states (torch's seeded generator).
         """
         device = self.current.device
         starts, ends = self.offsets[motions], self.offsets[motions + 1]
@@ -301,13 +298,22 @@ class _Tensors:
         if noise > 0:
             current = current + noise * torch.randn(current.shape, dtype=current.dtype).to(device)
         own = self.model.features(current, goal, self.corners.new_zeros(len(idx), 0, CORNERS, 3))
-        pred = self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal)
+        return self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal), idx
+
+    def squared_error(self, motions: np.ndarray, noise: float = 0.0, clearance: float = 0.0,
+                      margin: float = 0.02) -> torch.Tensor:
+        """Per-sample squared error ||theta - theta_hat||^2 of the given motions' samples, (S,),
+        plus ``clearance`` times each prediction's clearance penalty (:meth:`penalty`)."""
+        pred, idx = self.forward(motions, noise)
         error = ((pred - self.target[idx]) ** 2).sum(dim=1)
         if clearance > 0:
-            sample_ws = self.workspace[idx]
-            base, centre, rotation, half, mask = (a[sample_ws] for a in self.boxes)
-            error = error + clearance * penetration(pred, base, centre, rotation, half, mask, margin)
+            error = error + clearance * self.penalty(pred, idx, margin)
         return error
+
+    def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
+        """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`) of predictions (S, 6) of samples ``idx``, (S,)."""
+        base, centre, rotation, half, mask = (a[self.workspace[idx]] for a in self.boxes)
+        return penetration(pred, base, centre, rotation, half, mask, margin)
 
 
 @dataclass(frozen=True)
@@ -322,6 +328,8 @@ class EpochRecord:
     samples: int
     seconds: float
     lr: float
+    val_clearance_m2: float = math.nan
+    val_objective: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -331,7 +339,8 @@ class TrainResult:
     Attributes:
         run_dir: the run folder.
         history: every epoch so far (also those of a resumed run's earlier part).
-        best_val_loss: the lowest validation loss.
+        best_val_loss: the lowest validation objective (the paper's loss, plus the
+            weighted clearance penalty when training with one).
         motions_per_s: throughput of this invocation's epochs: train motions per second of
             training and validation (checkpoint and plot writing excluded).
     """
@@ -525,14 +534,16 @@ def train(
             if progress is not None:
                 progress(phase, b + 1, n_batches, total / seen)
         train_loss = total / max(seen, 1)
-        val_loss, val_step = evaluate(tensors, data, val_idx)
+        val_loss, val_step, val_clear = evaluate(tensors, data, val_idx, margin=config.clearance_margin)
+        objective = val_loss + config.clearance * val_clear if config.clearance > 0 else val_loss
         seconds = time.perf_counter() - tick
         busy += seconds
         trained_motions += seen
-        record = EpochRecord(epoch, train_loss, val_loss, val_step, seen, int(len(data.samples(train_idx))), seconds, lr)
+        record = EpochRecord(epoch, train_loss, val_loss, val_step, seen, int(len(data.samples(train_idx))), seconds, lr,
+                             val_clear, objective)
         history.append(record)
-        improved = val_loss < best
-        best = min(best, val_loss)
+        improved = objective < best
+        best = min(best, objective)
         fields = dict(
             optimizer=optimizer.state_dict(),
             epoch=epoch,
@@ -553,18 +564,23 @@ def train(
     return TrainResult(run_dir, tuple(history), best, trained_motions / busy if busy > 0 else 0.0)
 
 
-def evaluate(tensors: _Tensors, data: MotionSet, motions: np.ndarray, chunk: int = 256) -> tuple[float, float]:
-    """(paper loss averaged over ``motions``, mean per-step error norm [rad])."""
+def evaluate(tensors: _Tensors, data: MotionSet, motions: np.ndarray, chunk: int = 256,
+             margin: float = 0.02) -> tuple[float, float, float]:
+    """(paper loss averaged over ``motions``, mean per-step error norm [rad],
+    clearance penalty [m^2] with ``margin`` summed over a motion's predictions, averaged over ``motions``)."""
     if len(motions) == 0:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan
     was_training = tensors.model.training
     tensors.model.eval()
-    total, norm_sum, count = 0.0, 0.0, 0
+    total, norm_sum, count, clear = 0.0, 0.0, 0, 0.0
     with torch.no_grad():
         for i in range(0, len(motions), chunk):
-            err = tensors.squared_error(motions[i : i + chunk])
+            pred, idx = tensors.forward(motions[i : i + chunk])
+            err = ((pred - tensors.target[idx]) ** 2).sum(dim=1)
             total += float(err.sum())
             norm_sum += float(err.sqrt().sum())
             count += len(err)
+            if tensors.boxes is not None:
+                clear += float(tensors.penalty(pred, idx, margin).sum())
     tensors.model.train(was_training)
-    return total / len(motions), norm_sum / max(count, 1)
+    return total / len(motions), norm_sum / max(count, 1), clear / len(motions)
