@@ -98,3 +98,33 @@ def test_the_penalty_has_a_gradient_that_pushes_out_of_the_boxes(rng):
     stepped = (q - 1e-3 * direction).detach()
     after = penetration(stepped, base, centre, rotation, half, mask)
     assert torch.all(after[inside] < value[inside].detach())
+
+
+def test_segment_distance_matches_a_dense_sampling_of_the_segment(rng):
+    from kgp.clearance import segment_distance
+
+    points = rng.uniform(-1, 1, (1, 50, 3))
+    a, b = rng.uniform(-1, 1, (1, 2, 3)), rng.uniform(-1, 1, (1, 2, 3))
+    ours = segment_distance(torch.tensor(points), torch.tensor(a), torch.tensor(b))[0].numpy()
+    s = np.linspace(0, 1, 20001)
+    for j in range(2):
+        samples = a[0, j] + s[:, None] * (b[0, j] - a[0, j])
+        brute = np.linalg.norm(points[0][:, None] - samples[None], axis=-1).min(axis=1)
+        np.testing.assert_allclose(ours[:, j], brute, atol=1e-4)
+
+
+def test_the_worker_arm_counts_where_it_touches_the_robot(rng):
+    from kgp.clearance import human_penetration
+    from kgp.human import HumanArm
+    from kgp.robot import joint_positions
+
+    q = np.array([[0.3, -1.2, 1.4, -1.8, -1.57, 0.0]])
+    flange = joint_positions(q[0])[-1]
+    radii = torch.tensor(HumanArm(shoulder=(0.0, 0.0, 0.0)).radii)
+    far = torch.tensor([[[2.0, 2.0, 1.0], [2.3, 2.0, 1.0], [2.6, 2.0, 1.0], [2.8, 2.0, 1.0]]])
+    near = far.clone()
+    near[0, 3] = torch.tensor(flange)  # the hand tip on the flange
+    near[0, 2] = torch.tensor(flange + np.array([0.0, 0.19, 0.0]))
+    base = torch.zeros(1, 3)
+    assert float(human_penetration(torch.tensor(q), base, far, radii)) == 0.0
+    assert float(human_penetration(torch.tensor(q), base, near, radii)) > 0.0

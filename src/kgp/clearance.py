@@ -4,7 +4,9 @@ Training with it (``kgp train --clearance W``) adds to the paper's imitation
 loss ``W`` times, per predicted configuration, the sum over the robot's
 collision spheres and the workspace's boxes of ``relu(r + margin - d)^2``
 [m^2], ``d`` the signed distance from a sphere's centre to a box, ``r`` its
-radius. The oracle's paths graze obstacles (median smallest clearance 10 mm
+radius; with the worker's arm in the data (``/problems/human``), its three
+capsules count as well (distance from a sphere's centre to a capsule's axis,
+less the capsule's radius). The oracle's paths graze obstacles (median smallest clearance 10 mm
 on the test split, a quarter under 2 mm), so a prediction a few hundredths
 of a radian off lands in a box; the penalty pulls predictions away from
 boxes where imitation alone cannot tell a side (docs/model.md measures it).
@@ -12,8 +14,8 @@ boxes where imitation alone cannot tell a side (docs/model.md measures it).
 Each capsule of :data:`kgp.robot.CAPSULES` is covered by spheres of its
 radius centred along its axis, at most half a radius apart: their union lies
 inside the capsule and misses at most 3.2% of its radius (1.9 mm on the
-upper arm) between two spheres. Self-collision and the worker's arm are not
-part of the penalty; the checker still decides what is feasible.
+upper arm) between two spheres. Self-collision is not part of the penalty;
+the checker still decides what is feasible.
 
 Forward kinematics is :func:`kgp.robot.link_frames` written in torch (tested
 equal to it).
@@ -126,3 +128,27 @@ def box_arrays(workspaces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
         for k, box in enumerate(workspace.obstacles):
             centre[i, k], rotation[i, k], half[i, k], mask[i, k] = box.center, box.rotation, np.asarray(box.size) / 2, True
     return base, centre, rotation, half, mask
+
+
+def segment_distance(points: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Distance [m] from points (B, P, 3) to segments from ``a`` to ``b`` (B, S, 3); (B, P, S)."""
+    axis = (b - a).unsqueeze(1)  # (B, 1, S, 3)
+    offset = points.unsqueeze(2) - a.unsqueeze(1)  # (B, P, S, 3)
+    length2 = (axis * axis).sum(-1).clamp(min=1e-12)
+    s = ((offset * axis).sum(-1) / length2).clamp(0.0, 1.0)
+    return (offset - s.unsqueeze(-1) * axis).norm(dim=-1)
+
+
+def human_penetration(q: torch.Tensor, base: torch.Tensor, joints: torch.Tensor, radii: torch.Tensor,
+                      margin: float = 0.02) -> torch.Tensor:
+    """The penalty of the worker's arm, ``sum relu(r + r_arm + margin - d)^2`` [m^2] over spheres and arm capsules, (B,).
+
+    Shapes: q (B, 6) [rad], base (B, 3) [m], joints (B, 4, 3) [m] (shoulder, elbow,
+    wrist, hand tip), radii (3,) or (B, 3) [m] of upper arm, forearm, hand.
+    """
+    points = sphere_centres(q, base)
+    distance = segment_distance(points, joints[:, :-1], joints[:, 1:])  # (B, P, 3)
+    arm = radii.to(q)
+    arm = arm.unsqueeze(-2) if arm.dim() == 2 else arm[None, None, :]  # (B, 1, 3) or (1, 1, 3)
+    reach = sphere_radii(q.dtype, q.device)[None, :, None] + arm + margin - distance
+    return (reach.clamp(min=0.0) ** 2).sum(dim=(1, 2))

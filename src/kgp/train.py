@@ -32,9 +32,10 @@ import numpy as np
 import torch
 
 from kgp._io import atomic_path, atomic_write_text
-from kgp.clearance import box_arrays, penetration
+from kgp.clearance import box_arrays, human_penetration, penetration
 from kgp.errors import FormatError, InputError, SettingsMismatchError
 from kgp.graph import CORNERS, JOINTS, FeatureStats, node_mask
+from kgp.human import HumanArm
 from kgp.model import KGNet, ModelConfig, load_checkpoint, save_checkpoint, sha256_file
 
 log = logging.getLogger(__name__)
@@ -163,6 +164,8 @@ class MotionSet:
             ``None`` means every motion is full.
         boxes: per workspace (base, centre, rotation, half-extents, mask), as
             :func:`kgp.clearance.box_arrays` gives them, for the clearance penalty.
+        human_radii: (W, 3) [m] capsule radii of each workspace's worker (its ``human``
+            section, else the default arm's), for the clearance penalty.
     """
 
     current: np.ndarray
@@ -176,6 +179,7 @@ class MotionSet:
     human: np.ndarray | None = None
     parent: np.ndarray | None = None
     boxes: tuple | None = None
+    human_radii: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.problem)
@@ -248,6 +252,8 @@ def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, s
         human=np.concatenate(human) if human else None,
         parent=np.asarray(parents),
         boxes=box_arrays(dataset.workspaces[name] for name in names),
+        human_radii=np.array([(dataset.workspaces[n].human or HumanArm(shoulder=(0.0, 0.0, 0.0))).radii for n in names],
+                             dtype=float).reshape(len(names), 3),
     )
 
 
@@ -274,6 +280,7 @@ class _Tensors:
         self.corners = torch.as_tensor(data.corners, dtype=f32, device=device)
         self.nodes = node_mask(mask, humans).to(device)
         self.offsets = data.offsets
+        self.human_radii = torch.as_tensor(data.human_radii, dtype=f32, device=device)
         self.boxes = None if data.boxes is None else tuple(
             torch.as_tensor(a, dtype=torch.bool if a.dtype == bool else f32, device=device) for a in data.boxes
         )
@@ -313,7 +320,10 @@ class _Tensors:
     def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
         """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`) of predictions (S, 6) of samples ``idx``, (S,)."""
         base, centre, rotation, half, mask = (a[self.workspace[idx]] for a in self.boxes)
-        return penetration(pred, base, centre, rotation, half, mask, margin)
+        value = penetration(pred, base, centre, rotation, half, mask, margin)
+        if self.human is not None:
+            value = value + human_penetration(pred, base, self.human[idx], self.human_radii[self.workspace[idx]], margin)
+        return value
 
 
 @dataclass(frozen=True)

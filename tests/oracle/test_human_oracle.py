@@ -144,7 +144,8 @@ def test_kgp_train_learns_human_nodes_from_such_a_file(human_run, tmp_path):
     folder, _, _, data = human_run
     out = tmp_path / "run"
     assert _run(["train", "--data", str(folder / "one.h5"), "--out", str(out), "--epochs", "1", "--batch-size", "2",
-                 "--hidden", "8", "--layers", "2", "--step", "0.3", "--device", "cpu", "--threads", "1"]) == 0
+                 "--hidden", "8", "--layers", "2", "--step", "0.3", "--device", "cpu", "--threads", "1",
+                 "--clearance", "100"]) == 0  # the penalty then includes the arm's capsules
     assert torch.load(out / LAST, weights_only=True)["config"]["human_nodes"] == 4
     model = load_model(out / LAST)
     corners = data.workspaces["ws01"].corners()
