@@ -26,6 +26,21 @@ def test_the_model_ships():
     assert shipped_model_path().is_file()
 
 
+def test_both_shipped_models_load_by_name_and_their_commands_are_documented():
+    import torch
+
+    from conftest import REPO
+    from kgp.planner.models import resolve_model
+
+    assert resolve_model("kg-static").human_nodes == 0 and resolve_model(None).human_nodes == 0
+    assert resolve_model("kg-dynamic").human_nodes == 4
+    results = (REPO / "docs" / "results.md").read_text()
+    for name in ("kg-static", "kg-dynamic"):
+        saved = torch.load(shipped_model_path(name), weights_only=True)
+        assert saved["command"] in results, name
+        assert saved["dataset"]["sha256"] in results, name
+
+
 def test_plan_with_the_shipped_model_writes_a_valid_path(tmp_path):
     out = tmp_path / "path.json"
     result = kgp("plan", "-w", WS01, "--planner", "kg-hybrid", "--seed", "4", "--out", str(out), "--render", str(tmp_path / "m.gif"))

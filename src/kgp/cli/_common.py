@@ -37,7 +37,7 @@ def parse_configuration(text: str, degrees: bool = False, what: str = "configura
     return np.radians(values) if degrees else values
 
 
-ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")]
+ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint, or a shipped model: kg-static (the default) or kg-dynamic (trained with the worker's arm).")]
 
 
 def query_configuration(text: str, what: str, degrees: bool, checker) -> np.ndarray | None:

@@ -7,16 +7,20 @@ from pathlib import Path
 
 from kgp.errors import InputError
 
-#: The model trained on the shipped training workspaces (see docs/results.md).
-SHIPPED_MODEL = "kg-static.pt"
+#: The shipped models by name (docs/results.md): ``kg-static``, trained on the 12 shipped
+#: training workspaces, and ``kg-dynamic``, trained with the worker's arm in ws01 (human nodes).
+SHIPPED_MODELS = {"kg-static": "kg-static.pt", "kg-dynamic": "kg-dynamic.pt"}
+#: The default model.
+SHIPPED_MODEL = SHIPPED_MODELS["kg-static"]
 
 
-def shipped_model_path() -> Path:
-    return Path(str(resources.files("kgp") / "assets" / "models" / SHIPPED_MODEL))
+def shipped_model_path(name: str = "kg-static") -> Path:
+    return Path(str(resources.files("kgp") / "assets" / "models" / SHIPPED_MODELS[name]))
 
 
-def resolve_model(path: Path | None, robot: str = "ur5e"):
-    """Load ``path`` (or the shipped model) as a network with ``predict``.
+def resolve_model(path: Path | str | None, robot: str = "ur5e"):
+    """Load ``path`` (a checkpoint file, a shipped model's name, or None for ``kg-static``)
+    as a network with ``predict``.
 
     Planning feeds the network batches of two graphs; one torch thread is
     fastest for that (more threads only add synchronisation), so it is set here.
@@ -28,7 +32,10 @@ def resolve_model(path: Path | None, robot: str = "ur5e"):
     torch.set_num_threads(1)
 
     if path is None:
-        path = shipped_model_path()
+        path = "kg-static"
+    if str(path) in SHIPPED_MODELS and not Path(path).exists():
+        name = str(path)
+        path = shipped_model_path(name)
         if not path.is_file():
-            raise InputError("this kgp has no shipped model yet; train one with `kgp train` and pass --model PATH")
+            raise InputError(f"this kgp has no shipped model {name}; train one with `kgp train` and pass --model PATH")
     return load_model(path, robot)
