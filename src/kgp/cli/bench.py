@@ -105,11 +105,13 @@ def bench(
     model_source: Any = None
     model_name = ""
     if any(r.neural for r in rows) or any(r.margin is not None for r in rows):
-        from kgp.planner.models import resolve_model, shipped_model_path
+        from kgp.model import sha256_file
+        from kgp.planner.models import model_file, resolve_model
 
-        path = model if model is not None else shipped_model_path()
+        path = model_file(model)
         resolve_model(model)  # fail early, in one line, on a missing or broken checkpoint
-        model_source, model_name = str(path), str(path)
+        # the checkpoint's hash, so that a rerun with another model of the same name is refused, not mixed in
+        model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
                              source=problems.source, model=model_name)
@@ -168,10 +170,11 @@ def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episo
     rows = make_rows(planners)
     network = None
     if any(r.neural for r in rows):
-        from kgp.planner.models import resolve_model, shipped_model_path
+        from kgp.model import sha256_file
+        from kgp.planner.models import model_file, resolve_model
 
         network = resolve_model(model, scene.robot)
-        model_name = str(model if model is not None else shipped_model_path())
+        model_name = f"{model_file(model)} (sha256 {sha256_file(model_file(model))[:16]})"
     else:
         model_name = ""
     with CollisionChecker(scene) as checker:

@@ -31,6 +31,11 @@ def resolve_model(path: Path | str | None, robot: str = "ur5e"):
 
     torch.set_num_threads(1)
 
+    return load_model(model_file(path), robot)
+
+
+def model_file(path: Path | str | None) -> Path:
+    """The checkpoint file a ``--model`` value names: a file, a shipped model's name, or None (``kg-static``)."""
     if path is None:
         path = "kg-static"
     if str(path) in SHIPPED_MODELS and not Path(path).exists():
@@ -38,4 +43,4 @@ def resolve_model(path: Path | str | None, robot: str = "ur5e"):
         path = shipped_model_path(name)
         if not path.is_file():
             raise InputError(f"this kgp has no shipped model {name}; train one with `kgp train` and pass --model PATH")
-    return load_model(path, robot)
+    return Path(path)
