@@ -19,8 +19,11 @@
   (the other targeting mode) and then by OMPL's RRTConnect for that stretch
   only; then lazy states contraction.
 
-Targets: each branch aims at the other branch's frontier (``frontier``, as in
-MPNet) or at the fixed goal/start (``fixed``); see docs/results.md.
+Targets: each branch aims at the fixed goal/start (``fixed``, the default) or
+at the other branch's frontier (``frontier``, as in MPNet). With the shipped
+clearance-trained model ``fixed`` solves more (55.1% vs 51.5% of the 960 test
+problems, kg-hybrid 100% either way); with the earlier imitation-only model
+``frontier`` did (18.1% vs 16.0%). See docs/results.md.
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ class KGOptions:
     """
 
     max_steps: int = 50
-    targets: str = "frontier"
+    targets: str = "fixed"
 
     def __post_init__(self) -> None:
         if self.max_steps < 1:
