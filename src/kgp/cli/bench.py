@@ -41,7 +41,7 @@ def _number(token: str) -> bool:
 
 
 def bench(
-    data: Annotated[Path, typer.Option("--data", help="Oracle dataset whose test split is benchmarked.")] = Path("data/oracle.h5"),
+    data: Annotated[Path, typer.Option("--data", help="Oracle dataset whose test split is benchmarked.")] = Path("data/oracle-800.h5"),
     workspace: Annotated[Optional[List[Path]], typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
     per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,

@@ -14,7 +14,7 @@ from kgp.archs import ARCHS, DEFAULT_ARCH
 
 
 def train(
-    data: Annotated[Path, typer.Option("--data", help="Oracle dataset (kgp-oracle/1 HDF5).")] = Path("data/oracle.h5"),
+    data: Annotated[Path, typer.Option("--data", help="Oracle dataset (kgp-oracle/1 HDF5).")] = Path("data/oracle-800.h5"),
     out: Annotated[Path, typer.Option("--out", help="Run folder: last.pt, best.pt, train_log.csv, loss.png.")] = Path("runs/default"),
     epochs: Annotated[int, typer.Option("--epochs", min=1, help="Total epochs (a resumed run continues up to this).")] = 30,
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Motions per batch.")] = 32,
