@@ -141,3 +141,26 @@ def test_cli_writes_every_output(dataset, tmp_path):
         assert {"time", "solved", "status", "ee_path_length", "collision_checks"} <= columns
         solved = db.execute("SELECT sum(solved) FROM runs").fetchone()[0]
         assert solved == sum(r["success"] for r in records)
+
+
+@pytest.mark.ray
+def test_ray_backend_runs_the_same_problems_and_rows(dataset, tmp_path):
+    ray = pytest.importorskip("ray")
+    from kgp.model import KGNet, ModelConfig, save_checkpoint
+
+    model = tmp_path / "tiny.pt"
+    save_checkpoint(model, KGNet(ModelConfig(hidden=8, layers=1)))
+    problems = dataset_problems(dataset, limit=3)
+    settings = BenchSettings(rows=("kg-b", "kg-hybrid", "rrt"), max_time_s=0.5, source=problems.source, model=str(model))
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        remote = run_bench(tmp_path / "ray", problems, settings, str(model), ray_address="auto")
+    finally:
+        ray.shutdown()
+    local = run_bench(tmp_path / "local", problems, settings, str(model), jobs=1)
+    assert remote.workers == 2 and remote.planned == local.planned == 3
+    key = [(r["workspace"], r["problem"], r["planner"]) for r in remote.records]
+    assert key == [(r["workspace"], r["problem"], r["planner"]) for r in local.records]
+    for a, b in zip(remote.records, local.records):
+        if a["planner"].startswith("kg"):  # deterministic given the model and the problem
+            assert a["success"] == b["success"] and a["ee_path_length_m"] == pytest.approx(b["ee_path_length_m"], nan_ok=True)
