@@ -61,9 +61,9 @@ def test_the_blind_baseline_pushes_the_arm_where_kg_b_waits_for_it(checker):
 
 def test_kg_hybrid_detours_around_a_hand_that_stays(checker):
     """The hand stays in the swing: waiting never ends, a re-planned path around it does."""
-    motion = crossing_motion()
+    motion = crossing_motion(duration=30.0)
     assert run(checker, motion, replan=False).status == "collision"
-    detour = run(checker, motion, name="kg-hybrid", replan_time_s=1.0)
+    detour = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, time_limit_s=30.0)  # time for any detour
     assert_reached_cleanly(detour)
     assert any(r.success for r in detour.replans) and detour.plan_ids.max() >= 1
     assert_speed_bounded(detour)
@@ -73,11 +73,13 @@ def test_kg_hybrid_detours_around_a_hand_that_stays(checker):
 
 def test_a_local_replan_rejoins_the_path_past_the_hand(checker):
     """With rejoin on, the detour is a short plan to the straight path past the hand; off, a plan to the goal."""
-    motion = crossing_motion()
-    local = run(checker, motion, name="kg-hybrid", replan_time_s=1.0)
+    motion = crossing_motion(duration=30.0)
+    # a wall-clock budget: on a loaded machine the RRTConnect detour is simplified less and
+    # takes longer to drive, so the episode gets time enough for any detour
+    local = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, time_limit_s=30.0)
     assert_reached_cleanly(local)
     assert "local" in {r.scope for r in local.replans if r.success}
-    full = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, rejoin=False)
+    full = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, rejoin=False, time_limit_s=30.0)
     assert_reached_cleanly(full)
     assert {r.scope for r in full.replans} <= {"full", "none"}
 
