@@ -128,3 +128,16 @@ def test_the_worker_arm_counts_where_it_touches_the_robot(rng):
     base = torch.zeros(1, 3)
     assert float(human_penetration(torch.tensor(q), base, far, radii)) == 0.0
     assert float(human_penetration(torch.tensor(q), base, near, radii)) > 0.0
+
+
+def test_the_self_collision_penalty_fires_only_where_the_checker_sees_a_self_collision(rng):
+    from kgp.clearance import self_penetration
+    from kgp.workspace import Workspace
+
+    q = rng.uniform(-np.pi, np.pi, (800, 6))
+    penalty = self_penetration(torch.tensor(q)).numpy()
+    with CollisionChecker(Workspace(name="empty", obstacles=())) as checker:
+        valid = checker.is_valid_batch(q)
+    assert (penalty > 0).sum() > 50
+    assert not np.any((penalty > 0) & valid)  # the spheres lie inside the capsules
+    assert np.mean(penalty[~valid] > 0) > 0.9  # the rest involve the base housing, which has no spheres

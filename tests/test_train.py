@@ -198,7 +198,7 @@ def test_the_clearance_penalty_trains_and_is_recorded(dataset_path, tmp_path):
 
 
 @pytest.mark.parametrize("bad", [dict(subgoals=-1), dict(noise=-0.1), dict(schedule="step"), dict(clearance=-1.0),
-                                 dict(clearance_margin=0.5)])
+                                 dict(clearance_margin=0.5), dict(self_clearance=-1.0)])
 def test_bad_training_settings_are_refused(bad):
     with pytest.raises(InputError):
         TrainConfig(**bad)

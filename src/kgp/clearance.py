@@ -152,3 +152,24 @@ def human_penetration(q: torch.Tensor, base: torch.Tensor, joints: torch.Tensor,
     arm = arm.unsqueeze(-2) if arm.dim() == 2 else arm[None, None, :]  # (B, 1, 3) or (1, 1, 3)
     reach = sphere_radii(q.dtype, q.device)[None, :, None] + arm + margin - distance
     return (reach.clamp(min=0.0) ** 2).sum(dim=(1, 2))
+
+
+def _self_pairs() -> tuple[np.ndarray, np.ndarray]:
+    """Sphere index pairs (i, j), i < j, on links the checker tests against each other (not parent and child)."""
+    i, j = np.triu_indices(len(_LINKS), k=1)
+    keep = np.abs(_LINKS[i] - _LINKS[j]) >= 2
+    return i[keep], j[keep]
+
+
+_PAIR_I, _PAIR_J = _self_pairs()
+
+
+def self_penetration(q: torch.Tensor, margin: float = 0.0) -> torch.Tensor:
+    """Self-collision penalty ``sum relu(r_i + r_j + margin - |c_i - c_j|)^2`` [m^2] over sphere pairs of
+    links that are not parent and child (the pairs the checker tests), (B,). The spheres lie inside the
+    capsules, so with ``margin`` 0 the penalty is positive only where the checker's capsules overlap."""
+    centres = sphere_centres(q)
+    i, j = torch.as_tensor(_PAIR_I), torch.as_tensor(_PAIR_J)
+    distance = (centres[:, i] - centres[:, j]).norm(dim=-1)
+    radii = sphere_radii(q.dtype, q.device)
+    return ((radii[i] + radii[j] + margin - distance).clamp(min=0.0) ** 2).sum(dim=1)

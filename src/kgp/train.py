@@ -32,7 +32,7 @@ import numpy as np
 import torch
 
 from kgp._io import atomic_path, atomic_write_text
-from kgp.clearance import box_arrays, human_penetration, penetration
+from kgp.clearance import box_arrays, human_penetration, penetration, self_penetration
 from kgp.errors import FormatError, InputError, SettingsMismatchError
 from kgp.graph import CORNERS, JOINTS, FeatureStats, node_mask
 from kgp.human import HumanArm
@@ -79,6 +79,8 @@ class TrainConfig:
             configuration (:mod:`kgp.clearance`): how deep the robot's collision
             spheres come within ``clearance_margin`` of a box; 0: the paper's loss alone.
         clearance_margin: the clearance [m] below which the penalty starts.
+        self_clearance: weight of the self-collision penalty
+            (:func:`kgp.clearance.self_penetration`, no margin) on every prediction; 0: off.
     """
 
     epochs: int = 30
@@ -94,6 +96,7 @@ class TrainConfig:
     schedule: str = "constant"
     clearance: float = 0.0
     clearance_margin: float = 0.02
+    self_clearance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.epochs < 1 or self.batch_size < 1:
@@ -104,6 +107,8 @@ class TrainConfig:
             raise InputError(f"--noise must lie in [0, 1] rad, got {self.noise}")
         if not (0.0 <= self.clearance <= 1e6):
             raise InputError(f"--clearance must lie in [0, 1e6], got {self.clearance}")
+        if not (0.0 <= self.self_clearance <= 1e6):
+            raise InputError(f"--self-clearance must lie in [0, 1e6], got {self.self_clearance}")
         if not (0.0 <= self.clearance_margin <= 0.2):
             raise InputError(f"--clearance-margin must lie in [0, 0.2] m, got {self.clearance_margin}")
         if self.schedule not in SCHEDULES:
@@ -308,13 +313,15 @@ class _Tensors:
         return self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal), idx
 
     def squared_error(self, motions: np.ndarray, noise: float = 0.0, clearance: float = 0.0,
-                      margin: float = 0.02) -> torch.Tensor:
+                      margin: float = 0.02, self_clearance: float = 0.0) -> torch.Tensor:
         """Per-sample squared error ||theta - theta_hat||^2 of the given motions' samples, (S,),
         plus ``clearance`` times each prediction's clearance penalty (:meth:`penalty`)."""
         pred, idx = self.forward(motions, noise)
         error = ((pred - self.target[idx]) ** 2).sum(dim=1)
         if clearance > 0:
             error = error + clearance * self.penalty(pred, idx, margin)
+        if self_clearance > 0:
+            error = error + self_clearance * self_penetration(pred)
         return error
 
     def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
@@ -477,7 +484,7 @@ def train(
             )
         saved = TrainConfig(**checkpoint["training"])
         for key in ("batch_size", "lr", "val_fraction", "seed", "reverse", "subgoals", "noise", "schedule", "clearance",
-                    "clearance_margin"):
+                    "clearance_margin", "self_clearance"):
             if getattr(saved, key) != getattr(config, key):
                 raise SettingsMismatchError(
                     f"{run_dir / LAST} was trained with {key} {getattr(saved, key)!r}, not {getattr(config, key)!r}; "
@@ -535,7 +542,8 @@ def train(
         for b in range(n_batches):
             motions = order[b * config.batch_size : (b + 1) * config.batch_size]
             loss = tensors.squared_error(motions, noise=config.noise, clearance=config.clearance,
-                                         margin=config.clearance_margin).sum() / len(motions)
+                                         margin=config.clearance_margin,
+                                         self_clearance=config.self_clearance).sum() / len(motions)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()

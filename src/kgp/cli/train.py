@@ -32,6 +32,7 @@ def train(
     schedule: Annotated[str, typer.Option("--schedule", help="Learning-rate schedule: constant or cosine (to 0 by the last epoch).")] = "constant",
     clearance: Annotated[float, typer.Option("--clearance", min=0.0, max=1e6, help="Weight of the clearance penalty on predicted configurations (0: the paper's loss alone).")] = 0.0,
     clearance_margin: Annotated[float, typer.Option("--clearance-margin", min=0.0, max=0.2, help="Clearance [m] below which the penalty starts.")] = 0.02,
+    self_clearance: Annotated[float, typer.Option("--self-clearance", min=0.0, max=1e6, help="Weight of the self-collision penalty on predicted configurations (0: off).")] = 0.0,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
 ) -> None:
@@ -50,7 +51,8 @@ def train(
     model_config = ModelConfig(arch=arch, hidden=hidden, layers=layers, step=step)
     config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse,
                          subgoals=subgoals, noise=noise, schedule=schedule,
-                         clearance=clearance, clearance_margin=clearance_margin)
+                         clearance=clearance, clearance_margin=clearance_margin,
+                         self_clearance=self_clearance)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
