@@ -19,8 +19,6 @@ computed from those two CSV files' records alone.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import time
@@ -32,7 +30,7 @@ import numpy as np
 
 from kgp._io import atomic_write_text
 from kgp.bench.problems import ROADMAP_NODES
-from kgp.bench.report import _csv_value, _markdown, _num, _stats
+from kgp.bench.report import _markdown, _num, _stats, write_csv
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
@@ -242,21 +240,12 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
     ]) + "\n"
 
 
-def _write_csv(path: Path, columns: tuple[str, ...], records: list[dict[str, Any]]) -> None:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(columns)
-    for r in records:
-        writer.writerow([_csv_value(r.get(c)) for c in columns])
-    atomic_write_text(path, buffer.getvalue())
-
-
 def write_dynamic_report(out: Path, runs: list[dict], calls: list[dict], rows: list[str], meta: dict[str, Any]) -> dict[str, Any]:
     """Write runs.csv, replans.csv, summary.json and summary.md into ``out``; return the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    _write_csv(out / "runs.csv", DYNAMIC_RUN_COLUMNS, runs)
-    _write_csv(out / "replans.csv", DYNAMIC_REPLAN_COLUMNS, calls)
+    write_csv(out / "runs.csv", DYNAMIC_RUN_COLUMNS, runs)
+    write_csv(out / "replans.csv", DYNAMIC_REPLAN_COLUMNS, calls)
     summary = summarize(runs, calls, rows)
     summary["run"] = meta
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")

@@ -82,13 +82,18 @@ def _csv_value(value: Any) -> str:
     return str(value)
 
 
-def write_runs_csv(path: Path, records: list[dict[str, Any]]) -> None:
+def write_csv(path: Path, columns: tuple[str, ...], records: list[dict[str, Any]]) -> None:
+    """``records`` as a CSV file with ``columns`` (missing values and NaN empty), written atomically."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(BENCH_RUN_COLUMNS)
+    writer.writerow(columns)
     for r in records:
-        writer.writerow([_csv_value(r.get(c)) for c in BENCH_RUN_COLUMNS])
+        writer.writerow([_csv_value(r.get(c)) for c in columns])
     atomic_write_text(path, buffer.getvalue())
+
+
+def write_runs_csv(path: Path, records: list[dict[str, Any]]) -> None:
+    write_csv(path, BENCH_RUN_COLUMNS, records)
 
 
 def read_runs_csv(path: str | os.PathLike) -> list[dict[str, Any]]:

@@ -101,11 +101,12 @@ class _Neural:
         self.model = model
         base = options or KGOptions()
         self.options = KGOptions(**{**base.__dict__, **overrides}) if overrides else base
+        self._corner_cache: tuple | None = None
 
     def _corners(self, checker: CollisionChecker) -> np.ndarray:
         # the obstacles' corners change only with the workspace: computing them
         # for every network call cost a third of a millisecond (profiled)
-        cached = getattr(self, "_corner_cache", None)
+        cached = self._corner_cache
         if cached is None or cached[0] is not checker.workspace:
             cached = (checker.workspace, checker.workspace.corners())
             self._corner_cache = cached
