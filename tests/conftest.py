@@ -43,3 +43,26 @@ def make_checker():
     yield factory
     for checker in made:
         checker.close()
+
+
+# OMPL's nanobind bindings print ~45 "leaked ..." lines at interpreter exit,
+# after pytest's summary; the CLI ends with os._exit for the same reason
+# (kgp.cli.main). End the test process the same way, as the very last step,
+# with pytest's own exit status.
+_EXIT_STATUS: list[int] = []
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config) -> None:
+    import os
+    import sys
+
+    if not _EXIT_STATUS or os.environ.get("KGP_PYTEST_NORMAL_EXIT"):
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS[-1])
