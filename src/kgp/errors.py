@@ -44,3 +44,11 @@ class SettingsMismatchError(InputError):
 
 class MotionError(InputError):
     """A human-motion file or value is invalid (header, numbers, times)."""
+
+
+class TrajectoryError(InputError):
+    """A path cannot be timed, or a timing option is not allowed (scales, rate, format)."""
+
+
+class PoseError(InputError):
+    """A tool pose is malformed, out of reach, or has no solution within limits and free of collision."""

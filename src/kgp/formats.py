@@ -102,3 +102,11 @@ DYNAMIC_RUN_COLUMNS = (
 )
 #: Columns of ``replans.csv``: one row per planner call made during execution.
 DYNAMIC_REPLAN_COLUMNS = ("planner", "episode", "time_s", "latency_s", "success", "scope")
+
+# --- timed trajectories (kgp.trajectory) ----------------------------------------------
+#: Tag of the trajectory JSON (the layout of ROS trajectory_msgs/JointTrajectory plus this tag).
+TRAJECTORY_FORMAT = "kgp-trajectory/1"
+#: The trajectory CSV header, exactly: time [s], positions [rad], velocities [rad/s], accelerations [rad/s^2].
+TRAJECTORY_COLUMNS = ("t",) + tuple(f"{kind}{i}" for kind in ("q", "dq", "ddq") for i in range(1, 7))
+#: ``--format`` values of ``kgp trajectory``, and the file suffixes that choose them.
+TRAJECTORY_SUFFIXES = {".csv": "csv", ".json": "json", ".script": "urscript", ".urscript": "urscript"}

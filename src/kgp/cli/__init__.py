@@ -19,6 +19,7 @@ from kgp.cli import human as human_cli
 from kgp.cli import plan as plan_cli
 from kgp.cli import simulate as simulate_cli
 from kgp.cli import train as train_cli
+from kgp.cli import trajectory as trajectory_cli
 from kgp.cli import workspace as workspace_cli
 
 app = typer.Typer(
@@ -34,6 +35,7 @@ app.add_typer(human_cli.app, name="human")
 app.add_typer(oracle_cli.app, name="oracle")
 app.command("train")(train_cli.train)
 app.command("plan")(plan_cli.plan)
+app.command("trajectory")(trajectory_cli.trajectory)
 app.command("simulate")(simulate_cli.simulate)
 app.command("demo")(demo_cli.demo)
 app.command("bench", cls=bench_cli.BenchCommand)(bench_cli.bench)

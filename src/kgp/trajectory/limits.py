@@ -1,0 +1,109 @@
+"""Joint velocity, acceleration and (optionally) jerk limits of a timed motion."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kgp.errors import TrajectoryError
+
+#: UR5e joint speed [rad/s]: 180 deg/s on every joint (Universal Robots' UR5e datasheet).
+UR5E_VELOCITY = math.pi
+#: UR5e joint acceleration [rad/s^2]: the conservative value of Universal Robots' own
+#: MoveIt configuration (ur_description's joint_limits.yaml). The controller allows more.
+UR5E_ACCELERATION = 5.0
+
+
+def _scale(value: float, what: str) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and 0.0 < value <= 1.0):
+        raise TrajectoryError(f"{what} must be in (0, 1], got {value:g}")
+    return value
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-joint limits a trajectory keeps at every instant.
+
+    Attributes:
+        velocity: |dq| bound per joint [rad/s], (6,), scale applied.
+        acceleration: |ddq| bound per joint [rad/s^2], (6,), scale applied.
+        jerk: |dddq| bound per joint [rad/s^3], (6,), or None for no jerk limit
+            (acceleration may step, as in a UR controller's own trapezoidal movej).
+        velocity_scale, acceleration_scale: the factors in (0, 1] applied to the
+            robot's limits, as MoveIt's scaling factors.
+    """
+
+    velocity: tuple[float, ...]
+    acceleration: tuple[float, ...]
+    jerk: tuple[float, ...] | None = None
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+
+    @classmethod
+    def ur5e(cls, velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
+             jerk: float | None = None) -> "Limits":
+        """The UR5e's limits scaled by ``velocity_scale`` and ``acceleration_scale``.
+
+        ``jerk`` [rad/s^3] is not scaled (Universal Robots publish none; it is the
+        caller's choice); None means no jerk limit.
+        """
+        v = _scale(velocity_scale, "--velocity-scale")
+        a = _scale(acceleration_scale, "--acceleration-scale")
+        if jerk is not None:
+            jerk = float(jerk)
+            if not (math.isfinite(jerk) and jerk > 0.0):
+                raise TrajectoryError(f"--jerk must be a positive number [rad/s^3], got {jerk:g}")
+        return cls(
+            velocity=(UR5E_VELOCITY * v,) * 6,
+            acceleration=(UR5E_ACCELERATION * a,) * 6,
+            jerk=None if jerk is None else (jerk,) * 6,
+            velocity_scale=v,
+            acceleration_scale=a,
+        )
+
+    @property
+    def velocity_array(self) -> np.ndarray:
+        return np.asarray(self.velocity, dtype=float)
+
+    @property
+    def acceleration_array(self) -> np.ndarray:
+        return np.asarray(self.acceleration, dtype=float)
+
+    def to_dict(self) -> dict:
+        return {
+            "velocity": list(self.velocity),
+            "acceleration": list(self.acceleration),
+            "jerk": None if self.jerk is None else list(self.jerk),
+            "velocity_scale": self.velocity_scale,
+            "acceleration_scale": self.acceleration_scale,
+        }
+
+
+def rest_to_rest_time(distance: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
+    """Shortest time to move ``distance`` [rad] from rest to rest under |v| <= velocity,
+    |a| <= acceleration, no jerk limit: bang-coast-bang when the joint reaches its top
+    speed (``distance >= v^2 / a``), bang-bang otherwise. Broadcasts; result [s]."""
+    d = np.abs(np.asarray(distance, dtype=float))
+    v = np.asarray(velocity, dtype=float)
+    a = np.asarray(acceleration, dtype=float)
+    return np.where(d >= v * v / a, d / v + v / a, 2.0 * np.sqrt(d / a))
+
+
+def optimal_duration(waypoints: np.ndarray, limits: Limits) -> float:
+    """The time-optimal duration [s] of a motion that stops at each waypoint.
+
+    Each segment takes the rest-to-rest time of its slowest joint (the others can
+    always be slowed to finish with it); no jerk limit. This is the lower bound a
+    stop-at-each-waypoint trajectory is measured against.
+
+    Args:
+        waypoints: (W, 6) [rad].
+    """
+    q = np.asarray(waypoints, dtype=float).reshape(-1, 6)
+    if len(q) < 2:
+        return 0.0
+    per_joint = rest_to_rest_time(np.diff(q, axis=0), limits.velocity_array, limits.acceleration_array)
+    return float(per_joint.max(axis=1).sum())
