@@ -171,3 +171,19 @@ def test_cli_writes_all_three_formats_and_refuses_bad_input(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert needle in err and len(err.splitlines()) == 1, (args, err)
     assert not (tmp_path / "x.csv").exists() and not (tmp_path / "x.script").exists()
+
+
+def test_plan_writes_the_trajectory_of_its_path(tmp_path, capsys):
+    out, timed = tmp_path / "path.json", tmp_path / "motion.json"
+    args = ["plan", "-w", str(WS01), "--planner", "rrtconnect", "--seed", "2", "--out", str(out), "--trajectory", str(timed)]
+    assert _run(args) == 0, capsys.readouterr().err
+    path = read_path(out)["waypoints"]
+    points = json.loads(timed.read_text())["points"]
+    t = np.array([p["time_from_start"]["sec"] + p["time_from_start"]["nanosec"] * 1e-9 for p in points])
+    q, dq, ddq = (np.array([p[key] for p in points]) for key in ("positions", "velocities", "accelerations"))
+    check_samples(t, q, dq, ddq, path, Limits.ur5e())
+    capsys.readouterr()
+    assert _run(args[:-2] + ["--trajectory", str(tmp_path / "m.bin"), "--force"]) == 2
+    assert "suffix" in capsys.readouterr().err
+    assert _run(args[:-2] + ["--trajectory", str(tmp_path / "m.bin"), "--trajectory-format", "csv", "--force"]) == 0
+    assert read_trajectory_csv(tmp_path / "m.bin")[-1, 1:7].tolist() == path[-1].tolist()

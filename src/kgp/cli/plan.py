@@ -21,6 +21,8 @@ def plan(
     time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Wall-clock limit [s].")] = 2.0,
     out: Annotated[Optional[Path], typer.Option("--out", help="Write the path JSON here.")] = None,
     render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the motion here.")] = None,
+    trajectory: Annotated[Optional[Path], typer.Option("--trajectory", help="Also time the path (UR5e limits, 500 Hz) and write it here: .csv, .json or .script (see kgp trajectory).")] = None,
+    trajectory_format: Annotated[Optional[str], typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
     seed: Seed = 0,
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
     force: Force = False,
@@ -33,9 +35,13 @@ def plan(
     from kgp.workspace import load_workspace
 
     scene = load_workspace(workspace)
-    for target in (out, render):
+    for target in (out, render, trajectory):
         if target is not None:
             refuse_overwrite(target, force)
+    if trajectory is not None:
+        from kgp.trajectory import format_for
+
+        format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene) as checker:
@@ -59,6 +65,16 @@ def plan(
     if out is not None:
         write_path(out, result, scene.name, q_start, q_goal)
         console.print(f"wrote {out}")
+    if trajectory is not None:
+        if not result.success:
+            console.print("no trajectory to write (the plan failed)")
+        else:
+            from kgp.cli.trajectory import summary_table, timed
+
+            source = {"workspace": scene.name, "planner": planner}
+            timing, written = timed(result.waypoints, trajectory, trajectory_format, source=source)
+            console.print(summary_table(timing, f"trajectory ({written})"))
+            console.print(f"wrote {trajectory}")
     if render is not None:
         if not result.success:
             console.print("no motion to render (the plan failed)")
