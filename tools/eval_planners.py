@@ -20,6 +20,18 @@ from kgp.planner.base import make_planner
 from kgp.planner.models import resolve_model
 
 
+def _value(text: str):
+    """An --option value: true/false, an int, a float, else the string."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("model")
@@ -32,7 +44,7 @@ def main() -> int:
     options = {}
     for item in args.option:
         key, value = item.split("=", 1)
-        options[key] = int(value) if value.isdigit() else value
+        options[key] = _value(value)
     model = resolve_model(args.model)
     data = read_dataset(args.data)
     test = np.flatnonzero(data.split == "test")
@@ -62,7 +74,8 @@ def main() -> int:
         ratio = np.mean([r.ee_path_length_m / data.cost_ee_m[p] for p, r in both]) if both else float("nan")
         print(f"{name:10s} {options if name.startswith('kg') else ''} success {len(ok)}/{len(rows)} ({len(ok)/len(rows):.1%}) "
               f"time median {np.median(times):.1f} ms p95 {np.percentile(times, 95):.1f} ms | cost {np.mean([r.ee_path_length_m for _, r in ok]):.3f} m "
-              f"| cost/oracle {ratio:.3f} on {len(both)} | calls {np.mean([r.network_calls for _, r in rows]):.1f} | wall {wall:.1f} s", flush=True)
+              f"| cost/oracle {ratio:.3f} on {len(both)} | calls {np.mean([r.network_calls for _, r in rows]):.1f} "
+              f"| repairs {np.mean([r.repair_rounds for _, r in rows]):.2f} | wall {wall:.1f} s", flush=True)
     return 0
 
 

@@ -168,8 +168,13 @@ def self_penetration(q: torch.Tensor, margin: float = 0.0) -> torch.Tensor:
     """Self-collision penalty ``sum relu(r_i + r_j + margin - |c_i - c_j|)^2`` [m^2] over sphere pairs of
     links that are not parent and child (the pairs the checker tests), (B,). The spheres lie inside the
     capsules, so with ``margin`` 0 the penalty is positive only where the checker's capsules overlap."""
-    centres = sphere_centres(q)
+    return self_penetration_of(sphere_centres(q), margin)
+
+
+def self_penetration_of(centres: torch.Tensor, margin: float = 0.0) -> torch.Tensor:
+    """:func:`self_penetration` from sphere centres (B, P, 3) [m] already computed (by
+    :func:`sphere_centres`, any base), so one forward kinematics serves every term; (B,)."""
     i, j = torch.as_tensor(_PAIR_I), torch.as_tensor(_PAIR_J)
     distance = (centres[:, i] - centres[:, j]).norm(dim=-1)
-    radii = sphere_radii(q.dtype, q.device)
+    radii = sphere_radii(centres.dtype, centres.device)
     return ((radii[i] + radii[j] + margin - distance).clamp(min=0.0) ** 2).sum(dim=1)

@@ -34,7 +34,7 @@ def assert_valid_path(checker, path, start, goal):
     assert checker.is_valid_batch(dense).all()
 
 
-@pytest.mark.parametrize("name", ["kg-a", "kg-b", "kg-b-lsc", "kg-hybrid", "rrt", "rrtconnect"])
+@pytest.mark.parametrize("name", ["kg-a", "kg-b", "kg-b-lsc", "kg-hybrid", "kg-a-paper", "kg-b-paper", "rrt", "rrtconnect"])
 def test_returned_paths_are_valid_and_hit_both_ends(scene, name):
     checker, queries = scene
     planner = make_planner(name, model=StepToward())
@@ -51,12 +51,13 @@ def test_returned_paths_are_valid_and_hit_both_ends(scene, name):
         assert sum(r.success for r in results) >= 11  # repair / RRTConnect solve nearly all
 
 
-def test_kg_b_fails_on_the_first_infeasible_prediction(scene):
-    """Algorithm 1 returns the empty set as soon as a prediction is infeasible."""
+def test_kg_b_paper_fails_on_the_first_infeasible_prediction(scene):
+    """Algorithm 1 as written returns the empty set as soon as a prediction is infeasible."""
     checker, queries = scene
-    results = [make_planner("kg-b", model=StepToward(0.6)).plan(checker, a, b) for a, b in queries]
+    results = [make_planner("kg-b-paper", model=StepToward(0.6)).plan(checker, a, b) for a, b in queries]
     failed = [r for r in results if not r.success]
     assert failed and all("infeasible prediction" in r.reason or "budget" in r.reason for r in failed)
+    assert all(r.repair_rounds == 0 for r in results)
 
 
 def test_bidirectional_calls_the_network_once_per_iteration(scene):
@@ -98,7 +99,7 @@ def test_trivial_query_is_the_straight_motion(scene):
 
 
 def test_registry():
-    assert {"kg-a", "kg-b", "kg-hybrid", "rrt", "rrtstar", "bfmt"} <= set(planner_names())
+    assert {"kg-a", "kg-b", "kg-hybrid", "kg-a-paper", "kg-b-paper", "rrt", "rrtstar", "bfmt"} <= set(planner_names())
     with pytest.raises(Exception, match="needs a model"):
         make_planner("kg-b")
     with pytest.raises(Exception, match="unknown planner"):

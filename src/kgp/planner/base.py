@@ -34,6 +34,8 @@ class PlanResult:
         network_calls: batched forward passes of the motion generator.
         repaired: waypoint index ranges ``(i, j)`` of stretches that came from repair.
         reason: why it failed (empty when solved).
+        repair_rounds: planning steps of a neural planner whose infeasible prediction went
+            through :func:`kgp.planner.repair.repair` (projection, then shortening).
     """
 
     planner: str
@@ -46,6 +48,7 @@ class PlanResult:
     network_calls: int = 0
     repaired: tuple[tuple[int, int], ...] = ()
     reason: str = ""
+    repair_rounds: int = 0
 
     @property
     def success(self) -> bool:
@@ -65,7 +68,7 @@ class Planner(Protocol):
 
 def finish(name: str, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, waypoints: np.ndarray | None,
            started: float, checks_before: int, network_calls: int = 0, repaired=(), status: str = SOLVED,
-           reason: str = "") -> PlanResult:
+           reason: str = "", repair_rounds: int = 0) -> PlanResult:
     """Build a result; a path claimed solved is re-validated end to end first.
 
     The planning time stops before validation: validation is the benchmark's
@@ -75,16 +78,19 @@ def finish(name: str, checker: CollisionChecker, start: np.ndarray, goal: np.nda
     checks = checker.checks - checks_before
     empty = np.zeros((0, 6))
     if status != SOLVED or waypoints is None:
-        return PlanResult(name, status, empty, elapsed, collision_checks=checks, network_calls=network_calls, reason=reason)
+        return PlanResult(name, status, empty, elapsed, collision_checks=checks, network_calls=network_calls, reason=reason,
+                          repair_rounds=repair_rounds)
     waypoints = np.asarray(waypoints, dtype=float)
     problem = validate_path(checker, waypoints, start, goal)
     if problem:
-        return PlanResult(name, INVALID, empty, elapsed, collision_checks=checks, network_calls=network_calls, reason=problem)
+        return PlanResult(name, INVALID, empty, elapsed, collision_checks=checks, network_calls=network_calls, reason=problem,
+                          repair_rounds=repair_rounds)
     return PlanResult(
         name, SOLVED, waypoints, elapsed,
         ee_path_length_m=ee_path_length(waypoints, checker.workspace.base),
         joint_path_length_rad=joint_path_length(waypoints),
         collision_checks=checks, network_calls=network_calls, repaired=tuple(tuple(r) for r in repaired),
+        repair_rounds=repair_rounds,
     )
 
 

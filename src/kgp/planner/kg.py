@@ -1,23 +1,27 @@
-"""KG-Planner A and B (paper section IV-D, Algorithm 1) and named improvements.
+"""KG-Planner A and B (paper section IV-D, Algorithm 1), with repair, and named variants.
 
 - ``kg-a``: single-directional. From the start, predict the next configuration
-  toward the goal, accept it if it and the motion to it are collision-free,
-  then try the straight motion to the goal; fail on the first infeasible
-  prediction or when the step budget is spent.
-- ``kg-b``: bi-directional, Algorithm 1 as written. First the straight
-  start-goal motion; then each iteration predicts both frontiers' next
-  configurations in one batched network call, requires both to be feasible
-  (state and motion from the previous frontier), and checks the "virtual
-  interpolation" between the two new frontiers; on success the branches are
-  stitched. An infeasible prediction ends the query as a failure, as in the
-  paper's algorithm (``return {}``).
+  toward the goal, accept it if it and the motion to it are collision-free
+  (else repair it, :mod:`kgp.planner.repair`), then try the straight motion to
+  the goal; fail when a prediction cannot be repaired or the step budget is spent.
+- ``kg-b``: bi-directional. First the straight start-goal motion; then each
+  iteration predicts both frontiers' next configurations in one batched network
+  call; an infeasible prediction (state or motion from the previous frontier)
+  is repaired (both branches' candidates in one projection); both branches
+  must advance, and the "virtual interpolation" between the two new frontiers
+  is checked; on success the branches are stitched.
+- ``kg-a-paper``, ``kg-b-paper``: the paper's planners exactly as written: an
+  infeasible prediction ends the query as a failure (``return {}``), step
+  budget 50. They keep the paper's figures reproducible beside the repaired ones.
 - ``kg-b-lsc``: ``kg-b`` followed by lazy states contraction (MPNet): drop
   every waypoint whose neighbours connect directly.
 - ``kg-hybrid``: bi-directional expansion that keeps a branch's feasible
-  prediction even when the other branch's is not; if the branches have not
-  met, the gap between the frontiers is repaired by a second neural attempt
-  (the other targeting mode) and then by OMPL's RRTConnect for that stretch
-  only; then lazy states contraction.
+  prediction even when the other branch's is not (with a small repair budget);
+  if the branches have not met, the gap between the frontiers is closed by a
+  second neural attempt (the other targeting mode) and then by OMPL's
+  RRTConnect for that stretch only; then lazy states contraction.
+
+No planner but ``kg-hybrid`` calls OMPL.
 
 Targets: each branch aims at the fixed goal/start (``fixed``, the default) or
 at the other branch's frontier (``frontier``, as in MPNet). With the shipped
@@ -29,13 +33,14 @@ problems, kg-hybrid 100% either way); with the earlier imitation-only model
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.base import FAILED, SOLVED, TIMEOUT, PlanResult, finish, register
+from kgp.planner.repair import Projector, RepairOptions, repair
 
 TARGET_MODES = ("frontier", "fixed")
 #: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair (at most a quarter of what is left).
@@ -49,16 +54,39 @@ class KGOptions:
     Attributes:
         max_steps: the step budget delta: network iterations per query.
         targets: ``frontier`` or ``fixed`` (see the module docstring).
+        repair: repair infeasible predictions (:mod:`kgp.planner.repair`) instead of
+            failing at once; False is the paper's Algorithm 1 as written.
+        repair_budget: planning steps per query that may be repaired.
+        repair_steps: gradient steps per projection.
+        repair_step_rad: the largest joint change of one gradient step [rad].
+        gauss_newton: let the projection take the Gauss-Newton step where it is shorter.
+        keep_branch: ``kg-b`` keeps a branch's feasible prediction when the other's stays
+            infeasible after repair, instead of failing (not Algorithm 1; kg-hybrid always does).
+        retarget_after: a branch that needed repair this many planning steps in a row aims at
+            the other branch's frontier until a prediction is feasible as predicted (0: never).
     """
 
-    max_steps: int = 50
+    max_steps: int = 100
     targets: str = "fixed"
+    repair: bool = True
+    repair_budget: int = 100
+    repair_steps: int = 12
+    repair_step_rad: float = 0.05
+    gauss_newton: bool = True
+    keep_branch: bool = False
+    retarget_after: int = 0
 
     def __post_init__(self) -> None:
         if self.max_steps < 1:
             raise InputError(f"max_steps must be >= 1, got {self.max_steps}")
         if self.targets not in TARGET_MODES:
             raise InputError(f"targets must be one of {', '.join(TARGET_MODES)}, got {self.targets!r}")
+        self.repair_options  # validates the repair settings
+
+    @property
+    def repair_options(self) -> RepairOptions:
+        return RepairOptions(steps=self.repair_steps, step_rad=self.repair_step_rad, budget=self.repair_budget,
+                             gauss_newton=bool(self.gauss_newton))
 
 
 def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarray) -> bool:
@@ -102,6 +130,18 @@ class _Neural:
         base = options or KGOptions()
         self.options = KGOptions(**{**base.__dict__, **overrides}) if overrides else base
         self._corner_cache: tuple | None = None
+        self._projector: Projector | None = None
+
+    def _repairs_left(self) -> int:
+        """The repair budget of one query (0 with repair off)."""
+        return self.options.repair_budget if self.options.repair else 0
+
+    def _repair(self, checker: CollisionChecker, frontiers: np.ndarray, proposals: np.ndarray,
+                feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`kgp.planner.repair.repair` with a projector kept per checker (the boxes' arrays)."""
+        if self._projector is None or self._projector.checker is not checker or self._projector.workspace is not checker.workspace:
+            self._projector = Projector(checker, self.options.repair_options)
+        return repair(checker, self._projector, frontiers, proposals, feasible)
 
     def _corners(self, checker: CollisionChecker) -> np.ndarray:
         # the obstacles' corners change only with the workspace: computing them
@@ -130,46 +170,80 @@ class KGPlannerA(_Neural):
         start, goal = np.asarray(start, float), np.asarray(goal, float)
         if checker.is_motion_valid(start, goal):
             return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
-        path, calls = [start], 0
+        path, calls, left, rounds = [start], 0, self._repairs_left(), 0
         for _ in range(self.options.max_steps):
             if time.perf_counter() - started > time_limit:
-                return finish(self.name, checker, start, goal, None, started, checks, calls, status=TIMEOUT, reason="time limit")
+                return finish(self.name, checker, start, goal, None, started, checks, calls, status=TIMEOUT, reason="time limit",
+                              repair_rounds=rounds)
             proposal = self._predict(checker, path[-1][None], goal[None])[0]
             calls += 1
-            if not _feasible(checker, path[-1], proposal):
+            ok = _feasible(checker, path[-1], proposal)
+            if not ok and rounds < left:
+                rounds += 1
+                states, fixed = self._repair(checker, path[-1][None], proposal[None], np.zeros(1, dtype=bool))
+                ok, proposal = bool(fixed[0]), states[0]
+            if not ok:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
-                              reason=f"infeasible prediction at step {calls}")
+                              reason=f"infeasible prediction at step {calls}", repair_rounds=rounds)
             path.append(proposal)
             if checker.is_motion_valid(proposal, goal):
                 path.append(goal)
-                return finish(self.name, checker, start, goal, np.stack(path), started, checks, calls)
-        return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED, reason="step budget spent")
+                return finish(self.name, checker, start, goal, np.stack(path), started, checks, calls, repair_rounds=rounds)
+        return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED, reason="step budget spent",
+                      repair_rounds=rounds)
+
+
+@dataclass
+class _Tally:
+    """What a query spent: network calls and repaired planning steps (of ``budget``)."""
+
+    budget: int
+    calls: int = 0
+    rounds: int = 0
+    #: consecutive planning steps each branch (forward, backward) needed repair
+    streak: np.ndarray = field(default_factory=lambda: np.zeros(2, dtype=int))
 
 
 def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, started: float,
-                   time_limit: float, targets: str, strict: bool, max_steps: int):
-    """Grow both branches; returns (forward, backward, connected, calls, reason)."""
-    forward, backward, calls = [start], [goal], 0
+                   time_limit: float, targets: str, strict: bool, max_steps: int, tally: _Tally):
+    """Grow both branches; returns (forward, backward, connected, reason); counts into ``tally``."""
+    forward, backward = [start], [goal]
     for _ in range(max_steps):
         if time.perf_counter() - started > time_limit:
-            return forward, backward, False, calls, "time limit"
+            return forward, backward, False, "time limit"
         qa, qb = forward[-1], backward[-1]
+        frontiers = np.stack([qa, qb])
         aims = np.stack([qb, qa]) if targets == "frontier" else np.stack([goal, start])
-        proposal = planner._predict(checker, np.stack([qa, qb]), aims)
-        calls += 1
+        retarget = planner.options.retarget_after
+        if retarget:
+            # a branch repaired again and again slides along a box it keeps aiming through:
+            # aim it at the other branch's frontier instead
+            for row, other in ((0, qb), (1, qa)):
+                if tally.streak[row] >= retarget:
+                    aims[row] = other
+        proposal = planner._predict(checker, frontiers, aims)
+        tally.calls += 1
+        can_repair = tally.rounds < tally.budget
         ok_a = _feasible(checker, qa, proposal[0])
-        ok_b = (ok_a or not strict) and _feasible(checker, qb, proposal[1])
+        # Algorithm 1 without repair ends here when the forward branch fails: skip the backward check
+        ok_b = (ok_a or not strict or can_repair) and _feasible(checker, qb, proposal[1])
+        plain = np.array([ok_a, ok_b])
+        if not plain.all() and can_repair:
+            tally.rounds += 1
+            proposal, fixed = planner._repair(checker, frontiers, proposal, plain)
+            ok_a, ok_b = bool(fixed[0]), bool(fixed[1])
+        tally.streak = np.where(plain, 0, tally.streak + 1)
         if strict and not (ok_a and ok_b):
-            return forward, backward, False, calls, f"infeasible prediction at step {calls}"
+            return forward, backward, False, f"infeasible prediction at step {tally.calls}"
         if not (ok_a or ok_b):
-            return forward, backward, False, calls, f"both branches stalled at step {calls}"
+            return forward, backward, False, f"both branches stalled at step {tally.calls}"
         if ok_a:
             forward.append(proposal[0])
         if ok_b:
             backward.append(proposal[1])
         if checker.is_motion_valid(forward[-1], backward[-1]):
-            return forward, backward, True, calls, ""
-    return forward, backward, False, calls, "step budget spent"
+            return forward, backward, True, ""
+    return forward, backward, False, "step budget spent"
 
 
 class KGPlannerB(_Neural):
@@ -181,16 +255,19 @@ class KGPlannerB(_Neural):
         start, goal = np.asarray(start, float), np.asarray(goal, float)
         if checker.is_motion_valid(start, goal):
             return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
-        forward, backward, connected, calls, reason = _bidirectional(
-            self, checker, start, goal, started, time_limit, self.options.targets, strict=True, max_steps=self.options.max_steps
+        tally = _Tally(self._repairs_left())
+        forward, backward, connected, reason = _bidirectional(
+            self, checker, start, goal, started, time_limit, self.options.targets, strict=not self.options.keep_branch,
+            max_steps=self.options.max_steps, tally=tally,
         )
         if not connected:
             status = TIMEOUT if reason == "time limit" else FAILED
-            return finish(self.name, checker, start, goal, None, started, checks, calls, status=status, reason=reason)
+            return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=status, reason=reason,
+                          repair_rounds=tally.rounds)
         path = np.stack(forward + backward[::-1])
         if self.shortcut:
             path = contract(checker, path)
-        return finish(self.name, checker, start, goal, path, started, checks, calls)
+        return finish(self.name, checker, start, goal, path, started, checks, tally.calls, repair_rounds=tally.rounds)
 
 
 class KGPlannerBContracted(KGPlannerB):
@@ -211,16 +288,17 @@ class KGHybrid(_Neural):
         if checker.is_motion_valid(start, goal):
             return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
         steps = self.options.max_steps
-        forward, backward, connected, calls, reason = _bidirectional(
-            self, checker, start, goal, started, time_limit, self.options.targets, strict=False, max_steps=steps
+        tally = _Tally(self._repairs_left())
+        forward, backward, connected, reason = _bidirectional(
+            self, checker, start, goal, started, time_limit, self.options.targets, strict=False, max_steps=steps, tally=tally
         )
         middle: list[np.ndarray] = []
         if not connected and time.perf_counter() - started < time_limit:
             other = "fixed" if self.options.targets == "frontier" else "frontier"
-            a, b, connected, more, reason = _bidirectional(
-                self, checker, forward[-1], backward[-1], started, time_limit, other, strict=False, max_steps=steps
+            a, b, connected, reason = _bidirectional(
+                self, checker, forward[-1], backward[-1], started, time_limit, other, strict=False, max_steps=steps,
+                tally=tally,
             )
-            calls += more
             if connected:
                 middle = a[1:] + b[::-1][:-1]
             else:
@@ -229,15 +307,16 @@ class KGHybrid(_Neural):
         if not connected:
             remaining = time_limit - (time.perf_counter() - started)
             if remaining <= 0:
-                return finish(self.name, checker, start, goal, None, started, checks, calls, status=TIMEOUT, reason="time limit")
+                return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=TIMEOUT,
+                              reason="time limit", repair_rounds=tally.rounds)
             # RRTConnect's raw path zigzags: OMPL's simplification shortens the
             # stretch, with a budget that keeps the query inside its time limit
             raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
                             simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining), within_limit=True,
                             validate=False)  # finish() validates the stitched path end to end
             if not raw.success:
-                return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
-                              reason=f"repair failed: {raw.reason or raw.status}")
+                return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=FAILED,
+                              reason=f"repair failed: {raw.reason or raw.status}", repair_rounds=tally.rounds)
             middle = list(raw.waypoints[1:-1])
             repaired_from = len(forward) - 1
         path = np.stack(forward + middle + backward[::-1])
@@ -246,8 +325,8 @@ class KGHybrid(_Neural):
             flags[repaired_from + 1: repaired_from + 1 + len(middle)] = True
         contracted = contract(checker, path, deadline=started + time_limit)
         repaired = _repaired_ranges(path, flags, contracted)
-        return finish(self.name, checker, start, goal, contracted, started, checks, calls, repaired=repaired,
-                      status=SOLVED)
+        return finish(self.name, checker, start, goal, contracted, started, checks, tally.calls, repaired=repaired,
+                      status=SOLVED, repair_rounds=tally.rounds)
 
 
 def _repaired_ranges(path: np.ndarray, flags: np.ndarray, contracted: np.ndarray) -> list[tuple[int, int]]:
@@ -266,14 +345,32 @@ def _repaired_ranges(path: np.ndarray, flags: np.ndarray, contracted: np.ndarray
     return [(max(0, marked[0] - 1), min(len(kept) - 1, marked[-1] + 1))]
 
 
-def _register(name: str, cls, help: str) -> None:
+class KGPlannerAPaper(KGPlannerA):
+    """KG-Planner A exactly as the paper describes it: the first infeasible prediction ends the query."""
+
+    name = "kg-a-paper"
+
+
+class KGPlannerBPaper(KGPlannerB):
+    """Algorithm 1 exactly as written: the first infeasible prediction ends the query."""
+
+    name = "kg-b-paper"
+
+
+def _register(name: str, cls, help: str, **defaults) -> None:
     def make(model, options: KGOptions | None = None, **overrides):
-        return cls(model, options, **overrides)
+        return cls(model, options, **{**defaults, **overrides})
 
     register(name, neural=True, help=help)(make)
 
 
-_register("kg-a", KGPlannerA, "KG-Planner A (single-directional, the paper)")
-_register("kg-b", KGPlannerB, "KG-Planner B (bi-directional, Algorithm 1)")
-_register("kg-b-lsc", KGPlannerBContracted, "KG-Planner B + lazy states contraction")
-_register("kg-hybrid", KGHybrid, "KG-Planner B with neural + RRTConnect repair and contraction")
+_register("kg-a", KGPlannerA, "KG-Planner A (single-directional) with repair of infeasible predictions")
+_register("kg-b", KGPlannerB, "KG-Planner B (bi-directional) with repair of infeasible predictions")
+_register("kg-b-lsc", KGPlannerBContracted, "kg-b + lazy states contraction")
+# kg-hybrid hands a stuck gap to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
+_register("kg-hybrid", KGHybrid, "kg-b's expansion keeping either branch, RRTConnect for the gap, contraction",
+          max_steps=50, repair_budget=10)
+# the step budget delta the paper's planners were measured with before repair (docs/results.md)
+_register("kg-a-paper", KGPlannerAPaper, "KG-Planner A as in the paper (no repair)", repair=False, max_steps=50)
+_register("kg-b-paper", KGPlannerBPaper, "KG-Planner B, the paper's Algorithm 1 as written (no repair)", repair=False,
+          max_steps=50)

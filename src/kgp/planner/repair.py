@@ -1,0 +1,310 @@
+"""Repair of infeasible predictions inside the neural planners: projection, then shortening.
+
+Algorithm 1 of the paper ends a query at the first prediction that collides.
+The shipped network's failures are mostly near misses: a state a centimetre
+or two inside a box, a self-collision, or a motion that clips a corner
+(docs/results.md). :func:`repair` turns many of them into progress:
+
+1. **Projection.** The infeasible state is pushed out of collision along the
+   gradient of a differentiable penetration (:mod:`kgp.clearance`'s spheres:
+   ``relu(r + margin - d)^2`` against the boxes and the worker's arm, plus the
+   self-penetration of link pairs the checker tests), at most ``steps``
+   normalised steps of ``step_rad`` on the largest joint, clamped to the joint
+   limits. Every candidate of a planning step goes through one batched torch
+   call.
+2. **Shortening.** If the projected state, or the motion to it from the
+   frontier, is still infeasible, the step is cut to a half, then a quarter
+   of the prediction (measured from the frontier) and projected again.
+
+The gradient only proposes: every state and motion accepted here is checked by
+the :class:`~kgp.collision.CollisionChecker`, and every returned path is
+re-validated end to end by :func:`kgp.planner.base.finish`. A query may repair
+at most ``budget`` planning steps: after a repair the network often steers
+straight back into the same box, and without a cap those queries spend the
+whole time limit projecting again and again (docs/results.md measures it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from numba import njit
+
+from kgp.clearance import (
+    _CENTRES, _LINKS, _PAIR_I, _PAIR_J, _RADII, box_arrays, box_signed_distance, segment_distance, self_penetration_of,
+    sphere_centres, sphere_radii,
+)
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.robot import _FIXED
+
+
+
+@dataclass(frozen=True)
+class RepairOptions:
+    """Settings of :func:`repair`.
+
+    Attributes:
+        steps: gradient steps per projection.
+        step_rad: the largest joint change of one gradient step [rad].
+        margin_m: clearance the projection aims for against boxes and the worker's arm [m];
+            it covers the spheres' shortfall inside the checker's capsules (<= 1.9 mm).
+        self_margin_m: the same between the robot's own links [m].
+        fractions: step lengths tried, as fractions of the predicted step from the frontier.
+        budget: planning steps per query that may be repaired; past it an infeasible
+            prediction is treated as Algorithm 1 treats it.
+        gauss_newton: take the Gauss-Newton step to zero penetration where it is shorter
+            than ``step_rad`` (fewer steps than fixed normalised steps).
+    """
+
+    steps: int = 12
+    step_rad: float = 0.05
+    margin_m: float = 0.01
+    self_margin_m: float = 0.005
+    fractions: tuple[float, ...] = (1.0, 0.5, 0.25)
+    budget: int = 100
+    gauss_newton: bool = True
+
+    def __post_init__(self) -> None:
+        if self.steps < 1 or not self.step_rad > 0:
+            raise InputError(f"repair needs steps >= 1 and step_rad > 0, got {self.steps} and {self.step_rad}")
+        if self.margin_m < 0 or self.self_margin_m < 0:
+            raise InputError("repair margins must be >= 0 m")
+        if not self.fractions or not all(0 < f <= 1 for f in self.fractions):
+            raise InputError(f"repair fractions must lie in (0, 1], got {self.fractions}")
+        if self.budget < 0:
+            raise InputError(f"repair budget must be >= 0, got {self.budget}")
+
+
+class Projector:
+    """The differentiable penetration of one checker's scene, and the projection along its gradient.
+
+    Built once per workspace; the worker's arm is read from ``checker.human_joints``
+    at every call, since the dynamic simulation moves it between queries.
+    """
+
+    def __init__(self, checker: CollisionChecker, options: RepairOptions) -> None:
+        self.checker = checker
+        self.workspace = checker.workspace
+        self.options = options
+        base, centre, rotation, half, mask = box_arrays([checker.workspace])
+        as64 = lambda a: torch.as_tensor(a, dtype=torch.float64)  # noqa: E731
+        self._base, self._centre, self._rotation, self._half = as64(base), as64(centre), as64(rotation), as64(half)
+        self._mask = torch.as_tensor(mask)
+        self._radii = sphere_radii(torch.float64)
+        arm = checker.workspace.human
+        self._arm_radii = None if arm is None else as64(arm.radii)
+        self._np_base = np.asarray(checker.workspace.base, dtype=float)
+        self._np_centre, self._np_rotation, self._np_half = (np.ascontiguousarray(a[0][mask[0]]) for a in (centre, rotation, half))
+        self._np_arm_radii = None if arm is None else np.asarray(arm.radii, dtype=float)
+        self.lower = checker.robot.lower_array
+        self.upper = checker.robot.upper_array
+
+    def penalty(self, q: torch.Tensor) -> torch.Tensor:
+        """``sum relu(r + margin - d)^2`` [m^2] over spheres x (boxes, the arm's capsules), plus
+        the self-penetration with its margin; q (B, 6) [rad] float64 -> (B,)."""
+        batch = q.shape[0]
+        centres = sphere_centres(q, self._base.expand(batch, 3))
+        total = self_penetration_of(centres, self.options.self_margin_m)
+        reach_base = self._radii[None, :, None] + self.options.margin_m
+        if self._mask.any():
+            distance = box_signed_distance(centres, self._centre.expand(batch, -1, -1), self._rotation.expand(batch, -1, -1, -1),
+                                           self._half.expand(batch, -1, -1))
+            total = total + ((reach_base - distance).clamp(min=0.0) ** 2).sum(dim=(1, 2))
+        joints = self.checker.human_joints
+        if joints is not None and self._arm_radii is not None:
+            axis = torch.as_tensor(np.asarray(joints), dtype=torch.float64).expand(batch, -1, -1)
+            distance = segment_distance(centres, axis[:, :-1], axis[:, 1:])
+            total = total + ((reach_base + self._arm_radii[None, None, :] - distance).clamp(min=0.0) ** 2).sum(dim=(1, 2))
+        return total
+
+    def penalty_and_gradient(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`penalty` (B,) [m^2] and its gradient (B, 6) [m^2/rad] in closed form (numba).
+
+        The projection runs a few of these per candidate on batches of 1-6 configurations,
+        where torch's autograd costs ~1.5 ms a call in small-op overhead and numpy ~0.4 ms;
+        the compiled loop costs a few microseconds. Tested equal to autograd of :meth:`penalty`.
+        """
+        q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+        joints = self.checker.human_joints
+        if joints is not None and self._np_arm_radii is not None:
+            joints = np.asarray(joints, dtype=float)
+            arm_a, arm_axis, arm_radii = joints[:-1].copy(), np.diff(joints, axis=0), self._np_arm_radii
+        else:
+            arm_a, arm_axis, arm_radii = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+        return _penalty_kernel(q, self._np_base, _FIXED, _LINKS, _CENTRES, _RADII, self._np_centre, self._np_rotation,
+                               self._np_half, self.options.margin_m, _PAIR_I, _PAIR_J, self.options.self_margin_m,
+                               arm_a, arm_axis, arm_radii)
+
+    def project(self, qs: np.ndarray) -> np.ndarray:
+        """Configurations (B, 6) [rad] moved down the penalty's gradient until it is 0 (or ``steps`` ran out).
+
+        The rows are first clamped to the joint limits. Each step moves the largest joint by
+        ``step_rad`` (the gradient normalised by its largest component), or takes the shorter
+        Gauss-Newton step; rows at penalty 0 stay where they are. Returns (B, 6).
+        """
+        # the network also predicts past the joint limits ([-pi, pi]: a joint cannot wrap round)
+        q = np.clip(np.asarray(qs, dtype=float).reshape(-1, 6), self.lower, self.upper)
+        active = np.arange(len(q))
+        for _ in range(self.options.steps):
+            value, grad = self.penalty_and_gradient(q[active])
+            hot = value > 0
+            if not hot.any():
+                break
+            grad, value = grad[hot], value[hot]
+            largest = np.maximum(np.abs(grad).max(axis=1, keepdims=True), 1e-300)
+            step = self.options.step_rad * grad / largest
+            if self.options.gauss_newton:
+                # the penalty is the square of a penetration depth: 2 L grad L / |grad L|^2 is the
+                # step that takes the linearised depth to 0 (with 10% to spare), often one step
+                newton = (2.2 * value / np.maximum((grad * grad).sum(axis=1), 1e-300))[:, None] * grad
+                step = np.where(np.abs(newton).max(axis=1, keepdims=True) < self.options.step_rad, newton, step)
+            rows = active[hot]
+            q[rows] = np.clip(q[rows] - step, self.lower, self.upper)
+            active = rows
+        return q
+
+
+def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarray, proposals: np.ndarray,
+           feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Feasible replacements for the infeasible rows of ``proposals``.
+
+    Args:
+        frontiers: the branches' current states (B, 6) [rad], valid.
+        proposals: the network's predictions from them (B, 6) [rad].
+        feasible: (B,) bool, which proposals (state and motion from the frontier) the checker
+            already accepted; those rows are returned unchanged.
+
+    Returns:
+        (states (B, 6), ok (B,) bool): for each row a state whose validity and motion from
+        its frontier the checker confirmed (``ok``), or the original proposal (not ok).
+        Each fraction of :attr:`RepairOptions.fractions` costs one batched projection over
+        the rows still failing.
+    """
+    states = np.array(proposals, dtype=float, copy=True)
+    ok = np.asarray(feasible, dtype=bool).copy()
+    for fraction in projector.options.fractions:
+        todo = np.flatnonzero(~ok)
+        if not len(todo):
+            break
+        candidates = frontiers[todo] + fraction * (proposals[todo] - frontiers[todo])
+        moved = projector.project(candidates)
+        for row, before, after in zip(todo, candidates, moved):
+            if fraction == 1.0 and np.array_equal(before, after):
+                continue  # the checker has already refused this very state or motion
+            if checker.is_valid(after) and checker.is_motion_valid(frontiers[row], after):
+                states[row], ok[row] = after, True
+    return states, ok
+
+
+@njit(cache=True)
+def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotation, box_half, margin, pair_i, pair_j,
+                    self_margin, arm_a, arm_axis, arm_radii):
+    """:meth:`Projector.penalty` and its gradient for configurations q (B, 6) [rad]; ((B,), (B, 6)).
+
+    Forward kinematics as :func:`kgp.robot.link_frames`; each sphere centre p gets dL/dp,
+    and a revolute joint j (axis z_j through o_j) moves it by z_j x (p - o_j), so
+    dL/dq_j = z_j . sum (p - o_j) x dL/dp over the spheres on links after joint j.
+    """
+    batch, spheres = q.shape[0], links.shape[0]
+    total = np.zeros(batch)
+    gradient = np.zeros((batch, 6))
+    frames = np.empty((8, 4, 4))
+    p = np.empty((spheres, 3))
+    grad_p = np.empty((spheres, 3))
+    rz = np.zeros((4, 4))
+    for b in range(batch):
+        current = np.eye(4)
+        current[0, 3], current[1, 3], current[2, 3] = base[0], base[1], base[2]
+        frames[0] = current
+        for i in range(6):
+            c, s = np.cos(q[b, i]), np.sin(q[b, i])
+            rz[:, :] = 0.0
+            rz[0, 0], rz[0, 1], rz[1, 0], rz[1, 1], rz[2, 2], rz[3, 3] = c, -s, s, c, 1.0, 1.0
+            current = current @ rz
+            frames[i + 1] = current
+            current = current @ fixed[i]
+        frames[7] = current
+        for k in range(spheres):
+            f = frames[links[k]]
+            for a in range(3):
+                p[k, a] = f[a, 0] * local[k, 0] + f[a, 1] * local[k, 1] + f[a, 2] * local[k, 2] + f[a, 3]
+        grad_p[:, :] = 0.0
+        value = 0.0
+        for k in range(spheres):
+            for m in range(box_centre.shape[0]):
+                lx = np.empty(3)
+                for a in range(3):
+                    lx[a] = ((p[k, 0] - box_centre[m, 0]) * box_rotation[m, 0, a] + (p[k, 1] - box_centre[m, 1]) * box_rotation[m, 1, a]
+                             + (p[k, 2] - box_centre[m, 2]) * box_rotation[m, 2, a])
+                out_sq, worst, axis = 0.0, -1e300, 0
+                excess = np.empty(3)
+                for a in range(3):
+                    excess[a] = abs(lx[a]) - box_half[m, a]
+                    if excess[a] > 0:
+                        out_sq += excess[a] * excess[a]
+                    if excess[a] > worst:
+                        worst, axis = excess[a], a
+                out_norm = np.sqrt(out_sq)
+                distance = out_norm + min(worst, 0.0)
+                reach = radii[k] + margin - distance
+                if reach <= 0:
+                    continue
+                value += reach * reach
+                d_local = np.zeros(3)
+                if out_norm > 0:
+                    for a in range(3):
+                        if excess[a] > 0:
+                            d_local[a] = excess[a] / out_norm
+                else:
+                    d_local[axis] = 1.0
+                for a in range(3):
+                    if lx[a] < 0:
+                        d_local[a] = -d_local[a]
+                for a in range(3):
+                    world = box_rotation[m, a, 0] * d_local[0] + box_rotation[m, a, 1] * d_local[1] + box_rotation[m, a, 2] * d_local[2]
+                    grad_p[k, a] += -2.0 * reach * world
+        for n in range(pair_i.shape[0]):
+            i, j = pair_i[n], pair_j[n]
+            dx, dy, dz = p[i, 0] - p[j, 0], p[i, 1] - p[j, 1], p[i, 2] - p[j, 2]
+            distance = np.sqrt(dx * dx + dy * dy + dz * dz)
+            reach = radii[i] + radii[j] + self_margin - distance
+            if reach <= 0:
+                continue
+            value += reach * reach
+            scale = -2.0 * reach / max(distance, 1e-12)
+            grad_p[i, 0] += scale * dx
+            grad_p[i, 1] += scale * dy
+            grad_p[i, 2] += scale * dz
+            grad_p[j, 0] -= scale * dx
+            grad_p[j, 1] -= scale * dy
+            grad_p[j, 2] -= scale * dz
+        for k in range(spheres):
+            for m in range(arm_a.shape[0]):
+                ox, oy, oz = p[k, 0] - arm_a[m, 0], p[k, 1] - arm_a[m, 1], p[k, 2] - arm_a[m, 2]
+                ax, ay, az = arm_axis[m, 0], arm_axis[m, 1], arm_axis[m, 2]
+                t = min(max((ox * ax + oy * ay + oz * az) / max(ax * ax + ay * ay + az * az, 1e-12), 0.0), 1.0)
+                wx, wy, wz = ox - t * ax, oy - t * ay, oz - t * az
+                distance = np.sqrt(wx * wx + wy * wy + wz * wz)
+                reach = radii[k] + arm_radii[m] + margin - distance
+                if reach <= 0:
+                    continue
+                value += reach * reach
+                scale = -2.0 * reach / max(distance, 1e-12)
+                grad_p[k, 0] += scale * wx
+                grad_p[k, 1] += scale * wy
+                grad_p[k, 2] += scale * wz
+        total[b] = value
+        if value == 0.0:
+            continue
+        for j in range(6):
+            f = frames[j + 1]  # joint j turns link j + 1 about its z axis
+            for k in range(spheres):
+                if links[k] <= j:
+                    continue
+                rx, ry, rzz = p[k, 0] - f[0, 3], p[k, 1] - f[1, 3], p[k, 2] - f[2, 3]
+                gx, gy, gz = grad_p[k, 0], grad_p[k, 1], grad_p[k, 2]
+                gradient[b, j] += f[0, 2] * (ry * gz - rzz * gy) + f[1, 2] * (rzz * gx - rx * gz) + f[2, 2] * (rx * gy - ry * gx)
+    return total, gradient
