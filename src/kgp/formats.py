@@ -50,7 +50,7 @@ ORACLE_FORMAT = "kgp-oracle/1"
 #: Root attributes; every one but ``created_utc`` and ``kgp_version`` must match to resume a file.
 ORACLE_ROOT_ATTRS = (
     "format", "kgp_version", "robot", "planner", "time_limit_s", "simplify", "seed",
-    "resolution_rad", "allow_trivial", "created_utc",
+    "resolution_rad", "allow_trivial", "created_utc", "checker",  # checker: absent in files made with pybullet only
 )
 ORACLE_WORKSPACES = "workspaces"  # group; one subgroup per workspace
 ORACLE_WORKSPACE_YAML = "yaml"  # attr of /workspaces/<name>: the full workspace YAML

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kgp.collision import CollisionChecker
+from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
 from kgp.oracle.planners import APPROXIMATE, FAILED, PLANNERS, SOLVED, get_planner, plan_ompl, validate_path
 from kgp.oracle.problems import make_problem
@@ -43,8 +43,12 @@ class WalledChecker(CollisionChecker):
     RRT* can only return an approximate path that stops at the wall.
     """
 
-    def _collision_free(self, q) -> bool:
-        return abs(float(q[0])) > 0.1 and super()._collision_free(q)
+    def is_valid(self, q) -> bool:
+        return abs(float(q[0])) > 0.1 and super().is_valid(q)
+
+    def is_motion_valid(self, q0, q1) -> bool:
+        states = interpolate(q0, q1, self.resolution)
+        return bool(np.all(np.abs(states[1:, 0]) > 0.1)) and super().is_motion_valid(q0, q1)
 
 
 def test_enclosed_goal_is_recorded_approximate_never_solved(make_workspace):

@@ -16,6 +16,9 @@ def plan(
     workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML.")],
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
+    start_pose: Annotated[Optional[str], typer.Option("--start-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 in the robot base frame (the pendant's rotation vector); instead of --start.")] = None,
+    goal_pose: Annotated[Optional[str], typer.Option("--goal-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 in the robot base frame; instead of --goal.")] = None,
+    ik_mode: Annotated[str, typer.Option("--ik", help="closest: plan to the valid IK solution nearest the start; all: try every one, nearest first, each with --time, until one plans.")] = "closest",
     planner: PlannerName = "kg-b",
     model: ModelPath = None,
     time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Wall-clock limit [s].")] = 2.0,
@@ -45,13 +48,18 @@ def plan(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene) as checker:
-        q_start, q_goal = query(start, goal, degrees, checker, seed)
-        result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
+        pairs = _queries(checker, start, goal, start_pose, goal_pose, ik_mode, degrees, seed)
+        for attempt, (q_start, q_goal) in enumerate(pairs if ik_mode == "all" else pairs[:1], 1):
+            result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
+            if result.success:
+                break
     table = Table(title=f"{planner} on {scene.name}", show_header=False)
     table.add_row("status", ("[green]" if result.success else "[red]") + result.status + ("" if not result.reason else f" ({result.reason})"))
     table.add_row("start \\[rad]", np.array2string(q_start, precision=3, separator=", "))
     table.add_row("goal \\[rad]", np.array2string(q_goal, precision=3, separator=", "))
     table.add_row("planning time", f"{result.planning_time_s * 1000:.1f} ms")
+    if start_pose is not None or goal_pose is not None:
+        table.add_row("ik", f"pair {attempt} of {len(pairs)} valid start/goal solution pairs, nearest first (--ik {ik_mode})")
     if result.success:
         table.add_row("waypoints", str(len(result.waypoints)))
         table.add_row("flange path", f"{result.ee_path_length_m:.3f} m")
@@ -85,3 +93,24 @@ def plan(
             console.print(f"wrote {render}")
     if not result.success:
         raise typer.Exit(1)
+
+
+def _queries(checker, start: str, goal: str, start_pose: str | None, goal_pose: str | None, ik_mode: str,
+             degrees: bool, seed: int) -> list:
+    """The start/goal pairs [rad] to plan, nearest first (several only with a pose)."""
+    from kgp.cli._common import query_configuration
+    from kgp.errors import InputError
+
+    if ik_mode not in ("closest", "all"):
+        raise InputError(f"--ik must be closest or all, got {ik_mode!r}")
+    if start_pose is None and goal_pose is None:
+        return [query(start, goal, degrees, checker, seed)]
+    from kgp.ik import Pose
+    from kgp.planner.poses import pose_queries
+
+    ends = []
+    for text, pose, what in ((start, start_pose, "--start"), (goal, goal_pose, "--goal")):
+        if pose is not None and text != "random":
+            raise InputError(f"give {what} or {what}-pose, not both")
+        ends.append(Pose.from_text(pose, f"{what}-pose") if pose is not None else query_configuration(text, what, degrees, checker))
+    return pose_queries(checker, ends[0], ends[1], np.random.default_rng(seed))

@@ -52,6 +52,8 @@ class OracleSettings:
         resolution_rad: joint step [rad] of motion validation.
         allow_trivial: whether start/goal pairs joined by a valid straight motion were kept.
         robot: robot model name.
+        checker: the collision checker backend (``fast`` or ``pybullet``); a file without the
+            attribute was made before there was a choice, with pybullet.
     """
 
     planner: str = "rrtstar"
@@ -61,6 +63,7 @@ class OracleSettings:
     resolution_rad: float = 0.01
     allow_trivial: bool = False
     robot: str = "ur5e"
+    checker: str = "fast"
 
     def to_attrs(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -69,6 +72,9 @@ class OracleSettings:
     def from_attrs(cls, attrs: dict[str, Any], source: str) -> "OracleSettings":
         values = {}
         for f in fields(cls):
+            if f.name == "checker" and f.name not in attrs:
+                values[f.name] = "pybullet"  # made before the fast backend existed
+                continue
             if f.name not in attrs:
                 raise FormatError(f"{source}: missing root attribute {f.name!r}")
             raw = attrs[f.name]

@@ -353,7 +353,7 @@ def simulate(checker: CollisionChecker, motion: HumanMotion, start, goal, planne
     planner calls (``seed + i`` for the ``i``-th).
     """
     config = config or SimulationConfig()
-    if not checker._arm_ids:  # noqa: SLF001 - the arm is what this loop is about
+    if not checker.has_human:
         raise InputError(f"{checker.workspace.name} has no human section; simulating needs the worker's arm")
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
