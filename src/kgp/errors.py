@@ -52,3 +52,19 @@ class TrajectoryError(InputError):
 
 class PoseError(InputError):
     """A tool pose is malformed, out of reach, or has no solution within limits and free of collision."""
+
+
+#: Most characters of the user's input that an error message repeats.
+ECHO_CHARS = 60
+
+
+def shown(value, limit: int = ECHO_CHARS) -> str:
+    """``repr(value)`` cut to ``limit`` characters, so an error line stays one short line whatever the input."""
+    if isinstance(value, (list, tuple)) and len(value) > 8:  # do not build the repr of a huge list
+        value = list(value[:8]) + ["..."]
+    text = repr(value) if not isinstance(value, str) or len(value) <= 4 * limit else repr(value[: 4 * limit])
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class OutputBusyError(InputError):
+    """Another kgp process is writing the same output (it holds the output's lock)."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -417,7 +418,9 @@ def load_checkpoint(path: str | os.PathLike, robot: str | None = "ur5e") -> dict
     if not path.is_file():
         raise FormatError(f"{path}: no such checkpoint file")
     try:
-        data = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch warns about a pickle protocol before refusing it; the line below says it
+            warnings.simplefilter("ignore")
+            data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # noqa: BLE001 - torch raises many kinds for a bad file
         detail = str(exc).splitlines()[0][:160] if str(exc) else ""
         reason = f"{exc.__class__.__name__}: {detail}" if detail else exc.__class__.__name__
@@ -431,8 +434,10 @@ def load_checkpoint(path: str | os.PathLike, robot: str | None = "ur5e") -> dict
     missing = [k for k in CHECKPOINT_REQUIRED if k not in data]
     if missing:
         raise FormatError(f"{path}: kgp checkpoint lacks key(s) {', '.join(missing)}")
+    if not isinstance(data["config"], dict) or not isinstance(data["state_dict"], dict) or not isinstance(data["robot"], str):
+        raise FormatError(f"{path}: kgp checkpoint's config and state_dict must be mappings and robot a name; the file is damaged")
     if robot is not None and data["robot"] != robot:
-        raise FormatError(f"{path}: checkpoint was trained for robot {data['robot']!r}; this needs {robot!r}")
+        raise FormatError(f"{path}: checkpoint was trained for robot {data['robot'][:40]!r}; this needs {robot!r}")
     return data
 
 
@@ -442,7 +447,7 @@ def model_from_checkpoint(data: dict[str, Any], source: str = "<checkpoint>") ->
         config = ModelConfig.from_dict(data["config"])
         model = KGNet(config)
         model.load_state_dict(data["state_dict"])
-    except (TypeError, ValueError, KeyError, RuntimeError) as exc:
+    except (TypeError, ValueError, KeyError, RuntimeError, AttributeError, OverflowError) as exc:
         raise FormatError(f"{source}: checkpoint config or weights do not fit a KGNet: {str(exc).splitlines()[0]}") from None
     return model.eval()
 

@@ -81,6 +81,10 @@ class TrainConfig:
         clearance_margin: the clearance [m] below which the penalty starts.
         self_clearance: weight of the self-collision penalty
             (:func:`kgp.clearance.self_penetration`, no margin) on every prediction; 0: off.
+        resampling: how an oracle path becomes targets: ``arc`` (equal arc length over the
+            whole path, :func:`resample`; its chords cut the path's corners, a few through a
+            box) or ``vertices`` (each segment on its own, :func:`resample_keeping_vertices`:
+            every target and every motion between targets lies on the oracle's checked path).
     """
 
     epochs: int = 30
@@ -97,8 +101,11 @@ class TrainConfig:
     clearance: float = 0.0
     clearance_margin: float = 0.02
     self_clearance: float = 0.0
+    resampling: str = "arc"
 
     def __post_init__(self) -> None:
+        if self.resampling not in RESAMPLINGS:
+            raise InputError(f"--resampling must be one of {', '.join(RESAMPLINGS)}, got {self.resampling!r}")
         if self.epochs < 1 or self.batch_size < 1:
             raise InputError("--epochs and --batch-size must be >= 1")
         if isinstance(self.subgoals, bool) or not isinstance(self.subgoals, int) or not 0 <= self.subgoals <= 100:
@@ -130,6 +137,33 @@ class TrainConfig:
         return self.lr
 
 
+def resample_keeping_vertices(path: np.ndarray, step: float) -> np.ndarray:
+    """States along the polyline ``path`` (n, 6) [rad] with every vertex kept.
+
+    Each segment is cut on its own into ceil(length / step) equal pieces, so every
+    state and every straight motion between consecutive states lies on the path
+    itself (which the oracle checked), where :func:`resample`'s chords cut the
+    corners. Returns (m + 1, 6), m >= number of non-zero segments, the path's ends
+    bit for bit, consecutive states at most ``step`` apart.
+    """
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    if len(path) < 2:
+        return path.copy()
+    out = [path[:1]]
+    for a, b in zip(path[:-1], path[1:]):
+        length = float(np.linalg.norm(b - a))
+        if length <= 0:
+            continue
+        pieces = max(1, math.ceil(length / step - 1e-9))
+        t = np.linspace(0.0, 1.0, pieces + 1)[1:, None]
+        states = a + t * (b - a)
+        states[-1] = b
+        out.append(states)
+    if len(out) == 1:
+        return path[[0, -1]].copy()
+    return np.concatenate(out)
+
+
 def resample(path: np.ndarray, step: float) -> np.ndarray:
     """States at equal arc length along the polyline ``path`` (n, 6) [rad].
 
@@ -150,6 +184,10 @@ def resample(path: np.ndarray, step: float) -> np.ndarray:
     out = np.stack([np.interp(s, cumulative, path[:, j]) for j in range(path.shape[1])], axis=1)
     out[0], out[-1] = path[0], path[-1]
     return out
+
+
+#: Target resampling by name (:attr:`TrainConfig.resampling`).
+RESAMPLINGS = {"arc": resample, "vertices": resample_keeping_vertices}
 
 
 @dataclass(frozen=True)
@@ -200,8 +238,9 @@ class MotionSet:
         return np.concatenate([np.arange(a, b) for a, b in zip(starts, ends)]) if len(motions) else np.zeros(0, int)
 
 
-def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, seed: int = 0) -> MotionSet:
-    """Resample the dataset's solved *train-split* paths into samples.
+def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, seed: int = 0,
+               resampling: str = "arc") -> MotionSet:
+    """Resample the dataset's solved *train-split* paths into samples (``resampling``: see :class:`TrainConfig`).
 
     With ``reverse``, motions ``M .. 2M-1`` are motions ``0 .. M-1`` played backwards.
     With ``subgoals`` (see :class:`TrainConfig`), each of those full motions of at
@@ -219,7 +258,8 @@ def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, s
     index = {name: i for i, name in enumerate(names)}
     chosen = np.flatnonzero((dataset.split == "train") & (dataset.status == "solved"))
     current, target, goal, ws, human, offsets, problems = [], [], [], [], [], [0], []
-    resampled = [(p, resample(dataset.path(p), step)) for p in chosen]
+    cut = RESAMPLINGS[resampling]
+    resampled = [(p, cut(dataset.path(p), step)) for p in chosen]
     resampled = [(p, states) for p, states in resampled if len(states) >= 2]
     if reverse:
         resampled += [(p, states[::-1].copy()) for p, states in resampled]
@@ -474,8 +514,9 @@ def train(
         torch.set_num_threads(config.threads)
 
     checkpoint = None
-    if not resume and not force and (run_dir / LAST).exists():
-        raise InputError(f"{run_dir / LAST} exists; pass --resume to continue that run or --force to start afresh")
+    held = [name for name in (LAST, BEST, LOG_CSV, LOSS_PNG) if (run_dir / name).exists()]
+    if not resume and not force and held:  # best.pt or a log without last.pt is still someone's run
+        raise InputError(f"{run_dir / held[0]} exists; pass --resume to continue that run or --force to start afresh")
     if resume:
         checkpoint = load_checkpoint(run_dir / LAST, robot=robot)
         if checkpoint["dataset"]["sha256"] != digest:
@@ -492,7 +533,8 @@ def train(
                 )
         model_config = ModelConfig.from_dict(checkpoint["config"])
 
-    data = motion_set(dataset, model_config.step, reverse=config.reverse, subgoals=config.subgoals, seed=config.seed)
+    data = motion_set(dataset, model_config.step, reverse=config.reverse, subgoals=config.subgoals, seed=config.seed,
+                      resampling=config.resampling)
     forward = data.full // 2 if config.reverse else data.full
     train_idx, val_idx = split_motions(forward, config.val_fraction, config.seed)
     if config.reverse:  # the held-out problems stay out in both directions; validation is forward only
@@ -544,6 +586,9 @@ def train(
             loss = tensors.squared_error(motions, noise=config.noise, clearance=config.clearance,
                                          margin=config.clearance_margin,
                                          self_clearance=config.self_clearance).sum() / len(motions)
+            if not torch.isfinite(loss):  # stop before a NaN step ruins the weights and reaches a checkpoint
+                raise InputError(f"{phase}, batch {b + 1}: the training loss is not finite; the data or --lr is at fault "
+                                 f"(last.pt keeps the last finite epoch, if any)")
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
@@ -554,6 +599,9 @@ def train(
         train_loss = total / max(seen, 1)
         val_loss, val_step, val_clear = evaluate(tensors, data, val_idx, margin=config.clearance_margin)
         objective = val_loss + config.clearance * val_clear if config.clearance > 0 else val_loss
+        if not math.isfinite(objective):
+            raise InputError(f"{phase}: the validation loss is not finite; the data or --lr is at fault "
+                             f"(last.pt keeps the last finite epoch, if any)")
         seconds = time.perf_counter() - tick
         busy += seconds
         trained_motions += seen

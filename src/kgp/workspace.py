@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,8 @@ import numpy as np
 import yaml
 
 from kgp._io import atomic_write_text
-from kgp.errors import WorkspaceError
+from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml
+from kgp.errors import WorkspaceError, shown
 from kgp.formats import (
     BOX_KEYS,
     BOX_REQUIRED,
@@ -30,6 +32,30 @@ from kgp.formats import (
 )
 from kgp.human import HumanArm
 from kgp.robot import BASE_SHAPE
+
+#: Limits of what a workspace may hold (docs/formats.md, "Limits"). The collision
+#: checker represents every value inside them exactly enough; past them a file is
+#: refused at load time, never silently changed: pybullet drops a box it cannot
+#: represent (a 1e308 m wall vanished and a plan through it came back "solved").
+MAX_OBSTACLES = 256
+#: Box sizes [m], each of the 3: [min, max].
+SIZE_RANGE_M = (0.001, 100.0)
+#: Largest |coordinate| of a box centre, the robot base or the worker's shoulder [m].
+MAX_COORDINATE_M = 100.0
+#: Largest |angle| of a box's roll, pitch, yaw [rad].
+MAX_ANGLE_RAD = 10.0
+#: Workspace and box names: letters, digits, ``_``, ``.``, ``-``; not starting with ``.`` or ``-``;
+#: 1 to 64 characters. Names become HDF5 group names and parts of file names.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]{0,63}")
+NAME_RULE = "1-64 characters from A-Z a-z 0-9 _ . -, not starting with . or -"
+
+
+def check_name(name, what: str) -> str:
+    """``name`` if it follows :data:`NAME_RULE`, else WorkspaceError naming ``what``."""
+    if not isinstance(name, str) or NAME_PATTERN.fullmatch(name) is None:
+        raise WorkspaceError(f"{what} must be {NAME_RULE}; got {shown(name)}")
+    return name
+
 
 #: Corner signs in a fixed order, so the graph's obstacle nodes are stable.
 _CORNER_SIGNS = np.array(
@@ -67,13 +93,17 @@ class Box:
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise WorkspaceError(f"obstacle name must be a non-empty string, got {self.name!r}")
-        for label, value in (("center", self.center), ("size", self.size), ("rpy", self.rpy)):
+        check_name(self.name, "an obstacle name")
+        limits = (
+            ("center", self.center, -MAX_COORDINATE_M, MAX_COORDINATE_M, "numbers", "m"),
+            ("size", self.size, SIZE_RANGE_M[0], SIZE_RANGE_M[1], "positive numbers", "m"),
+            ("rpy", self.rpy, -MAX_ANGLE_RAD, MAX_ANGLE_RAD, "angles", "rad"),
+        )
+        for label, value, lo, hi, kind, unit in limits:
             values = _three_numbers(value, f"obstacle {self.name!r}: {label}")
+            if not all(lo <= v <= hi for v in values):
+                raise WorkspaceError(f"obstacle {self.name!r}: {label} must be 3 {kind} in [{lo:g}, {hi:g}] {unit}, got {shown(list(values))}")
             object.__setattr__(self, label, values)
-        if any(s <= 0 for s in self.size):
-            raise WorkspaceError(f"obstacle {self.name!r}: size must be 3 positive numbers [m], got {list(self.size)}")
 
     @property
     def rotation(self) -> np.ndarray:
@@ -115,14 +145,20 @@ class Workspace:
     human: HumanArm | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name:
-            raise WorkspaceError(f"workspace name must be a non-empty string, got {self.name!r}")
+        check_name(self.name, "the workspace name")
         if self.human is not None and not isinstance(self.human, HumanArm):
             raise WorkspaceError(f"human must be a HumanArm value or None, got {type(self.human).__name__}")
         if self.robot != "ur5e":
-            raise WorkspaceError(f"robot must be 'ur5e', got {self.robot!r}")
-        object.__setattr__(self, "base", _three_numbers(self.base, "base"))
+            raise WorkspaceError(f"robot must be 'ur5e', got {shown(self.robot)}")
+        base = _three_numbers(self.base, "base")
+        points = [("base", base)] + ([("human.shoulder", self.human.shoulder)] if self.human is not None else [])
+        for label, point in points:
+            if max(abs(v) for v in point) > MAX_COORDINATE_M:
+                raise WorkspaceError(f"{label} must be 3 numbers in [-{MAX_COORDINATE_M:g}, {MAX_COORDINATE_M:g}] m, got {shown(list(point))}")
+        object.__setattr__(self, "base", base)
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        if len(self.obstacles) > MAX_OBSTACLES:
+            raise WorkspaceError(f"{len(self.obstacles)} obstacles; a workspace holds at most {MAX_OBSTACLES}, so that checks and time limits stay bounded")
         seen: set[str] = set()
         for box in self.obstacles:
             if not isinstance(box, Box):
@@ -162,7 +198,7 @@ class Workspace:
         return out
 
     def to_yaml(self, relative_to: str | os.PathLike | None = None) -> str:
-        return yaml.safe_dump(self.to_dict(relative_to), sort_keys=False, default_flow_style=None)
+        return yaml.dump(self.to_dict(relative_to), Dumper=NoAliasDumper, sort_keys=False, default_flow_style=None)
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "<workspace>", base_dir: str | os.PathLike | None = None) -> "Workspace":
@@ -178,25 +214,30 @@ class Workspace:
 
     @classmethod
     def from_yaml(cls, text: str, source: str = "<workspace>", base_dir: str | os.PathLike | None = None) -> "Workspace":
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f" at line {mark.line + 1}" if mark is not None else ""
-            raise WorkspaceError(f"{source}: not valid YAML{where}") from None
+        data = load_yaml(text, source, WorkspaceError)  # no aliases, no duplicate keys, bounded size
         return cls.from_dict(data, source, base_dir)
+
+
+def _keys(keys) -> str:
+    """Unknown keys as the message lists them: at most 80 characters, whatever the file holds."""
+    text = ", ".join(str(k)[:40] for k in list(keys)[:8])
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _three_numbers(value: Any, label: str) -> tuple[float, float, float]:
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
-        raise WorkspaceError(f"{label} must be a list of 3 numbers, got {value!r}")
+        raise WorkspaceError(f"{label} must be a list of 3 numbers, got {shown(value)}")
     out = []
     for v in value:
         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise WorkspaceError(f"{label} must be a list of 3 numbers, got {value!r}")
-        if not math.isfinite(float(v)):
-            raise WorkspaceError(f"{label} must be finite numbers, got {value!r}")
-        out.append(float(v))
+            raise WorkspaceError(f"{label} must be a list of 3 numbers, got {shown(value)}")
+        try:
+            number = float(v)
+        except OverflowError:  # an integer too large for a float
+            number = math.inf
+        if not math.isfinite(number):
+            raise WorkspaceError(f"{label} must be finite numbers, got {shown(value)}")
+        out.append(number)
     return (out[0], out[1], out[2])
 
 
@@ -207,11 +248,11 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
     if "human" in data and data.get("format") == WORKSPACE_FORMAT:
         raise WorkspaceError(f"the human section needs format {WORKSPACE_FORMAT_V2!r}; this file says {WORKSPACE_FORMAT!r}")
     if data.get("format") not in (WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2):
-        raise WorkspaceError(f"format must be {WORKSPACE_FORMAT!r} or {WORKSPACE_FORMAT_V2!r}, got {data.get('format')!r}")
+        raise WorkspaceError(f"format must be {WORKSPACE_FORMAT!r} or {WORKSPACE_FORMAT_V2!r}, got {shown(data.get('format'))}")
     keys = WORKSPACE_KEYS_V2 if version2 else WORKSPACE_KEYS
     unknown = sorted(set(data) - set(keys))
     if unknown:
-        raise WorkspaceError(f"unknown key(s) {', '.join(map(str, unknown))}; allowed: {', '.join(keys)}")
+        raise WorkspaceError(f"unknown key(s) {_keys(unknown)}; allowed: {', '.join(keys)}")
     for key in ("name",):
         if key not in data:
             raise WorkspaceError(f"missing key {key!r}")
@@ -220,6 +261,8 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         obstacles_raw = []
     if not isinstance(obstacles_raw, list):
         raise WorkspaceError("obstacles must be a list of boxes")
+    if len(obstacles_raw) > MAX_OBSTACLES:  # refused before building thousands of boxes
+        raise WorkspaceError(f"{len(obstacles_raw)} obstacles; a workspace holds at most {MAX_OBSTACLES}, so that checks and time limits stay bounded")
     boxes = []
     for index, raw in enumerate(obstacles_raw):
         label = f"obstacles[{index}]"
@@ -227,7 +270,7 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
             raise WorkspaceError(f"{label} must be a mapping with keys {', '.join(BOX_KEYS)}")
         unknown = sorted(set(raw) - set(BOX_KEYS))
         if unknown:
-            raise WorkspaceError(f"{label}: unknown key(s) {', '.join(map(str, unknown))}; allowed: {', '.join(BOX_KEYS)}")
+            raise WorkspaceError(f"{label}: unknown key(s) {_keys(unknown)}; allowed: {', '.join(BOX_KEYS)}")
         missing = [k for k in BOX_REQUIRED if k not in raw]
         if missing:
             raise WorkspaceError(f"{label}: missing key(s) {', '.join(missing)}")
@@ -236,8 +279,11 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         except WorkspaceError as exc:
             raise WorkspaceError(f"{label}: {exc}") from None
     human = _human_from_dict(data["human"], base_dir) if data.get("human") is not None else None
+    name = data["name"]
+    if isinstance(name, (int, float)) and not isinstance(name, bool):
+        name = str(name)  # `name: 7` means the name "7"; a list or mapping is refused by the name rule
     return Workspace(
-        name=str(data["name"]) if data["name"] is not None else "",
+        name=name if name is not None else "",
         robot=data.get("robot", "ur5e"),
         base=data.get("base", (0.0, 0.0, 0.0)),
         obstacles=tuple(boxes),
@@ -250,14 +296,14 @@ def _human_from_dict(raw: Any, base_dir: str | os.PathLike | None) -> HumanArm:
         raise WorkspaceError(f"human must be a mapping with keys {', '.join(HUMAN_KEYS)}")
     unknown = sorted(set(raw) - set(HUMAN_KEYS))
     if unknown:
-        raise WorkspaceError(f"human: unknown key(s) {', '.join(map(str, unknown))}; allowed: {', '.join(HUMAN_KEYS)}")
+        raise WorkspaceError(f"human: unknown key(s) {_keys(unknown)}; allowed: {', '.join(HUMAN_KEYS)}")
     missing = [k for k in HUMAN_REQUIRED if k not in raw]
     if missing:
         raise WorkspaceError(f"human: missing key(s) {', '.join(missing)}")
     motion = raw.get("motion")
     if motion is not None:
         if not isinstance(motion, str) or not motion:
-            raise WorkspaceError(f"human.motion must be a path to a motion CSV (relative to this file), got {motion!r}")
+            raise WorkspaceError(f"human.motion must be a path to a motion CSV (relative to this file), got {shown(motion)}")
         if base_dir is not None:
             resolved = Path(base_dir) / motion
             if not resolved.is_file():
@@ -279,6 +325,8 @@ def load_workspace(path: str | os.PathLike) -> Workspace:
     """Read and validate a workspace YAML file."""
     path = Path(path)
     try:
+        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:  # not read into memory at all
+            raise WorkspaceError(f"{path}: {path.stat().st_size} bytes; a workspace file holds at most {MAX_YAML_BYTES}")
         text = path.read_text()
     except FileNotFoundError:
         raise WorkspaceError(f"{path}: no such workspace file") from None

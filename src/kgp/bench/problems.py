@@ -65,6 +65,10 @@ class ProblemSet:
     resolution_rad: float = 0.01
 
 
+#: Most fresh problems per workspace of one benchmark (docs/formats.md, "Limits"); the paper uses 400.
+MAX_FRESH_PER = 10_000
+
+
 def interleave(problems: list[BenchProblem], order: list[str]) -> list[BenchProblem]:
     """Round-robin over workspaces in ``order``, each in index order."""
     by = {name: sorted((p for p in problems if p.workspace == name), key=lambda p: p.index) for name in order}
@@ -98,25 +102,26 @@ def dataset_problems(path: str | os.PathLike, split: str = "test", limit: int | 
 
 
 def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolution: float = 0.01,
-                   limit: int | None = None) -> ProblemSet:
+                   limit: int | None = None, checker: str = "fast") -> ProblemSet:
     """``per`` seeded, reachable, non-trivial queries in each workspace.
 
     Problem ``i`` of the ``w``-th workspace depends only on (seed, w, the
     workspace's layout): queries are drawn one after another from one
-    generator per workspace, and reachability comes from a seeded roadmap.
+    generator per workspace, and reachability comes from a seeded roadmap;
+    ``checker`` is the collision checker backend that decides validity.
     """
-    if per < 1:
-        raise InputError(f"--per must be >= 1, got {per}")
+    if not 1 <= per <= MAX_FRESH_PER:
+        raise InputError(f"--per must be an integer in [1, {MAX_FRESH_PER}] problems per workspace, got {per}")
     names = [w.name for w in workspaces]
     if len(set(names)) != len(names):
         raise InputError("every workspace of a benchmark needs its own name")
     problems: list[BenchProblem] = []
     for w, workspace in enumerate(workspaces):
         rng = np.random.default_rng(np.random.SeedSequence([seed, w, _FRESH_STREAM]))
-        with CollisionChecker(workspace, resolution=resolution) as checker:
-            roadmap = Roadmap(checker, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
+        with CollisionChecker(workspace, resolution=resolution, backend=checker) as checking:
+            roadmap = Roadmap(checking, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
             for i in range(per):
-                start, goal = random_query(checker, rng, roadmap=roadmap)
+                start, goal = random_query(checking, rng, roadmap=roadmap)
                 problems.append(BenchProblem(workspace.name, i, start, goal))
     ordered = interleave(problems, names)
     return ProblemSet("fresh", {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)

@@ -17,6 +17,7 @@ problems take theirs from the run seed and the problem.
 
 from __future__ import annotations
 
+import gc
 import json
 import logging
 import math
@@ -31,6 +32,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from kgp._io import atomic_write_text
 from kgp.bench.problems import BenchProblem, ProblemSet
 from kgp.bench.protocol import Row, run_row
 from kgp.collision import CollisionChecker
@@ -58,6 +60,8 @@ class BenchSettings:
         reference_time_s: RRT* time [s] for the reference where neither kg-b nor the oracle has a cost.
         source: where the problems came from.
         model: the model's path (or a stand-in's name), recorded for provenance.
+        checker: the collision checker backend of every planner and of validation (``fast`` or
+            ``pybullet``); a journal without it was written before there was a choice, with pybullet.
     """
 
     rows: tuple[str, ...]
@@ -67,6 +71,7 @@ class BenchSettings:
     reference_time_s: float = 8.0
     source: str = ""
     model: str = ""
+    checker: str = "fast"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows", tuple(self.rows))
@@ -86,7 +91,9 @@ class BenchSettings:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "BenchSettings":
-        return cls(**{k: (tuple(v) if k == "rows" else v) for k, v in data.items()})
+        values = {k: (tuple(v) if k == "rows" else v) for k, v in data.items()}
+        values.setdefault("checker", "pybullet")  # written before the fast backend existed
+        return cls(**values)
 
     def check_same(self, other: "BenchSettings", source: str) -> None:
         diffs = [f"{k} {v!r} there, {getattr(other, k)!r} now" for k, v in self.to_json().items()
@@ -188,13 +195,13 @@ def _model(source):
     return models[source]
 
 
-def _checker(workspace: Workspace, resolution: float) -> CollisionChecker:
-    key = (workspace.to_yaml(), resolution)
+def _checker(workspace: Workspace, resolution: float, backend: str) -> CollisionChecker:
+    key = (workspace.to_yaml(), resolution, backend)
     checkers = _state["checkers"]
     if key not in checkers:
         if len(checkers) >= 4:
             checkers.pop(next(iter(checkers))).close()
-        checkers[key] = CollisionChecker(workspace, resolution=resolution)
+        checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend)
     return checkers[key]
 
 
@@ -218,6 +225,9 @@ def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, mode
         import torch  # noqa: PLC0415
 
         torch.set_num_threads(1)  # one core per worker: torch's own threads would fight the other workers
+        from kgp.geometry.scene import set_threads  # noqa: PLC0415
+
+        set_threads(1)  # and so would the fast checker's
     _state["workspaces"], _state["settings"] = workspaces, settings
     _state["model"] = _model(model_source)
     _seed_ompl(settings.seed)
@@ -226,7 +236,7 @@ def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, mode
 
 def _solve(problem: BenchProblem) -> ProblemOutcome:
     settings: BenchSettings = _state["settings"]
-    checker = _checker(_state["workspaces"][problem.workspace], settings.resolution_rad)
+    checker = _checker(_state["workspaces"][problem.workspace], settings.resolution_rad, settings.checker)
     return bench_problem(problem, checker, settings, _state["model"])
 
 
@@ -246,6 +256,10 @@ def _run_local(problems: list[BenchProblem], workspaces, settings, model_source,
     finally:
         pool.terminate()
         pool.join()
+        # Release the pool's semaphores now: the CLI ends with os._exit, and the resource
+        # tracker would otherwise print a "leaked semaphore" warning (as kgp.oracle.run does).
+        del pool
+        gc.collect()
 
 
 def _ray_solve(problem: BenchProblem, workspaces: dict[str, Workspace], settings: BenchSettings, model_source) -> ProblemOutcome:
@@ -370,12 +384,15 @@ def run_bench(
     todo = [p for p in problems.problems if p.key not in finished]
     if on_start is not None:
         on_start(len(finished), len(problems.problems))
-    if old_settings is None:
-        with open(journal, "w", encoding="utf-8") as handle:
-            handle.write(json.dumps({"format": BENCH_JOURNAL_FORMAT, "settings": settings.to_json()}) + "\n")
-    elif old and journal.read_bytes()[-1:] != b"\n":
-        with open(journal, "a", encoding="utf-8") as handle:  # end a torn last line before appending
-            handle.write("\n")
+    if old_settings is None:  # written whole, so a crash never leaves half a header
+        atomic_write_text(journal, json.dumps({"format": BENCH_JOURNAL_FORMAT, "settings": settings.to_json()}) + "\n")
+    else:
+        # Cut a torn last line (read_journal ignored it: its problem runs again) before appending, even
+        # when it is the first record: left in place, it becomes a damaged middle line for every later run.
+        text = journal.read_bytes()
+        if not text.endswith(b"\n"):
+            with open(journal, "r+b") as handle:
+                handle.truncate(text.rfind(b"\n") + 1)
     workers = 0
     t0 = time.perf_counter()
     if todo:

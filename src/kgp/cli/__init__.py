@@ -10,6 +10,7 @@ import os
 import sys
 
 import typer
+import typer.main
 
 from kgp import __version__
 from kgp.cli import bench as bench_cli
@@ -63,6 +64,49 @@ def _click_exceptions():
     return exceptions
 
 
+#: Longest error line printed [characters]: a message quoting hostile input stays one readable line.
+MAX_ERROR_CHARS = 400
+
+
+def _line(text: str) -> str:
+    """``text`` as one line of at most :data:`MAX_ERROR_CHARS` characters."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= MAX_ERROR_CHARS else text[: MAX_ERROR_CHARS - 3] + "..."
+
+
+_command = None
+
+
+class _Interrupted(Exception):
+    """Ctrl-C inside a command, carried past typer (which would turn it into a silent exit 130)."""
+
+
+def _carry_interrupts(command):
+    """Wrap every command's callback so that KeyboardInterrupt reaches :func:`_run` as :class:`_Interrupted`."""
+    callback = getattr(command, "callback", None)
+    if callback is not None:
+        def wrapped(*args, __callback=callback, **kwargs):
+            try:
+                return __callback(*args, **kwargs)
+            except KeyboardInterrupt:
+                raise _Interrupted() from None
+
+        command.callback = wrapped
+    for sub in getattr(command, "commands", {}).values():
+        _carry_interrupts(sub)
+    return command
+
+
+def _cli():
+    """The click command of :data:`app`, built once, with every number option guarded (:mod:`kgp.cli._common`)."""
+    global _command
+    if _command is None:
+        from kgp.cli._common import guard_numbers
+
+        _command = _carry_interrupts(guard_numbers(typer.main.get_command(app)))
+    return _command
+
+
 def _run(argv: list[str] | None) -> int:
     from kgp.errors import KgpError
 
@@ -70,9 +114,19 @@ def _run(argv: list[str] | None) -> int:
 
     debug = os.environ.get("KGP_DEBUG", "") not in ("", "0")
     try:
-        result = app(args=argv, prog_name="kgp", standalone_mode=False)
+        result = _cli().main(args=argv, prog_name="kgp", standalone_mode=False)
         return int(result) if isinstance(result, int) else 0
     except typer.Exit as exc:
+        return exc.exit_code
+    except _Interrupted:
+        print("kgp: interrupted", file=sys.stderr)
+        return 130
+    except click.UsageError as exc:
+        if type(exc).__name__ == "NoArgsIsHelpError":  # `kgp` alone: the help text is the answer
+            exc.show()
+            return exc.exit_code
+        where = f" (see `{exc.ctx.command_path} --help`)" if exc.ctx is not None else ""
+        print(_line(f"kgp: error: {exc.format_message()}{where}"), file=sys.stderr)
         return exc.exit_code
     except click.ClickException as exc:
         exc.show()
@@ -86,18 +140,18 @@ def _run(argv: list[str] | None) -> int:
     except KgpError as exc:
         if debug:
             raise
-        print(f"kgp: error: {exc}", file=sys.stderr)
+        print(_line(f"kgp: error: {exc}"), file=sys.stderr)
         return exc.exit_code
     except OSError as exc:
         if debug:
             raise
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"kgp: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(_line(f"kgp: error: {exc.strerror or exc}{where}"), file=sys.stderr)
         return 1
     except Exception as exc:  # noqa: BLE001 - the one place that catches everything
         if debug:
             raise
-        print(f"kgp: internal error: {exc.__class__.__name__}: {exc} (run with KGP_DEBUG=1 for the traceback)", file=sys.stderr)
+        print(_line(f"kgp: internal error: {exc.__class__.__name__}: {exc}") + " (run with KGP_DEBUG=1 for the traceback)", file=sys.stderr)
         return 1
 
 

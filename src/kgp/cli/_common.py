@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import typing
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -16,8 +18,50 @@ console = Console()
 err_console = Console(stderr=True)
 
 Force = Annotated[bool, typer.Option("--force", help="Overwrite existing output files.")]
-Seed = Annotated[int, typer.Option("--seed", help="Seed of every random choice.")]
+#: Largest --seed: OMPL and numpy take 32-bit seeds here and there; every seed kgp derives fits in int64.
+MAX_SEED = 2**32 - 1
+#: Largest magnitude of any integer option (int64: HDF5, numpy and torch store them).
+MAX_INT = 2**63 - 1
+Seed = Annotated[int, typer.Option("--seed", min=0, max=MAX_SEED, help=f"Seed of every random choice (0 to {MAX_SEED}).")]
 Jobs = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (default: all cores).", min=0)]
+
+
+def _kinds(annotation) -> set:
+    """The scalar types an option annotation holds: ``Optional[List[float]]`` -> {float, NoneType}."""
+    args = typing.get_args(annotation)
+    if not args:
+        return {annotation}
+    return set().union(*(_kinds(a) for a in args))
+
+
+def _guarded(previous):
+    def check(ctx, param, value):
+        values = value if isinstance(value, (list, tuple)) else [value]
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                raise typer.BadParameter(f"must be a finite number, got {v}", ctx=ctx, param=param)
+            if isinstance(v, int) and not isinstance(v, bool) and abs(v) > MAX_INT:
+                raise typer.BadParameter(f"must be an integer of magnitude at most 2**63 - 1, got one of {len(str(v))} digits", ctx=ctx, param=param)
+        return previous(ctx, param, value) if previous is not None else value
+
+    return check
+
+
+def guard_numbers(command):
+    """Refuse NaN and infinity for every float option and int64 overflow for every int option of ``command``.
+
+    Click's ``min=``/``max=`` let ``inf`` through (and NaN compares false with
+    every bound); a number nobody meant then reaches arithmetic deep inside a run.
+    Applied once to the whole command tree, so a new option is guarded too.
+    """
+    for param in getattr(command, "params", []):
+        descriptor = getattr(param, "type_descriptor", None)
+        kinds = _kinds(getattr(descriptor, "annotation", None))
+        if kinds & {float, int}:
+            param.callback = _guarded(param.callback)
+    for sub in getattr(command, "commands", {}).values():
+        guard_numbers(sub)
+    return command
 
 
 def refuse_overwrite(path: Path, force: bool) -> None:

@@ -9,6 +9,7 @@ from typing import Annotated, Any, List, Optional
 import typer
 from typer.core import TyperCommand
 
+from kgp._io import output_lock
 from kgp.cli._common import Jobs, Seed, console, err_console
 
 #: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
@@ -59,6 +60,7 @@ def bench(
     ray: Annotated[bool, typer.Option("--ray", help="Run the problems as Ray tasks (the optional extra).")] = False,
     ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
     fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Overwrite the reports in --out even though no journal there says this command made them.")] = False,
     dynamic: Annotated[bool, typer.Option("--dynamic", help="Execute plans among the worker's moving arm (--human) with re-planning; rows kg-b kg-hybrid never-replan rrtconnect-replan.")] = False,
     human: Annotated[Optional[Path], typer.Option("--human", help="--dynamic: motion CSV of the worker's arm (default: the workspace's human.motion).")] = None,
     episodes: Annotated[int, typer.Option("--episodes", min=1, help="--dynamic: seeded episodes (start, goal, start time in the motion).")] = 100,
@@ -79,10 +81,36 @@ def bench(
 
         config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
                                   replan_time_s=replan_time, rejoin=rejoin)
-        _bench_dynamic(workspace, human, episodes, planners, model, out if out is not None else Path("bench-dynamic"),
-                       config, seed)
+        out = out if out is not None else Path("bench-dynamic")
+        with output_lock(out, folder=True):  # one writer per folder
+            # no journal: whatever the folder holds is some other run's, and is kept without --force
+            _refuse_outputs(out, DYNAMIC_OUTPUTS, force)
+            _bench_dynamic(workspace, human, episodes, planners, model, out, config, seed)
         return
     out = out if out is not None else Path("bench")
+    with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
+        _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
+                      split, resolution, seed, jobs, ray, ray_address, fresh, force)
+
+
+#: What a static run writes in --out (besides its journal) and what --dynamic writes.
+STATIC_OUTPUTS = ("runs.csv", "summary.md", "summary.json", "workspaces.csv", "cost.png", "time.png",
+                  "success_by_workspace.png", "ompl.db", "ompl-logs")
+DYNAMIC_OUTPUTS = ("runs.csv", "replans.csv", "summary.md", "summary.json")
+
+
+def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
+    """Refuse to replace reports in ``out`` that no journal of this command accounts for, unless ``force``."""
+    from kgp.errors import FileExistsKgpError
+
+    there = [name for name in names if (out / name).exists()]
+    if there and not force:
+        raise FileExistsKgpError(f"{out / there[0]} (and {len(there) - 1} more report file(s))" if len(there) > 1 else out / there[0])
+
+
+def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
+                  split, resolution, seed, jobs, ray, ray_address, fresh, force) -> None:
+    """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
     from rich.table import Table
 
@@ -115,6 +143,8 @@ def bench(
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
                              source=problems.source, model=model_name)
+    if not (out / JOURNAL_NAME).exists():  # a journal (resumed) accounts for the reports; otherwise they are another run's
+        _refuse_outputs(out, STATIC_OUTPUTS, force or fresh)
     if fresh:
         (out / JOURNAL_NAME).unlink(missing_ok=True)
     progress = Progress(TextColumn("[bold]bench"), BarColumn(), MofNCompleteColumn(), TextColumn("problems"),

@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Seed, console, err_console
+from kgp.cli._common import Force, Seed, console, err_console, refuse_overwrite
 
 
 def demo(
@@ -19,6 +19,7 @@ def demo(
     model: Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
     time_limit: Annotated[float, typer.Option("--time", min=0.01, help="Per-query limit [s].")] = 2.0,
     seed: Seed = 0,
+    force: Force = False,
 ) -> None:
     """Plan random queries with kg-b, kg-hybrid and RRT on shipped workspaces; compare; render one."""
     from importlib import resources
@@ -32,6 +33,8 @@ def demo(
     from kgp.render import render_path
     from kgp.workspace import load_workspace
 
+    for name in ("kgp-demo.gif", "kgp-demo.json"):  # before any planning, not after it
+        refuse_overwrite(out / name, force)
     network = resolve_model(model)
     names = ("kg-b", "kg-hybrid", "rrt")
     planners = {name: make_planner(name, model=network) for name in names}

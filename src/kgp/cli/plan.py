@@ -45,6 +45,10 @@ def plan(
         from kgp.trajectory import format_for
 
         format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
+    if out is not None and render is not None and out.resolve() == render.resolve():
+        from kgp.errors import InputError
+
+        raise InputError(f"--out and --render are the same file ({out}); the GIF would replace the path JSON")
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene) as checker:

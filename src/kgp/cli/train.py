@@ -39,6 +39,7 @@ def train(
     """Train KG-Planner's motion generator; writes checkpoints every epoch."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+    from kgp._io import output_lock
     from kgp.errors import InputError
     from kgp.model import ModelConfig
     from kgp.train import TrainConfig
@@ -61,7 +62,8 @@ def train(
         TimeElapsedColumn(),
         TimeRemainingColumn(),
     )
-    with Progress(*columns, console=err_console, transient=False) as bar:
+    # The lock also proves --out writable (not a file, not read-only) before the first epoch.
+    with output_lock(out, folder=True), Progress(*columns, console=err_console, transient=False) as bar:
         tasks: dict[str, int] = {}
 
         def progress(phase: str, done: int, total: int, loss: float) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 
 from kgp import __version__
 from kgp._io import atomic_path
-from kgp.errors import FormatError, SettingsMismatchError
+from kgp.errors import FormatError, InputError, SettingsMismatchError, shown
 from kgp.formats import (
     ORACLE_FORMAT,
     ORACLE_HUMAN,
@@ -359,6 +359,7 @@ def read_dataset(path: str | os.PathLike) -> OracleDataset:
         tag = tag.decode() if isinstance(tag, bytes) else tag
         if tag != ORACLE_FORMAT:
             raise FormatError(f"{path}: format is {tag!r}, expected {ORACLE_FORMAT!r} (a `kgp oracle` dataset)")
+        _check_sizes(f, path)
         try:
             attrs = {k: _plain(v, "") for k, v in f.attrs.items()}
             settings = OracleSettings.from_attrs(attrs, str(path))
@@ -367,47 +368,155 @@ def read_dataset(path: str | os.PathLike) -> OracleDataset:
             for name in workspaces_group:
                 sub = workspaces_group[name]
                 ws = Workspace.from_yaml(sub.attrs[ORACLE_WORKSPACE_YAML], source=f"{path}:/{ORACLE_WORKSPACES}/{name}")
+                if ws.name != name:
+                    raise FormatError(f"{path}: /{ORACLE_WORKSPACES}/{shown(name)} holds a workspace named {ws.name!r}; the file is damaged")
                 named.append((int(sub.attrs.get(ORACLE_WORKSPACE_INDEX, len(named))), name, ws))
             workspaces = {name: ws for _, name, ws in sorted(named)}
             problems = f[ORACLE_PROBLEMS]
             paths = f[ORACLE_PATHS]
 
             def strings(key: str) -> np.ndarray:
-                return np.array(problems[key].asstr()[()], dtype=str).reshape(-1)
+                if problems[key].dtype.kind not in "OSU":
+                    raise FormatError(f"{path}: /{ORACLE_PROBLEMS}/{key} holds {problems[key].dtype} values, expected text")
+                return np.array(problems[key].asstr()[()], dtype=str)
 
             dataset = OracleDataset(
                 settings=settings,
                 workspaces=workspaces,
                 workspace=strings("workspace"),
-                index=problems["index"][()].astype(np.int64),
-                start=problems["start"][()].reshape(-1, 6),
-                goal=problems["goal"][()].reshape(-1, 6),
-                seed=problems["seed"][()].astype(np.int64),
+                index=_numbers(problems, "index", "iu", path),
+                start=_numbers(problems, "start", "fiu", path),
+                goal=_numbers(problems, "goal", "fiu", path),
+                seed=_numbers(problems, "seed", "iu", path),
                 split=strings("split"),
                 status=strings("status"),
-                planning_time_s=problems["planning_time_s"][()],
-                cost_ee_m=problems["cost_ee_m"][()],
-                cost_joint_rad=problems["cost_joint_rad"][()],
-                offsets=paths["offsets"][()].astype(np.int64),
-                waypoints=paths["waypoints"][()].reshape(-1, 6),
-                human=problems[ORACLE_HUMAN][()].reshape(-1, 4, 3) if ORACLE_HUMAN in problems else None,
-                human_time_s=problems[ORACLE_HUMAN_TIME][()] if ORACLE_HUMAN_TIME in problems else None,
+                planning_time_s=_numbers(problems, "planning_time_s", "fiu", path),
+                cost_ee_m=_numbers(problems, "cost_ee_m", "fiu", path),
+                cost_joint_rad=_numbers(problems, "cost_joint_rad", "fiu", path),
+                offsets=_numbers(paths, "offsets", "iu", path),
+                waypoints=_numbers(paths, "waypoints", "fiu", path),
+                human=_numbers(problems, ORACLE_HUMAN, "fiu", path) if ORACLE_HUMAN in problems else None,
+                human_time_s=_numbers(problems, ORACLE_HUMAN_TIME, "fiu", path) if ORACLE_HUMAN_TIME in problems else None,
                 motion=_read_motion(f[ORACLE_MOTION], path) if ORACLE_MOTION in f else None,
                 attrs=attrs,
             )
         except KeyError as exc:
             raise FormatError(f"{path}: missing {exc.args[0] if exc.args else 'a dataset'}; the file is not a complete {ORACLE_FORMAT} dataset") from None
-    p = len(dataset.workspace)
-    sizes = {k: len(getattr(dataset, k)) for k in ("index", "start", "goal", "seed", "split", "status", "planning_time_s", "cost_ee_m", "cost_joint_rad")}
-    for key in ("human", "human_time_s"):
-        if getattr(dataset, key) is not None:
-            sizes[key] = len(getattr(dataset, key))
-    if any(n != p for n in sizes.values()) or len(dataset.offsets) != p + 1 or (p and dataset.offsets[-1] != len(dataset.waypoints)):
-        raise FormatError(f"{path}: /problems arrays and /paths/offsets disagree in length; the file is damaged")
-    unknown = sorted(set(dataset.workspace) - set(workspaces))
-    if unknown:
-        raise FormatError(f"{path}: problems name workspace(s) {', '.join(unknown)} that /workspaces does not hold")
+        except (TypeError, ValueError, AttributeError, OverflowError, OSError) as exc:
+            # h5py's answers to a node of the wrong kind (a group for a dataset), an unreadable chunk, a value of the wrong type
+            raise FormatError(f"{path}: not a readable {ORACLE_FORMAT} dataset ({exc.__class__.__name__}); the file is damaged") from None
+    check_dataset(dataset, str(path))
     return dataset
+
+
+#: Shapes of the per-problem arrays after the problem axis (P, ...).
+_SHAPES = {
+    "workspace": (), "index": (), "start": (6,), "goal": (6,), "seed": (), "split": (), "status": (),
+    "planning_time_s": (), "cost_ee_m": (), "cost_joint_rad": (), "human": (4, 3), "human_time_s": (),
+}
+SPLITS = ("train", "test")
+STATUSES = ("solved", "failed", "approximate", "invalid")
+#: Largest |coordinate| of a stored arm pose [m] (the workspace limit).
+_MAX_COORDINATE_M = 100.0
+
+
+def check_dataset(dataset: OracleDataset, source: str) -> None:
+    """Refuse a dataset whose arrays break the format's invariants (docs/formats.md), with one line.
+
+    A damaged file that still parses must not reach training or the benchmark: a
+    non-monotonic offset turns paths into garbage slices, a 1e308 waypoint gives a
+    NaN loss, duplicate problem keys duplicate benchmark rows, a NaN start crashes a planner.
+    """
+    from kgp.robot import get_robot  # noqa: PLC0415
+
+    def bad(what: str) -> FormatError:
+        return FormatError(f"{source}: {what}; the file is damaged")
+
+    s = dataset.settings
+    if not (isinstance(s.time_limit_s, float) and 0 < s.time_limit_s <= 3600):
+        raise bad(f"time_limit_s is {shown(s.time_limit_s)}, expected a number in (0, 3600] s")
+    if not (1e-6 <= s.resolution_rad <= 1.0):
+        raise bad(f"resolution_rad is {shown(s.resolution_rad)}, expected a number in [1e-6, 1] rad")
+    if not 0 <= s.seed < 2**63:
+        raise bad(f"seed is {shown(s.seed)}, expected a non-negative int64")
+    try:
+        robot = get_robot(s.robot)
+    except InputError:
+        raise FormatError(f"{source}: made for robot {shown(s.robot)}; only ur5e is known") from None
+    p = len(dataset.workspace)
+    for key, tail in _SHAPES.items():
+        value = getattr(dataset, key)
+        if value is not None and np.shape(value) != (p, *tail):
+            raise bad(f"/problems/{key} has shape {np.shape(value)}, expected {(p, *tail)}")
+    offsets, waypoints = dataset.offsets, dataset.waypoints
+    if offsets.shape != (p + 1,) or waypoints.ndim != 2 or waypoints.shape[1] != 6:
+        raise bad(f"/paths/offsets has shape {offsets.shape} and /paths/waypoints {waypoints.shape}, expected ({p + 1},) and (W, 6)")
+    if offsets[0] != 0 or offsets[-1] != len(waypoints) or np.any(np.diff(offsets) < 0):
+        raise bad(f"/paths/offsets must rise from 0 to {len(waypoints)} (the waypoint count) without falling")
+    lower, upper = robot.lower_array - 1e-9, robot.upper_array + 1e-9
+    for key, values in (("/problems/start", dataset.start), ("/problems/goal", dataset.goal), ("/paths/waypoints", waypoints)):
+        if not np.all(np.isfinite(values)) or np.any(values < lower) or np.any(values > upper):
+            raise bad(f"{key} holds values that are not finite joint angles within the {robot.name} limits")
+    for key, allowed in (("split", SPLITS), ("status", STATUSES)):
+        odd = sorted(set(getattr(dataset, key).tolist()) - set(allowed))
+        if odd:
+            raise bad(f"/problems/{key} holds {shown(odd[0])}; allowed: {', '.join(allowed)}")
+    lengths = np.diff(offsets)
+    solved = dataset.status == "solved"
+    if np.any(lengths[solved] < 2) or np.any(lengths[~solved] != 0):
+        raise bad("a solved problem's path must have 2 or more waypoints and any other problem's none")
+    if np.any(dataset.index < 0) or np.any(dataset.seed < 0):
+        raise bad("/problems/index and /problems/seed must be non-negative")
+    keys = set(zip(dataset.workspace.tolist(), dataset.index.tolist()))
+    if len(keys) != p:
+        raise bad(f"/problems holds {p - len(keys)} repeated (workspace, index) pair(s)")
+    times = dataset.planning_time_s
+    if not np.all(np.isfinite(times)) or np.any(times < 0):
+        raise bad("/problems/planning_time_s must be finite and non-negative")
+    for key in ("cost_ee_m", "cost_joint_rad"):
+        cost = getattr(dataset, key)
+        if np.any(np.isinf(cost)) or np.any(cost < 0) or np.any(np.isnan(cost[solved])):
+            raise bad(f"/problems/{key} must be a non-negative number for every solved problem (NaN for the others)")
+    if dataset.human is not None and (not np.all(np.isfinite(dataset.human)) or np.any(np.abs(dataset.human) > _MAX_COORDINATE_M)):
+        raise bad(f"/problems/{ORACLE_HUMAN} must hold finite arm joints within {_MAX_COORDINATE_M:g} m")
+    if dataset.human_time_s is not None and not np.all(np.isfinite(dataset.human_time_s)):
+        raise bad(f"/problems/{ORACLE_HUMAN_TIME} must be finite")
+    unknown = sorted(set(dataset.workspace.tolist()) - set(dataset.workspaces))
+    if unknown:
+        raise FormatError(f"{source}: problems name workspace(s) {shown(', '.join(unknown))} that /workspaces does not hold")
+
+
+def _numbers(group, key: str, kinds: str, path: Path) -> np.ndarray:
+    """A numeric dataset as an array: int64 for integer kinds (``"iu"``), else float64; FormatError for another dtype."""
+    node = group[key]
+    dtype = getattr(node, "dtype", None)
+    if dtype is None or dtype.kind not in kinds:
+        raise FormatError(f"{path}: {node.name} holds {dtype} values, expected {'integers' if kinds == 'iu' else 'numbers'}; the file is damaged")
+    return node[()].astype(np.int64 if kinds == "iu" else np.float64)
+
+
+def _check_sizes(f, path: Path) -> None:
+    """Refuse a file whose datasets claim more bytes than it holds (a damaged shape would make the reader allocate them)."""
+    import h5py  # noqa: PLC0415
+
+    budget = path.stat().st_size + (1 << 20)
+    found: list[str] = []
+
+    def visit(name, node) -> None:
+        if isinstance(node, h5py.Dataset) and not found:
+            try:
+                size = int(np.prod(node.shape, dtype=object)) * node.dtype.itemsize if node.shape is not None else 0
+            except (TypeError, ValueError):
+                size = budget + 1
+            if size > budget:
+                found.append(name)
+
+    try:
+        f.visititems(visit)
+    except (RuntimeError, OSError, KeyError, ValueError, TypeError):
+        raise FormatError(f"{path}: the HDF5 structure is damaged; expected a {ORACLE_FORMAT} dataset") from None
+    if found:
+        raise FormatError(f"{path}: /{found[0]} claims more data than the file holds; the file is damaged")
 
 
 def _read_motion(group, path: Path) -> OracleMotion:

@@ -34,6 +34,7 @@ from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
+from kgp._io import output_lock
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError, SettingsMismatchError
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
@@ -48,6 +49,12 @@ log = logging.getLogger(__name__)
 
 #: Seconds between atomic rewrites of the HDF5 file during a run.
 CHECKPOINT_S = 30.0
+#: Most problems per workspace in one file (docs/formats.md, "Limits"); the paper uses 800.
+MAX_PER_WORKSPACE = 100_000
+#: Most workspaces of one run (``--workspaces N`` past 12 generates layouts).
+MAX_WORKSPACES = 1_000
+#: Most problems one run asks for (workspaces x per), so the task list stays small.
+MAX_PROBLEMS = 1_000_000
 #: Disassembly-template seed of generated workspace ``n`` (1-based) is this plus ``n``.
 GENERATED_SEED_BASE = 10_000
 
@@ -64,8 +71,8 @@ def shipped_training_workspaces() -> list[Workspace]:
 
 def training_workspaces(count: int) -> list[Workspace]:
     """The first ``count`` shipped training workspaces; past those, seeded disassembly layouts ``gen13`` ...."""
-    if count < 0:
-        raise InputError(f"--workspaces must be >= 0, got {count}")
+    if not 0 <= count <= MAX_WORKSPACES:
+        raise InputError(f"--workspaces must be an integer in [0, {MAX_WORKSPACES}], got {count}")
     shipped = shipped_training_workspaces()
     out = shipped[:count]
     for n in range(len(shipped) + 1, count + 1):
@@ -82,7 +89,7 @@ def resolve_workspaces(specs: Iterable[str]) -> list[Workspace]:
         for part in (p for p in str(spec).split(",") if p.strip()):
             part = part.strip()
             if part.isdigit():
-                out.extend(training_workspaces(int(part)))
+                out.extend(training_workspaces(int(part) if len(part) < 8 else MAX_WORKSPACES + 1))
             else:
                 out.append(load_workspace(part))
     names = [w.name for w in out]
@@ -91,6 +98,8 @@ def resolve_workspaces(specs: Iterable[str]) -> list[Workspace]:
         raise InputError(f"workspace name(s) {', '.join(twice)} given twice; every workspace of a run needs its own name")
     if not out:
         raise InputError("no workspaces: pass --workspaces N or workspace YAML files")
+    if len(out) > MAX_WORKSPACES:
+        raise InputError(f"{len(out)} workspaces; one run takes at most {MAX_WORKSPACES}")
     return out
 
 
@@ -119,12 +128,15 @@ def _init_worker(
     global _worker_workspaces, _worker_settings, _worker_motion
     if ignore_interrupt:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer handles Ctrl-C and stops the pool
+        from kgp.geometry.scene import set_threads  # noqa: PLC0415
+
+        set_threads(1)  # one core per worker: the fast checker's threads would fight the other workers
     _worker_workspaces = list(workspaces)
     _worker_settings = settings
     _worker_motion = motion
 
 
-def _checker(workspace: Workspace, resolution: float) -> CollisionChecker:
+def _checker(workspace: Workspace, resolution: float, backend: str) -> CollisionChecker:
     """One checker (pybullet client) per workspace per worker, built on first use."""
     key = workspace.to_yaml()
     checker = _worker_checkers.get(key)
@@ -132,7 +144,7 @@ def _checker(workspace: Workspace, resolution: float) -> CollisionChecker:
         if len(_worker_checkers) >= _CHECKERS_KEPT:
             oldest = next(iter(_worker_checkers))
             _worker_checkers.pop(oldest).close()
-        checker = _worker_checkers[key] = CollisionChecker(workspace, resolution=resolution)
+        checker = _worker_checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend)
     return checker
 
 
@@ -144,7 +156,7 @@ def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
     workspace_index, indices = item
     settings = _worker_settings
     assert settings is not None
-    checker = _checker(_worker_workspaces[workspace_index], settings.resolution_rad)
+    checker = _checker(_worker_workspaces[workspace_index], settings.resolution_rad, settings.checker)
     roadmap = problem_roadmap(checker, settings.seed)
     motion = None if _worker_motion is None else _worker_motion.motion
     return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap, motion) for i in indices]
@@ -155,7 +167,7 @@ def solve_problem(problem: Problem) -> Outcome:
     settings = _worker_settings
     assert settings is not None
     t0 = time.perf_counter()
-    checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad)
+    checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad, settings.checker)
     if checker.workspace.human is not None:
         checker.set_human(problem.human)  # None parks it: a static problem in a workspace with an arm
     checks_before = checker.checks
@@ -390,9 +402,36 @@ def run_oracle(
             or with another motion (or with one where this run has none, or the reverse).
     """
     out = Path(out)
-    if per < 0:
-        raise InputError(f"--per must be >= 0, got {per}")
+    if not 0 <= per <= MAX_PER_WORKSPACE:
+        raise InputError(f"--per must be an integer in [0, {MAX_PER_WORKSPACE}] problems per workspace, got {per}")
+    if per * len(workspaces) > MAX_PROBLEMS:
+        raise InputError(f"{len(workspaces)} workspaces x --per {per} = {per * len(workspaces)} problems; one run asks for at most {MAX_PROBLEMS}")
+    if not (math.isfinite(settings.time_limit_s) and 0 < settings.time_limit_s <= 3600):
+        raise InputError(f"the time limit must be a number of seconds in (0, 3600], got {settings.time_limit_s}")
+    if not 0 <= settings.seed < 2**63:
+        raise InputError(f"the seed must be a non-negative int64, got {settings.seed}")
     get_planner(settings.planner)
+    with output_lock(out):  # one writer per file: a second run is refused, not interleaved
+        created = not out.exists()
+        try:
+            return _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, human)
+        except BaseException:
+            if created:
+                _remove_if_empty(out)
+            raise
+
+
+def _remove_if_empty(out: Path) -> None:
+    """Remove a file this run created if it holds no problem: a failed start leaves nothing behind."""
+    try:
+        if out.exists() and not journal_path(out).exists() and len(read_dataset(out)) == 0:
+            out.unlink()
+    except Exception:  # noqa: BLE001 - cleanup must not hide the error being raised
+        log.debug("could not check %s for removal", out, exc_info=True)
+
+
+def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, human) -> RunSummary:
+    """:func:`run_oracle` once its lock is held."""
     if human is not None:
         workspaces = [with_arm(w) for w in workspaces]
     journal_file = journal_path(out)

@@ -1,0 +1,114 @@
+"""The one YAML reader of kgp: PyYAML's safe loader with the doors that hostile files use shut.
+
+Every YAML kgp reads (workspace files, the ``/workspaces/*/yaml`` attribute of an
+oracle dataset) goes through :func:`load_yaml`. On top of ``yaml.SafeLoader``
+(no Python objects) it refuses, before any value is converted:
+
+- anchors and aliases (``&a`` / ``*a``): nested aliases expand exponentially
+  (a 314-byte "billion laughs" file grew past 3 GB), and kgp never writes them;
+- merge keys (``<<:``), which exist to combine aliases;
+- a key given twice in one mapping: YAML keeps the last one, which silently drops
+  the first (a second ``obstacles:`` list deletes the first one's walls);
+- integers of more than :data:`MAX_INT_DIGITS` digits (a workspace needs none, and
+  Python refuses to convert very long ones back to text);
+- nesting deeper than :data:`MAX_DEPTH` (the composer recurses once per level);
+- texts longer than :data:`MAX_YAML_BYTES`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import yaml
+
+from kgp.errors import InputError
+
+#: Longest YAML text read [characters]; a workspace of 256 boxes takes about 40,000.
+MAX_YAML_BYTES = 1_000_000
+#: Deepest nesting of lists and mappings; a workspace needs 4.
+MAX_DEPTH = 32
+#: Longest integer literal [digits, sign included]; int64 has 19.
+MAX_INT_DIGITS = 20
+
+
+class _Refused(yaml.MarkedYAMLError):
+    """A construct kgp does not read; carries the position like PyYAML's own errors."""
+
+
+class StrictLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` without anchors, aliases, merge keys or duplicate keys; bounded depth."""
+
+    def __init__(self, stream) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            raise _Refused(None, None, "anchors and aliases (& and *) are not allowed in kgp files", event.start_mark)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise _Refused(None, None, f"nesting deeper than {MAX_DEPTH} levels", event.start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: set = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    raise _Refused(None, None, "merge keys (<<) are not allowed in kgp files", key_node.start_mark)
+                if isinstance(key_node, yaml.ScalarNode):
+                    key = self.construct_object(key_node, deep=True)
+                    if key in seen:
+                        shown = str(key)[:40]
+                        raise _Refused(None, None, f"key {shown!r} is given twice; each key may appear once", key_node.start_mark)
+                    seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+    def construct_yaml_int(self, node):
+        text = str(node.value).replace("_", "")
+        if len(text) > MAX_INT_DIGITS:
+            raise _Refused(None, None, f"an integer of {len(text)} digits; at most {MAX_INT_DIGITS} are read", node.start_mark)
+        return super().construct_yaml_int(node)
+
+
+StrictLoader.add_constructor("tag:yaml.org,2002:int", StrictLoader.construct_yaml_int)
+
+
+class NoAliasDumper(yaml.SafeDumper):
+    """Writes a value twice rather than as an alias, so that kgp's own files stay readable by :class:`StrictLoader`."""
+
+    def ignore_aliases(self, data) -> bool:  # noqa: ARG002 - PyYAML's signature
+        return True
+
+
+def load_yaml(text: Any, source: str, error: type[InputError] = InputError) -> Any:
+    """Parse ``text`` with :class:`StrictLoader`; ``error(f"{source}: ...")`` with one line for anything refused.
+
+    Args:
+        text: the YAML text (str; bytes are decoded as UTF-8).
+        source: the file (or HDF5 attribute) named in errors.
+        error: the :class:`InputError` subclass raised.
+    """
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError:
+            raise error(f"{source}: not UTF-8 text") from None
+    if not isinstance(text, str):
+        raise error(f"{source}: expected YAML text, got {type(text).__name__}")
+    if len(text) > MAX_YAML_BYTES:
+        raise error(f"{source}: {len(text)} characters; kgp reads YAML of at most {MAX_YAML_BYTES} characters")
+    try:
+        return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - StrictLoader is a SafeLoader
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None)
+        reason = f": {problem}" if isinstance(exc, _Refused) and problem else ""
+        raise error(f"{source}: not valid YAML{where}{reason}") from None
+    except RecursionError:
+        raise error(f"{source}: not valid YAML: nested too deeply") from None
