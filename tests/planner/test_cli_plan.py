@@ -85,3 +85,10 @@ def test_demo_compares_and_renders(tmp_path):
     # kg-hybrid solves nearly everything, so there is a motion to render
     assert (tmp_path / "kgp-demo.gif").read_bytes()[:6] == b"GIF89a"
     assert json.loads((tmp_path / "kgp-demo.json").read_text())["success"]
+    # the demo path's timed trajectory: from its start to its end, at rest at both
+    from kgp.trajectory.export import read_trajectory_csv
+
+    table = read_trajectory_csv(tmp_path / "kgp-demo-trajectory.csv")
+    path = read_path(tmp_path / "kgp-demo.json")["waypoints"]
+    assert np.array_equal(table[0, 1:7], path[0]) and np.array_equal(table[-1, 1:7], path[-1])
+    assert not table[[0, -1], 7:13].any() and np.all(np.diff(table[:, 0]) > 0)

@@ -76,4 +76,9 @@ def demo(
         gif = out / "kgp-demo.gif"
         render_path(scene, result.waypoints, gif)
         write_path(out / "kgp-demo.json", result, scene.name, start, goal)
-        console.print(f"wrote {gif} ({result.planner} on {scene.name}) and {out / 'kgp-demo.json'}")
+        from kgp.trajectory import time_parameterise, write_trajectory
+
+        timed = time_parameterise(result.waypoints)  # UR5e limits, 500 Hz: what a controller would run
+        write_trajectory(out / "kgp-demo-trajectory.csv", timed, "csv")
+        console.print(f"wrote {gif} ({result.planner} on {scene.name}), {out / 'kgp-demo.json'} and "
+                      f"{out / 'kgp-demo-trajectory.csv'} ({timed.duration_s:.2f} s at 500 Hz)")
