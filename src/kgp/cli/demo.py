@@ -33,7 +33,7 @@ def demo(
     from kgp.render import render_path
     from kgp.workspace import load_workspace
 
-    for name in ("kgp-demo.gif", "kgp-demo.json"):  # before any planning, not after it
+    for name in ("kgp-demo.gif", "kgp-demo.json", "kgp-demo-trajectory.csv"):  # before any planning, not after it
         refuse_overwrite(out / name, force)
     network = resolve_model(model)
     names = ("kg-b", "kg-hybrid", "rrt")
