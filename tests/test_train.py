@@ -39,6 +39,33 @@ def test_resample_keeps_ends_and_bounds_the_step(step, rng):
         assert len(out) - 1 == int(np.ceil(length / step - 1e-9))
 
 
+@pytest.mark.parametrize("step", [0.05, 0.13, 0.5])
+def test_vertex_keeping_resampling_stays_on_the_path(step, rng):
+    """Every vertex is kept and every state lies on its own segment of the path (property, seeded)."""
+    from kgp.train import resample_keeping_vertices
+
+    for _ in range(20):
+        path = np.cumsum(rng.uniform(-0.4, 0.4, (rng.integers(2, 6), 6)), axis=0)
+        out = resample_keeping_vertices(path, step)
+        np.testing.assert_array_equal(out[0], path[0])
+        np.testing.assert_array_equal(out[-1], path[-1])
+        assert np.linalg.norm(np.diff(out, axis=0), axis=1).max() <= step + 1e-12
+        kept = [int(np.flatnonzero((out == v).all(axis=1))[0]) for v in path]
+        assert kept == sorted(kept)  # the vertices, in order
+        for (i, j), a, b in zip(zip(kept[:-1], kept[1:]), path[:-1], path[1:]):
+            t = (out[i:j + 1] - a) @ (b - a) / ((b - a) @ (b - a))
+            np.testing.assert_allclose(out[i:j + 1], a + t[:, None] * (b - a), atol=1e-12)  # on the segment
+            assert j - i == int(np.ceil(np.linalg.norm(b - a) / step - 1e-9))
+
+
+def test_resampling_is_a_named_option(dataset_path):
+    dataset = read_dataset(dataset_path)
+    arc, kept = motion_set(dataset, 0.2), motion_set(dataset, 0.2, resampling="vertices")
+    assert len(kept.current) >= len(arc.current)  # a kept vertex never saves a step
+    with pytest.raises(Exception, match="--resampling must be one of"):
+        TrainConfig(resampling="spline")
+
+
 def test_only_the_train_split_is_learned_from(dataset_path):
     dataset = read_dataset(dataset_path)
     data = motion_set(dataset, 0.2)

@@ -33,6 +33,7 @@ def train(
     clearance: Annotated[float, typer.Option("--clearance", min=0.0, max=1e6, help="Weight of the clearance penalty on predicted configurations (0: the paper's loss alone).")] = 0.0,
     clearance_margin: Annotated[float, typer.Option("--clearance-margin", min=0.0, max=0.2, help="Clearance [m] below which the penalty starts.")] = 0.02,
     self_clearance: Annotated[float, typer.Option("--self-clearance", min=0.0, max=1e6, help="Weight of the self-collision penalty on predicted configurations (0: off).")] = 0.0,
+    resampling: Annotated[str, typer.Option("--resampling", help="Targets from an oracle path: arc (equal arc length, cuts corners) or vertices (each segment on its own, the path's vertices kept).")] = "arc",
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
 ) -> None:
@@ -53,7 +54,7 @@ def train(
     config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse,
                          subgoals=subgoals, noise=noise, schedule=schedule,
                          clearance=clearance, clearance_margin=clearance_margin,
-                         self_clearance=self_clearance)
+                         self_clearance=self_clearance, resampling=resampling)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
