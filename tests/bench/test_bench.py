@@ -84,6 +84,18 @@ def test_fresh_problems_are_seeded(scene):
     assert all(checker.is_valid(p.start) and checker.is_valid(p.goal) for p in problems)
 
 
+def test_fresh_problems_with_trivial_pairs_are_the_uniform_reachable_pairs(scene):
+    """--allow-trivial keeps pairs joined straight (the paper's protocol as described); without it none are."""
+    checker, _ = scene
+    hard = fresh_problems([checker.workspace], per=12, seed=4)
+    mixed = fresh_problems([checker.workspace], per=12, seed=4, allow_trivial=True)
+    assert hard.source == "fresh" and mixed.source == "fresh+trivial"
+    assert not any(checker.is_motion_valid(p.start, p.goal) for p in hard.problems)
+    trivial = sum(checker.is_motion_valid(p.start, p.goal) for p in mixed.problems)
+    assert 0 < trivial < 12  # ws02: most uniform pairs are trivial, not all
+    assert all(checker.is_valid(p.start) and checker.is_valid(p.goal) for p in mixed.problems)
+
+
 def test_run_report_and_resume_in_process(dataset, tmp_path):
     problems = dataset_problems(dataset, limit=3)
     assert [p.workspace for p in problems.problems] == ["ws01", "small", "ws01"]  # interleaved

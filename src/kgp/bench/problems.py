@@ -55,7 +55,7 @@ class ProblemSet:
     """Problems and the workspaces they live in.
 
     Attributes:
-        source: ``dataset:<path>`` or ``fresh``.
+        source: ``dataset:<path>``, ``fresh`` or ``fresh+trivial``.
         resolution_rad: the motion-check resolution the problems were made with [rad].
     """
 
@@ -102,8 +102,12 @@ def dataset_problems(path: str | os.PathLike, split: str = "test", limit: int | 
 
 
 def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolution: float = 0.01,
-                   limit: int | None = None, checker: str = "fast") -> ProblemSet:
+                   limit: int | None = None, checker: str = "fast", allow_trivial: bool = False) -> ProblemSet:
     """``per`` seeded, reachable, non-trivial queries in each workspace.
+
+    With ``allow_trivial`` a pair joined by a valid straight motion is kept too: uniform
+    reachable pairs, the paper's protocol as far as it is described (about 70% of such
+    pairs are trivial in the shipped workspaces); the source is then ``fresh+trivial``.
 
     Problem ``i`` of the ``w``-th workspace depends only on (seed, w, the
     workspace's layout): queries are drawn one after another from one
@@ -121,7 +125,8 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
         with CollisionChecker(workspace, resolution=resolution, backend=checker) as checking:
             roadmap = Roadmap(checking, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
             for i in range(per):
-                start, goal = random_query(checking, rng, roadmap=roadmap)
+                start, goal = random_query(checking, rng, allow_trivial=allow_trivial, roadmap=roadmap)
                 problems.append(BenchProblem(workspace.name, i, start, goal))
     ordered = interleave(problems, names)
-    return ProblemSet("fresh", {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)
+    source = "fresh+trivial" if allow_trivial else "fresh"  # a resumed run must not mix the two protocols
+    return ProblemSet(source, {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)
