@@ -1,11 +1,11 @@
-"""The pybullet checker against hand-built cases, and its motion/path semantics."""
+"""Both checker backends against hand-built cases, and the motion/path semantics they share."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from kgp.collision import CollisionChecker, _bisection_order, interpolate
+from kgp.collision import BACKENDS, CollisionChecker, _bisection_order, interpolate
 from kgp.errors import WorkspaceError
 from kgp.robot import link_frames
 from kgp.workspace import Box, Workspace
@@ -13,6 +13,17 @@ from kgp.workspace import Box, Workspace
 #: Upper arm and forearm straight up; the forearm axis is vertical.
 UPRIGHT = np.array([0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0])
 FOREARM_RADIUS = 0.05
+
+
+@pytest.fixture(params=BACKENDS)
+def make_checker(request, make_checker):
+    """The shared factory, once per backend."""
+
+    def factory(workspace, **kwargs):
+        return make_checker(workspace, backend=request.param, **kwargs)
+
+    factory.backend = request.param
+    return factory
 
 
 def forearm_midpoint(q: np.ndarray) -> np.ndarray:
@@ -68,9 +79,33 @@ def test_base_resting_on_the_table_is_not_a_collision_but_the_wrist_on_it_is(mak
     assert any(other == "table" for _, other, _ in checker.contacts(dipped))
 
 
-def test_box_cutting_into_the_base_is_rejected(make_workspace):
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_box_cutting_into_the_base_is_rejected(make_workspace, backend):
     with pytest.raises(WorkspaceError, match="cuts .* mm into the robot base"):
-        CollisionChecker(make_workspace(Box("wedge", (0.1, 0.0, 0.05), (0.1, 0.1, 0.1))))
+        CollisionChecker(make_workspace(Box("wedge", (0.1, 0.0, 0.05), (0.1, 0.1, 0.1))), backend=backend)
+
+
+@pytest.mark.parametrize(("backend", "depth", "rejected"), [
+    ("fast", 0.0, False), ("fast", 0.0008, False), ("fast", 0.0015, True),
+    # pybullet's base cylinder is the URDF's swept by its 1 mm margin: a box resting on it already reads 1 mm
+    ("pybullet", 0.0, False), ("pybullet", 0.0008, True), ("pybullet", 0.0015, True),
+])
+def test_a_box_may_press_into_the_base_by_1_mm(make_workspace, backend, depth, rejected):
+    """The base housing (r 0.075 m) beside a box whose face is ``depth`` [m] inside the cylinder."""
+    box = Box("side", (0.075 - depth + 0.05, 0.0, 0.045), (0.1, 0.1, 0.05))
+    workspace = make_workspace(box, table=False)
+    if rejected:
+        with pytest.raises(WorkspaceError, match="cuts .* mm into the robot base"):
+            CollisionChecker(workspace, backend=backend)
+    else:
+        CollisionChecker(workspace, backend=backend).close()
+
+
+def test_unknown_backend_names_the_allowed_ones():
+    from kgp.errors import InputError
+
+    with pytest.raises(InputError, match="allowed: fast, pybullet"):
+        CollisionChecker(Workspace("empty"), backend="fcl")
 
 
 def test_joint_limits(make_checker):

@@ -1,11 +1,17 @@
-"""Collision checking of UR5e configurations and motions with pybullet.
+"""Collision checking of UR5e configurations and motions.
 
-A :class:`CollisionChecker` owns one pybullet DIRECT client holding the robot
-(capsules, self-collision between non-adjacent links) and the workspace's
-boxes. A configuration is valid when it lies within the joint limits and no
-link touches (signed distance <= 0) a box or a non-adjacent link. The base
-link never moves and rests on its support, so it is only checked against the
-arm; a box that cuts into the base is rejected when the checker is built.
+A :class:`CollisionChecker` answers for one workspace: a configuration is
+valid when it lies within the joint limits and no link touches (signed
+distance <= 0) a box, the worker's arm, or a link of the arm that is not its
+parent or child. The base link never moves and rests on its support, so it is
+only checked against the arm; a box that cuts into the base is rejected when
+the checker is built.
+
+Two backends answer the geometric question (:mod:`kgp.backends`): ``fast``
+(the default; exact distances in numba, :mod:`kgp.geometry`) and
+``pybullet`` (the reference). This module owns what both share: joint limits,
+the states of a motion and their coarse-to-fine order, and the ``checks``
+counter.
 """
 
 from __future__ import annotations
@@ -16,48 +22,21 @@ from functools import lru_cache
 
 import numpy as np
 
-from kgp._quiet import import_pybullet, quiet
+from kgp.backends import BACKENDS, DEFAULT_BACKEND, make_backend
+from kgp.backends.bullet import add_box, load_robot
 from kgp.errors import WorkspaceError
 from kgp.robot import Robot, get_robot
-from kgp.workspace import Box, Workspace
+from kgp.workspace import Workspace
+
+__all__ = [
+    "BACKENDS", "BASE_PENETRATION_TOLERANCE", "CollisionChecker", "DEFAULT_BACKEND", "DEFAULT_RESOLUTION",
+    "WorkspaceStats", "add_box", "interpolate", "load_robot", "motion_steps", "workspace_stats",
+]
 
 #: Default largest joint step [rad] between checked states along a motion.
 DEFAULT_RESOLUTION = 0.01
 #: A box may press into the base housing by at most this much [m] (support contact).
 BASE_PENETRATION_TOLERANCE = 0.001
-
-
-def _quaternion(rpy) -> tuple[float, float, float, float]:
-    p = import_pybullet()
-    return tuple(p.getQuaternionFromEuler(list(rpy)))
-
-
-def add_box(client: int, box: Box, rgba=None) -> int:
-    """Create a static box body in ``client``; with ``rgba`` it also gets a visual."""
-    p = import_pybullet()
-    half = [s / 2 for s in box.size]
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
-    visual = -1
-    if rgba is not None:
-        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba), physicsClientId=client)
-    return p.createMultiBody(
-        baseMass=0.0,
-        baseCollisionShapeIndex=shape,
-        baseVisualShapeIndex=visual,
-        basePosition=list(box.center),
-        baseOrientation=_quaternion(box.rpy),
-        physicsClientId=client,
-    )
-
-
-def load_robot(client: int, robot: Robot, base) -> int:
-    """Load the robot's URDF (fixed base, self-collision except parent/child) into ``client``."""
-    p = import_pybullet()
-    flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
-    with quiet(1):
-        return p.loadURDF(
-            str(robot.urdf_path), basePosition=list(base), useFixedBase=True, flags=flags, physicsClientId=client
-        )
 
 
 @lru_cache(maxsize=None)  # n <= 2 pi / resolution distinct values: a few hundred small arrays
@@ -79,14 +58,19 @@ def _bisection_order(n: int) -> np.ndarray:
             nxt.append((mid, hi))
         intervals = nxt
     order.extend(i for i in range(1, n) if i not in seen)
-    return np.asarray(order, dtype=int)
+    return np.asarray(order, dtype=np.int64)
+
+
+def motion_steps(q0: np.ndarray, q1: np.ndarray, resolution: float) -> int:
+    """Steps of the straight motion ``q0 -> q1`` so that no joint moves more than ``resolution`` [rad] per step."""
+    return max(1, math.ceil(float(np.max(np.abs(q1 - q0))) / resolution - 1e-9))
 
 
 def interpolate(q0: np.ndarray, q1: np.ndarray, resolution: float = DEFAULT_RESOLUTION) -> np.ndarray:
     """States from ``q0`` to ``q1`` (both included) with every joint step <= ``resolution`` [rad]; (n+1, 6)."""
     q0 = np.asarray(q0, dtype=float)
     q1 = np.asarray(q1, dtype=float)
-    n = max(1, math.ceil(float(np.max(np.abs(q1 - q0))) / resolution - 1e-9))
+    n = motion_steps(q0, q1, resolution)
     t = np.linspace(0.0, 1.0, n + 1)[:, None]
     states = q0 + t * (q1 - q0)
     states[-1] = q1  # the end itself, bit for bit
@@ -99,66 +83,61 @@ class CollisionChecker:
     Args:
         workspace: the scene to check against.
         resolution: largest joint step [rad] between checked states of a motion.
+        backend: ``fast`` (exact distances, numba; the default) or ``pybullet`` (the reference).
 
     A workspace with a ``human`` section also gets the worker's arm (three
-    capsules). It starts parked out of reach; :meth:`set_human` moves it to a
-    pose (4, 3) [m], after which every check includes it. Like the boxes, the
-    arm is not checked against the base link, which cannot move out of its way.
+    capsules). It starts absent (parked out of reach); :meth:`set_human` moves
+    it to a pose (4, 3) [m], after which every check includes it. Like the
+    boxes, the arm is not checked against the base link, which cannot move out
+    of its way.
 
     Attributes:
-        checks: number of configurations checked so far (each costs one pybullet query).
+        checks: number of configurations checked so far.
         human_joints: the arm's current pose (4, 3) [m], or None while parked / absent.
+        backend: the backend's name.
     """
 
-    def __init__(self, workspace: Workspace, resolution: float = DEFAULT_RESOLUTION) -> None:
+    def __init__(self, workspace: Workspace, resolution: float = DEFAULT_RESOLUTION, backend: str = DEFAULT_BACKEND) -> None:
         if not (resolution > 0 and math.isfinite(resolution)):
             raise ValueError(f"resolution must be a positive number of radians, got {resolution}")
         self.workspace = workspace
         self.robot: Robot = get_robot(workspace.robot)
         self.resolution = float(resolution)
         self.checks = 0
-        self._p = import_pybullet()
-        self._client = self._p.connect(self._p.DIRECT)
-        self._robot_id = load_robot(self._client, self.robot, workspace.base)
-        self._box_ids = [add_box(self._client, box) for box in workspace.obstacles]
-        self._joints = list(range(self.robot.dof))
-        self._check_base()
-        self._arm_ids: tuple[int, ...] = ()
         self.human_joints: np.ndarray | None = None
-        if workspace.human is not None:
-            from kgp.human import add_arm
+        # plain floats: OMPL asks about one state at a time, and numpy's overhead is most of a fast check
+        self._lower, self._upper = [float(v) for v in self.robot.lower], [float(v) for v in self.robot.upper]
+        self._steps, self._offsets = np.ones(1, dtype=np.int64), np.zeros(2, dtype=np.int64)
+        self._backend = None
+        self._backend = make_backend(backend, workspace, self.robot)
+        self.backend = self._backend.name
+        try:
+            self._check_base()
+        except WorkspaceError:
+            self.close()
+            raise
 
-            self._arm_ids = add_arm(self._client, workspace.human, joints=self._parked_arm())
-        for body in (*self._box_ids, *self._arm_ids):
-            self._p.setCollisionFilterPair(self._robot_id, body, -1, -1, 0, physicsClientId=self._client)
-
-    def _parked_arm(self) -> np.ndarray:
-        """A pose of the arm far below the cell, where nothing can touch it."""
-        arm = self.workspace.human
-        return np.asarray(arm.shoulder) + np.array([0.0, 0.0, -100.0]) - np.outer([0.0, *np.cumsum(arm.lengths)], [0.0, 0.0, 1.0])
+    @property
+    def has_human(self) -> bool:
+        """Whether the workspace has the worker's arm (a ``human`` section)."""
+        return self.workspace.human is not None
 
     def set_human(self, joints) -> None:
         """Put the worker's arm at ``joints`` (4, 3) [m] (shoulder, elbow, wrist, hand), or park it (None)."""
-        if not self._arm_ids:
+        if not self.has_human:
             raise WorkspaceError(f"{self.workspace.name} has no human section; there is no arm to move")
-        from kgp.human import set_arm_pose
-
         if joints is None:
-            set_arm_pose(self._client, self._arm_ids, self._parked_arm())
+            self._backend.set_human(None)
             self.human_joints = None
         else:
             joints = np.asarray(joints, dtype=float)
-            set_arm_pose(self._client, self._arm_ids, joints)
+            self._backend.set_human(joints)
             self.human_joints = joints
 
     # -- lifecycle -----------------------------------------------------------------
     def close(self) -> None:
-        if self._client is not None:
-            try:
-                self._p.disconnect(physicsClientId=self._client)
-            except Exception:  # noqa: BLE001 - already gone at interpreter exit
-                pass
-            self._client = None
+        if self._backend is not None:
+            self._backend.close()
 
     def __enter__(self) -> "CollisionChecker":
         return self
@@ -167,61 +146,43 @@ class CollisionChecker:
         self.close()
 
     def __del__(self) -> None:  # pragma: no cover - best effort
-        self.close()
+        if getattr(self, "_backend", None) is not None:
+            self.close()
 
     def _check_base(self) -> None:
-        for box, body in zip(self.workspace.obstacles, self._box_ids):
-            points = self._p.getClosestPoints(
-                self._robot_id, body, distance=0.0, linkIndexA=-1, physicsClientId=self._client
-            )
-            depth = min((pt[8] for pt in points), default=0.0)
-            if depth < -BASE_PENETRATION_TOLERANCE:
+        for name, depth in self._backend.base_depths():
+            if depth > BASE_PENETRATION_TOLERANCE:
                 raise WorkspaceError(
-                    f"{self.workspace.name}: obstacle {box.name!r} cuts {-depth * 1000:.1f} mm into the robot base; "
+                    f"{self.workspace.name}: obstacle {name!r} cuts {depth * 1000:.1f} mm into the robot base; "
                     f"at most {BASE_PENETRATION_TOLERANCE * 1000:.0f} mm (the base resting on it) is allowed"
                 )
 
     # -- single configurations ---------------------------------------------------
-    def _set(self, q: np.ndarray) -> None:
-        self._p.resetJointStatesMultiDof(self._robot_id, self._joints, [[v] for v in q.tolist()], physicsClientId=self._client)
-
-    def _collision_free(self, q: np.ndarray) -> bool:
-        self.checks += 1
-        self._set(q)
-        self._p.performCollisionDetection(physicsClientId=self._client)
-        for point in self._p.getContactPoints(bodyA=self._robot_id, physicsClientId=self._client):
-            if point[8] <= 0.0:
-                return False
-        return True
+    def _within(self, q: np.ndarray) -> bool:
+        """Within the (finite) joint limits; NaN fails every comparison, so it is outside."""
+        return q.shape == (6,) and all(lo <= v <= hi for v, lo, hi in zip(q.tolist(), self._lower, self._upper))
 
     def is_valid(self, q) -> bool:
         """Whether ``q`` [rad] (6,) is within the joint limits and collision-free."""
         q = np.asarray(q, dtype=float)
-        if q.shape != (6,) or not np.all(np.isfinite(q)) or not self.robot.within_limits(q):
+        if not self._within(q):
             return False
-        return self._collision_free(q)
+        self.checks += 1
+        return bool(self._backend.free(q[None])[0])
 
     def is_valid_batch(self, qs) -> np.ndarray:
         """:meth:`is_valid` for each row of ``qs`` (B, 6); returns (B,) bool."""
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
         ok = np.all(np.isfinite(qs), axis=-1) & self.robot.within_limits(qs)
-        for i in np.flatnonzero(ok):
-            ok[i] = self._collision_free(qs[i])
+        inside = np.flatnonzero(ok)
+        if len(inside):
+            self.checks += len(inside)
+            ok[inside] = self._backend.free(qs[inside])
         return ok
 
     def contacts(self, q) -> list[tuple[str, str, float]]:
         """What ``q`` touches: (robot link, other link or obstacle name, signed distance [m])."""
-        from kgp.robot import LINK_NAMES
-
-        self._set(np.asarray(q, dtype=float))
-        self._p.performCollisionDetection(physicsClientId=self._client)
-        names = {body: box.name for body, box in zip(self._box_ids, self.workspace.obstacles)}
-        out = []
-        for point in self._p.getContactPoints(bodyA=self._robot_id, physicsClientId=self._client):
-            if point[8] <= 0.0:
-                other = LINK_NAMES[point[4] + 1] if point[2] == self._robot_id else names.get(point[2], "?")
-                out.append((LINK_NAMES[point[3] + 1], other, float(point[8])))
-        return out
+        return self._backend.contacts(np.asarray(q, dtype=float))
 
     # -- motions and paths ---------------------------------------------------------
     def is_motion_valid(self, q0, q1) -> bool:
@@ -230,19 +191,34 @@ class CollisionChecker:
         States are checked every ``resolution`` [rad] of the largest joint
         change, coarse to fine; ``q0`` itself is assumed valid (as OMPL does).
         """
-        states = interpolate(q0, q1, self.resolution)
-        if not (self.robot.within_limits(states[0]) and self.robot.within_limits(states[-1])):
+        q0 = np.asarray(q0, dtype=float)
+        q1 = np.asarray(q1, dtype=float)
+        if not (self._within(q0) and self._within(q1)):
             return False
-        for index in _bisection_order(len(states) - 1):
-            if not self._collision_free(states[index]):
-                return False
-        return True
+        # the largest joint change in plain floats: the same IEEE arithmetic as motion_steps, without numpy's overhead
+        largest = max(abs(b - a) for a, b in zip(q0.tolist(), q1.tolist()))
+        n = max(1, math.ceil(largest / self.resolution - 1e-9))
+        self._steps[0] = self._offsets[1] = n
+        ok, counts = self._backend.motions_free(q0[None], q1[None], self._steps, _bisection_order(n), self._offsets)
+        self.checks += int(counts[0])
+        return bool(ok[0])
 
     def is_motion_valid_batch(self, q0s, q1s) -> np.ndarray:
-        """:meth:`is_motion_valid` for each pair of rows; returns (B,) bool."""
-        q0s = np.atleast_2d(q0s)
-        q1s = np.atleast_2d(q1s)
-        return np.fromiter((self.is_motion_valid(a, b) for a, b in zip(q0s, q1s)), dtype=bool, count=len(q0s))
+        """:meth:`is_motion_valid` for each pair of rows (M, 6), all motions in one backend call; (M,) bool."""
+        q0s = np.atleast_2d(np.asarray(q0s, dtype=float))
+        q1s = np.atleast_2d(np.asarray(q1s, dtype=float))
+        ok = (np.all(np.isfinite(q0s), axis=-1) & np.all(np.isfinite(q1s), axis=-1)
+              & self.robot.within_limits(q0s) & self.robot.within_limits(q1s))
+        chosen = np.flatnonzero(ok)
+        if len(chosen):
+            a, b = q0s[chosen], q1s[chosen]
+            steps = np.maximum(1, np.ceil(np.max(np.abs(b - a), axis=-1) / self.resolution - 1e-9)).astype(np.int64)
+            orders = np.concatenate([_bisection_order(int(n)) for n in steps])
+            offsets = np.concatenate([[0], np.cumsum(steps)])
+            free, counts = self._backend.motions_free(a, b, steps, orders, offsets)
+            self.checks += int(counts.sum())
+            ok[chosen] = free
+        return ok
 
     def first_invalid_segment(self, path) -> int | None:
         """Index ``i`` of the first segment ``path[i] -> path[i+1]`` that is invalid, ``-1``
@@ -250,10 +226,10 @@ class CollisionChecker:
         path = np.atleast_2d(np.asarray(path, dtype=float))
         if path.shape[-1] != 6 or len(path) == 0 or not self.is_valid(path[0]):
             return -1
-        for i in range(len(path) - 1):
-            if not self.is_motion_valid(path[i], path[i + 1]):
-                return i
-        return None
+        if len(path) == 1:
+            return None
+        bad = np.flatnonzero(~self.is_motion_valid_batch(path[:-1], path[1:]))
+        return int(bad[0]) if len(bad) else None
 
     def is_path_valid(self, path) -> bool:
         """Whether every state and every straight segment of ``path`` (N, 6) is valid."""
@@ -288,7 +264,7 @@ def workspace_stats(checker: CollisionChecker, rng: np.random.Generator, configu
     ok = checker.is_valid_batch(qs)
     free = qs[ok]
     count = min(pairs, len(free) // 2)
-    trivial = sum(checker.is_motion_valid(free[2 * i], free[2 * i + 1]) for i in range(count))
+    trivial = int(checker.is_motion_valid_batch(free[0 : 2 * count : 2], free[1 : 2 * count : 2]).sum()) if count else 0
     return WorkspaceStats(
         free_fraction=float(ok.mean()),
         nontrivial_fraction=float(1.0 - trivial / count) if count else float("nan"),

@@ -155,22 +155,23 @@ def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: Epi
 
 def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[DynamicEpisode], rows: list[DynamicRow],
                 config: SimulationConfig, model=None, seed: int = 0,
-                on_result: Callable[[dict[str, Any]], None] | None = None) -> tuple[list[dict], list[dict]]:
-    """Run every row on every episode, sequentially; returns (run records, re-plan records)."""
+                on_result: Callable[[dict[str, Any]], None] | None = None,
+                checker: str = "fast") -> tuple[list[dict], list[dict]]:
+    """Run every row on every episode, sequentially, with the ``checker`` backend; returns (run records, re-plan records)."""
     if workspace.human is None:
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
     if any(r.neural for r in rows) and model is None:
         raise InputError("the neural rows need a model (--model)")
     _seed_ompl(seed)
     runs, calls = [], []
-    with CollisionChecker(workspace) as checker:
+    with CollisionChecker(workspace, backend=checker) as checking:
         for row in rows:
             planner = make_planner(row.planner, model=model if row.neural else None,
                                    **({} if row.neural else {"simplify": True}))
             row_config = replace(config, replan=row.replan)
             for episode in episodes:
                 began = time.perf_counter()
-                result = simulate(checker, motion, episode.start, episode.goal, planner, row_config, t0=episode.t0,
+                result = simulate(checking, motion, episode.start, episode.goal, planner, row_config, t0=episode.t0,
                                   seed=episode.seed)
                 runs.append(record(row, workspace.name, episode, result, time.perf_counter() - began))
                 calls += [{"planner": row.label, "episode": episode.index, "time_s": r.time_s, "latency_s": r.latency_s,

@@ -26,6 +26,15 @@ Seed = Annotated[int, typer.Option("--seed", min=0, max=MAX_SEED, help=f"Seed of
 Jobs = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (default: all cores).", min=0)]
 
 
+def _backend(name: str) -> str:
+    from kgp.backends import check_backend  # noqa: PLC0415
+
+    return check_backend(name)
+
+
+Checker = Annotated[str, typer.Option("--checker", callback=_backend, help="Collision checker: fast (exact distances, numba) or pybullet (the reference).")]
+
+
 def _kinds(annotation) -> set:
     """The scalar types an option annotation holds: ``Optional[List[float]]`` -> {float, NoneType}."""
     args = typing.get_args(annotation)

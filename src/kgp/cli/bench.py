@@ -10,7 +10,7 @@ import typer
 from typer.core import TyperCommand
 
 from kgp._io import output_lock
-from kgp.cli._common import Jobs, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, Seed, console, err_console
 
 #: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
 GREEDY = ("--planners", "--against", "--margins", "--workspace", "-w")
@@ -57,6 +57,7 @@ def bench(
     resolution: Annotated[Optional[float], typer.Option("--resolution", min=1e-6, help="Motion-check resolution [rad] (default: the dataset's, else 0.01).")] = None,
     seed: Seed = 0,
     jobs: Jobs = 0,
+    checker: Checker = "fast",
     ray: Annotated[bool, typer.Option("--ray", help="Run the problems as Ray tasks (the optional extra).")] = False,
     ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
     fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
@@ -85,7 +86,7 @@ def bench(
         with output_lock(out, folder=True):  # one writer per folder
             # no journal: whatever the folder holds is some other run's, and is kept without --force
             _refuse_outputs(out, DYNAMIC_OUTPUTS, force)
-            _bench_dynamic(workspace, human, episodes, planners, model, out, config, seed)
+            _bench_dynamic(workspace, human, episodes, planners, model, out, config, seed, checker)
         return
     out = out if out is not None else Path("bench")
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
@@ -127,7 +128,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                      margins if margins is not None else [0.1, 0.3])
     if workspace:
         scenes = [load_workspace(path) for path in workspace]
-        problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit)
+        problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker)
     else:
         problems = dataset_problems(data, split=split, limit=limit)
     model_source: Any = None
@@ -142,7 +143,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
         model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
-                             source=problems.source, model=model_name)
+                             source=problems.source, model=model_name, checker=checker)
     if not (out / JOURNAL_NAME).exists():  # a journal (resumed) accounts for the reports; otherwise they are another run's
         _refuse_outputs(out, STATIC_OUTPUTS, force or fresh)
     if fresh:
@@ -159,7 +160,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
         run = run_bench(out, problems, settings, model_source, jobs=jobs, ray_address=ray_address if ray else None,
                         on_start=started, on_result=lambda _outcome: progress.advance(task))
     meta = {"source": problems.source, "max_time_s": max_time, "seed": seed, "resolution_rad": settings.resolution_rad,
-            "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
+            "checker": settings.checker, "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
             "planned": run.planned, "cpus": os.cpu_count()}
     records = run.records
     summary = write_report(out, records, list(settings.rows), meta)
@@ -182,7 +183,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
 
 
 def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episodes: int, planners: Optional[List[str]],
-                   model: Optional[Path], out: Path, config, seed: int) -> None:
+                   model: Optional[Path], out: Path, config, seed: int, checker: str = "fast") -> None:
     """``kgp bench --dynamic``: every row on the same seeded episodes, one after another in this process."""
     import time
 
@@ -207,16 +208,16 @@ def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episo
         model_name = f"{model_file(model)} (sha256 {sha256_file(model_file(model))[:16]})"
     else:
         model_name = ""
-    with CollisionChecker(scene) as checker:
-        chosen = make_episodes(checker, motion, episodes, seed=seed, horizon_s=config.time_limit_s)
+    with CollisionChecker(scene, backend=checker) as checking:
+        chosen = make_episodes(checking, motion, episodes, seed=seed, horizon_s=config.time_limit_s)
     progress = Progress(TextColumn("[bold]bench --dynamic"), BarColumn(), MofNCompleteColumn(), TextColumn("episodes"),
                         TimeElapsedColumn(), console=err_console, transient=True)
     began = time.perf_counter()
     with progress:
         task = progress.add_task("episodes", total=len(rows) * len(chosen))
         runs, calls = run_dynamic(scene, motion, chosen, rows, config, model=network, seed=seed,
-                                  on_result=lambda _record: progress.advance(task))
-    meta = {"workspace": scene.name, "motion": str(motion_path), "seed": seed, "config": config.to_dict(),
+                                  on_result=lambda _record: progress.advance(task), checker=checker)
+    meta = {"workspace": scene.name, "motion": str(motion_path), "seed": seed, "checker": checker, "config": config.to_dict(),
             "model": model_name, "wall_s": time.perf_counter() - began, "cpus": os.cpu_count(), "workers": 1}
     summary = write_dynamic_report(out, runs, calls, [r.label for r in rows], meta)
     table = Table(title=f"kgp bench --dynamic: {summary['episodes']} episodes in {scene.name}, {meta['wall_s']:.1f} s "

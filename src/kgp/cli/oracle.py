@@ -11,7 +11,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from kgp.cli._common import Jobs, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, Seed, console, err_console
 
 #: Default RRT* budget per problem [s]; docs/oracle.md has the measurement behind it.
 DEFAULT_TIME_S = 1.0
@@ -50,6 +50,7 @@ def oracle(
         ),
     ] = None,
     seed: Seed = 0,
+    checker: Checker = "fast",
 ) -> None:
     """Plan PER problems in each workspace into OUT; rerunning the same command resumes it."""
     if ctx.invoked_subcommand is not None:
@@ -66,7 +67,8 @@ def oracle(
 
         motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
     settings = OracleSettings(
-        planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial
+        planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
+        checker=checker,
     )
     chosen = resolve_workspaces(workspaces)
     counts = {"solved": 0, "failed": 0}
@@ -134,7 +136,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
     s = data.settings
     console.print(
         f"{path}: {data.attrs.get('format')}, planner {s.planner}, {s.time_limit_s:g} s, "
-        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, "
+        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, checker {s.checker}, "
         f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, created {data.attrs.get('created_utc')}"
     )
     table = Table(title="problems")

@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Force, ModelPath, Seed, console, query, refuse_overwrite
+from kgp.cli._common import Checker, Force, ModelPath, Seed, console, query, refuse_overwrite
 
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
@@ -39,6 +39,7 @@ def simulate(
     render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the episode here.")] = None,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
     seed: Seed = 0,
+    checker: Checker = "fast",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
     force: Force = False,
 ) -> None:
@@ -59,7 +60,7 @@ def simulate(
                               replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin)
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
-    with CollisionChecker(scene) as checker:
+    with CollisionChecker(scene, backend=checker) as checker:
         q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
     latencies = result.replan_latencies_s

@@ -1,0 +1,134 @@
+"""The pybullet backend: one DIRECT client with the robot (capsules, self-collision except
+parent/child), the workspace's boxes and, where there is one, the worker's arm.
+
+A state is free when ``getContactPoints`` after ``performCollisionDetection``
+reports no point of signed distance <= 0. pybullet's boxes are rounded at
+their edges by a 1 mm collision margin (docs/collision.md), so at an edge or a
+corner it reports up to 0.73 mm more clearance than the exact box has.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kgp._quiet import import_pybullet, quiet
+from kgp.robot import LINK_NAMES, Robot
+from kgp.workspace import Box, Workspace
+
+
+def _quaternion(rpy) -> tuple[float, float, float, float]:
+    p = import_pybullet()
+    return tuple(p.getQuaternionFromEuler(list(rpy)))
+
+
+def add_box(client: int, box: Box, rgba=None) -> int:
+    """Create a static box body in ``client``; with ``rgba`` it also gets a visual."""
+    p = import_pybullet()
+    half = [s / 2 for s in box.size]
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+    visual = -1
+    if rgba is not None:
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba), physicsClientId=client)
+    return p.createMultiBody(
+        baseMass=0.0,
+        baseCollisionShapeIndex=shape,
+        baseVisualShapeIndex=visual,
+        basePosition=list(box.center),
+        baseOrientation=_quaternion(box.rpy),
+        physicsClientId=client,
+    )
+
+
+def load_robot(client: int, robot: Robot, base) -> int:
+    """Load the robot's URDF (fixed base, self-collision except parent/child) into ``client``."""
+    p = import_pybullet()
+    flags = p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+    with quiet(1):
+        return p.loadURDF(
+            str(robot.urdf_path), basePosition=list(base), useFixedBase=True, flags=flags, physicsClientId=client
+        )
+
+
+class PybulletBackend:
+    """The reference backend; one pybullet query per configuration."""
+
+    name = "pybullet"
+
+    def __init__(self, workspace: Workspace, robot: Robot) -> None:
+        self.workspace = workspace
+        self._p = import_pybullet()
+        self._client = self._p.connect(self._p.DIRECT)
+        self._robot_id = load_robot(self._client, robot, workspace.base)
+        self._box_ids = [add_box(self._client, box) for box in workspace.obstacles]
+        self._joints = list(range(robot.dof))
+        self._arm_ids: tuple[int, ...] = ()
+        if workspace.human is not None:
+            from kgp.human import add_arm  # noqa: PLC0415 - only cells with a worker need it
+
+            self._arm_ids = add_arm(self._client, workspace.human, joints=self._parked_arm())
+        for body in (*self._box_ids, *self._arm_ids):
+            self._p.setCollisionFilterPair(self._robot_id, body, -1, -1, 0, physicsClientId=self._client)
+
+    def _parked_arm(self) -> np.ndarray:
+        """A pose of the arm far below the cell, where nothing can touch it."""
+        arm = self.workspace.human
+        return np.asarray(arm.shoulder) + np.array([0.0, 0.0, -100.0]) - np.outer([0.0, *np.cumsum(arm.lengths)], [0.0, 0.0, 1.0])
+
+    def set_human(self, joints: np.ndarray | None) -> None:
+        from kgp.human import set_arm_pose  # noqa: PLC0415
+
+        set_arm_pose(self._client, self._arm_ids, self._parked_arm() if joints is None else joints)
+
+    def close(self) -> None:
+        if self._client is not None:
+            try:
+                self._p.disconnect(physicsClientId=self._client)
+            except Exception:  # noqa: BLE001 - already gone at interpreter exit
+                pass
+            self._client = None
+
+    def base_depths(self) -> list[tuple[str, float]]:
+        out = []
+        for box, body in zip(self.workspace.obstacles, self._box_ids):
+            points = self._p.getClosestPoints(self._robot_id, body, distance=0.0, linkIndexA=-1, physicsClientId=self._client)
+            out.append((box.name, -min((pt[8] for pt in points), default=0.0)))
+        return out
+
+    def _set(self, q: np.ndarray) -> None:
+        self._p.resetJointStatesMultiDof(self._robot_id, self._joints, [[v] for v in q.tolist()], physicsClientId=self._client)
+
+    def _free(self, q: np.ndarray) -> bool:
+        self._set(q)
+        self._p.performCollisionDetection(physicsClientId=self._client)
+        for point in self._p.getContactPoints(bodyA=self._robot_id, physicsClientId=self._client):
+            if point[8] <= 0.0:
+                return False
+        return True
+
+    def free(self, qs: np.ndarray) -> np.ndarray:
+        return np.fromiter((self._free(q) for q in qs), dtype=bool, count=len(qs))
+
+    def motions_free(self, q0s, q1s, steps, orders, offsets) -> tuple[np.ndarray, np.ndarray]:
+        ok = np.ones(len(q0s), dtype=bool)
+        counts = np.zeros(len(q0s), dtype=np.int64)
+        for m, (q0, q1, n) in enumerate(zip(q0s, q1s, steps)):
+            t = np.linspace(0.0, 1.0, int(n) + 1)  # the states of kgp.collision.interpolate, bit for bit
+            for index in orders[offsets[m]:offsets[m + 1]]:
+                counts[m] += 1
+                q = q1 if index == n else q0 + t[index] * (q1 - q0)
+                if not self._free(q):
+                    ok[m] = False
+                    break
+        return ok, counts
+
+    def contacts(self, q: np.ndarray) -> list[tuple[str, str, float]]:
+        self._set(np.asarray(q, dtype=float))
+        self._p.performCollisionDetection(physicsClientId=self._client)
+        names = {body: box.name for body, box in zip(self._box_ids, self.workspace.obstacles)}
+        names.update({body: f"human:{segment}" for body, segment in zip(self._arm_ids, ("upper_arm", "forearm", "hand"))})
+        out = []
+        for point in self._p.getContactPoints(bodyA=self._robot_id, physicsClientId=self._client):
+            if point[8] <= 0.0:
+                other = LINK_NAMES[point[4] + 1] if point[2] == self._robot_id else names.get(point[2], "?")
+                out.append((LINK_NAMES[point[3] + 1], other, float(point[8])))
+        return out

@@ -1,0 +1,67 @@
+"""The fast backend: exact distances (numba) between the robot's URDF capsules, its base
+cylinder, the workspace's boxes and the worker's arm capsules (:mod:`kgp.geometry`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kgp.geometry.base import box_base_penetration
+from kgp.geometry.scene import Scene
+from kgp.geometry.urdf import read_urdf
+from kgp.robot import Robot
+from kgp.workspace import Workspace
+
+
+def arm_segments(arm, joints) -> np.ndarray:
+    """Capsule axes (3, 2, 3) [m] of the worker's arm at ``joints`` (4, 3), as :func:`kgp.human.set_arm_pose`
+    places them: each capsule keeps its own length and is centred on its segment, along it."""
+    joints = np.asarray(joints, dtype=float)
+    out = np.empty((3, 2, 3))
+    for i, length in enumerate(arm.lengths):
+        a, b = joints[i], joints[i + 1]
+        d = b - a
+        n = math.sqrt(float(d @ d))
+        direction = d / n if n > 0 else np.array([0.0, 0.0, 1.0])  # pybullet: identity, the capsule along +z
+        centre = (a + b) / 2
+        out[i, 0] = centre - direction * (length / 2)
+        out[i, 1] = centre + direction * (length / 2)
+    return out
+
+
+class FastBackend:
+    """The default backend; every state costs well under a microsecond."""
+
+    name = "fast"
+
+    def __init__(self, workspace: Workspace, robot: Robot) -> None:
+        self.workspace = workspace
+        self.model = read_urdf(robot.urdf_path)
+        self.scene = Scene(self.model, workspace.base, workspace.obstacles)
+        self._arm = workspace.human
+
+    def set_human(self, joints: np.ndarray | None) -> None:
+        if joints is None:
+            self.scene.set_human(None)
+        else:
+            self.scene.set_human(arm_segments(self._arm, joints), self._arm.radii)
+
+    def close(self) -> None:
+        pass
+
+    def base_depths(self) -> list[tuple[str, float]]:
+        return [(box.name, box_base_penetration(box, self.workspace.base, self.model)) for box in self.workspace.obstacles]
+
+    def free(self, qs: np.ndarray) -> np.ndarray:
+        return self.scene.free(qs)
+
+    def motions_free(self, q0s, q1s, steps, orders, offsets) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.motions_free(q0s, q1s, steps, orders, offsets)
+
+    def contacts(self, q: np.ndarray) -> list[tuple[str, str, float]]:
+        segments = ("upper_arm", "forearm", "hand")
+        return [
+            (c.link, f"human:{segments[int(c.other)]}" if c.kind == "human" else c.other, c.distance)
+            for c in self.scene.contacts(np.asarray(q, dtype=float))
+        ]

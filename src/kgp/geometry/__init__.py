@@ -1,0 +1,14 @@
+"""Exact, batched collision geometry: capsules and cylinders of a robot read from its URDF,
+oriented boxes, and the worker's arm capsules (numba kernels).
+
+- :mod:`kgp.geometry.urdf`: the robot model (kinematic tree, collision shapes) from a URDF.
+- :mod:`kgp.geometry.primitives`: exact segment-box, segment-segment, segment-cylinder distances.
+- :mod:`kgp.geometry.kernels`: batched validity of configurations and motions.
+- :mod:`kgp.geometry.scene`: :class:`Scene`, the packed robot + obstacles the ``fast`` checker holds.
+- :mod:`kgp.geometry.base`: how deep a box cuts into the robot's static base shapes.
+"""
+
+from kgp.geometry.scene import Contact, Scene
+from kgp.geometry.urdf import RobotModel, parse_urdf, read_urdf
+
+__all__ = ["Contact", "RobotModel", "Scene", "parse_urdf", "read_urdf"]

@@ -1,0 +1,195 @@
+"""A robot among boxes (and a worker's arm) as packed arrays, with batched exact checks.
+
+:class:`Scene` is what the ``fast`` collision backend holds: the robot model
+read from its URDF, the workspace's oriented boxes, and the arm's capsules
+where there is one. Its methods take configurations (B, dof) [rad] or
+motions and return numpy arrays; the work happens in
+:mod:`kgp.geometry.kernels`. Joint limits are the caller's business.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numba
+import numpy as np
+
+from kgp.geometry import kernels
+from kgp.geometry.urdf import RobotModel
+
+#: Batches at least this large run on every numba thread; smaller ones on one (threads cost ~10 µs to wake).
+PARALLEL_BATCH = 256
+_JOINT_KINDS = {"fixed": 0, "revolute": 1, "continuous": 1, "prismatic": 2}
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One tested pair and its signed distance [m] (<= 0: touching or overlapping).
+
+    Attributes:
+        kind: ``box``, ``human``, ``self`` or ``base`` (a static shape of the root link).
+        link: the robot link's name; other: the box's name, the arm segment's index, or the other link's name.
+    """
+
+    kind: str
+    link: str
+    other: str
+    distance: float
+
+
+def pack_boxes(boxes: Sequence, shrink: float = 0.0) -> np.ndarray:
+    """Boxes (:class:`kgp.workspace.Box`-like: center, size, rotation) -> (K, 16); ``shrink`` [m] comes off every half extent."""
+    out = np.zeros((len(boxes), 16))
+    for k, box in enumerate(boxes):
+        half = np.asarray(box.size, dtype=float) / 2 - shrink
+        out[k, 0:3] = box.center
+        out[k, 3:12] = np.asarray(box.rotation, dtype=float).reshape(9)
+        out[k, 12:15] = half
+        out[k, 15] = float(np.linalg.norm(half))
+    return out
+
+
+def pack_human(segments: np.ndarray | None, radii) -> np.ndarray:
+    """Capsule segments (H, 2, 3) [m] and radii (H,) -> (H, 7); None: no arm, (0, 7)."""
+    if segments is None:
+        return np.zeros((0, 7))
+    segments = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
+    return np.concatenate([segments.reshape(-1, 6), np.asarray(radii, dtype=float).reshape(-1, 1)], axis=1)
+
+
+class Scene:
+    """The robot ``model`` with its root at ``base`` among ``boxes``.
+
+    Args:
+        model: the robot's kinematics and collision shapes (:func:`kgp.geometry.urdf.read_urdf`).
+        base: world position of the root link [m], (3,).
+        boxes: oriented boxes (``center``, ``size``, ``rotation``), never dropped whatever their size.
+        margin: pybullet's collision margin [m], to mimic its shapes: a box is
+            shrunk by ``margin`` and swept by a ball of that radius (same faces,
+            rounded edges), a static cylinder swept by the ball (1 mm larger all
+            round for pybullet's 0.001 m). 0 (the default) gives the exact shapes;
+            :mod:`kgp.backends.agreement` uses pybullet's to explain where the two
+            backends differ.
+    """
+
+    def __init__(self, model: RobotModel, base, boxes: Sequence = (), margin: float = 0.0) -> None:
+        self.model = model
+        self.margin = float(margin)
+        self.box_names = [getattr(box, "name", str(k)) for k, box in enumerate(boxes)]
+        joints_int, joints = [], []
+        dof = 0
+        for joint in model.joints:
+            index = -1
+            if joint.kind != "fixed":
+                index, dof = dof, dof + 1
+            joints_int.append([joint.parent, joint.child, _JOINT_KINDS[joint.kind], index])
+            joints.append(np.concatenate([joint.rotation.reshape(9), joint.translation, joint.axis]))
+        self.dof = dof
+        self._joints_int = np.asarray(joints_int, dtype=np.int64).reshape(-1, 4)
+        self._joints = np.asarray(joints, dtype=float).reshape(-1, 15)
+        self._base = np.concatenate([np.eye(3).reshape(9), np.asarray(base, dtype=float)])
+        caps = model.capsules
+        self._capsules = np.array(
+            [[*c.p0, *c.p1, c.radius, np.linalg.norm(np.asarray(c.p1) - c.p0) / 2 + c.radius] for c in caps]
+        ).reshape(-1, 8)
+        self._capsule_link = np.array([c.link for c in caps], dtype=np.int64)
+        self._moving = self._capsule_link != 0
+        linked = set(model.self_pairs())
+        self._pairs = np.array(
+            [(i, j) for i in range(len(caps)) for j in range(i + 1, len(caps))
+             if tuple(sorted((caps[i].link, caps[j].link))) in linked], dtype=np.int64,
+        ).reshape(-1, 2)
+        # the root's cylinders never move: their world pose is fixed here
+        self._cylinders = np.array(
+            [[*(np.asarray(base, dtype=float) + y.center), *y.axis, y.half_length, y.radius,
+              float(np.hypot(y.half_length, y.radius))] for y in model.cylinders]
+        ).reshape(-1, 9)
+        self._cylinder_pairs = np.array(
+            [(k, c) for k, y in enumerate(model.cylinders) for c, capsule in enumerate(caps)
+             if tuple(sorted((y.link, capsule.link))) in linked], dtype=np.int64,
+        ).reshape(-1, 2)
+        self._boxes = pack_boxes(boxes, shrink=margin)
+        self._human = pack_human(None, ())
+        self._links = len(model.links)
+
+    # -- the worker's arm ------------------------------------------------------------
+    def set_human(self, segments: np.ndarray | None, radii=()) -> None:
+        """Capsules of the worker's arm: segment ends (H, 2, 3) [m] and radii (H,) [m]; None removes them."""
+        self._human = pack_human(segments, radii)
+
+    # -- checks ------------------------------------------------------------------------
+    def _arrays(self) -> tuple:
+        return (self._joints_int, self._joints, self._base, self._capsules, self._capsule_link, self._moving, self._pairs,
+                self._cylinders, self._cylinder_pairs, self._boxes, self._human, self.margin, self._links)
+
+    def free(self, qs: np.ndarray) -> np.ndarray:
+        """Whether each configuration of ``qs`` (B, dof) [rad] is collision-free; (B,) bool."""
+        if not (qs.dtype == np.float64 and qs.flags.c_contiguous and qs.ndim == 2):
+            qs = np.ascontiguousarray(qs, dtype=float).reshape(-1, self.dof)
+        out = np.empty(len(qs), dtype=np.bool_)
+        if len(qs) >= PARALLEL_BATCH:
+            kernels.valid_parallel(qs, *self._arrays(), out, 4 * numba.get_num_threads())
+        else:
+            kernels.valid_serial(qs, *self._arrays(), out)
+        return out
+
+    def motions_free(self, q0s: np.ndarray, q1s: np.ndarray, steps: np.ndarray, orders: np.ndarray,
+                     offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Straight motions ``q0s[m] -> q1s[m]`` (M, dof), ``steps[m]`` steps each, states checked in the
+        order ``orders[offsets[m]:offsets[m + 1]]`` (step indices 1..n; the three int64 arrays); returns
+        (free (M,), states checked (M,))."""
+        q0s = np.ascontiguousarray(q0s, dtype=float).reshape(-1, self.dof)
+        q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
+        ok = np.empty(len(q0s), dtype=np.bool_)
+        counts = np.empty(len(q0s), dtype=np.int64)
+        kernel = kernels.motions_parallel if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH else kernels.motions_serial
+        kernel(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
+        return ok, counts
+
+    def segments(self, q: np.ndarray) -> np.ndarray:
+        """World segment ends of every capsule at ``q`` (dof,), (C, 2, 3) [m]."""
+        ends = np.empty((len(self._capsules), 2, 3))
+        kernels.capsule_segments(np.asarray(q, dtype=float), self._joints_int, self._joints, self._base, self._capsules,
+                                 self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
+        return ends
+
+    def link_frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (L, 3, 3) and origins (L, 3) [m] of every link at ``q`` (dof,), in model link order."""
+        rotations, translations = np.empty((self._links, 3, 3)), np.empty((self._links, 3))
+        kernels.forward(np.asarray(q, dtype=float), self._joints_int, self._joints, self._base, rotations, translations)
+        return rotations, translations
+
+    def contacts(self, q: np.ndarray, within: float = 0.0) -> list[Contact]:
+        """Every tested pair at ``q`` (dof,) whose signed distance [m] is <= ``within``, closest first."""
+        ends = self.segments(q)
+        caps, names = self.model.capsules, self.model.links
+        to_boxes = np.empty((len(caps), len(self._boxes)))
+        to_human = np.empty((len(caps), len(self._human)))
+        self_pairs = np.empty(len(self._pairs))
+        to_cylinders = np.empty(len(self._cylinder_pairs))
+        kernels.signed_distances(ends, self._capsules, self._moving, self._pairs, self._cylinders, self._cylinder_pairs,
+                                 self._boxes, self._human, self.margin, to_boxes, to_human, self_pairs, to_cylinders)
+        out = []
+        for c, k in zip(*np.nonzero(to_boxes <= within)):
+            out.append(Contact("box", names[caps[c].link], self.box_names[k], float(to_boxes[c, k])))
+        for c, k in zip(*np.nonzero(to_human <= within)):
+            out.append(Contact("human", names[caps[c].link], str(k), float(to_human[c, k])))
+        for p in np.flatnonzero(self_pairs <= within):
+            c, d = self._pairs[p]
+            out.append(Contact("self", names[caps[c].link], names[caps[d].link], float(self_pairs[p])))
+        for p in np.flatnonzero(to_cylinders <= within):
+            y, c = self._cylinder_pairs[p]
+            out.append(Contact("base", names[caps[c].link], names[self.model.cylinders[y].link], float(to_cylinders[p])))
+        return sorted(out, key=lambda contact: contact.distance)
+
+    def clearance(self, q: np.ndarray) -> float:
+        """The smallest signed distance [m] of any tested pair at ``q`` (dof,); +inf with nothing to test."""
+        found = self.contacts(q, within=np.inf)
+        return found[0].distance if found else float("inf")
+
+
+def set_threads(count: int) -> None:
+    """Threads of the batched kernels in this process: 1 in each worker of a process pool, whose
+    workers already fill the cores (more would only make them wait for each other)."""
+    numba.set_num_threads(max(1, min(int(count), numba.config.NUMBA_NUM_THREADS)))
