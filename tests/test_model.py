@@ -44,6 +44,18 @@ def test_predict_batches_forward_and_backward(arch, rng):
     assert not np.allclose(other, both[0])
 
 
+def test_the_paper_network_cannot_tell_a_configuration_from_its_reversal(rng):
+    """The faithful ``paper`` arch: chain reversal (with the goal nodes reversed alike) is a graph
+    automorphism and the read-out sums over all nodes, so f(q, g) = f(q[::-1], g[::-1]) for any
+    weights. ``paper-joint`` reads the joint embeddings out in joint order and tells them apart."""
+    corners = rng.uniform(-1, 1, (3, CORNERS, 3))
+    q, g = rng.uniform(-np.pi, np.pi, (2, 5, 6))
+    for seed in range(3):
+        paper, fixed = small_model("paper", seed=seed), small_model("paper-joint", seed=seed)
+        np.testing.assert_allclose(paper.predict(q, g, corners), paper.predict(q[:, ::-1], g[:, ::-1], corners), atol=1e-5)
+        assert np.abs(fixed.predict(q, g, corners) - fixed.predict(q[:, ::-1], g[:, ::-1], corners)).max() > 1e-4
+
+
 def test_residual_starts_near_the_current_state(rng):
     model = small_model("residual", step=0.05)
     q = rng.uniform(-1, 1, (3, 6))
@@ -154,7 +166,8 @@ def test_a_model_with_human_nodes_sees_the_arm_and_not_the_box_order(arch, rng):
     base = model.predict(q, goal, corners, human=arm)
     moved = model.predict(q, goal, corners, human=arm + rng.normal(0.0, 0.2, arm.shape))
     assert np.all(np.abs(moved - base).max(axis=1) > 1e-7)
-    np.testing.assert_allclose(model.predict(q, goal, corners[rng.permutation(5)], human=arm), base, atol=1e-6)
+    # float32 sums in another order: the paper-feature archs' outputs reach ~10, so a relative tolerance too
+    np.testing.assert_allclose(model.predict(q, goal, corners[rng.permutation(5)], human=arm), base, rtol=1e-6, atol=1e-6)
     per_graph = model.predict(q, goal, corners, human=np.broadcast_to(arm, (3, 4, 3)))
     np.testing.assert_allclose(per_graph, base, atol=1e-6)
 

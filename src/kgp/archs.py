@@ -28,7 +28,10 @@ class Arch:
 
 #: The registry of architectures.
 ARCHS: dict[str, Arch] = {
+    # With the sum read-out over the (symmetric) chain, ``paper`` cannot tell q from q reversed:
+    # f(q, g) = f(q[::-1], g[::-1]) exactly (tests/test_model.py, docs/model.md).
     "paper": Arch("paper", False, "the paper: raw zero-padded features, predicts q_next"),
+    "paper-joint": Arch("paper", False, "the paper plus the 6 joint embeddings in the read-out (breaks the reversal symmetry)", True),
     "rich": Arch("rich", False, "sin/cos + normalised features, node identity, goal offset; predicts q_next"),
     "residual-sum": Arch("rich", True, "rich features; predicts the step (q_next - q) / step; sum read-out"),
     "residual": Arch("rich", True, "rich features; predicts the step; read-out: sum over nodes + the 6 joint embeddings", True),
