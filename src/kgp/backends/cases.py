@@ -1,0 +1,124 @@
+"""Hand-built contact cases for comparing the backends: a box face, a rotated box, an edge and a
+corner beside the forearm, self-contacts, the base housing, and the worker's hand at the flange.
+
+Each case is a one-parameter family (a box or the arm moved along a line, a
+joint turned) solved by bisection, with the fast backend's exact clearance,
+for a gap of +1 mm (apart), 0 (touching) or -1 mm (inside).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from kgp.geometry import Scene, read_urdf
+from kgp.human import HumanArm
+from kgp.robot import UR5E, link_frames
+from kgp.scenes import TABLE
+from kgp.workspace import Box, Workspace
+
+#: Gaps [m] every family is solved for.
+GAPS = (0.001, 0.0, -0.001)
+#: Upper arm and forearm straight up.
+UPRIGHT = np.array([0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class Case:
+    """One hand-built configuration: the workspace, the robot's configuration [rad] (6,), the arm's joints (4, 3) or None,
+    and the exact clearance [m] it was built for."""
+
+    name: str
+    workspace: Workspace
+    q: np.ndarray
+    human: np.ndarray | None
+    gap: float
+
+
+def _clearance(workspace: Workspace, q: np.ndarray, human: np.ndarray | None) -> float:
+    from kgp.backends.fast import arm_segments  # noqa: PLC0415
+
+    scene = Scene(read_urdf(UR5E.urdf_path), workspace.base, workspace.obstacles)
+    if human is not None:
+        scene.set_human(arm_segments(workspace.human, human), workspace.human.radii)
+    return scene.clearance(q)
+
+
+def _solve(family: Callable[[float], tuple[Workspace, np.ndarray, np.ndarray | None]], lo: float, hi: float, gap: float):
+    """The member of ``family`` (parameter -> workspace, q, arm) whose clearance is ``gap``; clearance(lo) < gap < clearance(hi)."""
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if _clearance(*family(mid)) < gap:
+            lo = mid
+        else:
+            hi = mid
+    return family(hi)
+
+
+def _forearm_point() -> np.ndarray:
+    frame = link_frames(UPRIGHT)[3]  # forearm_link
+    return (frame @ np.array([-0.3922 / 2, 0.0, 0.007, 1.0]))[:3]
+
+
+def _box_family(rpy, direction) -> Callable:
+    direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    anchor = _forearm_point()
+
+    def family(s: float):
+        box = Box("probe", tuple(anchor + s * direction), (0.1, 0.1, 0.1), tuple(rpy))
+        return Workspace("contact", obstacles=(TABLE, box)), UPRIGHT, None
+
+    return family
+
+
+def _joint_family(start: np.ndarray, end: np.ndarray) -> Callable:
+    def family(s: float):
+        return Workspace("contact"), start + s * (end - start), None  # no table: the arm alone
+
+    return family
+
+
+def _arm_family() -> Callable:
+    flange = link_frames(UPRIGHT)[7, :3, 3]
+    shoulder = flange + np.array([0.0, -0.6, 0.0])
+    joints = np.array([shoulder, shoulder + [0, 0.3, 0], shoulder + [0, 0.57, 0], shoulder + [0, 0.76, 0]])
+    arm = HumanArm(shoulder=tuple(shoulder))
+
+    def family(s: float):
+        return Workspace("contact", obstacles=(TABLE,), human=arm), UPRIGHT, joints + np.array([0.0, -s, 0.0])
+
+    return family
+
+
+def contact_cases() -> list[Case]:
+    """Every family at every gap of :data:`GAPS`."""
+    folded = np.array([0.0, -np.pi / 2, 2.6, 0.524, 0.0, 0.0])  # wrist 2 against the upper arm
+    families = {
+        "box face": (_box_family((0, 0, 0), (1, 0, 0)), 0.05, 0.3),
+        "rotated box": (_box_family((0.35, 0.2, 0.5), (1, 0.3, 0)), 0.05, 0.4),
+        "box edge": (_box_family((0, 0, np.pi / 4), (1, 0, 0)), 0.05, 0.4),
+        "box corner": (_box_family((np.pi / 4, np.arctan(1 / np.sqrt(2)), 0), (1, 0, 0)), 0.05, 0.4),
+        "self (wrist 2 - upper arm)": (_joint_family(folded, replace_joint(folded, 3, -0.524)), 0.0, 1.0),
+        "self (elbow folded)": (_joint_family(np.array([0.0, -np.pi / 2, np.pi, 0, 0, 0]), np.array([0.0, -np.pi / 2, 1.5, 0, 0, 0])), 0.0, 1.0),
+        # the forearm swung down onto the base housing (found by a random search), the elbow opening
+        "base housing": (_joint_family(np.array([0.698, 1.377, 2.623, 2.877, 1.637, -2.859]),
+                                       np.array([0.698, 1.377, 2.3, 2.877, 1.637, -2.859])), 0.0, 1.0),
+        "worker's hand": (_arm_family(), -0.05, 0.3),
+    }
+    out = []
+    for name, (family, lo, hi) in families.items():
+        for gap in GAPS:
+            workspace, q, human = _solve(family, lo, hi, gap)
+            out.append(Case(f"{name}, {gap * 1000:+.0f} mm", workspace, np.asarray(q, dtype=float), human, gap))
+    return out
+
+
+def replace_joint(q: np.ndarray, index: int, value: float) -> np.ndarray:
+    out = np.array(q, dtype=float)
+    out[index] = value
+    return out
+
+
+__all__ = ["Case", "GAPS", "contact_cases"]
