@@ -133,3 +133,13 @@ def test_bad_limits_are_refused(kwargs, needle):
 def test_bad_rates_are_refused(rate):
     with pytest.raises(TrajectoryError, match="--rate"):
         time_parameterise(np.zeros((2, 6)) + [[0.0], [0.1]], rate_hz=rate)
+
+
+def test_segments_shorter_than_a_period_are_one_step_and_the_ends_stay_exact():
+    a = np.linspace(-1.0, 1.0, 6)
+    b = a + 0.3
+    for path in (np.stack([a, b, b + 1e-16]), np.stack([a, a + 1e-14, b]), np.stack([a, a + 1e-14]),
+                 np.stack([a, b, b + 5e-13, b + 1e-12, b + 1e-10, b + 1e-8, b + 3e-6, b - 0.2])):
+        trajectory = time_parameterise(path)
+        check_trajectory(trajectory, path, Limits.ur5e())
+        assert np.array_equal(trajectory.positions[-1], path[-1])

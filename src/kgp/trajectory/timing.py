@@ -17,7 +17,8 @@ timing ``s`` keeps the motion on the segment by construction (~1e-16 rad).
 Why discrete durations. Each segment's duration is rounded up to a whole number of
 sample periods (Ruckig's ``DurationDiscretization.Discrete``), so samples are evenly
 spaced over the whole motion and every waypoint is itself a sample, at rest. The cost
-is under one period per segment.
+is under one period per segment. A segment too short to fill one period even at full
+acceleration (a few microradians; Ruckig fails on them) is a single sample step.
 """
 
 from __future__ import annotations
@@ -25,11 +26,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from ruckig import DurationDiscretization, InputParameter, Result, Ruckig
+from ruckig import DurationDiscretization, InputParameter, Result, Ruckig, RuckigError
 from ruckig import Trajectory as RuckigTrajectory
 
 from kgp.errors import KgpError, TrajectoryError
-from kgp.trajectory.limits import Limits, optimal_duration
+from kgp.trajectory.limits import Limits, optimal_duration, rest_to_rest_time
 
 #: Largest sample rate accepted [Hz]; 10 kHz is 20x the e-Series control rate.
 MAX_RATE_HZ = 10_000.0
@@ -93,8 +94,7 @@ def _check_waypoints(waypoints) -> np.ndarray:
         raise TrajectoryError(f"a path to time needs (W >= 1, 6) waypoints [rad], got shape {q.shape}")
     if not np.all(np.isfinite(q)):
         raise TrajectoryError("the path has a NaN or infinite waypoint")
-    # A repeated waypoint is a zero-length segment: nothing to time, and Ruckig's
-    # phase synchronisation has no direction to follow.
+    # A repeated waypoint is a zero-length segment: nothing to time.
     keep = np.ones(len(q), dtype=bool)
     keep[1:] = np.any(np.diff(q, axis=0) != 0.0, axis=1)
     return q[keep]
@@ -155,7 +155,18 @@ def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 
     waypoint_samples = [0]
     profile = RuckigTrajectory(1)
     for q0, q1 in zip(q[:-1], q[1:]):
-        result = otg.calculate(_segment_input(q0, q1, limits), profile)
+        if rest_to_rest_time(q1 - q0, limits.velocity_array, limits.acceleration_array).max() <= period:
+            # shorter than one period even at full acceleration (a few microradians): one
+            # sample step, the bang-bang seen at its ends. Ruckig fails on such segments.
+            positions.append(q0[None].copy())
+            velocities.append(np.zeros((1, 6)))
+            accelerations.append((4.0 * (q1 - q0) / period**2)[None])
+            waypoint_samples.append(waypoint_samples[-1] + 1)
+            continue
+        try:
+            result = otg.calculate(_segment_input(q0, q1, limits), profile)
+        except RuckigError as exc:
+            raise KgpError(f"Ruckig could not time the segment {q0.tolist()} -> {q1.tolist()}: {exc}") from None
         if result not in (Result.Working, Result.Finished):
             raise KgpError(f"Ruckig could not time the segment {q0.tolist()} -> {q1.tolist()}: {result}")
         steps = int(round(profile.duration * rate))
