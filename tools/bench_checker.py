@@ -1,48 +1,90 @@
-"""Measure the pybullet checker's throughput on the shipped workspaces.
+"""Measure both collision checker backends side by side, in one run, on one workspace.
 
-Run:  python tools/bench_checker.py [--repeats 5] [--n 2000]
-Prints the median and spread (min-max) of single-state checks per second
-(uniform random states) and of states per second inside motion checks.
+Run:  python tools/bench_checker.py [--workspace train/ws01.yaml] [--repeats 5] [--batch 1024]
+
+Rows (each the median and min-max over ``--repeats`` runs, interleaved so that
+both backends see the same machine load):
+- single states, ``is_valid_batch`` on batches of ``--batch`` uniform states;
+- single states, one ``is_valid`` call each (as OMPL's state validity asks);
+- states inside motion checks, one ``is_motion_valid`` call per motion (as
+  OMPL's motion validator asks), between pairs of free uniform states;
+- states inside motion checks, all the motions in one ``is_motion_valid_batch`` call.
+The fast backend runs on every numba thread and on one.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
 import time
+from importlib import resources
 
+import numba
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.geometry.scene import set_threads
 from kgp.workspace import load_workspace
-from kgp.robot import UR5E
-from importlib import resources
+
+
+def _rate(work, count_checks, checker) -> float:
+    before, t0 = checker.checks, time.perf_counter()
+    work()
+    return (checker.checks - before if count_checks else 1) / (time.perf_counter() - t0)
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workspace", default="train/ws01.yaml", help="a shipped workspace (folder/name)")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--n", type=int, default=2000)
+    parser.add_argument("--batch", type=int, default=1024, help="states per is_valid_batch call")
+    parser.add_argument("--batches", type=int, default=40, help="fast backend: batches per run (pybullet: 2)")
+    parser.add_argument("--motions", type=int, default=300, help="fast backend: motions per run (pybullet: 60)")
     args = parser.parse_args()
-    folder = resources.files("kgp") / "assets" / "workspaces" / "train"
-    workspace = load_workspace(str(folder / "ws01.yaml"))
+    folder = resources.files("kgp") / "assets" / "workspaces"
+    workspace = load_workspace(str(folder / args.workspace))
     rng = np.random.default_rng(0)
-    with CollisionChecker(workspace) as checker:
-        states, motions = [], []
-        for _ in range(args.repeats):
-            qs = UR5E.sample(rng, args.n)
-            t0 = time.perf_counter()
-            checker.is_valid_batch(qs)
-            states.append(args.n / (time.perf_counter() - t0))
-            free = qs[checker.is_valid_batch(qs)]
-            before, t0 = checker.checks, time.perf_counter()
-            for a, b in zip(free[:-1:2], free[1::2]):
-                checker.is_motion_valid(a, b)
-            motions.append((checker.checks - before) / (time.perf_counter() - t0))
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
-    for label, values in (("single states", states), ("states in motion checks", motions)):
-        print(f"{label}: median {statistics.median(values):,.0f}/s (min {min(values):,.0f}, max {max(values):,.0f}) over {args.repeats} runs")
+    threads = numba.config.NUMBA_NUM_THREADS
+    checkers = {"fast": CollisionChecker(workspace), "pybullet": CollisionChecker(workspace, backend="pybullet")}
+    pool = checkers["fast"].robot.sample(rng, 200_000)
+    free = pool[checkers["fast"].is_valid_batch(pool)]
+    checkers["fast"].is_motion_valid_batch(free[:8], free[8:16])  # compile / load the kernels before timing
+    rows: dict[str, dict[str, list[float]]] = {}
+
+    def add(row: str, column: str, value: float) -> None:
+        rows.setdefault(row, {}).setdefault(column, []).append(value)
+
+    for repeat in range(args.repeats):
+        for name, checker in checkers.items():
+            fast = name == "fast"
+            for used in ((threads, 1) if fast else (None,)):
+                column = f"fast, {used} thread{'s' if used > 1 else ''}" if fast else "pybullet"
+                if fast:
+                    set_threads(used)
+                batches = args.batches if fast else 2
+                states = pool[rng.integers(len(pool), size=(batches, args.batch))]
+                add("single states, batches", column, _rate(lambda: [checker.is_valid_batch(b) for b in states], True, checker))
+                one = pool[rng.integers(len(pool), size=2000 if fast else 500)]
+                add("single states, one call each", column, _rate(lambda: [checker.is_valid(q) for q in one], True, checker))
+                count = args.motions if fast else 60
+                pick = rng.integers(len(free), size=(count, 2))
+                a, b = free[pick[:, 0]], free[pick[:, 1]]
+                add("states in motion checks, one call per motion", column,
+                    _rate(lambda: [checker.is_motion_valid(x, y) for x, y in zip(a, b)], True, checker))
+                add("states in motion checks, one call for all", column, _rate(lambda: checker.is_motion_valid_batch(a, b), True, checker))
+    set_threads(threads)
+    columns = [f"fast, {threads} threads", "fast, 1 thread", "pybullet"]
+    print(f"workspace {workspace.name}; {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"python {platform.python_version()}, numba {numba.__version__} ({numba.threading_layer()}), "
+          f"load average {os.getloadavg()[0]:.1f}; median (min - max) of {args.repeats} runs [checks/s]")
+    print("| what | " + " | ".join(columns) + " | fast / pybullet |")
+    print("|---|" + "---|" * (len(columns) + 1))
+    for row, values in rows.items():
+        cells = [f"{statistics.median(values[c]):,.0f} ({min(values[c]):,.0f} - {max(values[c]):,.0f})" for c in columns]
+        ratio = statistics.median(values[columns[0]]) / statistics.median(values["pybullet"])
+        print(f"| {row} | " + " | ".join(cells) + f" | {ratio:.0f}x |")
     return 0
 
 

@@ -18,8 +18,11 @@ import numpy as np
 from kgp.geometry import kernels
 from kgp.geometry.urdf import RobotModel
 
-#: Batches at least this large run on every numba thread; smaller ones on one (threads cost ~10 µs to wake).
-PARALLEL_BATCH = 256
+#: Batches at least this large run on every numba thread, smaller ones on one: waking the other threads costs
+#: from ~10 µs on an idle machine to milliseconds on a loaded one (docs/collision.md).
+PARALLEL_BATCH = 4096
+#: Configurations per task of the parallel kernel.
+CHUNK = 64
 _JOINT_KINDS = {"fixed": 0, "revolute": 1, "continuous": 1, "prismatic": 2}
 
 
@@ -128,8 +131,11 @@ class Scene:
         if not (qs.dtype == np.float64 and qs.flags.c_contiguous and qs.ndim == 2):
             qs = np.ascontiguousarray(qs, dtype=float).reshape(-1, self.dof)
         out = np.empty(len(qs), dtype=np.bool_)
-        if len(qs) >= PARALLEL_BATCH:
-            kernels.valid_parallel(qs, *self._arrays(), out, 4 * numba.get_num_threads())
+        if len(qs) >= PARALLEL_BATCH and numba.get_num_threads() > 1:
+            # small chunks handed out one at a time: a thread the OS puts aside (other processes on the
+            # cores) holds up one chunk, not its static half of the batch
+            with numba.parallel_chunksize(1):
+                kernels.valid_parallel(qs, *self._arrays(), out, max(numba.get_num_threads(), len(qs) // CHUNK))
         else:
             kernels.valid_serial(qs, *self._arrays(), out)
         return out
@@ -143,8 +149,11 @@ class Scene:
         q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
         ok = np.empty(len(q0s), dtype=np.bool_)
         counts = np.empty(len(q0s), dtype=np.int64)
-        kernel = kernels.motions_parallel if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH else kernels.motions_serial
-        kernel(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
+        if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH and numba.get_num_threads() > 1:
+            with numba.parallel_chunksize(1):
+                kernels.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
+        else:
+            kernels.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
         return ok, counts
 
     def segments(self, q: np.ndarray) -> np.ndarray:
