@@ -1,22 +1,34 @@
-"""Quick planner comparison on a dataset's test split (one process, warm, no margins).
+"""Quick planner comparison, side by side in one process (warm, no margins).
 
 Run:  python tools/eval_planners.py MODEL DATA [--limit N] [--planners kg-b kg-hybrid ...]
-        [--option targets=fixed] [--time 2]
-Prints success, median / p95 planning time and mean flange path cost per planner,
-and the cost ratio to the oracle's stored path on the problems both solved.
-Used for the design choices in docs/results.md; `kgp bench` is the full protocol.
+        [--option targets=fixed] [--time 0.2] [--backend pybullet]
+      python tools/eval_planners.py MODEL --fresh WS.yaml ... --per 25 [--allow-trivial] [--seed 0]
+
+With DATA: the dataset's test split (``--limit`` spread over the workspaces). With
+``--fresh``: the ``--per`` seeded reachable pairs per workspace that ``kgp bench -w`` plans
+(``kgp.bench.problems.fresh_problems``; ``--allow-trivial`` keeps pairs joined by a valid
+straight motion, the paper's protocol as far as it is described).
+
+Prints per planner: success, median / p95 / max planning time, mean flange path cost,
+the cost ratio to the oracle's stored path on the problems that planner and the oracle
+solved, the same ratio on the problems every planner of the run (and the oracle) solved,
+network calls and repaired steps per query. Every solved path was re-validated end to end
+by the planner (``kgp.planner.base.finish``). Used for docs/results.md; `kgp bench` is the
+full protocol.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
+import math
 import time
 
 import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.oracle.dataset import read_dataset
-from kgp.planner.base import make_planner
+from kgp.planner.base import is_neural, make_planner
 from kgp.planner.models import resolve_model
 
 
@@ -32,50 +44,95 @@ def _value(text: str):
     return text
 
 
+def _checker(workspace, backend: str | None) -> CollisionChecker:
+    if backend is None:
+        return CollisionChecker(workspace)
+    if "backend" not in inspect.signature(CollisionChecker).parameters:
+        raise SystemExit("this kgp's CollisionChecker has no backend choice")
+    return CollisionChecker(workspace, backend=backend)
+
+
+def dataset_queries(path: str, limit: int):
+    """(workspaces, [(workspace name, start, goal, oracle cost or NaN)]) of the test split, spread over workspaces."""
+    data = read_dataset(path)
+    test = np.flatnonzero(data.split == "test")
+    by_ws: dict[str, list[int]] = {}
+    for p in test:
+        by_ws.setdefault(str(data.workspace[p]), []).append(int(p))
+    picks: list[int] = []
+    while len(picks) < min(limit, len(test)):
+        for name in list(by_ws):
+            if by_ws[name] and len(picks) < limit:
+                picks.append(by_ws[name].pop(0))
+    queries = [(str(data.workspace[p]), data.start[p], data.goal[p],
+                float(data.cost_ee_m[p]) if data.status[p] == "solved" else math.nan) for p in picks]
+    return dict(data.workspaces), queries
+
+
+def fresh_queries(paths: list[str], per: int, seed: int, allow_trivial: bool, backend: str | None):
+    """The problems ``kgp bench -w PATHS --per PER --seed SEED`` plans (with ``allow_trivial``: trivial pairs kept)."""
+    from kgp.bench.problems import fresh_problems
+    from kgp.workspace import load_workspace
+
+    scenes = [load_workspace(path) for path in paths]
+    extra = {} if backend is None else {"checker": backend}
+    problems = fresh_problems(scenes, per, seed=seed, allow_trivial=allow_trivial, **extra)
+    return problems.workspaces, [(p.workspace, p.start, p.goal, math.nan) for p in problems.problems]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("model")
-    parser.add_argument("data")
+    parser.add_argument("data", nargs="?")
     parser.add_argument("--limit", type=int, default=100)
-    parser.add_argument("--planners", nargs="+", default=["kg-b", "kg-b-lsc", "kg-hybrid", "kg-a"])
+    parser.add_argument("--fresh", nargs="+", help="workspace YAML files: fresh seeded problems instead of DATA")
+    parser.add_argument("--per", type=int, default=25)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--allow-trivial", action="store_true")
+    parser.add_argument("--planners", nargs="+", default=["kg-b-paper", "kg-b", "kg-a", "kg-hybrid"])
     parser.add_argument("--option", action="append", default=[], help="KEY=VALUE for the neural planners")
-    parser.add_argument("--time", type=float, default=2.0)
+    parser.add_argument("--time", type=float, default=0.2)
+    parser.add_argument("--backend", default=None, help="collision backend (default: the checker's default)")
     args = parser.parse_args()
     options = {}
     for item in args.option:
         key, value = item.split("=", 1)
         options[key] = _value(value)
     model = resolve_model(args.model)
-    data = read_dataset(args.data)
-    test = np.flatnonzero(data.split == "test")
-    # spread the limit over the workspaces
-    by_ws: dict[str, list[int]] = {}
-    for p in test:
-        by_ws.setdefault(str(data.workspace[p]), []).append(int(p))
-    picks = []
-    while len(picks) < min(args.limit, len(test)):
-        for name in list(by_ws):
-            if by_ws[name] and len(picks) < args.limit:
-                picks.append(by_ws[name].pop(0))
-    checkers = {name: CollisionChecker(w) for name, w in data.workspaces.items()}
+    if args.fresh:
+        workspaces, queries = fresh_queries(args.fresh, args.per, args.seed, args.allow_trivial, args.backend)
+    else:
+        workspaces, queries = dataset_queries(args.data, args.limit)
+    checkers = {name: _checker(w, args.backend) for name, w in workspaces.items()}
+    backend = getattr(next(iter(checkers.values())), "backend", "pybullet")
+    trivial = sum(checkers[w].is_motion_valid(a, b) for w, a, b, _ in queries)
+    print(f"{len(queries)} problems ({trivial} trivial), time limit {args.time} s, backend {backend}, options {options}",
+          flush=True)
+    results = {}
     for name in args.planners:
-        planner = make_planner(name, model=model, **(options if name.startswith("kg") else {}))
-        first = picks[0]
-        planner.plan(checkers[str(data.workspace[first])], data.start[first], data.goal[first], time_limit=args.time)
-        rows = []
+        planner = make_planner(name, model=model, **(options if is_neural(name) else {}))
+        w, a, b, _ = queries[0]
+        planner.plan(checkers[w], a, b, time_limit=args.time)  # warm: compiled kernels, caches
         t0 = time.perf_counter()
-        for p in picks:
-            r = planner.plan(checkers[str(data.workspace[p])], data.start[p], data.goal[p], time_limit=args.time)
-            rows.append((p, r))
+        results[name] = [planner.plan(checkers[w], a, b, time_limit=args.time) for w, a, b, _ in queries]
         wall = time.perf_counter() - t0
-        times = np.array([r.planning_time_s for _, r in rows]) * 1000
-        ok = [(p, r) for p, r in rows if r.success]
-        both = [(p, r) for p, r in ok if data.status[p] == "solved"]
-        ratio = np.mean([r.ee_path_length_m / data.cost_ee_m[p] for p, r in both]) if both else float("nan")
-        print(f"{name:10s} {options if name.startswith('kg') else ''} success {len(ok)}/{len(rows)} ({len(ok)/len(rows):.1%}) "
-              f"time median {np.median(times):.1f} ms p95 {np.percentile(times, 95):.1f} ms | cost {np.mean([r.ee_path_length_m for _, r in ok]):.3f} m "
-              f"| cost/oracle {ratio:.3f} on {len(both)} | calls {np.mean([r.network_calls for _, r in rows]):.1f} "
-              f"| repairs {np.mean([r.repair_rounds for _, r in rows]):.2f} | wall {wall:.1f} s", flush=True)
+        rows = results[name]
+        times = np.array([r.planning_time_s for r in rows]) * 1000
+        ok = [r for r in rows if r.success]
+        both = [(r, q[3]) for r, q in zip(rows, queries) if r.success and not math.isnan(q[3])]
+        ratio = np.mean([r.ee_path_length_m / cost for r, cost in both]) if both else math.nan
+        print(f"{name:12s} success {len(ok)}/{len(rows)} ({len(ok) / len(rows):.1%}) | time median {np.median(times):.1f} ms "
+              f"p95 {np.percentile(times, 95):.1f} ms max {times.max():.0f} ms | cost {np.mean([r.ee_path_length_m for r in ok]):.3f} m "
+              f"| cost/oracle {ratio:.3f} on {len(both)} | calls {np.mean([r.network_calls for r in rows]):.1f} "
+              f"| repaired steps {np.mean([r.repair_rounds for r in rows]):.2f} | wall {wall:.1f} s", flush=True)
+        if len(workspaces) > 1:
+            per = {w: [r.success for r, q in zip(rows, queries) if q[0] == w] for w in workspaces}
+            print("             per workspace: " + ", ".join(f"{w} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for w, v in per.items()),
+                  flush=True)
+    common = [i for i, q in enumerate(queries) if not math.isnan(q[3]) and all(results[n][i].success for n in results)]
+    if common:
+        cells = [f"{n} {np.mean([results[n][i].ee_path_length_m / queries[i][3] for i in common]):.3f}" for n in results]
+        print(f"cost / oracle on the {len(common)} problems every planner and the oracle solved: " + ", ".join(cells))
     return 0
 
 

@@ -89,8 +89,16 @@ class KGOptions:
                              gauss_newton=bool(self.gauss_newton))
 
 
-def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarray) -> bool:
-    return checker.is_valid(proposal) and checker.is_motion_valid(current, proposal)
+def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarray, backward: bool = False) -> bool:
+    """Whether ``proposal`` and the motion between it and ``current`` are valid.
+
+    The backward branch is traversed from its new state to ``current`` in the stitched
+    path, so its motion is checked in that direction: the path is then re-validated
+    exactly as it was planned, even by a checker whose motion test is not symmetric.
+    """
+    if not checker.is_valid(proposal):
+        return False
+    return checker.is_motion_valid(proposal, current) if backward else checker.is_motion_valid(current, proposal)
 
 
 def contract(checker: CollisionChecker, path: np.ndarray, deadline: float | None = None) -> np.ndarray:
@@ -137,11 +145,11 @@ class _Neural:
         return self.options.repair_budget if self.options.repair else 0
 
     def _repair(self, checker: CollisionChecker, frontiers: np.ndarray, proposals: np.ndarray,
-                feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                feasible: np.ndarray, backward: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """:func:`kgp.planner.repair.repair` with a projector kept per checker (the boxes' arrays)."""
         if self._projector is None or self._projector.checker is not checker or self._projector.workspace is not checker.workspace:
             self._projector = Projector(checker, self.options.repair_options)
-        return repair(checker, self._projector, frontiers, proposals, feasible)
+        return repair(checker, self._projector, frontiers, proposals, feasible, backward)
 
     def _corners(self, checker: CollisionChecker) -> np.ndarray:
         # the obstacles' corners change only with the workspace: computing them
@@ -178,7 +186,7 @@ class KGPlannerA(_Neural):
             proposal = self._predict(checker, path[-1][None], goal[None])[0]
             calls += 1
             ok = _feasible(checker, path[-1], proposal)
-            if not ok and rounds < left:
+            if not ok and rounds < left and time.perf_counter() - started < time_limit:
                 rounds += 1
                 states, fixed = self._repair(checker, path[-1][None], proposal[None], np.zeros(1, dtype=bool))
                 ok, proposal = bool(fixed[0]), states[0]
@@ -191,6 +199,10 @@ class KGPlannerA(_Neural):
                 return finish(self.name, checker, start, goal, np.stack(path), started, checks, calls, repair_rounds=rounds)
         return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED, reason="step budget spent",
                       repair_rounds=rounds)
+
+
+#: Which rows of a bi-directional step belong to the backward branch.
+_BACKWARD = np.array([False, True])
 
 
 @dataclass
@@ -223,14 +235,15 @@ def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarra
                     aims[row] = other
         proposal = planner._predict(checker, frontiers, aims)
         tally.calls += 1
-        can_repair = tally.rounds < tally.budget
+        # a repair costs milliseconds: none once the time limit has passed
+        can_repair = tally.rounds < tally.budget and time.perf_counter() - started < time_limit
         ok_a = _feasible(checker, qa, proposal[0])
         # Algorithm 1 without repair ends here when the forward branch fails: skip the backward check
-        ok_b = (ok_a or not strict or can_repair) and _feasible(checker, qb, proposal[1])
+        ok_b = (ok_a or not strict or can_repair) and _feasible(checker, qb, proposal[1], backward=True)
         plain = np.array([ok_a, ok_b])
         if not plain.all() and can_repair:
             tally.rounds += 1
-            proposal, fixed = planner._repair(checker, frontiers, proposal, plain)
+            proposal, fixed = planner._repair(checker, frontiers, proposal, plain, backward=_BACKWARD)
             ok_a, ok_b = bool(fixed[0]), bool(fixed[1])
         tally.streak = np.where(plain, 0, tally.streak + 1)
         if strict and not (ok_a and ok_b):

@@ -168,7 +168,7 @@ class Projector:
 
 
 def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarray, proposals: np.ndarray,
-           feasible: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+           feasible: np.ndarray, backward: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Feasible replacements for the infeasible rows of ``proposals``.
 
     Args:
@@ -176,6 +176,8 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
         proposals: the network's predictions from them (B, 6) [rad].
         feasible: (B,) bool, which proposals (state and motion from the frontier) the checker
             already accepted; those rows are returned unchanged.
+        backward: (B,) bool, rows whose motion is checked from the new state to the frontier
+            (a backward branch, traversed that way in the stitched path); default none.
 
     Returns:
         (states (B, 6), ok (B,) bool): for each row a state whose validity and motion from
@@ -194,7 +196,10 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
         for row, before, after in zip(todo, candidates, moved):
             if fraction == 1.0 and np.array_equal(before, after):
                 continue  # the checker has already refused this very state or motion
-            if checker.is_valid(after) and checker.is_motion_valid(frontiers[row], after):
+            if not checker.is_valid(after):
+                continue
+            reverse = backward is not None and backward[row]
+            if checker.is_motion_valid(after, frontiers[row]) if reverse else checker.is_motion_valid(frontiers[row], after):
                 states[row], ok[row] = after, True
     return states, ok
 
