@@ -76,6 +76,14 @@ class SimulationConfig:
         rejoin_clear_rad: how much clear path [rad] must follow the blocked stretch
             where the local re-plan rejoins it.
         rejoin_share: the local re-plan's share of ``replan_time_s``.
+        timed: follow the timed trajectory of each path (:mod:`kgp.simulate.timed`):
+            accelerations within the limits, a stop at every waypoint, braking before a
+            re-plan; ``speed_rad_s`` is then unused.
+        velocity_scale, acceleration_scale: with ``timed``, fractions in (0, 1] of the
+            UR5e's joint limits (pi rad/s, 5 rad/s^2).
+        retreat_rad: with ``timed``, when the arm comes at the robot and neither going on,
+            a re-plan nor stopping is clear, go back this far [rad] along the executed
+            path (0: never).
     """
 
     rate_hz: float = 30.0
@@ -88,17 +96,24 @@ class SimulationConfig:
     rejoin: bool = True
     rejoin_clear_rad: float = 0.25
     rejoin_share: float = 0.6
+    timed: bool = False
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+    retreat_rad: float = 0.5
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("rate_hz", 1.0, 1000.0), ("speed_rad_s", 1e-3, 10.0), ("lookahead_s", 0.0, 10.0),
                              ("time_limit_s", 1e-3, 3600.0), ("plan_time_s", 1e-3, 600.0), ("replan_time_s", 1e-3, 600.0),
-                             ("rejoin_clear_rad", 0.0, 10.0), ("rejoin_share", 0.05, 1.0)):
+                             ("rejoin_clear_rad", 0.0, 10.0), ("rejoin_share", 0.05, 1.0),
+                             ("velocity_scale", 1e-3, 1.0), ("acceleration_scale", 1e-3, 1.0),
+                             ("retreat_rad", 0.0, 10.0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not (lo <= value <= hi):
                 raise InputError(f"{name} must be a number in [{lo:g}, {hi:g}], got {value!r}")
             object.__setattr__(self, name, float(value))
         object.__setattr__(self, "replan", bool(self.replan))
         object.__setattr__(self, "rejoin", bool(self.rejoin))
+        object.__setattr__(self, "timed", bool(self.timed))
 
     @property
     def dt(self) -> float:
@@ -151,6 +166,7 @@ class EpisodeResult:
             kept the goal or the start blocked all along).
         path_cost_m: flange (tool0) path length of the executed motion [m].
         joint_path_rad: joint-space length of the executed motion [rad].
+        retreats: simulated times [s] at which the robot went back along its path (timed only).
     """
 
     planner: str
@@ -168,6 +184,7 @@ class EpisodeResult:
     initial_plan_s: float
     path_cost_m: float
     joint_path_rad: float
+    retreats: tuple[float, ...] = ()
 
     @property
     def success(self) -> bool:
@@ -359,6 +376,10 @@ def simulate(checker: CollisionChecker, motion: HumanMotion, start, goal, planne
     goal = np.asarray(goal, dtype=float)
     before = checker.human_joints
     try:
+        if config.timed:
+            from kgp.simulate.timed import run_timed
+
+            return run_timed(_Scene(checker, motion), start, goal, planner, config, float(t0), seed)
         return _run(_Scene(checker, motion), start, goal, planner, config, float(t0), seed)
     finally:
         checker.set_human(before)

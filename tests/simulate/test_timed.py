@@ -1,0 +1,108 @@
+"""Timed execution (SimulationConfig(timed=True)): the robot follows the Ruckig-timed trajectory,
+brakes within the acceleration limit before a re-plan, and can go back the way it came."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from kgp.collision import CollisionChecker
+from kgp.planner.base import make_planner
+from kgp.simulate import SimulationConfig, simulate
+from kgp.simulate.timed import Motion, back_along, brake
+from kgp.trajectory import Limits, distance_to_polyline
+
+from scenario import GOAL, START, WORKSPACE, crossing_motion
+from standin import StepToward
+
+CONFIG = SimulationConfig(time_limit_s=8.0, timed=True)
+LIMITS = Limits.ur5e()
+
+
+@pytest.fixture(scope="module")
+def checker():
+    with CollisionChecker(WORKSPACE) as made:
+        yield made
+
+
+def run(checker, motion, name="kg-b", **config):
+    planner = make_planner(name, model=StepToward())
+    return simulate(checker, motion, START, GOAL, planner, dataclasses.replace(CONFIG, **config), seed=3)
+
+
+def assert_within_limits(result, config=CONFIG):
+    """Tick to tick: no joint faster than its limit, and the second differences of a motion whose
+    acceleration stays within the limit (velocity continuous: braking starts from the current one)."""
+    dt = config.dt
+    q = result.configurations
+    assert np.all(np.abs(np.diff(q, axis=0)) <= LIMITS.velocity_array * dt * (1 + 1e-9))
+    assert np.all(np.abs(np.diff(q, 2, axis=0)) <= LIMITS.acceleration_array * dt**2 * (1 + 1e-9) + 1e-12)
+
+
+def test_free_motion_follows_the_timed_path_and_stops_at_the_goal(checker):
+    """The hand stays over the table: the robot accelerates, coasts at pi rad/s and stops exactly at the goal."""
+    motion = crossing_motion(duration=8.0)
+    motion = dataclasses.replace(motion, joints=np.repeat(motion.joints[:1], len(motion.times), axis=0))
+    result = run(checker, motion)
+    assert result.status == "reached" and result.contacts == 0
+    assert np.array_equal(result.configurations[-1], GOAL)
+    assert_within_limits(result)
+    # a 2 rad single-joint swing: bang-coast-bang, pi/5 + 2/pi = 1.26 s, to the next tick
+    assert result.time_to_goal_s == pytest.approx(np.pi / 5 + 2 / np.pi, abs=CONFIG.dt + 1e-9)
+    assert distance_to_polyline(result.configurations, np.stack([START, GOAL])).max() <= 1e-9
+
+
+def test_a_hand_in_the_swing_makes_it_brake_and_wait_where_the_blind_robot_hits(checker):
+    motion = crossing_motion(leave_at=2.0)
+    blind = run(checker, motion, replan=False)
+    assert blind.status == "collision" and blind.contacts > 0
+    waited = run(checker, motion)
+    assert waited.status == "reached" and waited.contacts == 0
+    assert waited.replans and not waited.moving[1:].all()  # it asked for new plans and stood still meanwhile
+    assert waited.time_to_goal_s > blind.time_to_goal_s
+    for result in (blind, waited):
+        assert_within_limits(result)
+    assert distance_to_polyline(blind.configurations, np.stack([START, GOAL])).max() <= 1e-9
+
+
+def test_braking_stops_on_the_segment_within_the_acceleration_limit(rng):
+    rate = 300.0
+    for _ in range(20):
+        path = np.cumsum(rng.uniform(-0.6, 0.6, (3, 6)), axis=0)
+        motion = Motion.of_path(path, LIMITS, rate)
+        k = int(rng.integers(1, len(motion) - 1))
+        stop = brake(motion, k, LIMITS, rate)
+        assert np.array_equal(stop.positions[0], motion.positions[k]) and not stop.velocities[-1].any()
+        assert distance_to_polyline(stop.positions, path).max() <= 1e-9
+        v = np.vstack([motion.velocities[k:k + 1], stop.velocities])
+        assert np.all(np.abs(np.diff(stop.positions, axis=0)) <= LIMITS.velocity_array / rate + 1e-12)
+        # the velocity falls by at most the acceleration limit per sample
+        assert np.all(np.abs(np.diff(v[1:], axis=0)) <= LIMITS.acceleration_array / rate * (1 + 1e-9))
+        # it stops no later than the plan would: before the end of the current segment
+        j = motion.segment(k)
+        end = motion.stops[j] if j < len(motion.stops) else len(motion) - 1
+        assert len(stop) - 1 <= end - k + 1
+    rest = brake(Motion.rest(np.zeros(6)), 0, LIMITS, rate)
+    assert len(rest) == 1
+
+
+def test_the_way_back_follows_the_executed_path():
+    trail = [np.zeros(6), np.full(6, 0.3), np.array([0.3, 0.3, 0.3, 0.8, 0.3, 0.3])]
+    q_stop = np.array([0.3, 0.3, 0.3, 0.9, 0.3, 0.3])
+    back = back_along(trail, q_stop, 0.9)
+    assert np.array_equal(back[0], q_stop)
+    assert distance_to_polyline(back, np.vstack([trail, q_stop[None]])).max() <= 1e-12
+    lengths = np.max(np.abs(np.diff(back, axis=0)), axis=1)
+    assert lengths.sum() == pytest.approx(0.9)
+    assert len(back_along(trail, q_stop, 10.0)) == 4 and np.array_equal(back_along(trail, q_stop, 10.0)[-1], trail[0])
+
+
+def test_timed_config_is_validated():
+    from kgp.errors import InputError
+
+    with pytest.raises(InputError, match="velocity_scale"):
+        SimulationConfig(timed=True, velocity_scale=0.0)
+    with pytest.raises(InputError, match="retreat_rad"):
+        SimulationConfig(timed=True, retreat_rad=-1.0)
