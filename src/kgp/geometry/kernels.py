@@ -3,7 +3,7 @@
 One configuration: forward kinematics of the URDF tree, the capsules' world
 segments, then the tests in the order that rejects most colliding states
 soonest (boxes, the worker's arm, self pairs, the base's static shapes); each
-pair first passes a bounding-sphere test and the first contact ends the check.
+pair first passes a bounding-box test and the first contact ends the check.
 
 Packed arrays (all float64 unless said):
     joints_int (J, 4) int64: parent link, child link, kind (0 fixed, 1 revolute, 2 prismatic), joint value index.
@@ -12,11 +12,12 @@ Packed arrays (all float64 unless said):
     capsules (C, 8): p0 (3), p1 (3) in the link frame, radius, bounding radius (half length + radius).
     capsule_link (C,) int64; moving (C,) bool (not on the root link: tested against boxes and the arm).
     pairs (P, 2) int64: capsule pairs of the self-collision test.
-    cylinders (Y, 9): world centre (3), unit axis (3), half length, radius, bounding radius.
+    cylinders (Y, 15): world centre (3), unit axis (3), half length, radius, bounding radius, world bounding box (lower 3, upper 3).
     cylinder_pairs (Q, 2) int64: (cylinder, capsule).
-    boxes (K, 16): centre (3), rotation box -> world (9, row-major), half extents (3), bounding radius.
-    human (H, 7): world segment ends (3 + 3), radius.
-    pad: added to every radius [m] (0 for the checker; pybullet's box margin when mimicking it).
+    boxes (K, 22): centre (3), rotation box -> world (9, row-major), half extents (3), bounding radius,
+        world bounding box (lower 3, upper 3).
+    human (H, 13): world segment ends (3 + 3), radius, the segment's bounding box (lower 3, upper 3).
+    pad: added to the capsule radii against boxes and cylinders [m] (0 for the checker; pybullet's margin when mimicking it).
 """
 
 from __future__ import annotations
@@ -36,8 +37,8 @@ from kgp.geometry.primitives import (
 
 
 @njit(cache=True)
-def forward(q, joints_int, joints, base, rotations, translations) -> None:
-    """World frames of every link into ``rotations`` (L, 3, 3) and ``translations`` (L, 3).
+def forward(qs, row, joints_int, joints, base, rotations, translations) -> None:
+    """World frames of every link at configuration ``qs[row]`` into ``rotations`` (L, 3, 3) and ``translations`` (L, 3).
 
     Each frame is composed in local scalars and stored once: with the arrays
     written inside the loop the compiler must reload them after every store.
@@ -62,7 +63,7 @@ def forward(q, joints_int, joints, base, rotations, translations) -> None:
         ty = p10 * ox + p11 * oy + p12 * oz + translations[parent, 1]
         tz = p20 * ox + p21 * oy + p22 * oz + translations[parent, 2]
         if kind != 0:
-            value = q[joints_int[k, 3]]
+            value = qs[row, joints_int[k, 3]]
             x, y, z = joints[k, 12], joints[k, 13], joints[k, 14]
             if kind == 2:
                 tx += value * (r00 * x + r01 * y + r02 * z)
@@ -89,9 +90,10 @@ def forward(q, joints_int, joints, base, rotations, translations) -> None:
 
 
 @njit(cache=True)
-def capsule_segments(q, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends) -> None:
-    """World segment ends (C, 2, 3) of every capsule at configuration ``q``."""
-    forward(q, joints_int, joints, base, rotations, translations)
+def capsule_segments(qs, row, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends) -> None:
+    """World segment ends of every capsule at configuration ``qs[row]`` into ``ends`` (C, 4, 3): rows 0 and 1
+    the ends, rows 2 and 3 the lower and upper corner of the segment's bounding box."""
+    forward(qs, row, joints_int, joints, base, rotations, translations)
     for c in range(capsules.shape[0]):
         link = capsule_link[c]
         r00, r01, r02 = rotations[link, 0, 0], rotations[link, 0, 1], rotations[link, 0, 2]
@@ -103,49 +105,58 @@ def capsule_segments(q, joints_int, joints, base, capsules, capsule_link, rotati
             ends[c, e, 0] = r00 * x + r01 * y + r02 * z + tx
             ends[c, e, 1] = r10 * x + r11 * y + r12 * z + ty
             ends[c, e, 2] = r20 * x + r21 * y + r22 * z + tz
+        for i in range(3):  # the segment's bounding box, for the broad phase
+            ends[c, 2, i] = min(ends[c, 0, i], ends[c, 1, i])
+            ends[c, 3, i] = max(ends[c, 0, i], ends[c, 1, i])
 
 
 @njit(cache=True, inline="always")
-def _near(ends, c, bound, x, y, z, other) -> bool:
-    """Bounding spheres of capsule ``c`` (bound) and of something at (x, y, z) (other) overlap."""
-    dx = 0.5 * (ends[c, 0, 0] + ends[c, 1, 0]) - x
-    dy = 0.5 * (ends[c, 0, 1] + ends[c, 1, 1]) - y
-    dz = 0.5 * (ends[c, 0, 2] + ends[c, 1, 2]) - z
-    reach = bound + other
-    return dx * dx + dy * dy + dz * dz <= reach * reach
+def _overlap(ends, c, reach, table, k, first) -> bool:
+    """Whether capsule ``c``'s segment box grown by ``reach`` overlaps the box ``table[k, first:first + 6]`` (lower, upper
+    corner). Rows are indexed, never sliced: a slice is a new array object, reference-counted, and costs more than the test."""
+    return (ends[c, 2, 0] - reach <= table[k, first + 3] and ends[c, 3, 0] + reach >= table[k, first]
+            and ends[c, 2, 1] - reach <= table[k, first + 4] and ends[c, 3, 1] + reach >= table[k, first + 1]
+            and ends[c, 2, 2] - reach <= table[k, first + 5] and ends[c, 3, 2] + reach >= table[k, first + 2])
+
+
+@njit(cache=True, inline="always")
+def _capsules_overlap(ends, c, d, reach) -> bool:
+    """Whether the segment boxes of capsules ``c`` and ``d`` come within ``reach`` of each other."""
+    return (ends[c, 2, 0] - reach <= ends[d, 3, 0] and ends[c, 3, 0] + reach >= ends[d, 2, 0]
+            and ends[c, 2, 1] - reach <= ends[d, 3, 1] and ends[c, 3, 1] + reach >= ends[d, 2, 1]
+            and ends[c, 2, 2] - reach <= ends[d, 3, 2] and ends[c, 3, 2] + reach >= ends[d, 2, 2])
 
 
 @njit(cache=True)
-def _box_sq(ends, c, box) -> float:
-    """Squared distance from capsule ``c``'s segment to a packed box."""
-    ax, ay, az = ends[c, 0, 0] - box[0], ends[c, 0, 1] - box[1], ends[c, 0, 2] - box[2]
-    bx, by, bz = ends[c, 1, 0] - box[0], ends[c, 1, 1] - box[1], ends[c, 1, 2] - box[2]
-    # into the box frame: the transpose of the box's rotation
-    return segment_box_sq(
-        box[3] * ax + box[6] * ay + box[9] * az, box[4] * ax + box[7] * ay + box[10] * az, box[5] * ax + box[8] * ay + box[11] * az,
-        box[3] * bx + box[6] * by + box[9] * bz, box[4] * bx + box[7] * by + box[10] * bz, box[5] * bx + box[8] * by + box[11] * bz,
-        box[12], box[13], box[14],
-    )
+def _to_box(ends, c, e, boxes, k):
+    """End ``e`` of capsule ``c`` in the frame of box ``k``."""
+    x, y, z = ends[c, e, 0] - boxes[k, 0], ends[c, e, 1] - boxes[k, 1], ends[c, e, 2] - boxes[k, 2]
+    return (boxes[k, 3] * x + boxes[k, 6] * y + boxes[k, 9] * z, boxes[k, 4] * x + boxes[k, 7] * y + boxes[k, 10] * z,
+            boxes[k, 5] * x + boxes[k, 8] * y + boxes[k, 11] * z)
 
 
 @njit(cache=True)
-def _box_hit(ends, c, box, radius) -> bool:
-    """Whether capsule ``c``'s segment comes within ``radius`` of a packed box (distance <= radius)."""
-    ax, ay, az = ends[c, 0, 0] - box[0], ends[c, 0, 1] - box[1], ends[c, 0, 2] - box[2]
-    bx, by, bz = ends[c, 1, 0] - box[0], ends[c, 1, 1] - box[1], ends[c, 1, 2] - box[2]
-    u0, v0 = box[3] * ax + box[6] * ay + box[9] * az, box[3] * bx + box[6] * by + box[9] * bz
-    reach = box[12] + radius
-    if (u0 > reach and v0 > reach) or (u0 < -reach and v0 < -reach):
-        return False  # both ends beyond the same face plane by more than the radius
-    u1, v1 = box[4] * ax + box[7] * ay + box[10] * az, box[4] * bx + box[7] * by + box[10] * bz
-    reach = box[13] + radius
-    if (u1 > reach and v1 > reach) or (u1 < -reach and v1 < -reach):
+def _box_sq(ends, c, boxes, k) -> float:
+    """Squared distance from capsule ``c``'s segment to box ``k``."""
+    a0, a1, a2 = _to_box(ends, c, 0, boxes, k)
+    b0, b1, b2 = _to_box(ends, c, 1, boxes, k)
+    return segment_box_sq(a0, a1, a2, b0, b1, b2, boxes[k, 12], boxes[k, 13], boxes[k, 14])
+
+
+@njit(cache=True)
+def _box_hit(ends, c, boxes, k, radius) -> bool:
+    """Whether capsule ``c``'s segment comes within ``radius`` of box ``k`` (distance <= radius)."""
+    u0, u1, u2 = _to_box(ends, c, 0, boxes, k)
+    v0, v1, v2 = _to_box(ends, c, 1, boxes, k)
+    h0, h1, h2 = boxes[k, 12], boxes[k, 13], boxes[k, 14]
+    # both ends beyond the same face plane by more than the radius: apart
+    if (u0 > h0 + radius and v0 > h0 + radius) or (u0 < -h0 - radius and v0 < -h0 - radius):
         return False
-    u2, v2 = box[5] * ax + box[8] * ay + box[11] * az, box[5] * bx + box[8] * by + box[11] * bz
-    reach = box[14] + radius
-    if (u2 > reach and v2 > reach) or (u2 < -reach and v2 < -reach):
+    if (u1 > h1 + radius and v1 > h1 + radius) or (u1 < -h1 - radius and v1 < -h1 - radius):
         return False
-    return segment_box_sq(u0, u1, u2, v0, v1, v2, box[12], box[13], box[14]) <= radius * radius
+    if (u2 > h2 + radius and v2 > h2 + radius) or (u2 < -h2 - radius and v2 < -h2 - radius):
+        return False
+    return segment_box_sq(u0, u1, u2, v0, v1, v2, h0, h1, h2) <= radius * radius
 
 
 @njit(cache=True)
@@ -156,43 +167,41 @@ def _segments_sq(ends, c, d) -> float:
 
 @njit(cache=True)
 def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad) -> bool:
-    """Whether capsules at ``ends`` (C, 2, 3) touch nothing (every signed distance > 0)."""
+    """Whether capsules at ``ends`` (C, 4, 3) touch nothing (every signed distance > 0).
+
+    Broad phase: the bounding boxes (the capsule's segment box grown by the
+    radii against a box's, a cylinder's or another segment's box); only
+    overlapping pairs get the exact distance.
+    """
     count = capsules.shape[0]
     for c in range(count):
         if not moving[c]:
             continue
         radius = capsules[c, 6] + pad
         for k in range(boxes.shape[0]):
-            box = boxes[k]
-            if _near(ends, c, capsules[c, 7] + pad, box[0], box[1], box[2], box[15]) and _box_hit(ends, c, box, radius):
+            if _overlap(ends, c, radius, boxes, k, 16) and _box_hit(ends, c, boxes, k, radius):
                 return False
     for c in range(count):
         if not moving[c]:
             continue
         for k in range(human.shape[0]):
-            arm = human[k]
-            reach = capsules[c, 6] + arm[6]
-            half = 0.5 * math.sqrt((arm[3] - arm[0]) ** 2 + (arm[4] - arm[1]) ** 2 + (arm[5] - arm[2]) ** 2)
-            if _near(ends, c, capsules[c, 7], 0.5 * (arm[0] + arm[3]), 0.5 * (arm[1] + arm[4]), 0.5 * (arm[2] + arm[5]), half + arm[6]):
+            reach = capsules[c, 6] + human[k, 6]
+            if _overlap(ends, c, reach, human, k, 7):
                 sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2],
-                                        arm[0], arm[1], arm[2], arm[3], arm[4], arm[5])
+                                        human[k, 0], human[k, 1], human[k, 2], human[k, 3], human[k, 4], human[k, 5])
                 if sq <= reach * reach:
                     return False
     for p in range(pairs.shape[0]):
         c, d = pairs[p, 0], pairs[p, 1]
-        cx = 0.5 * (ends[d, 0, 0] + ends[d, 1, 0])
-        cy = 0.5 * (ends[d, 0, 1] + ends[d, 1, 1])
-        cz = 0.5 * (ends[d, 0, 2] + ends[d, 1, 2])
-        if _near(ends, c, capsules[c, 7], cx, cy, cz, capsules[d, 7]):
-            reach = capsules[c, 6] + capsules[d, 6]
-            if _segments_sq(ends, c, d) <= reach * reach:
-                return False
+        reach = capsules[c, 6] + capsules[d, 6]
+        if _capsules_overlap(ends, c, d, reach) and _segments_sq(ends, c, d) <= reach * reach:
+            return False
     for p in range(cylinder_pairs.shape[0]):
         y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
-        cylinder = cylinders[y]
-        if _near(ends, c, capsules[c, 7] + pad, cylinder[0], cylinder[1], cylinder[2], cylinder[8]):
-            radius = capsules[c, 6] + pad
-            if segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinder[0:3], cylinder[3:6], cylinder[6], cylinder[7], radius * radius) <= radius * radius:
+        radius = capsules[c, 6] + pad
+        if _overlap(ends, c, radius, cylinders, y, 9):  # rare: only near the base are the rows below sliced
+            if segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7],
+                                   radius * radius) <= radius * radius:
                 return False
     return True
 
@@ -202,9 +211,9 @@ def _valid_range(qs, first, last, joints_int, joints, base, capsules, capsule_li
                  cylinders, cylinder_pairs, boxes, human, pad, links, out) -> None:
     rotations = np.empty((links, 3, 3))
     translations = np.empty((links, 3))
-    ends = np.empty((capsules.shape[0], 2, 3))
+    ends = np.empty((capsules.shape[0], 4, 3))
     for b in range(first, last):
-        capsule_segments(qs[b], joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
+        capsule_segments(qs, b, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
         out[b] = free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad)
 
 
@@ -235,9 +244,9 @@ def _motion_range(q0s, q1s, steps, orders, offsets, first, last, joints_int, joi
                   moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, links, ok, counts) -> None:
     rotations = np.empty((links, 3, 3))
     translations = np.empty((links, 3))
-    ends = np.empty((capsules.shape[0], 2, 3))
+    ends = np.empty((capsules.shape[0], 4, 3))
     dof = q0s.shape[1]
-    q = np.empty(dof)
+    q = np.empty((1, dof))
     for m in range(first, last):
         n = steps[m]
         step = 1.0 / n  # as numpy.linspace(0, 1, n + 1) computes its samples
@@ -247,13 +256,13 @@ def _motion_range(q0s, q1s, steps, orders, offsets, first, last, joints_int, joi
             index = orders[position]
             if index == n:
                 for j in range(dof):
-                    q[j] = q1s[m, j]
+                    q[0, j] = q1s[m, j]
             else:
                 t = index * step
                 for j in range(dof):
-                    q[j] = q0s[m, j] + t * (q1s[m, j] - q0s[m, j])
+                    q[0, j] = q0s[m, j] + t * (q1s[m, j] - q0s[m, j])
             counts[m] += 1
-            capsule_segments(q, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
+            capsule_segments(q, 0, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
             if not free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad):
                 ok[m] = False
                 break
@@ -293,26 +302,20 @@ def signed_distances(ends, capsules, moving, pairs, cylinders, cylinder_pairs, b
             if not moving[c]:
                 to_boxes[c, k] = np.nan
                 continue
-            sq = _box_sq(ends, c, boxes[k])
+            sq = _box_sq(ends, c, boxes, k)
             if sq > 0.0:
                 to_boxes[c, k] = math.sqrt(sq) - radius
             else:
-                box = boxes[k]
-                ax, ay, az = ends[c, 0, 0] - box[0], ends[c, 0, 1] - box[1], ends[c, 0, 2] - box[2]
-                bx, by, bz = ends[c, 1, 0] - box[0], ends[c, 1, 1] - box[1], ends[c, 1, 2] - box[2]
-                to_boxes[c, k] = segment_box_depth(
-                    box[3] * ax + box[6] * ay + box[9] * az, box[4] * ax + box[7] * ay + box[10] * az, box[5] * ax + box[8] * ay + box[11] * az,
-                    box[3] * bx + box[6] * by + box[9] * bz, box[4] * bx + box[7] * by + box[10] * bz, box[5] * bx + box[8] * by + box[11] * bz,
-                    box[12], box[13], box[14],
-                ) - radius
+                a0, a1, a2 = _to_box(ends, c, 0, boxes, k)
+                b0, b1, b2 = _to_box(ends, c, 1, boxes, k)
+                to_boxes[c, k] = segment_box_depth(a0, a1, a2, b0, b1, b2, boxes[k, 12], boxes[k, 13], boxes[k, 14]) - radius
         for k in range(human.shape[0]):
-            arm = human[k]
             if not moving[c]:
                 to_human[c, k] = np.nan
                 continue
             sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2],
-                                    arm[0], arm[1], arm[2], arm[3], arm[4], arm[5])
-            to_human[c, k] = math.sqrt(sq) - capsules[c, 6] - arm[6]
+                                    human[k, 0], human[k, 1], human[k, 2], human[k, 3], human[k, 4], human[k, 5])
+            to_human[c, k] = math.sqrt(sq) - capsules[c, 6] - human[k, 6]
     for p in range(pairs.shape[0]):
         c, d = pairs[p, 0], pairs[p, 1]
         self_pairs[p] = math.sqrt(_segments_sq(ends, c, d)) - capsules[c, 6] - capsules[d, 6]

@@ -20,7 +20,7 @@ from kgp.geometry.urdf import RobotModel
 
 #: Batches at least this large run on every numba thread, smaller ones on one: waking the other threads costs
 #: from ~10 µs on an idle machine to milliseconds on a loaded one (docs/collision.md).
-PARALLEL_BATCH = 4096
+PARALLEL_BATCH = 1024
 #: Configurations per task of the parallel kernel.
 CHUNK = 64
 _JOINT_KINDS = {"fixed": 0, "revolute": 1, "continuous": 1, "prismatic": 2}
@@ -42,23 +42,28 @@ class Contact:
 
 
 def pack_boxes(boxes: Sequence, shrink: float = 0.0) -> np.ndarray:
-    """Boxes (:class:`kgp.workspace.Box`-like: center, size, rotation) -> (K, 16); ``shrink`` [m] comes off every half extent."""
-    out = np.zeros((len(boxes), 16))
+    """Boxes (:class:`kgp.workspace.Box`-like: center, size, rotation) -> (K, 22); ``shrink`` [m] comes off every half extent."""
+    out = np.zeros((len(boxes), 22))
     for k, box in enumerate(boxes):
         half = np.asarray(box.size, dtype=float) / 2 - shrink
+        rotation = np.asarray(box.rotation, dtype=float)
         out[k, 0:3] = box.center
-        out[k, 3:12] = np.asarray(box.rotation, dtype=float).reshape(9)
+        out[k, 3:12] = rotation.reshape(9)
         out[k, 12:15] = half
         out[k, 15] = float(np.linalg.norm(half))
+        reach = np.abs(rotation) @ half  # the rotated box's bounding box
+        out[k, 16:19] = out[k, 0:3] - reach
+        out[k, 19:22] = out[k, 0:3] + reach
     return out
 
 
 def pack_human(segments: np.ndarray | None, radii) -> np.ndarray:
-    """Capsule segments (H, 2, 3) [m] and radii (H,) -> (H, 7); None: no arm, (0, 7)."""
+    """Capsule segments (H, 2, 3) [m] and radii (H,) -> (H, 13); None: no arm, (0, 13)."""
     if segments is None:
-        return np.zeros((0, 7))
+        return np.zeros((0, 13))
     segments = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
-    return np.concatenate([segments.reshape(-1, 6), np.asarray(radii, dtype=float).reshape(-1, 1)], axis=1)
+    return np.concatenate([segments.reshape(-1, 6), np.asarray(radii, dtype=float).reshape(-1, 1),
+                           segments.min(axis=1), segments.max(axis=1)], axis=1)
 
 
 class Scene:
@@ -104,10 +109,14 @@ class Scene:
              if tuple(sorted((caps[i].link, caps[j].link))) in linked], dtype=np.int64,
         ).reshape(-1, 2)
         # the root's cylinders never move: their world pose is fixed here
-        self._cylinders = np.array(
-            [[*(np.asarray(base, dtype=float) + y.center), *y.axis, y.half_length, y.radius,
-              float(np.hypot(y.half_length, y.radius))] for y in model.cylinders]
-        ).reshape(-1, 9)
+        cylinders = []
+        for y in model.cylinders:
+            centre = np.asarray(base, dtype=float) + y.center
+            # the bounding box of a cylinder: half length along the axis, radius across it
+            reach = y.half_length * np.abs(y.axis) + y.radius * np.sqrt(np.clip(1.0 - y.axis**2, 0.0, None))
+            cylinders.append([*centre, *y.axis, y.half_length, y.radius, float(np.hypot(y.half_length, y.radius)),
+                              *(centre - reach), *(centre + reach)])
+        self._cylinders = np.array(cylinders).reshape(-1, 15)
         self._cylinder_pairs = np.array(
             [(k, c) for k, y in enumerate(model.cylinders) for c, capsule in enumerate(caps)
              if tuple(sorted((y.link, capsule.link))) in linked], dtype=np.int64,
@@ -158,20 +167,22 @@ class Scene:
 
     def segments(self, q: np.ndarray) -> np.ndarray:
         """World segment ends of every capsule at ``q`` (dof,), (C, 2, 3) [m]."""
-        ends = np.empty((len(self._capsules), 2, 3))
-        kernels.capsule_segments(np.asarray(q, dtype=float), self._joints_int, self._joints, self._base, self._capsules,
+        ends = np.empty((len(self._capsules), 4, 3))
+        kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, self._capsules,
                                  self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
-        return ends
+        return ends[:, :2]
 
     def link_frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (L, 3, 3) and origins (L, 3) [m] of every link at ``q`` (dof,), in model link order."""
         rotations, translations = np.empty((self._links, 3, 3)), np.empty((self._links, 3))
-        kernels.forward(np.asarray(q, dtype=float), self._joints_int, self._joints, self._base, rotations, translations)
+        kernels.forward(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, rotations, translations)
         return rotations, translations
 
     def contacts(self, q: np.ndarray, within: float = 0.0) -> list[Contact]:
         """Every tested pair at ``q`` (dof,) whose signed distance [m] is <= ``within``, closest first."""
-        ends = self.segments(q)
+        ends = np.empty((len(self._capsules), 4, 3))
+        kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, self._capsules,
+                                 self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
         caps, names = self.model.capsules, self.model.links
         to_boxes = np.empty((len(caps), len(self._boxes)))
         to_human = np.empty((len(caps), len(self._human)))
