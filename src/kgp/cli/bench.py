@@ -71,6 +71,7 @@ def bench(
     time_limit: Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s].")] = 30.0,
     replan_time: Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s].")] = 0.04,
     rejoin: Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="--dynamic: re-plan locally first, to the path past the blocked stretch; then to the goal.")] = True,
+    timed: Annotated[bool, typer.Option("--timed", help="--dynamic: follow timed trajectories (UR5e limits; see kgp simulate --timed) instead of --speed.")] = False,
 ) -> None:
     """Benchmark the neural planners against OMPL's under the paper's protocol; write runs.csv, summaries, plots, ompl.db.
 
@@ -81,7 +82,7 @@ def bench(
         from kgp.simulate import SimulationConfig
 
         config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
-                                  replan_time_s=replan_time, rejoin=rejoin)
+                                  replan_time_s=replan_time, rejoin=rejoin, timed=timed)
         out = out if out is not None else Path("bench-dynamic")
         with output_lock(out, folder=True):  # one writer per folder
             # no journal: whatever the folder holds is some other run's, and is kept without --force

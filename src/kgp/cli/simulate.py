@@ -35,6 +35,7 @@ def simulate(
     time_limit: TimeLimit = 30.0,
     replan_time: ReplanTime = 0.04,
     rejoin: Rejoin = True,
+    timed: Annotated[bool, typer.Option("--timed", help="Follow the timed trajectory (UR5e limits pi rad/s, 5 rad/s^2; stops at waypoints; brakes before re-plans) instead of --speed.")] = False,
     out: Annotated[Optional[Path], typer.Option("--out", help="Write the episode JSON (kgp-episode/1) here.")] = None,
     render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the episode here.")] = None,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
@@ -57,7 +58,7 @@ def simulate(
         if target is not None:
             refuse_overwrite(target, force)
     config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
-                              replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin)
+                              replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin, timed=timed)
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
     with CollisionChecker(scene, backend=checker) as checker:
