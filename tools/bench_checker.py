@@ -29,10 +29,12 @@ from kgp.geometry.scene import set_threads
 from kgp.workspace import load_workspace
 
 
-def _rate(work, count_checks, checker) -> float:
-    before, t0 = checker.checks, time.perf_counter()
+def _rate(work, checker) -> tuple[float, float]:
+    """Checks per second of wall time and per second of this process's CPU time."""
+    before, t0, c0 = checker.checks, time.perf_counter(), time.process_time()
     work()
-    return (checker.checks - before if count_checks else 1) / (time.perf_counter() - t0)
+    checks = checker.checks - before
+    return checks / (time.perf_counter() - t0), checks / max(time.process_time() - c0, 1e-9)
 
 
 def main() -> int:
@@ -53,8 +55,9 @@ def main() -> int:
     checkers["fast"].is_motion_valid_batch(free[:8], free[8:16])  # compile / load the kernels before timing
     rows: dict[str, dict[str, list[float]]] = {}
 
-    def add(row: str, column: str, value: float) -> None:
-        rows.setdefault(row, {}).setdefault(column, []).append(value)
+    def add(row: str, column: str, rates: tuple[float, float]) -> None:
+        rows.setdefault(row, {}).setdefault(column, []).append(rates[0])
+        rows[row].setdefault(column + ", per CPU-s", []).append(rates[1])
 
     for repeat in range(args.repeats):
         for name, checker in checkers.items():
@@ -65,26 +68,30 @@ def main() -> int:
                     set_threads(used)
                 batches = args.batches if fast else 2
                 states = pool[rng.integers(len(pool), size=(batches, args.batch))]
-                add("single states, batches", column, _rate(lambda: [checker.is_valid_batch(b) for b in states], True, checker))
+                add("single states, batches", column, _rate(lambda: [checker.is_valid_batch(b) for b in states], checker))
                 one = pool[rng.integers(len(pool), size=2000 if fast else 500)]
-                add("single states, one call each", column, _rate(lambda: [checker.is_valid(q) for q in one], True, checker))
+                add("single states, one call each", column, _rate(lambda: [checker.is_valid(q) for q in one], checker))
                 count = args.motions if fast else 60
                 pick = rng.integers(len(free), size=(count, 2))
                 a, b = free[pick[:, 0]], free[pick[:, 1]]
                 add("states in motion checks, one call per motion", column,
-                    _rate(lambda: [checker.is_motion_valid(x, y) for x, y in zip(a, b)], True, checker))
-                add("states in motion checks, one call for all", column, _rate(lambda: checker.is_motion_valid_batch(a, b), True, checker))
+                    _rate(lambda: [checker.is_motion_valid(x, y) for x, y in zip(a, b)], checker))
+                add("states in motion checks, one call for all", column, _rate(lambda: checker.is_motion_valid_batch(a, b), checker))
     set_threads(threads)
-    columns = [f"fast, {threads} threads", "fast, 1 thread", "pybullet"]
+    many = f"fast, {threads} threads"
+    columns = [many, "fast, 1 thread", "pybullet", "fast, 1 thread, per CPU-s", "pybullet, per CPU-s"]
     print(f"workspace {workspace.name}; {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, numba {numba.__version__} ({numba.threading_layer()}), "
-          f"load average {os.getloadavg()[0]:.1f}; median (min - max) of {args.repeats} runs [checks/s]")
-    print("| what | " + " | ".join(columns) + " | fast / pybullet |")
-    print("|---|" + "---|" * (len(columns) + 1))
+          f"load average {os.getloadavg()[0]:.1f}; median (min - max) of {args.repeats} runs [checks/s]; "
+          "per CPU-s: checks per second of this process's CPU time (what a core of its own would give)")
+    print("| what | " + " | ".join(columns) + " | fast / pybullet (wall, best fast column) | (CPU) |")
+    print("|---|" + "---|" * (len(columns) + 2))
     for row, values in rows.items():
         cells = [f"{statistics.median(values[c]):,.0f} ({min(values[c]):,.0f} - {max(values[c]):,.0f})" for c in columns]
-        ratio = statistics.median(values[columns[0]]) / statistics.median(values["pybullet"])
-        print(f"| {row} | " + " | ".join(cells) + f" | {ratio:.0f}x |")
+        best = max(statistics.median(values[many]), statistics.median(values["fast, 1 thread"]))
+        wall = best / statistics.median(values["pybullet"])
+        cpu = statistics.median(values["fast, 1 thread, per CPU-s"]) / statistics.median(values["pybullet, per CPU-s"])
+        print(f"| {row} | " + " | ".join(cells) + f" | {wall:.0f}x | {cpu:.0f}x |")
     return 0
 
 

@@ -8,7 +8,14 @@ oriented boxes, and the worker's arm capsules (numba kernels).
 - :mod:`kgp.geometry.base`: how deep a box cuts into the robot's static base shapes.
 """
 
-from kgp.geometry.scene import Contact, Scene
-from kgp.geometry.urdf import RobotModel, parse_urdf, read_urdf
+import os
+
+# Idle OpenMP threads sleep instead of spinning: with spinning threads a parallel kernel on a
+# machine shared with other processes ran 13x slower than on one thread (docs/collision.md).
+# Read when numba's OpenMP pool starts, so it must be set before the first parallel call.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+from kgp.geometry.scene import Contact, Scene  # noqa: E402 - after the OpenMP setting
+from kgp.geometry.urdf import RobotModel, parse_urdf, read_urdf  # noqa: E402
 
 __all__ = ["Contact", "RobotModel", "Scene", "parse_urdf", "read_urdf"]
