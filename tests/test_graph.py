@@ -28,7 +28,8 @@ def double_model(arch: str, seed: int = 0, hidden: int = 8, layers: int = 3) -> 
 
 
 def graph_of(model: KGNet, current, goal, corners, box_mask=None, human=None):
-    return build_graph(current, goal, corners, box_mask, human, model.config.spec.features, model.config.stats, torch.float64)
+    return build_graph(current, goal, corners, box_mask, human, model.config.spec.features, model.config.stats, torch.float64,
+                       model.config.spec.degree)
 
 
 def output(model: KGNet, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
@@ -56,6 +57,19 @@ def test_hand_built_tiny_graph_matches_the_formula():
     assert a_hat[0, 2] == 0  # joints 1 and 3 are not neighbours
     # Nothing flows out of the joints: goal, corner and human rows hold only their self-loop.
     np.testing.assert_array_equal(a_hat[6:], np.eye(21)[6:])
+
+
+def test_the_papers_degree_counts_the_senders():
+    """The paper's D~_mm = sum_i A~_mi over its sender-row matrix: a goal / corner / human node
+    sends to 6 joints (degree 7), an end joint to 1 neighbour (2), an inner joint to 2 (3)."""
+    a_hat = normalized_adjacency(torch.ones(1, 1, dtype=torch.bool), humans=1, dtype=torch.float64, degree="senders")[0].numpy()
+    degree = np.array([2, 3, 3, 3, 3, 2] + [7] * 15, dtype=float)
+    a = np.zeros((21, 21))
+    for i in range(5):
+        a[i, i + 1] = a[i + 1, i] = 1
+    a[:6, 6:] = 1
+    np.testing.assert_allclose(a_hat, (a + np.eye(21)) / np.sqrt(degree[:, None] * degree[None, :]), rtol=0, atol=1e-15)
+    assert a_hat[6, 6] == pytest.approx(1 / 7) and a_hat[0, 6] == pytest.approx(1 / np.sqrt(14))
 
 
 @pytest.mark.parametrize("boxes,humans", [(0, 0), (3, 0), (2, 4)])

@@ -134,7 +134,8 @@ def test_predict_equals_the_dense_forward(arch, rng):
     goal = current[::-1].copy()
     corners = rng.uniform(-1, 1, (3, CORNERS, 3))
     human = rng.uniform(-1, 1, (4, 3))
-    graph = build_graph(current, goal, corners, human=np.broadcast_to(human, (2, 4, 3)).copy(), kind=model.config.spec.features, stats=model.config.stats)
+    graph = build_graph(current, goal, corners, human=np.broadcast_to(human, (2, 4, 3)).copy(), kind=model.config.spec.features, stats=model.config.stats,
+                        degree=model.config.spec.degree)
     with torch.no_grad():
         dense = model(graph, torch.as_tensor(current, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)).numpy()
     np.testing.assert_allclose(model.predict(current, goal, corners, human=human), dense, atol=1e-5)

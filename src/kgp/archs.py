@@ -17,6 +17,10 @@ class Arch:
             order) beside the paper's sum over all nodes.
         straight_prior: (with ``residual``) the network corrects the straight step toward
             the goal, ``q + (g - q) * min(1, step / |g - q|)``, instead of staying put.
+        degree: the degree matrix D~ of the normalisation ``D~^-1/2 (A + I) D~^-1/2``:
+            ``senders`` is the paper's Eq. 2 as written (its matrix has a row per sender,
+            ``D~_mm = sum_i A~_mi``: 1 + the nodes m sends to), ``receivers`` the row sums
+            of the receiving matrix (1 + the nodes m aggregates: Kipf & Welling's in-degree).
     """
 
     features: str
@@ -24,14 +28,20 @@ class Arch:
     description: str
     joint_readout: bool = False
     straight_prior: bool = False
+    degree: str = "receivers"
+
+    def __post_init__(self) -> None:
+        if self.degree not in ("senders", "receivers"):
+            raise ValueError(f"degree must be senders or receivers, got {self.degree!r}")
 
 
 #: The registry of architectures.
 ARCHS: dict[str, Arch] = {
     # With the sum read-out over the (symmetric) chain, ``paper`` cannot tell q from q reversed:
     # f(q, g) = f(q[::-1], g[::-1]) exactly (tests/test_model.py, docs/model.md).
-    "paper": Arch("paper", False, "the paper: raw zero-padded features, predicts q_next"),
-    "paper-joint": Arch("paper", False, "the paper plus the 6 joint embeddings in the read-out (breaks the reversal symmetry)", True),
+    "paper": Arch("paper", False, "the paper: raw zero-padded features, predicts q_next", degree="senders"),
+    "paper-joint": Arch("paper", False, "the paper plus the 6 joint embeddings in the read-out (breaks the reversal symmetry)",
+                        True, degree="senders"),
     "rich": Arch("rich", False, "sin/cos + normalised features, node identity, goal offset; predicts q_next"),
     "residual-sum": Arch("rich", True, "rich features; predicts the step (q_next - q) / step; sum read-out"),
     "residual": Arch("rich", True, "rich features; predicts the step; read-out: sum over nodes + the 6 joint embeddings", True),

@@ -21,7 +21,10 @@ column = receiver.) So joint rows are dense and goal / obstacle / human rows hol
 only their self-loop: those nodes keep a per-node transform of their own feature.
 
 Normalisation (Kipf & Welling 2017; the paper's Eq. 2):
-``A_hat = D~^-1/2 (A + I) D~^-1/2`` with ``D~_mm = sum_i (A + I)_mi`` (row sums).
+``A_hat = D~^-1/2 (A + I) D~^-1/2`` with ``D~_mm = sum_i (A + I)_mi`` (row sums of
+this receiving matrix: in-degree + 1), or, for the ``paper`` archs, the paper's
+``D~`` as written over its sender-row matrix: the column sums here (out-degree + 1:
+7 for a goal / obstacle / human node, 2 or 3 for a joint).
 
 Padding. Workspaces differ in box count, so a batch is padded to the largest K
 with a box mask; padded nodes get no edges (rows and columns zero, self-loop
@@ -84,12 +87,16 @@ def node_mask(box_mask: torch.Tensor, humans: int = 0) -> torch.Tensor:
     return torch.cat([fixed, corners, human], dim=1)
 
 
-def normalized_adjacency(box_mask: torch.Tensor, humans: int = 0, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+def normalized_adjacency(box_mask: torch.Tensor, humans: int = 0, dtype: torch.dtype = torch.float32,
+                         degree: str = "receivers") -> torch.Tensor:
     """``D~^-1/2 (A + I) D~^-1/2`` for each graph of a padded batch.
 
     Args:
         box_mask: which of the K box slots hold a box, (B, K) bool.
         humans: human-arm joint nodes per graph.
+        degree: ``receivers``: ``D~`` from the row sums of this receiving matrix (each node's
+            in-degree + 1); ``senders``: from its column sums (out-degree + 1), the paper's
+            ``D~_mm = sum_i A~_mi`` over its sender-row matrix (:class:`kgp.archs.Arch`).
 
     Returns:
         (B, N, N); row = receiving node. Padded nodes keep only their self-loop.
@@ -99,7 +106,7 @@ def normalized_adjacency(box_mask: torch.Tensor, humans: int = 0, dtype: torch.d
     a = structure(boxes, humans).to(box_mask.device)
     a = a.unsqueeze(0) * present[:, :, None] * present[:, None, :]
     a_tilde = a + torch.eye(a.shape[-1], dtype=a.dtype, device=a.device)
-    inv_sqrt = a_tilde.sum(dim=-1).rsqrt()
+    inv_sqrt = a_tilde.sum(dim=-1 if degree == "receivers" else -2).rsqrt()
     return (inv_sqrt[:, :, None] * a_tilde * inv_sqrt[:, None, :]).to(dtype)
 
 
@@ -201,6 +208,7 @@ def build_graph(
     kind: str = "paper",
     stats: FeatureStats = FeatureStats(),
     dtype: torch.dtype = torch.float32,
+    degree: str = "receivers",
 ) -> Graph:
     """Build a padded batch of graphs (the paper's Delta_con).
 
@@ -226,4 +234,4 @@ def build_graph(
         human = torch.as_tensor(human, dtype=dtype)
         humans = human.shape[1]
     features = node_features(current, goal, corners, human, kind, stats)
-    return Graph(features, normalized_adjacency(box_mask, humans, dtype), node_mask(box_mask, humans))
+    return Graph(features, normalized_adjacency(box_mask, humans, dtype, degree), node_mask(box_mask, humans))

@@ -213,20 +213,35 @@ class KGNet(nn.Module):
             - goal: (B, 6) [rad], needed by a ``straight_prior`` arch only
         """
         present = shared_mask.to(own.dtype).unsqueeze(-1)  # (G, M, 1)
-        degree = _CHAIN_DEGREE.to(own) + (JOINTS + present.sum(dim=1))[group]  # (B, 6)
-        inv_sqrt = degree.rsqrt()
-        chain = _CHAIN.to(own) * (inv_sqrt.unsqueeze(-1) * inv_sqrt.unsqueeze(-2))  # (B, 6, 6)
-        inv_sqrt = inv_sqrt.unsqueeze(-1)
+        chain, inv_sqrt, own_scale = self._normalisation(present, group)
         h, g = own, shared
         for conv in self.convs:
             xw = h @ conv.weight.T
             gw = g @ conv.weight.T
             incoming = xw[:, JOINTS:].sum(dim=1, keepdim=True) + (present * gw).sum(dim=1, keepdim=True)[group]
             joints = torch.bmm(chain, xw[:, :JOINTS]) + inv_sqrt * incoming
-            h = torch.relu(torch.cat([joints, xw[:, JOINTS:]], dim=1) + conv.bias)
-            g = torch.relu(gw + conv.bias)
+            h = torch.relu(torch.cat([joints, own_scale * xw[:, JOINTS:]], dim=1) + conv.bias)
+            g = torch.relu(own_scale * gw + conv.bias)
         readout = h.sum(dim=1) + (present * g).sum(dim=1)[group]
         return self._head(readout, h, current, goal)
+
+    def _normalisation(self, present: torch.Tensor, group: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, float]:
+        """The rows of ``A_hat`` in closed form: (chain part (B, 6, 6), the weight of every
+        non-joint node in a joint row (B, 6, 1), a non-joint node's self-loop weight).
+
+        ``receivers``: joint degree 1 + chain neighbours + present non-joint nodes, non-joint
+        degree 1. ``senders`` (the paper's D~): joint degree 1 + chain neighbours (a joint
+        sends only along the chain), non-joint degree 1 + 6 (it sends to every joint).
+        """
+        if self.config.spec.degree == "senders":
+            degree = _CHAIN_DEGREE.to(present).expand(len(group), JOINTS)
+            other = 1.0 + JOINTS
+        else:
+            degree = _CHAIN_DEGREE.to(present) + (JOINTS + present.sum(dim=1))[group]  # (B, 6)
+            other = 1.0
+        inv_sqrt = degree.rsqrt()
+        chain = _CHAIN.to(present) * (inv_sqrt.unsqueeze(-1) * inv_sqrt.unsqueeze(-2))
+        return chain, inv_sqrt.unsqueeze(-1) / math.sqrt(other), 1.0 / other
 
     def _head(self, readout: torch.Tensor, h: torch.Tensor, current: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
         """Output layer O_w on the read-out (B, hidden); ``h`` (B, >=6, hidden) holds the joint nodes first."""
@@ -311,16 +326,14 @@ class KGNet(nn.Module):
         groups = shared.shape[0]
         group = torch.zeros(batch, dtype=torch.long) if groups == 1 else torch.arange(batch)
         present = shared_mask.to(shared.dtype).unsqueeze(-1)
-        degree = _CHAIN_DEGREE.to(shared) + (JOINTS + present.sum(dim=1))[group]
-        inv_sqrt = degree.rsqrt()
-        chain = _CHAIN.to(shared) * (inv_sqrt.unsqueeze(-1) * inv_sqrt.unsqueeze(-2))
+        chain, inv_sqrt, own_scale = self._normalisation(present, group)
         sums, g = [], shared
         for conv in self.convs:
             gw = g @ conv.weight.T
             sums.append((present * gw).sum(dim=1, keepdim=True)[group])
-            g = torch.relu(gw + conv.bias)
+            g = torch.relu(own_scale * gw + conv.bias)
         self._plan_cache = {
-            "key": key, "chain": chain, "inv_sqrt": inv_sqrt.unsqueeze(-1), "sums": sums,
+            "key": key, "chain": chain, "inv_sqrt": inv_sqrt, "own_scale": own_scale, "sums": sums,
             "readout": (present * g).sum(dim=1)[group],
         }
         return self._plan_cache
@@ -330,7 +343,7 @@ class KGNet(nn.Module):
         for conv, incoming in zip(self.convs, plan["sums"]):
             xw = h @ conv.weight.T
             joints = torch.bmm(plan["chain"], xw[:, :JOINTS]) + plan["inv_sqrt"] * (xw[:, JOINTS:].sum(dim=1, keepdim=True) + incoming)
-            h = torch.relu(torch.cat([joints, xw[:, JOINTS:]], dim=1) + conv.bias)
+            h = torch.relu(torch.cat([joints, plan["own_scale"] * xw[:, JOINTS:]], dim=1) + conv.bias)
         return self._head(h.sum(dim=1) + plan["readout"], h, current, goal)
 
     def _shared(self, corners, box_mask, human, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
