@@ -230,8 +230,10 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
     config = meta.get("config", {})
     return "\n\n".join([
         f"# Dynamic benchmark summary\n\n{summary['episodes']} episodes in {meta.get('workspace', '?')} with the motion "
-        f"{meta.get('motion', '?')}; seed {meta.get('seed')}; control at {config.get('rate_hz')} Hz, joint speed <= "
-        f"{config.get('speed_rad_s')} rad/s, look-ahead {config.get('lookahead_s')} s, time limit {config.get('time_limit_s')} s, "
+        f"{meta.get('motion', '?')}; seed {meta.get('seed')}; control at {config.get('rate_hz')} Hz, "
+        + (f"timed trajectories (UR5e limits x {config.get('velocity_scale')} / {config.get('acceleration_scale')}, "
+           f"retreat {config.get('retreat_rad')} rad)" if config.get("timed") else f"joint speed <= {config.get('speed_rad_s')} rad/s")
+        + f", look-ahead {config.get('lookahead_s')} s, time limit {config.get('time_limit_s')} s, "
         f"re-plan budget {config.get('replan_time_s')} s; {meta.get('wall_s', 0):.1f} s wall time, one process "
         f"on {meta.get('cpus', '?')} CPU(s).",
         "Success: goal reached, no contact, within the time limit (paper, section V-B: "
