@@ -1,12 +1,13 @@
-"""OMPL's geometric planners behind one registry, planning in a pybullet-checked joint space.
+"""OMPL's geometric planners behind one registry, planning in a collision-checked joint space.
 
 Every stage that runs an OMPL planner (the oracle, the planner baselines, the
 benchmark) goes through :func:`plan_ompl`, so all of them see the same state
 space, the same validity checking and the same definition of success.
 
-Validity is the :class:`~kgp.collision.CollisionChecker`'s: OMPL calls the
-checker for single states, and a Python motion validator hands every straight
-motion to :meth:`CollisionChecker.is_motion_valid`, which checks it at the
+Validity is the :class:`~kgp.collision.CollisionChecker`'s (its backend, the
+fast exact one by default): OMPL calls the checker for single states, and a
+Python motion validator hands every straight motion, whole, to
+:meth:`CollisionChecker.is_motion_valid` (one batched call), which checks it at the
 checker's resolution (0.01 rad of the largest joint change by default). OMPL's
 own discrete motion validator is not used: its resolution is a fraction of the
 space's extent measured in Euclidean distance (``0.01`` would mean 0.154 rad
