@@ -42,6 +42,7 @@ def episode_document(result: EpisodeResult, workspace: str, start, goal, config:
         "initial_plan_s": _number(result.initial_plan_s),
         "replans": [{"time_s": r.time_s, "latency_s": r.latency_s, "success": r.success, "scope": r.scope}
                     for r in result.replans],
+        "retreats": [float(t) for t in result.retreats],
         "trajectory": {
             "times": np.asarray(result.times, dtype=float).tolist(),
             "configurations": np.asarray(result.configurations, dtype=float).tolist(),
