@@ -9,7 +9,8 @@ both backends see the same machine load):
 - states inside motion checks, one ``is_motion_valid`` call per motion (as
   OMPL's motion validator asks), between pairs of free uniform states;
 - states inside motion checks, all the motions in one ``is_motion_valid_batch`` call.
-The fast backend runs on every numba thread and on one.
+The fast backend runs on every numba thread and on one. Then sampled against
+certified motion checks (conservative advancement) on the same motions.
 """
 
 from __future__ import annotations
@@ -92,7 +93,28 @@ def main() -> int:
         wall = best / statistics.median(values["pybullet"])
         cpu = statistics.median(values["fast, 1 thread, per CPU-s"]) / statistics.median(values["pybullet, per CPU-s"])
         print(f"| {row} | " + " | ".join(cells) + f" | {wall:.0f}x | {cpu:.0f}x |")
+    _motion_checks(workspace, free, rng, args.repeats)
     return 0
+
+
+def _motion_checks(workspace, free: np.ndarray, rng: np.random.Generator, repeats: int) -> None:
+    """Sampled against certified motion checks (fast backend, one thread), all motions in one call."""
+    set_threads(1)
+    pick = rng.integers(len(free), size=(400, 2))
+    a, b = free[pick[:, 0]], free[pick[:, 1]]
+    print("\n| motion check (fast, 1 thread, 400 motions between free states, one call) | motions per CPU-s, median "
+          "(min - max) | states evaluated per motion | motions found free |\n|---|---|---|---|")
+    for mode in ("sampled", "certified"):
+        checker = CollisionChecker(workspace, motion_check=mode)
+        checker.is_motion_valid_batch(a[:8], b[:8])  # compile / load
+        rates, before = [], checker.checks
+        for _ in range(repeats):
+            c0 = time.process_time()
+            ok = checker.is_motion_valid_batch(a, b)
+            rates.append(len(a) / max(time.process_time() - c0, 1e-9))
+        states = (checker.checks - before) / (repeats * len(a))
+        print(f"| {mode} | {statistics.median(rates):,.0f} ({min(rates):,.0f} - {max(rates):,.0f}) | {states:,.0f} | {int(ok.sum())} |")
+    set_threads(numba.config.NUMBA_NUM_THREADS)
 
 
 if __name__ == "__main__":

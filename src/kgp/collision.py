@@ -24,12 +24,12 @@ import numpy as np
 
 from kgp.backends import BACKENDS, DEFAULT_BACKEND, make_backend
 from kgp.backends.bullet import add_box, load_robot
-from kgp.errors import WorkspaceError
+from kgp.errors import InputError, WorkspaceError
 from kgp.robot import Robot, get_robot
 from kgp.workspace import Workspace
 
 __all__ = [
-    "BACKENDS", "BASE_PENETRATION_TOLERANCE", "CollisionChecker", "DEFAULT_BACKEND", "DEFAULT_RESOLUTION",
+    "BACKENDS", "BASE_PENETRATION_TOLERANCE", "CollisionChecker", "DEFAULT_BACKEND", "DEFAULT_RESOLUTION", "MOTION_CHECKS",
     "WorkspaceStats", "add_box", "interpolate", "load_robot", "motion_steps", "workspace_stats",
 ]
 
@@ -37,6 +37,9 @@ __all__ = [
 DEFAULT_RESOLUTION = 0.01
 #: A box may press into the base housing by at most this much [m] (support contact).
 BASE_PENETRATION_TOLERANCE = 0.001
+#: How motions are checked: at states every ``resolution`` (``sampled``, the default) or proved free
+#: by conservative advancement on exact distances (``certified``, fast backend only).
+MOTION_CHECKS = ("sampled", "certified")
 
 
 @lru_cache(maxsize=None)  # n <= 2 pi / resolution distinct values: a few hundred small arrays
@@ -84,6 +87,11 @@ class CollisionChecker:
         workspace: the scene to check against.
         resolution: largest joint step [rad] between checked states of a motion.
         backend: ``fast`` (exact distances, numba; the default) or ``pybullet`` (the reference).
+        motion_check: ``sampled`` (states every ``resolution``, coarse to fine) or ``certified``
+            (fast backend only): a motion is valid only when conservative advancement proves every
+            state of it free: each state's exact distances, over a bound on how fast any point of
+            each capsule can move, give the stretch of the motion that cannot touch anything.
+            ``checks`` then counts the states evaluated.
 
     A workspace with a ``human`` section also gets the worker's arm (three
     capsules). It starts absent (parked out of reach); :meth:`set_human` moves
@@ -97,9 +105,14 @@ class CollisionChecker:
         backend: the backend's name.
     """
 
-    def __init__(self, workspace: Workspace, resolution: float = DEFAULT_RESOLUTION, backend: str = DEFAULT_BACKEND) -> None:
+    def __init__(self, workspace: Workspace, resolution: float = DEFAULT_RESOLUTION, backend: str = DEFAULT_BACKEND,
+                 motion_check: str = "sampled") -> None:
         if not (resolution > 0 and math.isfinite(resolution)):
             raise ValueError(f"resolution must be a positive number of radians, got {resolution}")
+        if motion_check not in MOTION_CHECKS or (motion_check == "certified" and backend != "fast"):
+            raise InputError(f"motion check {motion_check!r} with the {backend!r} backend; allowed: sampled, "
+                             "or certified with the fast backend")
+        self.motion_check = motion_check
         self.workspace = workspace
         self.robot: Robot = get_robot(workspace.robot)
         self.resolution = float(resolution)
@@ -195,6 +208,10 @@ class CollisionChecker:
         q1 = np.asarray(q1, dtype=float)
         if not (self._within(q0) and self._within(q1)):
             return False
+        if self.motion_check == "certified":
+            ok, counts = self._backend.scene.motions_certified(q0[None], q1[None])
+            self.checks += int(counts[0])
+            return bool(ok[0])
         # the largest joint change in plain floats: the same IEEE arithmetic as motion_steps, without numpy's overhead
         largest = max(abs(b - a) for a, b in zip(q0.tolist(), q1.tolist()))
         n = max(1, math.ceil(largest / self.resolution - 1e-9))
@@ -210,7 +227,11 @@ class CollisionChecker:
         ok = (np.all(np.isfinite(q0s), axis=-1) & np.all(np.isfinite(q1s), axis=-1)
               & self.robot.within_limits(q0s) & self.robot.within_limits(q1s))
         chosen = np.flatnonzero(ok)
-        if len(chosen):
+        if len(chosen) and self.motion_check == "certified":
+            free, counts = self._backend.scene.motions_certified(q0s[chosen], q1s[chosen])
+            self.checks += int(counts.sum())
+            ok[chosen] = free
+        elif len(chosen):
             a, b = q0s[chosen], q1s[chosen]
             steps = np.maximum(1, np.ceil(np.max(np.abs(b - a), axis=-1) / self.resolution - 1e-9)).astype(np.int64)
             orders = np.concatenate([_bisection_order(int(n)) for n in steps])

@@ -124,6 +124,31 @@ class Scene:
         self._boxes = pack_boxes(boxes, shrink=margin)
         self._human = pack_human(None, ())
         self._links = len(model.links)
+        self._lever_table: np.ndarray | None = None
+
+    def _levers(self) -> np.ndarray:
+        """(C, dof): how far [m] any point of each capsule can move per unit of each joint value.
+
+        A revolute joint turns a point at most its distance from the joint's axis per radian; that
+        distance is at most the distance from the joint frame's origin, bounded along the chain by
+        the lengths of the later joint offsets plus the capsule's reach in its link frame. A
+        prismatic joint moves every point after it by the joint's travel.
+        """
+        model = self.model
+        joint_of_child = {joint.child: k for k, joint in enumerate(model.joints)}
+        levers = np.zeros((len(model.capsules), self.dof))
+        for c, capsule in enumerate(model.capsules):
+            reach = max(float(np.linalg.norm(capsule.p0)), float(np.linalg.norm(capsule.p1))) + capsule.radius
+            link, chain = capsule.link, reach
+            while link in joint_of_child:  # up the chain: joint k moves this link
+                k = joint_of_child[link]
+                joint = model.joints[k]
+                index = self._joints_int[k, 3]
+                if index >= 0:
+                    levers[c, index] = 1.0 if joint.kind == "prismatic" else chain
+                chain += float(np.linalg.norm(joint.translation))
+                link = joint.parent
+        return levers
 
     # -- the worker's arm ------------------------------------------------------------
     def set_human(self, segments: np.ndarray | None, radii=()) -> None:
@@ -163,6 +188,21 @@ class Scene:
                 kernels.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
         else:
             kernels.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
+        return ok, counts
+
+    def motions_certified(self, q0s: np.ndarray, q1s: np.ndarray, floor: float = 1e-5,
+                          max_states: int = 100_000) -> tuple[np.ndarray, np.ndarray]:
+        """Straight motions proved collision-free by conservative advancement (:func:`kernels.certified_motions`):
+        (proved free (M,), states evaluated (M,)). ``floor`` [m]: a pair this close is not proved apart."""
+        q0s = np.ascontiguousarray(q0s, dtype=float).reshape(-1, self.dof)
+        q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
+        ok = np.empty(len(q0s), dtype=np.bool_)
+        counts = np.empty(len(q0s), dtype=np.int64)
+        if self._lever_table is None:
+            self._lever_table = self._levers()
+        kernels.certified_motions(q0s, q1s, self._lever_table, float(floor), int(max_states), self._joints_int, self._joints,
+                                  self._base, self._capsules, self._capsule_link, self._moving, self._pairs, self._cylinders,
+                                  self._cylinder_pairs, self._boxes, self._human, self._links, ok, counts)
         return ok, counts
 
     def segments(self, q: np.ndarray) -> np.ndarray:
