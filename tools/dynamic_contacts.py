@@ -5,7 +5,10 @@
 
 Same episodes as ``kgp bench --dynamic -w workspaces/dynamic/ws01-worker.yaml --seed 0``.
 For each contact tick it says whether the robot moved during that tick or stood still
-(holding, hit by the arm), and counts the retreats (timed execution only).
+(holding, hit by the arm), and for the moving ones whether the robot's own motion went
+*toward* the arm: with the arm held where it is at the tick's end, the robot penetrates
+it deeper at its new configuration than at its previous one (or touched it only at the
+new one). It also counts the retreats (timed execution only).
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ def main() -> int:
     planner = make_planner(row.planner, model=resolve_model(None, scene.robot) if row.neural else None,
                            **({} if row.neural else {"simplify": True}))
     statuses: dict[str, int] = {}
-    ticks = {"moving": 0, "holding": 0}
+    ticks = {"moving": 0, "moving toward the arm": 0, "holding": 0}
     episodes_with = {"a contact while moving": 0, "contacts only while holding": 0}
     latencies, to_goal, retreats = [], [], 0
     began = time.perf_counter()
@@ -52,6 +55,11 @@ def main() -> int:
             hits = np.flatnonzero(result.contact_ticks)
             for i in hits:
                 ticks["moving" if result.moving[i] else "holding"] += 1
+                if result.moving[i]:
+                    checker.set_human(motion.at(result.times[i]))
+                    depth = [min([d for _, other, d in checker.contacts(q) if other.startswith("human")], default=0.0)
+                             for q in (result.configurations[i - 1], result.configurations[i])]
+                    ticks["moving toward the arm"] += depth[1] < depth[0]
             if len(hits):
                 episodes_with["a contact while moving" if result.moving[hits].any() else "contacts only while holding"] += 1
                 print(f"episode {episode.index}: {result.status}, {len(hits)} contact ticks "
