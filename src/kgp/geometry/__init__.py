@@ -4,6 +4,7 @@ oriented boxes, and the worker's arm capsules (numba kernels).
 - :mod:`kgp.geometry.urdf`: the robot model (kinematic tree, collision shapes) from a URDF.
 - :mod:`kgp.geometry.primitives`: exact segment-box, segment-segment, segment-cylinder distances.
 - :mod:`kgp.geometry.kernels`: batched validity of configurations and motions.
+- :mod:`kgp.geometry.advancement`: motions proved free by conservative advancement.
 - :mod:`kgp.geometry.scene`: :class:`Scene`, the packed robot + obstacles the ``fast`` checker holds.
 - :mod:`kgp.geometry.base`: how deep a box cuts into the robot's static base shapes.
 """

@@ -15,7 +15,7 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from kgp.geometry import kernels
+from kgp.geometry import advancement, kernels
 from kgp.geometry.urdf import RobotModel
 
 #: Batches at least this large run on every numba thread, smaller ones on one: waking the other threads costs
@@ -192,7 +192,7 @@ class Scene:
 
     def motions_certified(self, q0s: np.ndarray, q1s: np.ndarray, floor: float = 1e-5,
                           max_states: int = 100_000) -> tuple[np.ndarray, np.ndarray]:
-        """Straight motions proved collision-free by conservative advancement (:func:`kernels.certified_motions`):
+        """Straight motions proved collision-free by conservative advancement (:func:`kgp.geometry.advancement.certified_motions`):
         (proved free (M,), states evaluated (M,)). ``floor`` [m]: a pair this close is not proved apart."""
         q0s = np.ascontiguousarray(q0s, dtype=float).reshape(-1, self.dof)
         q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
@@ -200,7 +200,7 @@ class Scene:
         counts = np.empty(len(q0s), dtype=np.int64)
         if self._lever_table is None:
             self._lever_table = self._levers()
-        kernels.certified_motions(q0s, q1s, self._lever_table, float(floor), int(max_states), self._joints_int, self._joints,
+        advancement.certified_motions(q0s, q1s, self._lever_table, float(floor), int(max_states), self._joints_int, self._joints,
                                   self._base, self._capsules, self._capsule_link, self._moving, self._pairs, self._cylinders,
                                   self._cylinder_pairs, self._boxes, self._human, self._links, ok, counts)
         return ok, counts
