@@ -92,7 +92,7 @@ def bench(
     out = out if out is not None else Path("bench")
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
         _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                      split, resolution, seed, jobs, ray, ray_address, fresh, force)
+                      split, resolution, seed, jobs, ray, ray_address, fresh, force, checker)
 
 
 #: What a static run writes in --out (besides its journal) and what --dynamic writes.
@@ -111,7 +111,7 @@ def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
 
 
 def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                  split, resolution, seed, jobs, ray, ray_address, fresh, force) -> None:
+                  split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast") -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
     from rich.table import Table
