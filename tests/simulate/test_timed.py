@@ -54,13 +54,14 @@ def test_free_motion_follows_the_timed_path_and_stops_at_the_goal(checker):
     assert distance_to_polyline(result.configurations, np.stack([START, GOAL])).max() <= 1e-9
 
 
-def test_a_hand_in_the_swing_makes_it_brake_and_wait_where_the_blind_robot_hits(checker):
+def test_a_hand_in_the_swing_makes_it_brake_and_avoid_it_where_the_blind_robot_hits(checker):
     motion = crossing_motion(leave_at=2.0)
     blind = run(checker, motion, replan=False)
     assert blind.status == "collision" and blind.contacts > 0
     waited = run(checker, motion)
     assert waited.status == "reached" and waited.contacts == 0
-    assert waited.replans and not waited.moving[1:].all()  # it asked for new plans and stood still meanwhile
+    # it asked for new plans, and stood still, went back or took another way meanwhile
+    assert waited.replans and (not waited.moving[1:].all() or waited.plan_ids.max() >= 1)
     assert waited.time_to_goal_s > blind.time_to_goal_s
     for result in (blind, waited):
         assert_within_limits(result)

@@ -243,11 +243,13 @@ def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: f
             if blocked:
                 stop = brake(motion, k, timed.limits, timed.rate)
                 q_stop = stop.positions[-1]
-                checker.set_human(scene.motion.at(t))
+                # the new path starts when the robot has come to rest: plan against the arm then
+                t_rest = t + (len(stop) - 1) / timed.rate
+                checker.set_human(scene.motion.at(t_rest))
                 if checker.is_valid(goal) and checker.is_valid(q_stop):
                     began = time.perf_counter()
                     old = np.vstack([q_stop, motion.waypoints[motion.segment(k):]]) if k < len(motion) - 1 else q_stop[None]
-                    fresh, scope = replan_fn(scene, planner, q_stop, old, goal, t, config, seed + len(replans) + 1)
+                    fresh, scope = replan_fn(scene, planner, q_stop, old, goal, t_rest, config, seed + len(replans) + 1)
                     replans.append(Replan(time_s=t, latency_s=time.perf_counter() - began, success=fresh is not None, scope=scope))
                     if fresh is not None:
                         candidate = stop.then(Motion.of_path(fresh, timed.limits, timed.rate))
