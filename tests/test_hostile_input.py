@@ -57,9 +57,10 @@ def kgp(capsys, *argv: str) -> tuple[int, str, str]:
 def refused(capsys, *argv: str, match: str = "") -> str:
     """Assert ``kgp ARGV`` exits 2 with exactly one short stderr line (containing ``match``); return it."""
     code, _, err = kgp(capsys, *argv)
-    lines = err.strip().splitlines()
+    lines = err.splitlines()
     assert code == 2, (code, err[-2000:])
-    assert len(lines) == 1 and lines[0].startswith("kgp: error: ") and len(lines[0]) <= 400, err[-2000:]
+    assert err.endswith("\n") and len(lines) == 1, err[-2000:]  # not even an empty line before it
+    assert lines[0].startswith("kgp: error: ") and len(lines[0]) <= 400, err[-2000:]
     assert match in lines[0], lines[0]
     return lines[0]
 
@@ -191,7 +192,7 @@ def test_2_an_alias_bomb_in_a_datasets_workspace_attribute_is_refused(dataset, t
 
 def test_2_a_huge_name_is_echoed_short(tmp_path, capsys):
     path = tmp_path / "long.yaml"
-    path.write_text(TABLE_YAML.replace("name: cell", "name: " + "x" * 200_000))
+    path.write_text(TABLE_YAML.replace("name: cell", "name: " + "x" * 100_000))
     line = refused(capsys, "workspace", "check", path, match="the workspace name must be")
     assert len(line) < 400
 
@@ -481,6 +482,8 @@ def test_10_ten_thousand_boxes_are_refused_at_once(tmp_path, capsys):
     path = tmp_path / "many.yaml"
     path.write_text(boxes_yaml(10_000))
     began = time.perf_counter()
+    refused(capsys, "workspace", "check", path, match="a workspace file holds at most")  # by its size, unread
+    path.write_text(boxes_yaml(MAX_OBSTACLES + 1))
     refused(capsys, "workspace", "check", path, match=f"a workspace holds at most {MAX_OBSTACLES}")
     assert time.perf_counter() - began < 10
 

@@ -12,7 +12,11 @@ oracle dataset) goes through :func:`load_yaml`. On top of ``yaml.SafeLoader``
 - integers of more than :data:`MAX_INT_DIGITS` digits (a workspace needs none, and
   Python refuses to convert very long ones back to text);
 - nesting deeper than :data:`MAX_DEPTH` (the composer recurses once per level);
-- texts longer than :data:`MAX_YAML_BYTES`.
+- texts longer than :data:`MAX_YAML_BYTES` and documents of more than :data:`MAX_NODES` nodes.
+
+Anchors, aliases, depth and the node count are checked on the parser's event
+stream (libyaml's C parser where PyYAML has it: 10,000 boxes take 0.5 s there
+against 16 s in pure Python) before anything is composed or constructed.
 """
 
 from __future__ import annotations
@@ -23,8 +27,11 @@ import yaml
 
 from kgp.errors import InputError
 
-#: Longest YAML text read [characters]; a workspace of 256 boxes takes about 40,000.
-MAX_YAML_BYTES = 1_000_000
+#: Longest YAML text read [characters]; a workspace of 256 boxes with long names and
+#: full-precision numbers takes about 80,000, the shipped ones about 1,000.
+MAX_YAML_BYTES = 200_000
+#: Most YAML nodes (scalars, lists, mappings) in one document; a box is about 13.
+MAX_NODES = 20_000
 #: Deepest nesting of lists and mappings; a workspace needs 4.
 MAX_DEPTH = 32
 #: Longest integer literal [digits, sign included]; int64 has 19.
@@ -35,24 +42,33 @@ class _Refused(yaml.MarkedYAMLError):
     """A construct kgp does not read; carries the position like PyYAML's own errors."""
 
 
-class StrictLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` without anchors, aliases, merge keys or duplicate keys; bounded depth."""
+_BASE = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
-    def __init__(self, stream) -> None:
-        super().__init__(stream)
-        self._depth = 0
 
-    def compose_node(self, parent, index):
-        event = self.peek_event()
+def _check_events(text: str) -> None:
+    """Refuse anchors, aliases, deep nesting and too many nodes, from the event stream alone."""
+    depth = nodes = 0
+    for event in yaml.parse(text, Loader=_BASE):
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             raise _Refused(None, None, "anchors and aliases (& and *) are not allowed in kgp files", event.start_mark)
-        self._depth += 1
-        try:
-            if self._depth > MAX_DEPTH:
+        if isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent)):
+            nodes += 1
+            if nodes > MAX_NODES:
+                raise _Refused(None, None, f"more than {MAX_NODES} values", event.start_mark)
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_DEPTH:
                 raise _Refused(None, None, f"nesting deeper than {MAX_DEPTH} levels", event.start_mark)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+class StrictLoader(_BASE):
+    """PyYAML's safe loader (libyaml's where available) refusing merge keys and duplicate keys.
+
+    Use it through :func:`load_yaml`, which first refuses anchors, aliases, deep
+    nesting and large documents on the event stream.
+    """
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
@@ -103,6 +119,7 @@ def load_yaml(text: Any, source: str, error: type[InputError] = InputError) -> A
     if len(text) > MAX_YAML_BYTES:
         raise error(f"{source}: {len(text)} characters; kgp reads YAML of at most {MAX_YAML_BYTES} characters")
     try:
+        _check_events(text)
         return yaml.load(text, Loader=StrictLoader)  # noqa: S506 - StrictLoader is a SafeLoader
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)

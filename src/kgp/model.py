@@ -454,14 +454,22 @@ def load_checkpoint(path: str | os.PathLike, robot: str | None = "ur5e") -> dict
     return data
 
 
+#: Largest network a checkpoint may describe (the shipped one is 64 wide, 3 deep).
+MAX_HIDDEN, MAX_LAYERS = 4096, 64
+
+
 def model_from_checkpoint(data: dict[str, Any], source: str = "<checkpoint>") -> KGNet:
     """Rebuild the network from a loaded checkpoint dict."""
     try:
         config = ModelConfig.from_dict(data["config"])
+        if not (config.hidden <= MAX_HIDDEN and config.layers <= MAX_LAYERS):  # a damaged size must not allocate gigabytes
+            raise ValueError(f"hidden {config.hidden!r} and layers {config.layers!r} must be at most {MAX_HIDDEN} and {MAX_LAYERS}")
         model = KGNet(config)
         model.load_state_dict(data["state_dict"])
     except (TypeError, ValueError, KeyError, RuntimeError, AttributeError, OverflowError) as exc:
-        raise FormatError(f"{source}: checkpoint config or weights do not fit a KGNet: {str(exc).splitlines()[0]}") from None
+        raise FormatError(f"{source}: checkpoint config or weights do not fit a KGNet: {str(exc).splitlines()[0][:200]}") from None
+    if not all(bool(torch.isfinite(t).all()) for t in model.state_dict().values() if t.is_floating_point()):
+        raise FormatError(f"{source}: checkpoint weights hold NaN or infinity; the file is damaged")
     return model.eval()
 
 

@@ -158,6 +158,12 @@ def _run(argv: list[str] | None) -> int:
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     code = _run(argv)
+    # Free what an interrupted run left in reference cycles (a worker pool's semaphores, via the
+    # traceback's frames) while finalizers can still run: os._exit below skips them, and the
+    # resource tracker would then print a "leaked semaphore" warning after kgp's last line.
+    import gc
+
+    gc.collect()
     # OMPL's nanobind bindings print "leaked ..." lines at interpreter exit; end
     # the process without running that teardown, after flushing what we wrote.
     try:

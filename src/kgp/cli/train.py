@@ -64,16 +64,23 @@ def train(
         TimeRemainingColumn(),
     )
     # The lock also proves --out writable (not a file, not read-only) before the first epoch.
-    with output_lock(out, folder=True), Progress(*columns, console=err_console, transient=False) as bar:
-        tasks: dict[str, int] = {}
+    bar = Progress(*columns, console=err_console, transient=False)
+    tasks: dict[str, int] = {}
 
-        def progress(phase: str, done: int, total: int, loss: float) -> None:
-            if phase not in tasks:
-                tasks[phase] = bar.add_task(phase, total=total, loss=float("nan"))
-            bar.update(tasks[phase], completed=done, loss=loss)
+    def progress(phase: str, done: int, total: int, loss: float) -> None:
+        if phase not in tasks:
+            if not bar.live.is_started:  # from the first batch on: an error before it stays one line
+                bar.start()
+            tasks[phase] = bar.add_task(phase, total=total, loss=float("nan"))
+        bar.update(tasks[phase], completed=done, loss=loss)
 
-        command = " ".join(["kgp", *(shlex.quote(a) for a in sys.argv[1:])])
-        result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress, command=command)
+    command = " ".join(["kgp", *(shlex.quote(a) for a in sys.argv[1:])])
+    try:
+        with output_lock(out, folder=True):
+            result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress, command=command)
+    finally:
+        if bar.live.is_started:
+            bar.stop()
     if result.history:
         last = result.history[-1]
         console.print(
