@@ -30,7 +30,7 @@ from kgp.workspace import Workspace
 
 __all__ = [
     "BACKENDS", "BASE_PENETRATION_TOLERANCE", "CollisionChecker", "DEFAULT_BACKEND", "DEFAULT_RESOLUTION", "MOTION_CHECKS",
-    "WorkspaceStats", "add_box", "interpolate", "load_robot", "motion_steps", "workspace_stats",
+    "WorkspaceStats", "add_box", "check_motion_check", "interpolate", "load_robot", "motion_steps", "workspace_stats",
 ]
 
 #: Default largest joint step [rad] between checked states along a motion.
@@ -62,6 +62,14 @@ def _bisection_order(n: int) -> np.ndarray:
         intervals = nxt
     order.extend(i for i in range(1, n) if i not in seen)
     return np.asarray(order, dtype=np.int64)
+
+
+def check_motion_check(motion_check: str, backend: str) -> str:
+    """``motion_check`` if the ``backend`` offers it, else InputError saying what is allowed."""
+    if motion_check not in MOTION_CHECKS or (motion_check == "certified" and backend != "fast"):
+        raise InputError(f"motion check {motion_check!r} with the {backend!r} checker; allowed: sampled, "
+                         "or certified with the fast checker")
+    return motion_check
 
 
 def motion_steps(q0: np.ndarray, q1: np.ndarray, resolution: float) -> int:
@@ -109,10 +117,7 @@ class CollisionChecker:
                  motion_check: str = "sampled") -> None:
         if not (resolution > 0 and math.isfinite(resolution)):
             raise ValueError(f"resolution must be a positive number of radians, got {resolution}")
-        if motion_check not in MOTION_CHECKS or (motion_check == "certified" and backend != "fast"):
-            raise InputError(f"motion check {motion_check!r} with the {backend!r} backend; allowed: sampled, "
-                             "or certified with the fast backend")
-        self.motion_check = motion_check
+        self.motion_check = check_motion_check(motion_check, backend)
         self.workspace = workspace
         self.robot: Robot = get_robot(workspace.robot)
         self.resolution = float(resolution)

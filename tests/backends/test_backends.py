@@ -73,3 +73,22 @@ def test_a_fresh_process_prints_nothing_and_checks_at_once():
     assert result.stdout == ""
     seconds = float(result.stderr.strip().splitlines()[-1])
     assert np.isfinite(seconds)  # the figure is in docs/collision.md; no timing assert on a shared machine
+
+
+def test_plan_with_certified_motion_checks_and_its_refusal_with_pybullet():
+    result = kgp("plan", "-w", WS01, "--planner", "rrtconnect", "--seed", "3", "--motion-check", "certified")
+    assert result.returncode == 0, result.stderr
+    assert "solved" in result.stdout
+    refused = kgp("plan", "-w", WS01, "--checker", "pybullet", "--motion-check", "certified")
+    assert refused.returncode == 2 and "certified with the fast checker" in refused.stderr
+
+
+def test_the_motion_check_is_a_setting_too():
+    attrs = OracleSettings().to_attrs()
+    del attrs["motion_check"]
+    assert OracleSettings.from_attrs(attrs, "old.h5").motion_check == "sampled"
+    with pytest.raises(SettingsMismatchError, match="motion_check 'sampled' there, 'certified' now"):
+        OracleSettings().check_same(OracleSettings(motion_check="certified"), "data.h5")
+    data = BenchSettings(rows=("rrt",)).to_json()
+    del data["motion_check"]
+    assert BenchSettings.from_json(data).motion_check == "sampled"

@@ -62,6 +62,7 @@ class BenchSettings:
         model: the model's path (or a stand-in's name), recorded for provenance.
         checker: the collision checker backend of every planner and of validation (``fast`` or
             ``pybullet``); a journal without it was written before there was a choice, with pybullet.
+        motion_check: ``sampled`` or ``certified`` motion checks; a journal without it was sampled.
     """
 
     rows: tuple[str, ...]
@@ -72,6 +73,7 @@ class BenchSettings:
     source: str = ""
     model: str = ""
     checker: str = "fast"
+    motion_check: str = "sampled"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rows", tuple(self.rows))
@@ -93,6 +95,7 @@ class BenchSettings:
     def from_json(cls, data: dict[str, Any]) -> "BenchSettings":
         values = {k: (tuple(v) if k == "rows" else v) for k, v in data.items()}
         values.setdefault("checker", "pybullet")  # written before the fast backend existed
+        values.setdefault("motion_check", "sampled")  # written before certified motion checks existed
         return cls(**values)
 
     def check_same(self, other: "BenchSettings", source: str) -> None:
@@ -195,13 +198,13 @@ def _model(source):
     return models[source]
 
 
-def _checker(workspace: Workspace, resolution: float, backend: str) -> CollisionChecker:
-    key = (workspace.to_yaml(), resolution, backend)
+def _checker(workspace: Workspace, resolution: float, backend: str, motion_check: str = "sampled") -> CollisionChecker:
+    key = (workspace.to_yaml(), resolution, backend, motion_check)
     checkers = _state["checkers"]
     if key not in checkers:
         if len(checkers) >= 4:
             checkers.pop(next(iter(checkers))).close()
-        checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend)
+        checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend, motion_check=motion_check)
     return checkers[key]
 
 
@@ -236,7 +239,7 @@ def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, mode
 
 def _solve(problem: BenchProblem) -> ProblemOutcome:
     settings: BenchSettings = _state["settings"]
-    checker = _checker(_state["workspaces"][problem.workspace], settings.resolution_rad, settings.checker)
+    checker = _checker(_state["workspaces"][problem.workspace], settings.resolution_rad, settings.checker, settings.motion_check)
     return bench_problem(problem, checker, settings, _state["model"])
 
 

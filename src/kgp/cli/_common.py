@@ -35,6 +35,19 @@ def _backend(name: str) -> str:
 Checker = Annotated[str, typer.Option("--checker", callback=_backend, help="Collision checker: fast (exact distances, numba) or pybullet (the reference).")]
 
 
+def _motion_check(name: str) -> str:
+    from kgp.collision import MOTION_CHECKS  # noqa: PLC0415
+
+    if name not in MOTION_CHECKS:
+        from kgp.errors import InputError  # noqa: PLC0415
+
+        raise InputError(f"unknown motion check {name!r}; allowed: {', '.join(MOTION_CHECKS)}")
+    return name
+
+
+MotionCheck = Annotated[str, typer.Option("--motion-check", callback=_motion_check, help="sampled (states every --resolution) or certified (proved free by conservative advancement; fast checker only).")]
+
+
 def _kinds(annotation) -> set:
     """The scalar types an option annotation holds: ``Optional[List[float]]`` -> {float, NoneType}."""
     args = typing.get_args(annotation)

@@ -10,7 +10,7 @@ import typer
 from typer.core import TyperCommand
 
 from kgp._io import output_lock
-from kgp.cli._common import Checker, Jobs, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, MotionCheck, Seed, console, err_console
 
 #: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
 GREEDY = ("--planners", "--against", "--margins", "--workspace", "-w")
@@ -58,6 +58,7 @@ def bench(
     seed: Seed = 0,
     jobs: Jobs = 0,
     checker: Checker = "fast",
+    motion_check: MotionCheck = "sampled",
     ray: Annotated[bool, typer.Option("--ray", help="Run the problems as Ray tasks (the optional extra).")] = False,
     ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
     fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
@@ -92,7 +93,7 @@ def bench(
     out = out if out is not None else Path("bench")
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
         _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                      split, resolution, seed, jobs, ray, ray_address, fresh, force, checker)
+                      split, resolution, seed, jobs, ray, ray_address, fresh, force, checker, motion_check)
 
 
 #: What a static run writes in --out (besides its journal) and what --dynamic writes.
@@ -111,7 +112,8 @@ def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
 
 
 def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                  split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast") -> None:
+                  split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast",
+                  motion_check: str = "sampled") -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
     from rich.table import Table
@@ -121,6 +123,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     from kgp.bench.protocol import make_rows
     from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows, write_report
     from kgp.bench.runner import JOURNAL_NAME, BenchSettings, run_bench
+    from kgp.collision import check_motion_check
     from kgp.planner.base import planner_names
     from kgp.workspace import load_workspace
 
@@ -144,7 +147,8 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
         model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
-                             source=problems.source, model=model_name, checker=checker)
+                             source=problems.source, model=model_name, checker=checker,
+                             motion_check=check_motion_check(motion_check, checker))
     if not (out / JOURNAL_NAME).exists():  # a journal (resumed) accounts for the reports; otherwise they are another run's
         _refuse_outputs(out, STATIC_OUTPUTS, force or fresh)
     if fresh:
@@ -161,7 +165,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
         run = run_bench(out, problems, settings, model_source, jobs=jobs, ray_address=ray_address if ray else None,
                         on_start=started, on_result=lambda _outcome: progress.advance(task))
     meta = {"source": problems.source, "max_time_s": max_time, "seed": seed, "resolution_rad": settings.resolution_rad,
-            "checker": settings.checker, "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
+            "checker": settings.checker, "motion_check": settings.motion_check, "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
             "planned": run.planned, "cpus": os.cpu_count()}
     records = run.records
     summary = write_report(out, records, list(settings.rows), meta)

@@ -11,7 +11,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from kgp.cli._common import Checker, Jobs, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, MotionCheck, Seed, console, err_console
 
 #: Default RRT* budget per problem [s]; docs/oracle.md has the measurement behind it.
 DEFAULT_TIME_S = 1.0
@@ -51,10 +51,12 @@ def oracle(
     ] = None,
     seed: Seed = 0,
     checker: Checker = "fast",
+    motion_check: MotionCheck = "sampled",
 ) -> None:
     """Plan PER problems in each workspace into OUT; rerunning the same command resumes it."""
     if ctx.invoked_subcommand is not None:
         return
+    from kgp.collision import check_motion_check
     from kgp.oracle.dataset import OracleSettings
     from kgp.oracle.planners import get_planner
     from kgp.oracle.run import resolve_workspaces, run_oracle
@@ -68,7 +70,7 @@ def oracle(
         motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
     settings = OracleSettings(
         planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
-        checker=checker,
+        checker=checker, motion_check=check_motion_check(motion_check, checker),
     )
     chosen = resolve_workspaces(workspaces)
     counts = {"solved": 0, "failed": 0}

@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Checker, Force, ModelPath, Seed, console, query, refuse_overwrite
+from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Seed, console, query, refuse_overwrite
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
 def plan(
@@ -28,6 +28,7 @@ def plan(
     trajectory_format: Annotated[Optional[str], typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
     seed: Seed = 0,
     checker: Checker = "fast",
+    motion_check: MotionCheck = "sampled",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
     force: Force = False,
 ) -> None:
@@ -52,7 +53,7 @@ def plan(
         raise InputError(f"--out and --render are the same file ({out}); the GIF would replace the path JSON")
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
-    with CollisionChecker(scene, backend=checker) as checker:
+    with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
         pairs = _queries(checker, start, goal, start_pose, goal_pose, ik_mode, degrees, seed)
         for attempt, (q_start, q_goal) in enumerate(pairs if ik_mode == "all" else pairs[:1], 1):
             result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)

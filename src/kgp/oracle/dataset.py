@@ -54,6 +54,8 @@ class OracleSettings:
         robot: robot model name.
         checker: the collision checker backend (``fast`` or ``pybullet``); a file without the
             attribute was made before there was a choice, with pybullet.
+        motion_check: ``sampled`` or ``certified`` (see :class:`kgp.collision.CollisionChecker`);
+            a file without it was sampled.
     """
 
     planner: str = "rrtstar"
@@ -64,6 +66,7 @@ class OracleSettings:
     allow_trivial: bool = False
     robot: str = "ur5e"
     checker: str = "fast"
+    motion_check: str = "sampled"
 
     def to_attrs(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -74,6 +77,9 @@ class OracleSettings:
         for f in fields(cls):
             if f.name == "checker" and f.name not in attrs:
                 values[f.name] = "pybullet"  # made before the fast backend existed
+                continue
+            if f.name == "motion_check" and f.name not in attrs:
+                values[f.name] = "sampled"  # made before certified motion checks existed
                 continue
             if f.name not in attrs:
                 raise FormatError(f"{source}: missing root attribute {f.name!r}")

@@ -136,7 +136,7 @@ def _init_worker(
     _worker_motion = motion
 
 
-def _checker(workspace: Workspace, resolution: float, backend: str) -> CollisionChecker:
+def _checker(workspace: Workspace, resolution: float, backend: str, motion_check: str = "sampled") -> CollisionChecker:
     """One checker (pybullet client) per workspace per worker, built on first use."""
     key = workspace.to_yaml()
     checker = _worker_checkers.get(key)
@@ -144,7 +144,8 @@ def _checker(workspace: Workspace, resolution: float, backend: str) -> Collision
         if len(_worker_checkers) >= _CHECKERS_KEPT:
             oldest = next(iter(_worker_checkers))
             _worker_checkers.pop(oldest).close()
-        checker = _worker_checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend)
+        checker = _worker_checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend,
+                                                           motion_check=motion_check)
     return checker
 
 
@@ -167,7 +168,8 @@ def solve_problem(problem: Problem) -> Outcome:
     settings = _worker_settings
     assert settings is not None
     t0 = time.perf_counter()
-    checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad, settings.checker)
+    checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad, settings.checker,
+                       settings.motion_check)
     if checker.workspace.human is not None:
         checker.set_human(problem.human)  # None parks it: a static problem in a workspace with an arm
     checks_before = checker.checks
