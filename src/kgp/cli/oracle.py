@@ -106,7 +106,8 @@ def oracle(
         err_console.print(f"kgp: interrupted; every finished problem is saved in {out}: rerun the same command to resume", soft_wrap=True)
         raise typer.Exit(130) from None
     finally:
-        progress.stop()
+        if progress.live.is_started:  # stopping a bar that never started prints an empty line before the error
+            progress.stop()
 
     table = Table(title=f"oracle -> {out}")
     table.add_column("")

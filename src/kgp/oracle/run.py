@@ -89,7 +89,9 @@ def resolve_workspaces(specs: Iterable[str]) -> list[Workspace]:
         for part in (p for p in str(spec).split(",") if p.strip()):
             part = part.strip()
             if part.isdigit():
-                out.extend(training_workspaces(int(part) if len(part) < 8 else MAX_WORKSPACES + 1))
+                if len(part) > 7:  # not even int() of a million-digit count
+                    raise InputError(f"--workspaces must be an integer in [0, {MAX_WORKSPACES}], got {part[:20]}{'...' if len(part) > 20 else ''}")
+                out.extend(training_workspaces(int(part)))
             else:
                 out.append(load_workspace(part))
     names = [w.name for w in out]
