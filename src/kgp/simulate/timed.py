@@ -9,8 +9,9 @@ What changes against the constant-speed loop:
 
 * The robot has a velocity, and it cannot stop at once. When a collision is coming it
   brakes at the acceleration limit along its current segment (still on the checked
-  path); a re-plan starts where it will come to rest, so the new motion's first stretch
-  is that braking, within the limits.
+  path); a re-plan starts where and when it will come to rest (the planner sees the arm
+  where it will be then), so the new motion's first stretch is that braking, within
+  the limits.
 * The look-ahead covers at least the stopping time from the current velocity (plus one
   tick): the stretch it checks against the arm's future always includes the stop.
 * Holding is braking to rest and staying there; moving on from a hold starts from rest.
