@@ -211,14 +211,18 @@ class CollisionChecker:
         """
         q0 = np.asarray(q0, dtype=float)
         q1 = np.asarray(q1, dtype=float)
-        if not (self._within(q0) and self._within(q1)):
+        if q0.shape != (6,) or q1.shape != (6,):
             return False
+        a, b = q0.tolist(), q1.tolist()
+        lower, upper = self._lower, self._upper
+        if not all(lower[i] <= a[i] <= upper[i] and lower[i] <= b[i] <= upper[i] for i in range(6)):
+            return False  # NaN fails every comparison
         if self.motion_check == "certified":
             ok, counts = self._backend.scene.motions_certified(q0[None], q1[None])
             self.checks += int(counts[0])
             return bool(ok[0])
         # the largest joint change in plain floats: the same IEEE arithmetic as motion_steps, without numpy's overhead
-        largest = max(abs(b - a) for a, b in zip(q0.tolist(), q1.tolist()))
+        largest = max(abs(y - x) for x, y in zip(a, b))
         n = max(1, math.ceil(largest / self.resolution - 1e-9))
         self._steps[0] = self._offsets[1] = n
         ok, counts = self._backend.motions_free(q0[None], q1[None], self._steps, _bisection_order(n), self._offsets)

@@ -179,8 +179,10 @@ class Scene:
         """Straight motions ``q0s[m] -> q1s[m]`` (M, dof), ``steps[m]`` steps each, states checked in the
         order ``orders[offsets[m]:offsets[m + 1]]`` (step indices 1..n; the three int64 arrays); returns
         (free (M,), states checked (M,))."""
-        q0s = np.ascontiguousarray(q0s, dtype=float).reshape(-1, self.dof)
-        q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
+        if not (q0s.dtype == np.float64 and q0s.flags.c_contiguous and q0s.ndim == 2):
+            q0s = np.ascontiguousarray(q0s, dtype=float).reshape(-1, self.dof)
+        if not (q1s.dtype == np.float64 and q1s.flags.c_contiguous and q1s.ndim == 2):
+            q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
         ok = np.empty(len(q0s), dtype=np.bool_)
         counts = np.empty(len(q0s), dtype=np.int64)
         if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH and numba.get_num_threads() > 1:
