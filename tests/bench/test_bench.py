@@ -96,6 +96,22 @@ def test_fresh_problems_with_trivial_pairs_are_the_uniform_reachable_pairs(scene
     assert all(checker.is_valid(p.start) and checker.is_valid(p.goal) for p in mixed.problems)
 
 
+def test_cli_allow_trivial(dataset, tmp_path, capsys):
+    """kgp bench -w ... --allow-trivial plans trivial pairs too (source fresh+trivial); with --data it is refused."""
+    from kgp.cli import _run
+
+    out = tmp_path / "trivial"
+    argv = ["bench", "-w", str(SHIPPED / "train" / "ws02.yaml"), "--per", "4", "--allow-trivial", "--planners", "kg-b-paper",
+            "--against", "rrtconnect", "--margins", "0.1", "--max-time", "0.3", "--model", "kg-static", "--out", str(out),
+            "--jobs", "1"]
+    assert _run(argv) == 0
+    assert "4 problems from fresh+trivial" in (out / "summary.md").read_text()
+    assert len(read_runs_csv(out / "runs.csv")) == 4 * 2
+    capsys.readouterr()
+    assert _run(["bench", "--data", str(dataset), "--allow-trivial", "--out", str(tmp_path / "refused")]) == 2
+    assert "--allow-trivial applies to fresh problems" in capsys.readouterr().err
+
+
 def test_run_report_and_resume_in_process(dataset, tmp_path):
     problems = dataset_problems(dataset, limit=3)
     assert [p.workspace for p in problems.problems] == ["ws01", "small", "ws01"]  # interleaved

@@ -45,6 +45,7 @@ def bench(
     data: Annotated[Path, typer.Option("--data", help="Oracle dataset whose test split is benchmarked.")] = Path("data/oracle-800.h5"),
     workspace: Annotated[Optional[List[Path]], typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
     per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
+    allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="With --workspace: keep pairs joined by a valid straight motion (uniform reachable pairs, the paper-comparable protocol).")] = False,
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
     planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
     against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar.")] = None,
@@ -93,7 +94,8 @@ def bench(
     out = out if out is not None else Path("bench")
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
         _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                      split, resolution, seed, jobs, ray, ray_address, fresh, force, checker, motion_check)
+                      split, resolution, seed, jobs, ray, ray_address, fresh, force, checker, motion_check,
+                      allow_trivial=allow_trivial)
 
 
 #: What a static run writes in --out (besides its journal) and what --dynamic writes.
@@ -113,7 +115,7 @@ def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
 
 def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
                   split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast",
-                  motion_check: str = "sampled") -> None:
+                  motion_check: str = "sampled", allow_trivial: bool = False) -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
     from rich.table import Table
@@ -132,7 +134,13 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                      margins if margins is not None else [0.1, 0.3])
     if workspace:
         scenes = [load_workspace(path) for path in workspace]
-        problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker)
+        problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker,
+                                  allow_trivial=allow_trivial)
+    elif allow_trivial:
+        from kgp.errors import InputError
+
+        raise InputError("--allow-trivial applies to fresh problems (--workspace); a dataset's pairs were chosen when it "
+                         "was made (kgp oracle --allow-trivial)")
     else:
         problems = dataset_problems(data, split=split, limit=limit)
     model_source: Any = None
