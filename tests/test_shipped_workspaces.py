@@ -44,7 +44,8 @@ def test_shipped_workspace_meets_the_difficulty_figures(path):
     workspace = load_workspace(path)
     assert workspace.name == path.stem
     assert [b.name for b in workspace.obstacles] == ["table", "desktop", "monitor", "screwdriver_box", "container"]
-    with CollisionChecker(workspace) as checker:
+    # docs/workspaces.md's figures were measured with the pybullet checker, as the generator picks the layouts
+    with CollisionChecker(workspace, backend="pybullet") as checker:
         stats = workspace_stats(checker, np.random.default_rng(generator.STATS_SEED), generator.CONFIGS, generator.PAIRS)
     assert stats.free_fraction >= 0.30 and stats.nontrivial_fraction >= 0.25
     free, hard = documented()[workspace.name]

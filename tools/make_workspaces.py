@@ -31,7 +31,8 @@ def pick(first_seed: int, names: list[str], folder: str) -> list[tuple[str, int,
     seed = first_seed
     while len(chosen) < len(names):
         workspace = disassembly(seed, name=names[len(chosen)])
-        with CollisionChecker(workspace) as checker:
+        # the shipped layouts were chosen with the pybullet checker: keep it, so a rerun picks the same seeds
+        with CollisionChecker(workspace, backend="pybullet") as checker:
             stats = workspace_stats(checker, np.random.default_rng(STATS_SEED), CONFIGS, PAIRS)
         verdict = stats.free_fraction >= MIN_FREE and stats.nontrivial_fraction >= MIN_NONTRIVIAL
         print(f"seed {seed}: free {stats.free_fraction:.3f} non-trivial {stats.nontrivial_fraction:.3f} {'keep' if verdict else 'skip'}", file=sys.stderr)
