@@ -35,9 +35,12 @@ def main() -> int:
     parser.add_argument("--timed", action="store_true")
     parser.add_argument("--retreat", type=float, default=0.5, help="retreat_rad (timed only; 0: off)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--lookahead", type=float, default=0.5, help="lookahead_s")
+    parser.add_argument("--velocity-scale", type=float, default=1.0, help="timed only")
     args = parser.parse_args()
     scene, motion, _ = load_scene_with_arm(args.workspace, None)
-    config = SimulationConfig(timed=args.timed, retreat_rad=args.retreat)
+    config = SimulationConfig(timed=args.timed, retreat_rad=args.retreat, lookahead_s=args.lookahead,
+                              velocity_scale=args.velocity_scale)
     row = make_rows([args.row])[0]
     planner = make_planner(row.planner, model=resolve_model(None, scene.robot) if row.neural else None,
                            **({} if row.neural else {"simplify": True}))
@@ -69,7 +72,8 @@ def main() -> int:
             if result.success:
                 to_goal.append(result.time_to_goal_s)
     lat = np.array(latencies) * 1e3
-    mode = f"timed, retreat {args.retreat} rad" if args.timed else "constant speed 1 rad/s"
+    mode = (f"timed, retreat {args.retreat} rad, velocity x {args.velocity_scale}" if args.timed else "constant speed 1 rad/s") \
+        + f", look-ahead {args.lookahead} s"
     print(f"{args.row}, {mode}, {args.episodes} episodes: {statuses}")
     print(f"contact ticks {ticks}; episodes with {episodes_with}; retreats {retreats}")
     if len(lat):
