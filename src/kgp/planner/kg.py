@@ -66,10 +66,12 @@ class KGOptions:
             the other branch's frontier until a prediction is feasible as predicted (0: never).
     """
 
-    max_steps: int = 100
+    # 75 network calls, each of which may be repaired: 91.6% of the 960 hard test problems at a
+    # 0.2 s p95 of 79 ms; 100 solve 92.5% at 160 ms, 50 90.4% at 55 ms (docs/results.md)
+    max_steps: int = 75
     targets: str = "fixed"
     repair: bool = True
-    repair_budget: int = 100
+    repair_budget: int = 75
     repair_steps: int = 12
     repair_step_rad: float = 0.05
     gauss_newton: bool = True

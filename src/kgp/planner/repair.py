@@ -64,7 +64,7 @@ class RepairOptions:
     margin_m: float = 0.01
     self_margin_m: float = 0.005
     fractions: tuple[float, ...] = (1.0, 0.5, 0.25)
-    budget: int = 100
+    budget: int = 75
     gauss_newton: bool = True
 
     def __post_init__(self) -> None:
