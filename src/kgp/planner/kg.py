@@ -83,12 +83,13 @@ class KGOptions:
             raise InputError(f"max_steps must be >= 1, got {self.max_steps}")
         if self.targets not in TARGET_MODES:
             raise InputError(f"targets must be one of {', '.join(TARGET_MODES)}, got {self.targets!r}")
-        self.repair_options  # validates the repair settings
+        if self.repair_budget < 0:
+            raise InputError(f"repair_budget must be >= 0, got {self.repair_budget}")
+        self.repair_options  # validates the projection's settings
 
     @property
     def repair_options(self) -> RepairOptions:
-        return RepairOptions(steps=self.repair_steps, step_rad=self.repair_step_rad, budget=self.repair_budget,
-                             gauss_newton=bool(self.gauss_newton))
+        return RepairOptions(steps=self.repair_steps, step_rad=self.repair_step_rad, gauss_newton=bool(self.gauss_newton))
 
 
 def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarray, backward: bool = False) -> bool:

@@ -19,7 +19,7 @@ or two inside a box, a self-collision, or a motion that clips a corner
 The gradient only proposes: every state and motion accepted here is checked by
 the :class:`~kgp.collision.CollisionChecker`, and every returned path is
 re-validated end to end by :func:`kgp.planner.base.finish`. A query may repair
-at most ``budget`` planning steps: after a repair the network often steers
+at most :attr:`kgp.planner.kg.KGOptions.repair_budget` planning steps: after a repair the network often steers
 straight back into the same box, and without a cap those queries spend the
 whole time limit projecting again and again (docs/results.md measures it).
 """
@@ -41,7 +41,6 @@ from kgp.errors import InputError
 from kgp.robot import _FIXED
 
 
-
 @dataclass(frozen=True)
 class RepairOptions:
     """Settings of :func:`repair`.
@@ -53,8 +52,6 @@ class RepairOptions:
             it covers the spheres' shortfall inside the checker's capsules (<= 1.9 mm).
         self_margin_m: the same between the robot's own links [m].
         fractions: step lengths tried, as fractions of the predicted step from the frontier.
-        budget: planning steps per query that may be repaired; past it an infeasible
-            prediction is treated as Algorithm 1 treats it.
         gauss_newton: take the Gauss-Newton step to zero penetration where it is shorter
             than ``step_rad`` (fewer steps than fixed normalised steps).
     """
@@ -64,7 +61,6 @@ class RepairOptions:
     margin_m: float = 0.01
     self_margin_m: float = 0.005
     fractions: tuple[float, ...] = (1.0, 0.5, 0.25)
-    budget: int = 75
     gauss_newton: bool = True
 
     def __post_init__(self) -> None:
@@ -74,8 +70,6 @@ class RepairOptions:
             raise InputError("repair margins must be >= 0 m")
         if not self.fractions or not all(0 < f <= 1 for f in self.fractions):
             raise InputError(f"repair fractions must lie in (0, 1], got {self.fractions}")
-        if self.budget < 0:
-            raise InputError(f"repair budget must be >= 0, got {self.budget}")
 
 
 class Projector:
