@@ -157,6 +157,9 @@ def test_repairing_planners_solve_more_and_every_path_is_valid(test_problems, mo
     """With the shipped model, kg-b (repair) solves more than Algorithm 1 as written, every returned
     path passes pybullet's check end to end, and no pure-neural planner calls OMPL."""
     import kgp.oracle.planners
+    from kgp.planner.base import planner_names
+
+    planner_names()  # import every planner module now: one imported under the patch would keep it
 
     def no_ompl(*args, **kwargs):
         raise AssertionError("a pure-neural planner called OMPL")
