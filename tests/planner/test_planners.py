@@ -60,6 +60,19 @@ def test_kg_b_paper_fails_on_the_first_infeasible_prediction(scene):
     assert all(r.repair_rounds == 0 for r in results)
 
 
+@pytest.mark.parametrize("options", [{"keep_branch": True}, {"retarget_after": 2}, {"repair": False, "max_steps": 20},
+                                     {"gauss_newton": False, "repair_step_rad": 0.01, "repair_steps": 40}])
+def test_kg_b_options_still_return_only_valid_paths(scene, options):
+    checker, queries = scene
+    planner = make_planner("kg-b", model=StepToward(0.6), **options)
+    results = [planner.plan(checker, a, b, time_limit=1.0) for a, b in queries]
+    for (a, b), result in zip(queries, results):
+        if result.success:
+            assert_valid_path(checker, result.waypoints, a, b)
+    rounds = sum(r.repair_rounds for r in results)
+    assert rounds == 0 if options.get("repair") is False else rounds > 0  # a predictor that walks into boxes
+
+
 def test_bidirectional_calls_the_network_once_per_iteration(scene):
     checker, queries = scene
     model = StepToward()
