@@ -62,7 +62,7 @@ def edit(change):
         (lambda d: d["obstacles"][1].update(weight=3), "obstacles[1]: unknown key(s) weight"),
         (lambda d: d["obstacles"][1].pop("center"), "missing key(s) center"),
         (lambda d: d["obstacles"].append({"name": "crate", "center": [0, 0, 0.05], "size": [0.4, 0.4, 0.4]}), "swallows the robot base"),
-        (lambda d: d.update(robot="panda"), "robot must be 'ur5e'"),
+        (lambda d: d.update(robot="panda"), "robot: unknown robot 'panda'; allowed: ur5e, ur5"),
         (lambda d: d.update(base=[0, 0]), "base must be a list of 3 numbers"),
     ],
 )

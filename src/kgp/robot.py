@@ -1,5 +1,5 @@
-"""The UR5e: kinematics from Universal Robots' published DH parameters, and its
-collision capsules.
+"""Robot models: the shipped UR5e (the default) and UR5 from Universal Robots' published DH
+parameters and collision capsules, or any 6-axis arm from its URDF (:func:`get_robot`).
 
 Frames. The URDF base frame equals DH frame 0 (z up, the shoulder-pan axis).
 URDF link ``i`` (shoulder_link ... wrist_3_link) has the frame
@@ -7,12 +7,18 @@ URDF link ``i`` (shoulder_link ... wrist_3_link) has the frame
 the flange. Standard DH: ``F_i = F_{i-1} @ Rz(q_i) @ Tz(d_i) @ Tx(a_i) @ Rx(alpha_i)``.
 
 At ``q = 0`` the flange (tool0) is at (-0.8172, -0.2329, 0.0628) m.
+
+The module-level :func:`link_frames`, :func:`tool_positions` and :func:`joint_positions`
+are the UR5e's; :meth:`Robot.link_frames` is any robot's (the DH product for the UR
+robots, the URDF's joint origins and axes otherwise).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+import math
+import os
+from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -90,34 +96,68 @@ CAPSULES: tuple[Capsule, ...] = (
     Capsule("wrist_3_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0546), 0.045),
 )
 
+# UR5 (CB3) DH parameters [m], [rad] (Universal Robots, the same table).
+UR5_DH_D = np.array([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823])
+UR5_DH_A = np.array([0.0, -0.425, -0.39225, 0.0, 0.0, 0.0])
+UR5_DH_ALPHA = DH_ALPHA
+
+#: The UR5's base housing. Its shoulder axis is only 0.089 m up, so the static cylinder stops
+#: below the shoulder joint (0.05 m); radius 0.07 m, not the e-Series' 0.075 m: the upper-arm
+#: capsule (0.13585 m out along the shoulder axis, radius 0.06 m) would pass 0.85 mm from a
+#: 0.075 m cylinder at every pose that lowers it, inside pybullet's 1 mm collision margin.
+UR5_BASE_SHAPE = Cylinder("base_link", radius=0.07, z0=0.0, z1=0.05)
+
+#: Capsules of the UR5 (CB3). Its joint housings are the e-Series' sizes (base, shoulder and
+#: elbow 0.15 m across, wrists 0.09 m, the upper-arm tube 0.12 m), so those radii are the
+#: UR5e's: 0.075, 0.06, 0.045 m. The forearm gets 0.045 m, not the UR5e's 0.05 m: the CB3's
+#: wrist-1 housing is only d4 - 0.01615 = 0.093 m long, and a 0.05 m forearm capsule would
+#: overlap the wrist-2 capsule (0.095 m of radii) at every pose. The upper arm and forearm sit at the
+#: CB3's offsets along the joint-2/3 axes, 0.13585 m and 0.13585 - 0.1197 = 0.01615 m
+#: (ur_description's ur5 joint origins), which the DH model folds into ``d4``.
+UR5_CAPSULES: tuple[Capsule, ...] = (
+    Capsule("shoulder_link", (0.0, 0.0, 0.05), (0.0, 0.0, 0.089159), 0.075),
+    Capsule("shoulder_link", (0.0, 0.0, 0.089159), (0.0, -0.08, 0.089159), 0.075),
+    Capsule("upper_arm_link", (0.0, 0.0, 0.13585), (-0.425, 0.0, 0.13585), 0.06),
+    Capsule("forearm_link", (0.0, 0.0, 0.13585), (0.0, 0.0, 0.01615), 0.06),
+    Capsule("forearm_link", (0.0, 0.0, 0.01615), (-0.39225, 0.0, 0.01615), 0.045),
+    Capsule("wrist_1_link", (0.0, 0.0, 0.01615), (0.0, 0.0, 0.10915), 0.045),
+    Capsule("wrist_2_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.09465), 0.045),
+    Capsule("wrist_3_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0373), 0.045),
+)
+
 
 def _as_batch(q: np.ndarray) -> tuple[np.ndarray, bool]:
     q = np.asarray(q, dtype=float)
     single = q.ndim == 1
     q = np.atleast_2d(q)
     if q.shape[-1] != 6:
-        raise ConfigurationError(f"a UR5e configuration has 6 joint values, got shape {q.shape}")
+        raise ConfigurationError(f"a 6-axis configuration has 6 joint values, got shape {q.shape}")
     return q, single
 
 
-def _fixed_part(i: int) -> np.ndarray:
+def _fixed_part(i: int, d=DH_D, a=DH_A, alpha=DH_ALPHA) -> np.ndarray:
     """``Tz(d_i) @ Tx(a_i) @ Rx(alpha_i)`` as a 4x4 matrix."""
-    ca, sa = np.cos(DH_ALPHA[i]), np.sin(DH_ALPHA[i])
+    ca, sa = np.cos(alpha[i]), np.sin(alpha[i])
     return np.array(
         [
-            [1.0, 0.0, 0.0, DH_A[i]],
+            [1.0, 0.0, 0.0, a[i]],
             [0.0, ca, -sa, 0.0],
-            [0.0, sa, ca, DH_D[i]],
+            [0.0, sa, ca, d[i]],
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
 
 
-_FIXED = np.stack([_fixed_part(i) for i in range(6)])
+def dh_fixed(d, a, alpha) -> np.ndarray:
+    """The six fixed parts ``Tz(d_i) Tx(a_i) Rx(alpha_i)`` of a DH table, (6, 4, 4)."""
+    return np.stack([_fixed_part(i, d, a, alpha) for i in range(6)])
+
+
+_FIXED = dh_fixed(DH_D, DH_A, DH_ALPHA)
 
 
 def link_frames(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
-    """World poses of every URDF link for a batch of configurations.
+    """World poses of every URDF link of the UR5e for a batch of configurations.
 
     Args:
         q: joint values [rad], shape (6,) or (B, 6).
@@ -127,6 +167,11 @@ def link_frames(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
         Homogeneous transforms, shape (B, 8, 4, 4) (or (8, 4, 4) for one
         configuration), in the order of :data:`LINK_NAMES`.
     """
+    return _dh_frames(q, base, _FIXED)
+
+
+def _dh_frames(q: np.ndarray, base, fixed: np.ndarray) -> np.ndarray:
+    """:func:`link_frames` for the DH chain whose fixed parts are ``fixed`` (6, 4, 4)."""
     q, single = _as_batch(q)
     batch = q.shape[0]
     out = np.empty((batch, 8, 4, 4))
@@ -145,7 +190,7 @@ def link_frames(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
         rz[:, 3, 3] = 1.0
         current = current @ rz
         out[:, i + 1] = current
-        current = current @ _FIXED[i]
+        current = current @ fixed[i]
     out[:, 7] = current
     return out[0] if single else out
 
@@ -164,21 +209,77 @@ def joint_positions(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray
 
 @dataclass(frozen=True)
 class Robot:
-    """A serial arm: joint limits, the URDF that pybullet loads, its capsules.
+    """A 6-axis serial arm: joint limits, the URDF that pybullet loads, its kinematics.
 
     Attributes:
-        name: robot identifier stored in every file kgp writes.
+        name: robot identifier stored in every file kgp writes: a shipped name (``ur5e``,
+            ``ur5``) or, for a robot read from a file, the URDF's absolute path.
         lower: lower joint limits [rad], shape (6,).
         upper: upper joint limits [rad], shape (6,).
+        urdf: the URDF file; empty for a shipped robot (``assets/<name>.urdf``).
+        joint_names: the six revolute joints, base to tool.
+        link_names: the base link, the child link of each joint, the tool frame (8 names).
+        dh: ``(d, a, alpha)`` [m], [m], [rad], 6 each, for a UR-family arm (standard DH,
+            URDF link ``i`` = ``F_{i-1} Rz(q_i)``): FK is then the DH product, and
+            :mod:`kgp.ik` solves it in closed form. None: FK from the URDF's joints.
+        base_shape: the static base cylinder (boxes may rest on it, not swallow it), or None.
     """
 
     name: str = "ur5e"
     lower: tuple[float, ...] = (-np.pi,) * 6
     upper: tuple[float, ...] = (np.pi,) * 6
+    urdf: str = ""
+    joint_names: tuple[str, ...] = JOINT_NAMES
+    link_names: tuple[str, ...] = LINK_NAMES
+    dh: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]] | None = (
+        tuple(DH_D.tolist()), tuple(DH_A.tolist()), tuple(DH_ALPHA.tolist()))
+    base_shape: Cylinder | None = BASE_SHAPE
 
     @property
     def dof(self) -> int:
         return 6
+
+    @property
+    def shipped(self) -> bool:
+        """Whether this is one of kgp's own robots (named, not a path)."""
+        return not self.urdf
+
+    @cached_property
+    def _fixed(self) -> np.ndarray:
+        return dh_fixed(*(np.asarray(v, dtype=float) for v in self.dh))
+
+    @cached_property
+    def _chain(self) -> list[tuple[np.ndarray, np.ndarray | None]]:
+        """(origin (4, 4), revolute axis (3,) or None for a fixed joint) from the root to the tool."""
+        from kgp.geometry.urdf import read_urdf  # noqa: PLC0415 - numba-free; only robots without DH need it
+
+        return _chain_of(read_urdf(self.urdf_path, strict=False), self.link_names[-1])[0]
+
+    def link_frames(self, q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
+        """World poses of :attr:`link_names` for configurations ``q`` [rad] (6,) or (B, 6):
+        (8, 4, 4) or (B, 8, 4, 4); ``base`` [m] (3,) translates them (default origin)."""
+        if self.dh is not None:
+            return _dh_frames(q, base, self._fixed)
+        q, single = _as_batch(q)
+        batch = q.shape[0]
+        out = np.empty((batch, 8, 4, 4))
+        current = np.broadcast_to(np.eye(4), (batch, 4, 4)).copy()
+        if base is not None:
+            current[:, :3, 3] = np.asarray(base, dtype=float)
+        out[:, 0] = current
+        joint = 0
+        for origin, axis in self._chain:
+            current = current @ origin
+            if axis is not None:
+                current = current @ _axis_rotations(axis, q[:, joint])
+                joint += 1
+                out[:, joint] = current
+        out[:, 7] = current
+        return out[0] if single else out
+
+    def tool_positions(self, q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
+        """Tool-frame positions [m], (B, 3) (or (3,) for one configuration)."""
+        return self.link_frames(q, base)[..., 7, :3, 3]
 
     @cached_property
     def lower_array(self) -> np.ndarray:
@@ -190,6 +291,8 @@ class Robot:
 
     @property
     def urdf_path(self) -> Path:
+        if self.urdf:
+            return Path(self.urdf)
         return Path(str(resources.files("kgp") / "assets" / f"{self.name}.urdf"))
 
     def within_limits(self, q: np.ndarray) -> np.ndarray:
@@ -213,19 +316,94 @@ class Robot:
         if not np.all(np.isfinite(arr)):
             raise ConfigurationError(f"{what} has a NaN or infinite joint value")
         if not self.within_limits(arr):
-            bad = [JOINT_NAMES[i] for i in range(6) if not (self.lower[i] <= arr[i] <= self.upper[i])]
+            bad = [i for i in range(6) if not (self.lower[i] <= arr[i] <= self.upper[i])]
             raise ConfigurationError(
-                f"{what} is outside the joint limits at {', '.join(bad)} "
-                f"(allowed [{self.lower[0]:.4f}, {self.upper[0]:.4f}] rad)"
+                f"{what} is outside the joint limits at {', '.join(self.joint_names[i] for i in bad)} "
+                f"(allowed [{self.lower[bad[0]]:.4f}, {self.upper[bad[0]]:.4f}] rad)"
             )
         return arr
 
 
 UR5E = Robot()
+UR5 = Robot(name="ur5", dh=(tuple(UR5_DH_D.tolist()), tuple(UR5_DH_A.tolist()), tuple(UR5_DH_ALPHA.tolist())),
+            base_shape=UR5_BASE_SHAPE)
+#: The shipped robots by name.
+SHIPPED: dict[str, Robot] = {"ur5e": UR5E, "ur5": UR5}
+#: What a robot read from a URDF may be; every refusal of :func:`load_urdf_robot` says it.
+SUPPORTED = ("6 revolute joints with limits from the root link to the tool frame (no other moving joint), "
+             "collision shapes sphere, capsule (pybullet's tag), cylinder or box")
 
 
-def get_robot(name: str) -> Robot:
-    """The robot model called ``name``; only ``ur5e`` is known."""
-    if name != "ur5e":
-        raise ConfigurationError(f"unknown robot {name!r}; allowed: ur5e")
-    return UR5E
+def _axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotations about the unit ``axis`` (3,) by ``angles`` [rad] (B,), as (B, 4, 4) (Rodrigues)."""
+    x, y, z = axis
+    c, s = np.cos(angles), np.sin(angles)
+    t = 1.0 - c
+    out = np.zeros((len(angles), 4, 4))
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = t * x * x + c, t * x * y - s * z, t * x * z + s * y
+    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = t * x * y + s * z, t * y * y + c, t * y * z - s * x
+    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = t * x * z - s * y, t * y * z + s * x, t * z * z + c
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def _chain_of(model, tool: str) -> tuple[list[tuple[np.ndarray, np.ndarray | None]], list]:
+    """The joints from ``model``'s root to the link ``tool``: ([(origin, axis or None)], [Joint])."""
+    if tool not in model.links:
+        raise ConfigurationError(f"the URDF has no link {tool!r} (the tool frame); supported: {SUPPORTED}")
+    by_child = {joint.child: joint for joint in model.joints}
+    path, link = [], model.links.index(tool)
+    while link in by_child:
+        path.append(by_child[link])
+        link = by_child[link].parent
+    path.reverse()
+    chain = []
+    for joint in path:
+        origin = np.eye(4)
+        origin[:3, :3], origin[:3, 3] = joint.rotation, joint.translation
+        chain.append((origin, None if joint.kind == "fixed" else joint.axis))
+    return chain, path
+
+
+@lru_cache(maxsize=32)
+def load_urdf_robot(path: str, tool: str = "tool0") -> Robot:
+    """A :class:`Robot` read from the URDF at ``path`` (absolute), its tool frame the link ``tool``.
+
+    Raises:
+        ConfigurationError: the chain or the shapes are not what kgp supports (:data:`SUPPORTED`).
+        FormatError: the file cannot be read or is not a URDF.
+    """
+    from kgp.geometry.urdf import read_urdf  # noqa: PLC0415
+
+    model = read_urdf(path, strict=False)
+    _, joints = _chain_of(model, tool)
+    moving = [j for j in joints if j.kind != "fixed"]
+    if len(moving) != 6 or any(j.kind != "revolute" for j in moving):
+        kinds = ", ".join(j.kind for j in moving) or "none"
+        raise ConfigurationError(f"{path}: the chain to {tool!r} has moving joints ({kinds}); supported: {SUPPORTED}")
+    others = [j.name for j in model.joints if j.kind != "fixed" and j not in moving]
+    if others:
+        raise ConfigurationError(f"{path}: joint(s) {', '.join(others)} move but are not on the chain to {tool!r}; "
+                                 f"supported: {SUPPORTED}")
+    for joint in moving:
+        if not (math.isfinite(joint.lower) and math.isfinite(joint.upper) and joint.lower < joint.upper):
+            raise ConfigurationError(f"{path}: joint {joint.name!r} needs finite <limit lower upper> with lower < upper")
+    links = (model.links[0], *(model.links[j.child] for j in moving), tool)
+    return Robot(name=path, lower=tuple(j.lower for j in moving), upper=tuple(j.upper for j in moving), urdf=path,
+                 joint_names=tuple(j.name for j in moving), link_names=links, dh=None, base_shape=None)
+
+
+def get_robot(name: str, relative_to: str | os.PathLike | None = None) -> Robot:
+    """The robot called ``name``: a shipped one (``ur5e``, ``ur5``) or the path of a URDF
+    (``.urdf``; relative to the folder ``relative_to`` where given), tool frame ``tool0``."""
+    if not isinstance(name, str) or not name:
+        raise ConfigurationError(f"robot must be a name ({', '.join(SHIPPED)}) or a URDF path, got {name!r}")
+    if name in SHIPPED:
+        return SHIPPED[name]
+    if not name.lower().endswith(".urdf"):
+        raise ConfigurationError(f"unknown robot {name!r}; allowed: {', '.join(SHIPPED)} or the path of a .urdf file")
+    path = Path(name) if relative_to is None else Path(relative_to) / name
+    path = path.expanduser().resolve()
+    if not path.is_file():
+        raise ConfigurationError(f"robot URDF {str(path)!r} is not a file")
+    return load_urdf_robot(str(path))

@@ -19,7 +19,7 @@ import yaml
 
 from kgp._io import atomic_write_text
 from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml
-from kgp.errors import WorkspaceError, shown
+from kgp.errors import KgpError, WorkspaceError, shown
 from kgp.formats import (
     BOX_KEYS,
     BOX_REQUIRED,
@@ -31,7 +31,7 @@ from kgp.formats import (
     WORKSPACE_KEYS_V2,
 )
 from kgp.human import HumanArm
-from kgp.robot import BASE_SHAPE
+from kgp.robot import get_robot
 
 #: Limits of what a workspace may hold (docs/formats.md, "Limits"). The collision
 #: checker represents every value inside them exactly enough; past them a file is
@@ -132,7 +132,8 @@ class Workspace:
 
     Attributes:
         name: identifier, stored in datasets and reports.
-        robot: robot model name (only ``ur5e``).
+        robot: a shipped robot's name (``ur5e``, ``ur5``) or a URDF's path (:func:`kgp.robot.get_robot`;
+            kept absolute, written relative to the YAML file's folder).
         base: robot base position in the world frame [m], (3,).
         obstacles: the boxes, names unique.
         human: the worker's arm, or None (a workspace without a human is written as format /1).
@@ -148,8 +149,11 @@ class Workspace:
         check_name(self.name, "the workspace name")
         if self.human is not None and not isinstance(self.human, HumanArm):
             raise WorkspaceError(f"human must be a HumanArm value or None, got {type(self.human).__name__}")
-        if self.robot != "ur5e":
-            raise WorkspaceError(f"robot must be 'ur5e', got {shown(self.robot)}")
+        try:
+            robot = get_robot(self.robot)
+        except KgpError as exc:  # a refused URDF: the line that says what is supported
+            raise WorkspaceError(f"robot: {exc}") from None
+        object.__setattr__(self, "robot", robot.name)
         base = _three_numbers(self.base, "base")
         points = [("base", base)] + ([("human.shoulder", self.human.shoulder)] if self.human is not None else [])
         for label, point in points:
@@ -166,7 +170,10 @@ class Workspace:
             if box.name in seen:
                 raise WorkspaceError(f"obstacle name {box.name!r} is used twice; names must be unique")
             seen.add(box.name)
-        axis = np.array([[0.0, 0.0, z] for z in np.linspace(BASE_SHAPE.z0 + 0.005, BASE_SHAPE.z1, 10)])
+        shape = robot.base_shape
+        # a robot read from a URDF has no named base cylinder: its base link's origin stands for it
+        heights = [0.0] if shape is None else np.linspace(shape.z0 + 0.005, shape.z1, 10)
+        axis = np.array([[0.0, 0.0, z] for z in heights])
         axis += np.asarray(self.base)
         for box in self.obstacles:
             if np.any(box.contains(axis)):
@@ -186,7 +193,8 @@ class Workspace:
         out: dict[str, Any] = {
             "format": WORKSPACE_FORMAT if self.human is None else WORKSPACE_FORMAT_V2,
             "name": self.name,
-            "robot": self.robot,
+            "robot": self.robot if relative_to is None or not os.path.isabs(self.robot)
+            else Path(os.path.relpath(self.robot, relative_to)).as_posix(),
             "base": list(self.base),
             "obstacles": [box.to_dict() for box in self.obstacles],
         }
@@ -284,11 +292,18 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         name = str(name)  # `name: 7` means the name "7"; a list or mapping is refused by the name rule
     return Workspace(
         name=name if name is not None else "",
-        robot=data.get("robot", "ur5e"),
+        robot=_robot_path(data.get("robot", "ur5e"), base_dir),
         base=data.get("base", (0.0, 0.0, 0.0)),
         obstacles=tuple(boxes),
         human=human,
     )
+
+
+def _robot_path(robot: Any, base_dir: str | os.PathLike | None) -> Any:
+    """A relative URDF path in a workspace file is relative to the file's folder."""
+    if isinstance(robot, str) and robot.lower().endswith(".urdf") and base_dir is not None and not os.path.isabs(robot):
+        return str(Path(base_dir) / robot)
+    return robot
 
 
 def _human_from_dict(raw: Any, base_dir: str | os.PathLike | None) -> HumanArm:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from kgp._quiet import import_pybullet, quiet
-from kgp.robot import LINK_NAMES, Robot
+from kgp.robot import Robot
 from kgp.workspace import Box, Workspace
 
 
@@ -60,7 +60,12 @@ class PybulletBackend:
         self._client = self._p.connect(self._p.DIRECT)
         self._robot_id = load_robot(self._client, robot, workspace.base)
         self._box_ids = [add_box(self._client, box) for box in workspace.obstacles]
-        self._joints = list(range(robot.dof))
+        # pybullet numbers every URDF joint, fixed ones too: find the six by name
+        info = [self._p.getJointInfo(self._robot_id, j, physicsClientId=self._client)
+                for j in range(self._p.getNumJoints(self._robot_id, physicsClientId=self._client))]
+        index = {row[1].decode(): row[0] for row in info}
+        self._joints = [index[name] for name in robot.joint_names]
+        self._link_names = {row[0]: row[12].decode() for row in info} | {-1: robot.link_names[0]}
         self._arm_ids: tuple[int, ...] = ()
         if workspace.human is not None:
             from kgp.human import add_arm  # noqa: PLC0415 - only cells with a worker need it
@@ -129,6 +134,6 @@ class PybulletBackend:
         out = []
         for point in self._p.getContactPoints(bodyA=self._robot_id, physicsClientId=self._client):
             if point[8] <= 0.0:
-                other = LINK_NAMES[point[4] + 1] if point[2] == self._robot_id else names.get(point[2], "?")
-                out.append((LINK_NAMES[point[3] + 1], other, float(point[8])))
+                other = self._link_names[point[4]] if point[2] == self._robot_id else names.get(point[2], "?")
+                out.append((self._link_names[point[3]], other, float(point[8])))
         return out

@@ -7,6 +7,11 @@ distance between the two sphere centres); ``<sphere>`` is a capsule of length
 0; ``<cylinder>`` is allowed on the root link only (the base housing, which
 never moves). Any other shape is refused, never dropped: a checker that
 silently ignored a shape would pass configurations that collide.
+
+``parse_urdf(..., strict=False)`` is the robot model's reading (:mod:`kgp.robot`):
+it also accepts ``<box>`` anywhere and ``<cylinder>`` on moving links (which
+pybullet checks but the exact checker does not), recording them in
+:attr:`RobotModel.others`; meshes and unknown shapes are refused either way.
 """
 
 from __future__ import annotations
@@ -48,6 +53,7 @@ class Joint:
         parent, child: link indices into :attr:`RobotModel.links`.
         rotation: origin rotation (3, 3); translation: origin offset [m] (3,).
         axis: unit axis in the joint frame (3,).
+        lower, upper: the ``<limit>`` [rad] or [m] (NaN where the URDF gives none).
     """
 
     name: str
@@ -57,6 +63,8 @@ class Joint:
     rotation: np.ndarray
     translation: np.ndarray
     axis: np.ndarray
+    lower: float = math.nan
+    upper: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +98,8 @@ class RobotModel:
         joints: in an order where every parent link comes before its child.
         capsules: the capsules of every link, in URDF order.
         cylinders: cylinders of the root link (static shapes).
+        others: ``(link name, shape tag)`` of the primitives the exact checker cannot test
+            (only with ``strict=False``: boxes, cylinders on moving links).
     """
 
     name: str
@@ -97,6 +107,7 @@ class RobotModel:
     joints: tuple[Joint, ...]
     capsules: tuple[CapsuleShape, ...]
     cylinders: tuple[CylinderShape, ...]
+    others: tuple[tuple[str, str], ...] = ()
 
     @property
     def dof(self) -> int:
@@ -149,8 +160,23 @@ def _positive(element, name: str, what: str, allow_zero: bool = False) -> float:
     return float(value)
 
 
-def parse_urdf(text: str, source: str = "<urdf>") -> RobotModel:
-    """Build a :class:`RobotModel` from URDF text; errors name ``source`` and the element."""
+def _limits(element, name: str, source: str) -> tuple[float, float]:
+    limit = element.find("limit")
+    if limit is None:
+        return math.nan, math.nan
+    values = []
+    for key in ("lower", "upper"):
+        text = limit.get(key)
+        values.append(math.nan if text is None else float(_floats(text, 1, f"{source}: joint {name!r} limit {key}", "")[0]))
+    return values[0], values[1]
+
+
+def parse_urdf(text: str, source: str = "<urdf>", strict: bool = True) -> RobotModel:
+    """Build a :class:`RobotModel` from URDF text; errors name ``source`` and the element.
+
+    ``strict`` (the exact checker's reading) refuses every shape it cannot test; without it,
+    boxes and moving cylinders are listed in :attr:`RobotModel.others` instead (module docstring).
+    """
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -175,7 +201,8 @@ def parse_urdf(text: str, source: str = "<urdf>") -> RobotModel:
             if norm < 1e-12:
                 raise FormatError(f"{source}: joint {name!r} has a zero axis")
             axis = axis / norm
-        raw_joints.append(Joint(name, kind, index[parent.get("link")], index[child.get("link")], rotation, translation, axis))
+        raw_joints.append(Joint(name, kind, index[parent.get("link")], index[child.get("link")], rotation, translation, axis,
+                                *_limits(element, name, source)))
     children = [j.child for j in raw_joints]
     roots = [i for i in range(len(links)) if i not in children]
     if len(roots) != 1 or len(set(children)) != len(children):
@@ -190,8 +217,9 @@ def parse_urdf(text: str, source: str = "<urdf>") -> RobotModel:
             order.append(joint.child)
             joints.append(joint)
     remap = {old: new for new, old in enumerate(order)}
-    joints = [Joint(j.name, j.kind, remap[j.parent], remap[j.child], j.rotation, j.translation, j.axis) for j in joints]
-    capsules, cylinders = [], []
+    joints = [Joint(j.name, j.kind, remap[j.parent], remap[j.child], j.rotation, j.translation, j.axis, j.lower, j.upper)
+              for j in joints]
+    capsules, cylinders, others = [], [], []
     for element in root.findall("link"):
         link = remap[index[element.get("name")]]
         for number, collision in enumerate(element.findall("collision")):
@@ -211,19 +239,25 @@ def parse_urdf(text: str, source: str = "<urdf>") -> RobotModel:
             elif shape.tag == "cylinder" and link == 0:
                 cylinders.append(CylinderShape(link, xyz, rotation[:, 2].copy(), _positive(shape, "length", what) / 2,
                                                _positive(shape, "radius", what)))
+            elif not strict and shape.tag in ("cylinder", "box"):
+                others.append((element.get("name"), shape.tag))
+            elif not strict:
+                raise FormatError(f"{what}: <{shape.tag}> is not supported; a robot's collision shapes must be "
+                                  "sphere, capsule (pybullet's tag), cylinder or box (no meshes)")
             else:
                 where = "the root link" if shape.tag == "cylinder" else "capsule, sphere, or cylinder on the root link"
                 allowed = "capsule or sphere (cylinders only on the root link)" if shape.tag == "cylinder" else where
                 raise FormatError(f"{what}: <{shape.tag}> is not supported by the exact checker; allowed: {allowed}")
-    return RobotModel(root.get("name", ""), tuple(links[i] for i in order), tuple(joints), tuple(capsules), tuple(cylinders))
+    return RobotModel(root.get("name", ""), tuple(links[i] for i in order), tuple(joints), tuple(capsules), tuple(cylinders),
+                      tuple(others))
 
 
 @lru_cache(maxsize=None)
-def read_urdf(path: str | Path) -> RobotModel:
+def read_urdf(path: str | Path, strict: bool = True) -> RobotModel:
     """:func:`parse_urdf` of a file (cached per path: the model is read-only)."""
     path = Path(path)
     try:
         text = path.read_text()
-    except OSError as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         raise FormatError(f"{path}: cannot read the robot model: {exc.__class__.__name__}") from None
-    return parse_urdf(text, source=str(path))
+    return parse_urdf(text, source=str(path), strict=strict)
