@@ -388,6 +388,28 @@ def test_8_damaged_datasets_are_refused_when_opened(dataset, tmp_path, capsys, c
     assert snapshot(tmp_path) == before  # no run folder, no journal, the file unchanged
 
 
+#: Flipped bytes (offset, value) of a 17,888-byte dataset from ``make_dataset(per=4, names=("ws01", "small"), test_every=2)``
+#: that sent libhdf5 into an endless loop reading the root attributes (found by tests/fuzz: KGP_FUZZ_EXAMPLES=300 KGP_FUZZ_SEED=1).
+HDF5_LOOP = [(464, 203), (973, 214), (3287, 89), (3456, 234), (5024, 228), (5442, 111), (5888, 250), (8038, 102), (9179, 164),
+             (9490, 160), (9885, 228), (10366, 163), (10516, 26), (10757, 31), (11174, 253), (11780, 176), (12680, 155),
+             (13396, 185), (15158, 163), (15873, 165), (15961, 198), (17568, 63), (17572, 201), (17581, 123)]
+
+
+def test_8_a_file_that_hangs_the_hdf5_library_is_refused_in_bounded_time(tmp_path):
+    source = make_dataset(tmp_path, per=4, names=("ws01", "small"), test_every=2)
+    data = bytearray(source.read_bytes())
+    for offset, value in HDF5_LOOP:
+        if offset < len(data):
+            data[offset] = value
+    bad = tmp_path / "loop.h5"
+    bad.write_bytes(bytes(data))
+    env = dict(os.environ, KGP_HDF5_DEADLINE_S="3")
+    began = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "kgp", "oracle", "info", str(bad)], capture_output=True, text=True, timeout=90, env=env)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("kgp: error: "), proc.stderr
+    assert time.perf_counter() - began < 60
+
+
 def test_8_training_stops_with_one_line_when_the_loss_is_not_finite(dataset, tmp_path, capsys):
     out = tmp_path / "run"
     code, _, err = kgp(capsys, "train", "--data", dataset, "--out", out, "--epochs", "3", "--hidden", "8", "--layers", "1",

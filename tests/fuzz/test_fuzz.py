@@ -64,6 +64,8 @@ BOMB = ("\n  a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n  b: &b [*a, *
         "\n  c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]\n  d: &d [*c, *c, *c, *c, *c, *c, *c, *c, *c]"
         "\n  e: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d]\n  f: &f [*e, *e, *e, *e, *e, *e, *e, *e, *e]"
         "\n  g: &g [*f, *f, *f, *f, *f, *f, *f, *f, *f]\n  h: &h [*g, *g, *g, *g, *g, *g, *g, *g, *g]\n")
+#: Values a workspace may hold, some at the very limits: mutations the loader accepts, so that plans run.
+MILD_NUMBERS = ["0.001", "99.9", "-99.9", "100", "0.5", "3.14", "-10", "10", "1.0e-3", "0.25", "2", "-0.3"]
 NUMBER = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?![\w.])")
 
 
@@ -165,7 +167,7 @@ def mutate_dataset(source: Path, target: Path, r: random.Random) -> None:
             return
         elif kind == "yaml":
             group = f["workspaces"][r.choice(list(f["workspaces"]))]
-            group.attrs["yaml"] = mutate_yaml(str(group.attrs["yaml"]), r)
+            group.attrs["yaml"] = mutate_yaml(str(group.attrs["yaml"]), r).replace("\0", "")  # HDF5 strings hold no NUL
             return
         else:
             del f[key]
@@ -288,9 +290,10 @@ def accept_path(workspace_path: Path, path_json: Path):
         dense = densify(waypoints, 0.01)
         with CollisionChecker(workspace) as checker:
             assert all(checker.is_valid(q) for q in dense)
-        points = joint_positions(dense).reshape(-1, 3)
+        points = joint_positions(dense, np.asarray(workspace.base))
         for box in workspace.obstacles:  # and, independently of pybullet, no joint centre inside a box
-            assert not np.any(box.contains(points)), box.name
+            inside = box.contains(points.reshape(-1, 3)).reshape(points.shape[:2])
+            assert not np.any(inside), (box, np.argwhere(inside)[:5].tolist(), points[np.nonzero(inside)][:3].tolist())
 
     return accept
 
@@ -312,10 +315,17 @@ def test_fuzz_every_reading_command(tmp_path, oracle_file, tiny_model):
         inputs.append(path)
         cases.append({"id": f"workspace-{n}", "what": source.name, "argv": ["workspace", "check", str(path), "--samples", "10", "--pairs", "0"],
                       "accept": accept_workspace(path)})
-        if n % 8 == 0:
+        if n % 8 == 0:  # a plan in a workspace changed within the limits: a reported path must avoid every box
+            mild = tmp_path / f"mild{n}{source.suffix}"
+            found = list(NUMBER.finditer(source.read_text()))
+            m = r.choice(found)
+            mild.write_text(source.read_text()[: m.start()] + r.choice(MILD_NUMBERS) + source.read_text()[m.end():])
+            inputs.append(mild)
             out = tmp_path / f"path{n}.json"
-            cases.append({"id": f"plan-{n}", "what": source.name, "may_fail": True, "accept": accept_path(path, out),
-                          "argv": ["plan", "-w", str(path), "--planner", "rrtconnect", "--time", "0.5", "--out", str(out)]})
+            planner = r.choice(["rrtconnect", "kg-b", "kg-hybrid"])
+            cases.append({"id": f"plan-{n}", "what": f"{source.name} {planner}", "may_fail": True, "accept": accept_path(mild, out),
+                          "argv": ["plan", "-w", str(mild), "--planner", planner, "--time", "0.5", "--out", str(out),
+                                   "--seed", str(n)]})
 
     for n in range(max(EXAMPLES // 2, 4)):  # datasets: info all, train and bench some
         path = tmp_path / f"data{n}.h5"
@@ -354,6 +364,10 @@ def test_fuzz_every_reading_command(tmp_path, oracle_file, tiny_model):
         check(results[case["id"]], case)
     assert max(row["peak_mib"] for row in results.values()) < MEMORY_BOUND_MIB
     outcomes = [results[c["id"]]["code"] for c in cases]
+    kinds = sorted({c["id"].split("-")[0] for c in cases})
+    print("fuzz:", "; ".join(f"{k}: " + ", ".join(f"exit {code} x{sum(1 for c in cases if c['id'].split('-')[0] == k and results[c['id']]['code'] == code)}"
+                                                   for code in (0, 1, 2)) for k in kinds),
+          f"; slowest {max(r['seconds'] for r in results.values()):.1f} s; peak {max(r['peak_mib'] for r in results.values()):.0f} MiB")
     assert outcomes.count(2) >= len(cases) // 4 and outcomes.count(0) >= 3  # the mutations reach both outcomes
 
 

@@ -349,68 +349,119 @@ def write_dataset(path: str | os.PathLike, dataset: OracleDataset) -> None:
             paths.create_dataset("waypoints", data=np.asarray(dataset.waypoints, dtype=np.float64).reshape(-1, 6))
 
 
+#: Longest a file may keep the HDF5 library busy before it is refused as damaged [s], plus 1 s per 50 MB
+#: (``KGP_HDF5_DEADLINE_S`` overrides it).
+READ_DEADLINE_S = 20.0
+
+
 def read_dataset(path: str | os.PathLike) -> OracleDataset:
     """Read an oracle file; FormatError with one clear line for anything that is not one."""
-    import h5py  # noqa: PLC0415
-
     path = Path(path)
     if not path.exists():
         raise FormatError(f"{path}: no such file")
+    _probe(path)
+    return _read_dataset(path)
+
+
+def _probe(path: Path) -> None:
+    """Read ``path`` once in a forked child, and refuse it if the child hangs or crashes.
+
+    Some damaged files (a few flipped bytes were enough) send libhdf5 into an
+    endless loop inside one call, with the GIL held: no thread, timer or signal
+    handler of this process could stop it, and the command would never return.
+    A child can be killed. Fork is cheap (copy on write); the file is then read
+    twice, which for kgp's datasets costs well under a second.
+    """
+    if not hasattr(os, "fork"):
+        return
+    import signal  # noqa: PLC0415
+    import time  # noqa: PLC0415
+
+    deadline = float(os.environ.get("KGP_HDF5_DEADLINE_S", READ_DEADLINE_S)) + path.stat().st_size / 50e6
+    pid = os.fork()
+    if pid == 0:  # the child: read, report nothing (the parent reads again and reports), leave at once
+        code = 0
+        try:
+            _read_dataset(path)
+        except BaseException:  # noqa: BLE001
+            code = 3
+        os._exit(code)
+    stop = time.monotonic() + deadline
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            if os.WIFSIGNALED(status):
+                raise FormatError(f"{path}: the HDF5 library crashed reading it (signal {os.WTERMSIG(status)}); the file is damaged")
+            return
+        if time.monotonic() > stop:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            raise FormatError(f"{path}: the HDF5 library did not finish reading it in {deadline:.0f} s; the file is damaged")
+        time.sleep(0.005)
+
+
+def _read_dataset(path: Path) -> OracleDataset:
+    import h5py  # noqa: PLC0415
+
     try:
         handle = h5py.File(path, "r")
     except OSError:
         raise FormatError(f"{path}: not an HDF5 file, or a truncated one; expected a {ORACLE_FORMAT} dataset") from None
-    with handle as f:
-        tag = f.attrs.get("format")
-        tag = tag.decode() if isinstance(tag, bytes) else tag
-        if tag != ORACLE_FORMAT:
-            raise FormatError(f"{path}: format is {tag!r}, expected {ORACLE_FORMAT!r} (a `kgp oracle` dataset)")
-        _check_sizes(f, path)
-        try:
-            attrs = {k: _plain(v, "") for k, v in f.attrs.items()}
-            settings = OracleSettings.from_attrs(attrs, str(path))
-            workspaces_group = f[ORACLE_WORKSPACES]
-            named = []
-            for name in workspaces_group:
-                sub = workspaces_group[name]
-                ws = Workspace.from_yaml(sub.attrs[ORACLE_WORKSPACE_YAML], source=f"{path}:/{ORACLE_WORKSPACES}/{name}")
-                if ws.name != name:
-                    raise FormatError(f"{path}: /{ORACLE_WORKSPACES}/{shown(name)} holds a workspace named {ws.name!r}; the file is damaged")
-                named.append((int(sub.attrs.get(ORACLE_WORKSPACE_INDEX, len(named))), name, ws))
-            workspaces = {name: ws for _, name, ws in sorted(named)}
-            problems = f[ORACLE_PROBLEMS]
-            paths = f[ORACLE_PATHS]
+    try:
+        with handle as f:
+            tag = f.attrs.get("format")
+            tag = tag.decode() if isinstance(tag, bytes) else tag
+            if tag != ORACLE_FORMAT:
+                raise FormatError(f"{path}: format is {shown(tag)}, expected {ORACLE_FORMAT!r} (a `kgp oracle` dataset)")
+            _check_sizes(f, path)
+            try:
+                attrs = {k: _plain(v, "") for k, v in f.attrs.items()}
+                settings = OracleSettings.from_attrs(attrs, str(path))
+                workspaces_group = f[ORACLE_WORKSPACES]
+                named = []
+                for name in workspaces_group:
+                    sub = workspaces_group[name]
+                    ws = Workspace.from_yaml(sub.attrs[ORACLE_WORKSPACE_YAML], source=f"{path}:/{ORACLE_WORKSPACES}/{name}")
+                    if ws.name != name:
+                        raise FormatError(f"{path}: /{ORACLE_WORKSPACES}/{shown(name)} holds a workspace named {ws.name!r}; the file is damaged")
+                    named.append((int(sub.attrs.get(ORACLE_WORKSPACE_INDEX, len(named))), name, ws))
+                workspaces = {name: ws for _, name, ws in sorted(named)}
+                problems = f[ORACLE_PROBLEMS]
+                paths = f[ORACLE_PATHS]
 
-            def strings(key: str) -> np.ndarray:
-                if problems[key].dtype.kind not in "OSU":
-                    raise FormatError(f"{path}: /{ORACLE_PROBLEMS}/{key} holds {problems[key].dtype} values, expected text")
-                return np.array(problems[key].asstr()[()], dtype=str)
+                def strings(key: str) -> np.ndarray:
+                    if problems[key].dtype.kind not in "OSU":
+                        raise FormatError(f"{path}: /{ORACLE_PROBLEMS}/{key} holds {problems[key].dtype} values, expected text")
+                    return np.array(problems[key].asstr()[()], dtype=str)
 
-            dataset = OracleDataset(
-                settings=settings,
-                workspaces=workspaces,
-                workspace=strings("workspace"),
-                index=_numbers(problems, "index", "iu", path),
-                start=_numbers(problems, "start", "fiu", path),
-                goal=_numbers(problems, "goal", "fiu", path),
-                seed=_numbers(problems, "seed", "iu", path),
-                split=strings("split"),
-                status=strings("status"),
-                planning_time_s=_numbers(problems, "planning_time_s", "fiu", path),
-                cost_ee_m=_numbers(problems, "cost_ee_m", "fiu", path),
-                cost_joint_rad=_numbers(problems, "cost_joint_rad", "fiu", path),
-                offsets=_numbers(paths, "offsets", "iu", path),
-                waypoints=_numbers(paths, "waypoints", "fiu", path),
-                human=_numbers(problems, ORACLE_HUMAN, "fiu", path) if ORACLE_HUMAN in problems else None,
-                human_time_s=_numbers(problems, ORACLE_HUMAN_TIME, "fiu", path) if ORACLE_HUMAN_TIME in problems else None,
-                motion=_read_motion(f[ORACLE_MOTION], path) if ORACLE_MOTION in f else None,
-                attrs=attrs,
-            )
-        except KeyError as exc:
-            raise FormatError(f"{path}: missing {exc.args[0] if exc.args else 'a dataset'}; the file is not a complete {ORACLE_FORMAT} dataset") from None
-        except (TypeError, ValueError, AttributeError, OverflowError, OSError) as exc:
-            # h5py's answers to a node of the wrong kind (a group for a dataset), an unreadable chunk, a value of the wrong type
-            raise FormatError(f"{path}: not a readable {ORACLE_FORMAT} dataset ({exc.__class__.__name__}); the file is damaged") from None
+                dataset = OracleDataset(
+                    settings=settings,
+                    workspaces=workspaces,
+                    workspace=strings("workspace"),
+                    index=_numbers(problems, "index", "iu", path),
+                    start=_numbers(problems, "start", "fiu", path),
+                    goal=_numbers(problems, "goal", "fiu", path),
+                    seed=_numbers(problems, "seed", "iu", path),
+                    split=strings("split"),
+                    status=strings("status"),
+                    planning_time_s=_numbers(problems, "planning_time_s", "fiu", path),
+                    cost_ee_m=_numbers(problems, "cost_ee_m", "fiu", path),
+                    cost_joint_rad=_numbers(problems, "cost_joint_rad", "fiu", path),
+                    offsets=_numbers(paths, "offsets", "iu", path),
+                    waypoints=_numbers(paths, "waypoints", "fiu", path),
+                    human=_numbers(problems, ORACLE_HUMAN, "fiu", path) if ORACLE_HUMAN in problems else None,
+                    human_time_s=_numbers(problems, ORACLE_HUMAN_TIME, "fiu", path) if ORACLE_HUMAN_TIME in problems else None,
+                    motion=_read_motion(f[ORACLE_MOTION], path) if ORACLE_MOTION in f else None,
+                    attrs=attrs,
+                )
+            except KeyError as exc:
+                raise FormatError(f"{path}: missing {exc.args[0] if exc.args else 'a dataset'}; the file is not a complete {ORACLE_FORMAT} dataset") from None
+            except (TypeError, ValueError, AttributeError, OverflowError, OSError) as exc:
+                # h5py's answers to a node of the wrong kind (a group for a dataset), an unreadable chunk, a value of the wrong type
+                raise FormatError(f"{path}: not a readable {ORACLE_FORMAT} dataset ({exc.__class__.__name__}); the file is damaged") from None
+    except (OSError, RuntimeError, ValueError, TypeError, KeyError) as exc:
+        # h5py reading a damaged structure (attributes, headers) outside the datasets' own checks
+        raise FormatError(f"{path}: not a readable {ORACLE_FORMAT} dataset ({exc.__class__.__name__}); the file is damaged") from None
     check_dataset(dataset, str(path))
     return dataset
 
@@ -448,7 +499,8 @@ def check_dataset(dataset: OracleDataset, source: str) -> None:
     try:
         robot = get_robot(s.robot)
     except InputError:
-        raise FormatError(f"{source}: made for robot {shown(s.robot)}; only ur5e is known") from None
+        raise FormatError(f"{source}: made for robot {shown(s.robot)}, which kgp cannot load here (shipped: ur5e, ur5; "
+                          "or a URDF path that must exist)") from None
     p = len(dataset.workspace)
     for key, tail in _SHAPES.items():
         value = getattr(dataset, key)
