@@ -482,6 +482,7 @@ def train(
     force: bool = False,
     progress: Callable[[str, int, int, float], None] | None = None,
     command: str = "",
+    init: str | os.PathLike | None = None,
 ) -> TrainResult:
     """Train (or resume) a run.
 
@@ -495,6 +496,10 @@ def train(
         resume: continue from ``run_dir/last.pt``.
         force: start afresh even if ``run_dir`` already holds a run.
         command: the command line that started the run, stored in every checkpoint.
+        init: a checkpoint to start from (fine-tuning, e.g. after a DAgger round): its network
+            (``ModelConfig``, feature statistics included, and weights) replaces ``model_config``;
+            the optimizer, the epochs and the random streams start afresh. Stored in every
+            checkpoint as ``init`` (path and sha256). Not with ``resume`` (the run's own last.pt).
         progress: called as ``progress(phase, done, total, loss)`` for every batch
             (phase ``"epoch N/M"``) so a CLI can draw a bar.
 
@@ -514,6 +519,12 @@ def train(
         torch.set_num_threads(config.threads)
 
     checkpoint = None
+    start_from = None
+    if init is not None:
+        if resume:
+            raise InputError("--init starts a run from another checkpoint; --resume continues this run's own: pass one")
+        start_from = load_checkpoint(init, robot=robot)
+        model_config = ModelConfig.from_dict(start_from["config"])
     held = [name for name in (LAST, BEST, LOG_CSV, LOSS_PNG) if (run_dir / name).exists()]
     if not resume and not force and held:  # best.pt or a log without last.pt is still someone's run
         raise InputError(f"{run_dir / held[0]} exists; pass --resume to continue that run or --force to start afresh")
@@ -535,6 +546,9 @@ def train(
 
     data = motion_set(dataset, model_config.step, reverse=config.reverse, subgoals=config.subgoals, seed=config.seed,
                       resampling=config.resampling)
+    if start_from is not None and (data.human is not None) != (model_config.human_nodes > 0):
+        raise InputError(f"--init {init} was trained {'with' if model_config.human_nodes else 'without'} the worker's arm, "
+                         f"the dataset has {'arm poses' if data.human is not None else 'none'}: start from a model of the same kind")
     forward = data.full // 2 if config.reverse else data.full
     train_idx, val_idx = split_motions(forward, config.val_fraction, config.seed)
     if config.reverse:  # the held-out problems stay out in both directions; validation is forward only
@@ -542,7 +556,7 @@ def train(
     if config.subgoals:  # prefixes of the training motions only; validation stays on full motions
         cut = np.arange(data.full, len(data))
         train_idx = np.concatenate([train_idx, cut[np.isin(data.parent[cut], train_idx)]])
-    if checkpoint is None:
+    if checkpoint is None and start_from is None:
         stats = FeatureStats.from_corners(data.corners[data.box_mask])
         humans = 0 if data.human is None else int(data.human.shape[1])  # the worker's arm joints, if the data has them
         model_config = ModelConfig(
@@ -567,6 +581,12 @@ def train(
         torch.set_rng_state(checkpoint["rng"]["torch"])
         _restore_numpy(rng, checkpoint["rng"]["numpy"])
         log.info("resuming %s at epoch %d", run_dir, first_epoch)
+    elif start_from is not None:
+        model.load_state_dict(start_from["state_dict"])  # a checkpoint of another shape fails here, not mid-epoch
+        log.info("starting %s from %s", run_dir, init)
+    # a resumed run keeps the record of what its first epoch started from
+    origin = checkpoint.get("init") if checkpoint is not None else (
+        {"path": str(init), "sha256": sha256_file(init)} if init is not None else None)
 
     tensors = _Tensors(data, model, device)
     n_batches = math.ceil(len(train_idx) / config.batch_size)
@@ -621,6 +641,7 @@ def train(
             training=config.to_dict(),
             rng={"torch": torch.get_rng_state(), "numpy": _numpy_state(rng)},
             command=command,
+            init=origin,
         )
         save_checkpoint(run_dir / LAST, model, **fields)
         if improved:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import shlex
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import typer
 
@@ -36,6 +36,7 @@ def train(
     resampling: Annotated[str, typer.Option("--resampling", help="Targets from an oracle path: arc (equal arc length, cuts corners) or vertices (each segment on its own, the path's vertices kept).")] = "arc",
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
+    init: Annotated[Optional[Path], typer.Option("--init", help="Start from this checkpoint's network (fine-tuning; --arch, --hidden, --layers, --step are then its own).")] = None,
 ) -> None:
     """Train KG-Planner's motion generator; writes checkpoints every epoch."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -77,7 +78,8 @@ def train(
     command = " ".join(["kgp", *(shlex.quote(a) for a in sys.argv[1:])])
     try:
         with output_lock(out, folder=True):
-            result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress, command=command)
+            result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress, command=command,
+                                  init=init)
     finally:
         if bar.live.is_started:
             bar.stop()

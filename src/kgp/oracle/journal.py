@@ -39,6 +39,15 @@ def _header(path: Path, line: str) -> dict:
     return header
 
 
+def journal_header(path: Path) -> dict | None:
+    """The journal's first line as a dict; None without a journal (or with an empty one)."""
+    if not path.exists():
+        return None
+    with open(path, encoding="utf-8") as handle:
+        first = handle.readline()
+    return _header(path, first) if first.strip() else None
+
+
 def journal_motion(path: Path) -> dict | None:
     """``{"sha256": ..., "source": ...}`` of the motion a journal's run used; None without a human or a journal."""
     if not path.exists():
@@ -79,11 +88,14 @@ def read_journal(path: Path) -> tuple[OracleSettings | None, list[OracleRecord]]
 class Journal:
     """Appends records to ``path``, one flushed JSON line each."""
 
-    def __init__(self, path: Path, settings: OracleSettings, motion: dict | None = None) -> None:
+    def __init__(self, path: Path, settings: OracleSettings, motion: dict | None = None, run: dict | None = None) -> None:
+        """``run``: more about the run that a resume must match (a DAgger round's settings), stored as ``"run"``."""
         self.path = path
         header: dict = {"format": ORACLE_JOURNAL_FORMAT, "settings": settings.to_attrs()}
         if motion is not None:  # a static run's header stays exactly as it was
             header["human"] = motion
+        if run is not None:
+            header["run"] = run
         self._header = json.dumps(header) + "\n"
         self._handle: IO[str] | None = None
         self.reset()

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -133,8 +134,17 @@ def contract(checker: CollisionChecker, path: np.ndarray, deadline: float | None
     return path[kept]
 
 
+#: ``observer(frontiers, targets, feasible, accepted)``: (B, 6) [rad], (B, 6) [rad], (B,) bool, (B,) bool.
+Observer = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
+
+
 class _Neural:
     name = "kg"
+    #: Called once per planning step, when set: the frontiers the network predicted from, the
+    #: targets it aimed at, whether each prediction was feasible as predicted, and whether it
+    #: was accepted (after repair, if any). A DAgger round (:mod:`kgp.dagger`) records the states
+    #: the planner visits with it; planning itself never reads it.
+    observer: Observer | None = None
 
     def __init__(self, model, options: KGOptions | None = None, **overrides) -> None:
         self.model = model
@@ -188,11 +198,13 @@ class KGPlannerA(_Neural):
                               repair_rounds=rounds)
             proposal = self._predict(checker, path[-1][None], goal[None])[0]
             calls += 1
-            ok = _feasible(checker, path[-1], proposal)
+            ok = plain = _feasible(checker, path[-1], proposal)
             if not ok and rounds < left and time.perf_counter() - started < time_limit:
                 rounds += 1
                 states, fixed = self._repair(checker, path[-1][None], proposal[None], np.zeros(1, dtype=bool))
                 ok, proposal = bool(fixed[0]), states[0]
+            if self.observer is not None:
+                self.observer(path[-1][None], goal[None], np.array([plain]), np.array([ok]))
             if not ok:
                 return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
                               reason=f"infeasible prediction at step {calls}", repair_rounds=rounds)
@@ -249,6 +261,8 @@ def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarra
             proposal, fixed = planner._repair(checker, frontiers, proposal, plain, backward=_BACKWARD)
             ok_a, ok_b = bool(fixed[0]), bool(fixed[1])
         tally.streak = np.where(plain, 0, tally.streak + 1)
+        if planner.observer is not None:
+            planner.observer(frontiers, aims, plain, np.array([ok_a, ok_b]))
         if strict and not (ok_a and ok_b):
             return forward, backward, False, f"infeasible prediction at step {tally.calls}"
         if not (ok_a or ok_b):
