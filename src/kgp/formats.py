@@ -42,6 +42,7 @@ CHECKPOINT_KEYS = (
     "training",      # TrainConfig.to_dict(): epochs, batch size, lr, seed, ...
     "rng",           # {"torch": ByteTensor, "numpy": {...} as str/int}
     "command",       # the command line that trained it ("" from the library)
+    "init",          # {"path": str, "sha256": str} of the --init checkpoint, or None
 )
 CHECKPOINT_REQUIRED = ("format", "robot", "config", "state_dict")
 
