@@ -134,6 +134,9 @@ def test_a_round_adds_train_split_labels_from_visited_states_and_kgp_train_reads
     assert entry["round"] == 1 and entry["complete"] and entry["states"] == 2 and entry["label"] == "rrtconnect"
     assert entry["data_sha256"] == sha256_file(data) and entry["model_sha256"] == sha256_file(model)
     assert not journal_path(out).exists()
+    again = aggregate(data, model, out, problems=6, states=2, label="rrtconnect", time_limit_s=0.5, seed=1)
+    assert again.labelled_now == 0 and again.labelled == summary.labelled  # a finished round is not redone
+    assert read_rounds(out)[0] == rounds
 
     # kgp train takes the augmented file as it is, and learns from the new solved motions too
     code = _run(["train", "--data", str(out), "--out", str(tmp_path / "tuned"), "--epochs", "1", "--threads", "1",

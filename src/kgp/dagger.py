@@ -491,6 +491,12 @@ def _aggregate(source, prior, prior_number, settings, model_path, out, jobs, on_
         settings.check_same(entry_there, str(out))
         known.update((r.key, r) for r, n in zip(there.records(), number_there) if n == settings.round)
     header = journal_header(journal_file)
+    if entry_there is not None and entry_there.get("complete") and header is None:
+        # the round is done: the rerun of its command has nothing left to do
+        return RoundSummary(settings.round, *(int(entry_there[k]) for k in ("rollouts", "rollouts_solved")),
+                            float(entry_there["repair_rounds_mean"]),
+                            *(int(entry_there[k]) for k in ("rollouts_labelled", "labelled", "labels_solved")),
+                            labelled_now=0, total=len(there), wall_s=time.perf_counter() - t0)
     if header is not None:
         settings.check_same(header.get("run") or {}, str(journal_file))
         _, pending = read_journal(journal_file)
