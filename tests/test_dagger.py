@@ -152,6 +152,9 @@ def test_a_round_adds_train_split_labels_from_visited_states_and_kgp_train_reads
     second = aggregate(out, model, out2, problems=2, states=1, label="rrtconnect", time_limit_s=0.5, seed=1)
     rounds2, number2 = read_rounds(out2)
     assert [r["round"] for r in rounds2] == [1, 2] and second.round == 2
+    augmented2 = read_dataset(out2)
+    for p in np.flatnonzero(number2 == 2):  # rolled out from the oracle's own train problems, not round 1's labels
+        assert tuple(augmented2.goal[p]) in train_ends
     assert rounds2[0] == entry and int((number2 == 2).sum()) == second.labelled
     np.testing.assert_array_equal(np.sort(number2[number2 < 2]), np.sort(number))
 

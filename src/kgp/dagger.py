@@ -5,9 +5,10 @@ drifts into states the oracle never showed it (a repair sliding along a box surf
 its predictions are worst. A round fixes that from files to files:
 
 1. **Roll out** the neural planner (``kg-b`` by default) on ``problems`` seeded *train-split*
-   problems of an oracle dataset (the test split is never read), recording every planning
-   step through the planner's ``observer``: the frontier state it predicted from, the target
-   it aimed at, whether the prediction was feasible as predicted and whether it was accepted.
+   problems of the oracle's own (the test split and earlier rounds' labels are never rolled
+   out), recording every planning step through the planner's ``observer``: the frontier
+   state it predicted from, the target it aimed at, whether the prediction was feasible as
+   predicted and whether it was accepted.
 2. **Choose** up to ``states`` visited states per rollout: first those whose prediction could
    not be repaired (where the rollout failed), then, seeded, among those that needed repair.
    A rollout that solved without repair gives none: the network already does right there.
@@ -214,11 +215,13 @@ def choose_states(rollout: Rollout, count: int, rng: np.random.Generator) -> lis
     return sorted(chosen, key=lambda v: (v.step, v.branch))
 
 
-def rollout_problems(dataset: OracleDataset, count: int, seed: int) -> np.ndarray:
-    """Indices of ``count`` train-split problems (all if fewer), a seeded choice, in dataset order."""
-    train = np.flatnonzero(dataset.split == "train")
+def rollout_problems(dataset: OracleDataset, count: int, seed: int, number: np.ndarray | None = None) -> np.ndarray:
+    """Indices of ``count`` train-split problems of the oracle's own (round ``number`` 0; all if fewer),
+    a seeded choice, in dataset order. Earlier rounds' labels start mid-way and are not rolled out."""
+    own = np.ones(len(dataset), dtype=bool) if number is None else np.asarray(number) == 0
+    train = np.flatnonzero((dataset.split == "train") & own)
     if len(train) == 0:
-        raise InputError("the dataset holds no train-split problem to roll out")
+        raise InputError("the dataset holds no train-split problem of the oracle's own to roll out")
     rng = np.random.default_rng([seed, _STREAM, 0])
     return np.sort(rng.permutation(train)[: min(count, len(train))])
 
@@ -502,7 +505,7 @@ def _aggregate(source, prior, prior_number, settings, model_path, out, jobs, on_
         _, pending = read_journal(journal_file)
         known.update((r.key, r) for r in pending)
 
-    chosen = rollout_problems(source, settings.problems, settings.seed)
+    chosen = rollout_problems(source, settings.problems, settings.seed, prior_number)
     first = {name: int(source.index[source.workspace == name].max(initial=-1)) + 1 for name in source.workspaces}
     tasks = []
     for position, p in enumerate(chosen):
