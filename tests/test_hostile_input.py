@@ -558,11 +558,13 @@ def test_11_ctrl_c_on_bench_says_interrupted_and_leaks_no_semaphore(dataset, tin
     assert "leaked" not in result.stderr and "Traceback" not in result.stderr
 
 
-def test_11_a_protocol_4_pickle_gives_one_line_and_no_warning(tmp_path, capsys):
+def test_11_a_protocol_4_pickle_gives_one_line_and_no_warning(tmp_path):
+    """As the user sees it: torch's UserWarning about the pickle protocol would come before the error line."""
     import pickle
 
     path = tmp_path / "p4.pt"
     path.write_bytes(pickle.dumps({"format": "kgp-model/1"}, protocol=4))
-    with __import__("warnings").catch_warnings():
-        __import__("warnings").simplefilter("error")  # a warning would fail the test
-        refused(capsys, "plan", "-w", WS01, "--model", path, match="not a readable kgp checkpoint")
+    proc = subprocess.run([sys.executable, "-m", "kgp", "plan", "-w", str(WS01), "--model", str(path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith("kgp: error: ") and "not a readable kgp checkpoint" in proc.stderr
