@@ -214,3 +214,20 @@ def test_validate_names_the_robots_joint():
     arm = get_robot(str(ARM6))
     with pytest.raises(ConfigurationError, match=r"at j2 \(allowed \[-2.0000, 2.0000\] rad\)"):
         arm.validate([0.0, 2.5, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_closed_form_ik_follows_the_robots_dh(rng):
+    from kgp.errors import PoseError
+    from kgp.ik import fk, ik, ik_unlimited, pose_error
+
+    for q in UR5.sample(rng, 100):
+        target = fk(q, UR5)
+        solutions = ik(target, robot=UR5)
+        assert np.min(np.abs(solutions - q).max(axis=1)) <= 1e-7
+        for solution in solutions:
+            position, angle = pose_error(fk(solution, UR5), target)
+            assert position <= 1e-7 and angle <= 1e-7
+        # the UR5e's table gives other joints for the same pose: the table is really used
+        assert not np.any(np.abs(ik_unlimited(target) - q).max(axis=1) <= 1e-6) if len(ik_unlimited(target)) else True
+    with pytest.raises(PoseError, match="closed-form IK of a UR-family arm"):
+        ik(np.eye(4), robot=get_robot(str(ARM6)))

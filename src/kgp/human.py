@@ -31,7 +31,7 @@ import numpy as np
 from kgp._io import atomic_path
 from kgp.errors import MotionError, WorkspaceError
 from kgp.formats import MOTION_COLUMNS
-from kgp.robot import get_robot, tool_positions
+from kgp.robot import get_robot
 
 if TYPE_CHECKING:  # the workspace module imports this one; only the type is needed here
     from kgp.workspace import Workspace
@@ -435,7 +435,8 @@ class _Synthesizer:
         self.base = np.asarray(workspace.base)
         self.flanges = np.zeros((0, 3))
         if flanges:
-            points = tool_positions(get_robot(workspace.robot).sample(rng, 3000), self.base)
+            robot = get_robot(workspace.robot)
+            points = robot.tool_positions(robot.sample(rng, 3000), self.base)
             self.flanges = points[self._reachable(points) & (points[:, 2] > self.scene.floor + 0.1)]
         self.tops = [(box, float(box.corners()[:, 2].max())) for box in workspace.obstacles if box.name != "table"]
 

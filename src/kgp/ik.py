@@ -1,4 +1,5 @@
-"""Closed-form inverse kinematics of the UR5e, from the DH parameters in :mod:`kgp.robot`.
+"""Closed-form inverse kinematics of a UR-family arm (the UR5e by default, the UR5), from
+the robot's DH parameters (:attr:`kgp.robot.Robot.dh`).
 
 Poses are of ``tool0`` (DH frame 6, the flange) in the robot base frame (DH frame 0):
 the frames Universal Robots' controller and teach pendant use, with no TCP offset.
@@ -29,7 +30,7 @@ from itertools import product
 import numpy as np
 
 from kgp.errors import PoseError
-from kgp.robot import DH_A, DH_ALPHA, DH_D, UR5E, link_frames
+from kgp.robot import UR5E, Robot
 
 #: A solution whose forward kinematics misses the pose by more than this [m] or [rad]
 #: is dropped (only near the edge of the workspace, where acos/asin arguments are clipped).
@@ -119,9 +120,17 @@ class Pose:
         return out
 
 
-def fk(q) -> np.ndarray:
+def fk(q, robot: Robot = UR5E) -> np.ndarray:
     """Pose of tool0 in the base frame, (4, 4) (or (B, 4, 4) for (B, 6) configurations [rad])."""
-    return link_frames(q)[..., 7, :, :]
+    return robot.link_frames(q)[..., 7, :, :]
+
+
+def _table(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(d, a, alpha)`` of ``robot``; a robot without a UR-family DH table has no closed form here."""
+    if robot.dh is None:
+        raise PoseError(f"tool poses need the closed-form IK of a UR-family arm (ur5e, ur5); robot {robot.name!r} "
+                        "is read from a URDF without DH parameters: give joint configurations")
+    return tuple(np.asarray(v, dtype=float) for v in robot.dh)
 
 
 def pose_error(a, b) -> tuple[float, float]:
@@ -134,8 +143,9 @@ def pose_error(a, b) -> tuple[float, float]:
     return position, float(math.atan2(sin_angle, cos_angle))
 
 
-def _dh(i: int, theta: float) -> np.ndarray:
+def _dh(i: int, theta: float, table) -> np.ndarray:
     """DH transform of joint ``i`` at angle ``theta``: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    DH_D, DH_A, DH_ALPHA = table  # noqa: N806
     ct, st = math.cos(theta), math.sin(theta)
     ca, sa = math.cos(DH_ALPHA[i]), math.sin(DH_ALPHA[i])
     return np.array([
@@ -164,18 +174,18 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _planar(target: np.ndarray, q1: float, q5: float, q6: float) -> tuple[float, float, float, np.ndarray]:
+def _planar(target: np.ndarray, q1: float, q5: float, q6: float, table) -> tuple[float, float, float, np.ndarray]:
     """(x, y, cos q3, T14) of the planar arm left once q1, q5, q6 are fixed."""
-    a2, a3 = DH_A[1], DH_A[2]
-    t14 = _inverse(_dh(0, q1)) @ target @ _inverse(_dh(4, q5) @ _dh(5, q6))
+    a2, a3 = table[1][1], table[1][2]
+    t14 = _inverse(_dh(0, q1, table)) @ target @ _inverse(_dh(4, q5, table) @ _dh(5, q6, table))
     x, y = t14[0, 3], t14[1, 3]
     return x, y, (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3), t14
 
 
-def _branches(target: np.ndarray) -> list[list[float]]:
+def _branches(target: np.ndarray, table) -> list[list[float]]:
     """All analytic solutions [rad], each angle in [-pi, pi), before limits."""
-    d4, d6 = DH_D[3], DH_D[5]
-    a2, a3 = DH_A[1], DH_A[2]
+    d4, d6 = table[0][3], table[0][5]
+    a2, a3 = table[1][1], table[1][2]
     rotation, p6 = target[:3, :3], target[:3, 3]
     p5 = p6 - d6 * rotation[:, 2]
     radius = math.hypot(p5[0], p5[1])
@@ -199,8 +209,8 @@ def _branches(target: np.ndarray) -> list[list[float]]:
                 # against q2 + q3 + q4 along a whole family of solutions. Take the member
                 # whose elbow is farthest from straight or folded (smallest |cos q3|).
                 q6 = min(np.linspace(-math.pi, math.pi, 360, endpoint=False),
-                         key=lambda v: abs(_planar(target, q1, q5, float(v))[2]))
-            x, y, cos3, t14 = _planar(target, q1, q5, float(q6))
+                         key=lambda v: abs(_planar(target, q1, q5, float(v), table)[2]))
+            x, y, cos3, t14 = _planar(target, q1, q5, float(q6), table)
             acos3 = _acos(cos3)
             if acos3 is None:
                 continue
@@ -209,51 +219,52 @@ def _branches(target: np.ndarray) -> list[list[float]]:
                 # t14's rotation is Rz(q2 + q3 + q4) Rx(pi/2); its first column gives the sum
                 q234 = math.atan2(t14[1, 0], t14[0, 0])
                 q4 = q234 - q2 - q3
-                q = _polish(np.array([q1, q2, q3, q4, q5, float(q6)]), target)
+                q = _polish(np.array([q1, q2, q3, q4, q5, float(q6)]), target, table)
                 out.append([_wrap(v) for v in q])
     return out
 
 
-def _fk(q) -> np.ndarray:
+def _fk(q, table) -> np.ndarray:
     """:func:`fk` of one configuration, (4, 4): the DH chain, without the batch machinery."""
-    out = _dh(0, q[0])
+    out = _dh(0, q[0], table)
     for i in range(1, 6):
-        out = out @ _dh(i, q[i])
+        out = out @ _dh(i, q[i], table)
     return out
 
 
-def _residual(q: np.ndarray, target: np.ndarray) -> np.ndarray:
+def _residual(q: np.ndarray, target: np.ndarray, table) -> np.ndarray:
     """(position error [m], rotation error as a rotation vector [rad]) of ``fk(q)``, (6,)."""
-    current = _fk(q)
+    current = _fk(q, table)
     return np.concatenate([current[:3, 3] - target[:3, 3], rotation_vector(current[:3, :3] @ target[:3, :3].T)])
 
 
-def _polish(q: np.ndarray, target: np.ndarray, steps: int = 3) -> np.ndarray:
+def _polish(q: np.ndarray, target: np.ndarray, table, steps: int = 3) -> np.ndarray:
     """A few Gauss-Newton steps on the closed-form solution: they take it to machine
     precision where the closed form loses digits (near the wrist singularity or a
     straight elbow, where an angle comes from a nearly flat acos or atan2)."""
     for _ in range(steps):
-        error = _residual(q, target)
+        error = _residual(q, target, table)
         if np.abs(error).max() < 1e-12:  # the closed form's usual accuracy: nothing to gain
             break
         h = 1e-7
-        jacobian = np.stack([(_residual(q + h * np.eye(6)[j], target) - error) / h for j in range(6)], axis=1)
+        jacobian = np.stack([(_residual(q + h * np.eye(6)[j], target, table) - error) / h for j in range(6)], axis=1)
         step = np.linalg.lstsq(jacobian, -error, rcond=1e-10)[0]
         if np.abs(step).max() > 1e-3:  # not a refinement: keep the closed form
             break
         better = q + step
-        if np.abs(_residual(better, target)).max() >= np.abs(error).max():
+        if np.abs(_residual(better, target, table)).max() >= np.abs(error).max():
             break
         q = better
     return q
 
 
-def ik(pose, lower=None, upper=None) -> np.ndarray:
+def ik(pose, lower=None, upper=None, robot: Robot = UR5E) -> np.ndarray:
     """Every joint configuration [rad] that puts tool0 at ``pose``.
 
     Args:
         pose: a :class:`Pose` or a homogeneous transform (4, 4), tool0 in the base frame.
-        lower, upper: joint limits [rad], (6,) each (default: the UR5e's, [-pi, pi]).
+        lower, upper: joint limits [rad], (6,) each (default: the robot's).
+        robot: a UR-family arm (its :attr:`~kgp.robot.Robot.dh`); PoseError for one without.
             Each analytic angle and its 2 pi-equivalents within them are returned.
 
     Returns:
@@ -265,14 +276,15 @@ def ik(pose, lower=None, upper=None) -> np.ndarray:
     target = pose.matrix() if isinstance(pose, Pose) else np.asarray(pose, dtype=float)
     if target.shape != (4, 4) or not np.all(np.isfinite(target)):
         raise PoseError(f"a pose must be a Pose or a finite 4x4 transform, got shape {target.shape}")
-    lower = UR5E.lower_array if lower is None else np.asarray(lower, dtype=float)
-    upper = UR5E.upper_array if upper is None else np.asarray(upper, dtype=float)
+    table = _table(robot)
+    lower = robot.lower_array if lower is None else np.asarray(lower, dtype=float)
+    upper = robot.upper_array if upper is None else np.asarray(upper, dtype=float)
     kept: list[np.ndarray] = []
-    for branch in map(np.array, _branches(target)):
+    for branch in map(np.array, _branches(target, table)):
         # 2 pi-equivalents share the forward kinematics: check and de-duplicate the branch once
         if any(np.max(np.abs(branch - other)) < DUPLICATE for other in kept):
             continue
-        position, angle = pose_error(_fk(branch), target)
+        position, angle = pose_error(_fk(branch, table), target)
         if position <= FK_TOLERANCE and angle <= FK_TOLERANCE:
             kept.append(branch)
     solutions = []
@@ -285,7 +297,7 @@ def ik(pose, lower=None, upper=None) -> np.ndarray:
     return np.array(solutions).reshape(-1, 6)
 
 
-def ik_unlimited(pose) -> np.ndarray:
+def ik_unlimited(pose, robot: Robot = UR5E) -> np.ndarray:
     """The analytic solutions [rad] with every angle in [-pi, pi), ignoring joint limits: (K, 6), K <= 8."""
     full = np.full(6, math.pi)
-    return ik(pose, -full, np.nextafter(full, 0.0))
+    return ik(pose, -full, np.nextafter(full, 0.0), robot)

@@ -10,7 +10,7 @@ import numpy as np
 from kgp._io import atomic_path
 from kgp._quiet import import_pybullet
 from kgp.collision import add_box, load_robot
-from kgp.robot import get_robot, tool_positions
+from kgp.robot import get_robot
 from kgp.workspace import Workspace
 
 #: Obstacle colours, cycled in obstacle order; the first (the table) is wood.
@@ -120,7 +120,7 @@ def render_path(workspace: Workspace, path_states: np.ndarray, out: str | os.Pat
     from kgp.metrics import densify
 
     dense = densify(states, 0.01)
-    trace = tool_positions(dense, workspace.base)
+    trace = get_robot(workspace.robot).tool_positions(dense, workspace.base)
     picks = np.linspace(0, len(dense) - 1, min(frames, len(dense))).round().astype(int)
     with SceneRenderer(workspace, width, height, distance=2.9) as renderer:  # room for the flange trace
         renderer.add_trace(trace, every=max(1, len(trace) // 150))

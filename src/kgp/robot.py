@@ -113,9 +113,11 @@ UR5_BASE_SHAPE = Cylinder("base_link", radius=0.07, z0=0.0, z1=0.05)
 #: wrist-1 housing is only d4 - 0.01615 = 0.093 m long, and a 0.05 m forearm capsule would
 #: overlap the wrist-2 capsule (0.095 m of radii) at every pose. The upper arm and forearm sit at the
 #: CB3's offsets along the joint-2/3 axes, 0.13585 m and 0.13585 - 0.1197 = 0.01615 m
-#: (ur_description's ur5 joint origins), which the DH model folds into ``d4``.
+#: (ur_description's ur5 joint origins), which the DH model folds into ``d4``. The shoulder's
+#: vertical capsule starts 0.085 m up so that its 0.075 m sphere stays 1 cm above the floor the
+#: base stands on (the base cylinder covers the rest).
 UR5_CAPSULES: tuple[Capsule, ...] = (
-    Capsule("shoulder_link", (0.0, 0.0, 0.05), (0.0, 0.0, 0.089159), 0.075),
+    Capsule("shoulder_link", (0.0, 0.0, 0.085), (0.0, 0.0, 0.089159), 0.075),
     Capsule("shoulder_link", (0.0, 0.0, 0.089159), (0.0, -0.08, 0.089159), 0.075),
     Capsule("upper_arm_link", (0.0, 0.0, 0.13585), (-0.425, 0.0, 0.13585), 0.06),
     Capsule("forearm_link", (0.0, 0.0, 0.13585), (0.0, 0.0, 0.01615), 0.06),

@@ -24,13 +24,13 @@
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0.0695795" rpy="0 0 0"/>
-      <geometry><capsule radius="0.075" length="0.039159"/></geometry>
+      <origin xyz="0 0 0.0870795" rpy="0 0 0"/>
+      <geometry><capsule radius="0.075" length="0.004159"/></geometry>
       <material name="shoulder_link_colour"><color rgba="0.55 0.7 0.85 1"/></material>
     </visual>
     <collision>
-      <origin xyz="0 0 0.0695795" rpy="0 0 0"/>
-      <geometry><capsule radius="0.075" length="0.039159"/></geometry>
+      <origin xyz="0 0 0.0870795" rpy="0 0 0"/>
+      <geometry><capsule radius="0.075" length="0.004159"/></geometry>
     </collision>
     <visual>
       <origin xyz="0 -0.04 0.089159" rpy="0 1.570796327 -1.570796327"/>

@@ -19,10 +19,10 @@ def pose_configurations(checker: CollisionChecker, pose: Pose, what: str = "pose
             limits, or every one is in collision (the line says which).
     """
     robot = checker.robot
-    unlimited = ik_unlimited(pose)
+    unlimited = ik_unlimited(pose, robot)
     if len(unlimited) == 0:
-        raise PoseError(f"{what} is out of reach: no UR5e joint configuration puts tool0 there")
-    within = ik(pose, robot.lower_array, robot.upper_array)
+        raise PoseError(f"{what} is out of reach: no {robot.name} joint configuration puts tool0 there")
+    within = ik(pose, robot.lower_array, robot.upper_array, robot)
     if len(within) == 0:
         raise PoseError(f"{what}: none of its {len(unlimited)} joint solutions is within the joint limits")
     valid = within[checker.is_valid_batch(within)]

@@ -9,7 +9,7 @@ import numpy as np
 
 from kgp.human import HumanMotion, add_arm, set_arm_pose
 from kgp.render import SceneRenderer, save_gif
-from kgp.robot import tool_positions
+from kgp.robot import get_robot
 from kgp.simulate.episode import EpisodeResult
 from kgp.workspace import Workspace
 
@@ -31,7 +31,7 @@ def render_episode(workspace: Workspace, motion: HumanMotion, result: EpisodeRes
     if workspace.human is None:
         raise ValueError("rendering an episode needs the workspace's human arm")
     times = np.asarray(result.times)
-    trace = tool_positions(result.configurations, workspace.base)
+    trace = get_robot(workspace.robot).tool_positions(result.configurations, workspace.base)
     duration = float(times[-1] - times[0])
     count = min(max_frames, int(np.floor(duration * fps + 1e-9)) + 1)
     picks = np.unique(np.searchsorted(times, times[0] + np.arange(count) / fps - 1e-9).clip(0, len(times) - 1))

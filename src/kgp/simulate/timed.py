@@ -217,7 +217,7 @@ def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: f
             reason=reason, t0=t0, time_to_goal_s=reached_s, times=np.asarray(times), configurations=executed,
             plan_ids=np.asarray(plan_ids, dtype=int), moving=np.asarray(moving, dtype=bool),
             contact_ticks=np.asarray(contact, dtype=bool), replans=tuple(replans), initial_plan_s=initial_s,
-            path_cost_m=ee_path_length(executed, checker.workspace.base), joint_path_rad=joint_path_length(executed),
+            path_cost_m=ee_path_length(executed, checker.workspace.base, robot=checker.robot), joint_path_rad=joint_path_length(executed),
             retreats=tuple(retreats),
         )
 

@@ -1,0 +1,86 @@
+"""Planning for the UR5 and for a robot given by URDF path (tests/assets/arm6.urdf): every OMPL
+planner returns a path that the checker re-validates; the neural planners refuse the shipped
+UR5e model (and their repair refuses another robot's scene) with one line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from kgp.collision import CollisionChecker
+from kgp.errors import FormatError, InputError
+from kgp.metrics import densify, ee_path_length
+from kgp.planner.base import make_planner
+from kgp.planner.models import resolve_model
+from kgp.planner.pathfile import read_path
+try:
+    from kgp.planning.ompl import PLANNERS
+except ImportError:  # before the planning package (another change in flight)
+    from kgp.oracle.planners import PLANNERS
+from kgp.workspace import Box, Workspace, save_workspace
+
+from conftest import REPO
+
+ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
+ROBOTS = ["ur5", ARM6]
+
+
+def cell(robot: str) -> Workspace:
+    return Workspace("other-robot", robot=robot, obstacles=(
+        Box("table", (0.0, 0.0, -0.05), (1.6, 1.6, 0.1)),
+        Box("pillar", (0.45, 0.0, 0.35), (0.12, 0.12, 0.7)),
+        Box("shelf", (-0.3, 0.45, 0.4), (0.4, 0.2, 0.05), (0.0, 0.0, 0.5)),
+    ))
+
+
+def query(checker: CollisionChecker, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A start and goal, both valid, whose straight motion is not."""
+    for _ in range(10_000):
+        start, goal = checker.robot.sample(rng, 2)
+        if checker.is_valid(start) and checker.is_valid(goal) and not checker.is_motion_valid(start, goal):
+            return start, goal
+    raise AssertionError("no query found in 10,000 draws")
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_every_ompl_planner_plans_for_the_robot_and_its_path_is_valid(robot):
+    rng = np.random.default_rng(7)
+    with CollisionChecker(cell(robot)) as checker:
+        start, goal = query(checker, rng)
+        for name in PLANNERS:
+            result = make_planner(name).plan(checker, start, goal, time_limit=1.0, seed=3)
+            assert result.success, name
+            path = np.asarray(result.waypoints)
+            assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
+            assert checker.is_valid_batch(densify(path, checker.resolution)).all(), name
+            # the path cost is the robot's own flange trace, not the UR5e's
+            assert result.ee_path_length_m == pytest.approx(ee_path_length(path, checker.workspace.base, robot=checker.robot))
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_neural_planners_refuse_the_ur5e_model_in_one_line(robot):
+    with pytest.raises(FormatError, match="checkpoint was trained for robot 'ur5e'; this needs") as info:
+        resolve_model("kg-static", CollisionChecker(cell(robot)).robot.name)
+    assert "\n" not in str(info.value)
+    from kgp.planner.repair import Projector, RepairOptions
+
+    with CollisionChecker(cell(robot)) as checker, pytest.raises(InputError, match="repair knows the UR5e's collision spheres only"):
+        Projector(checker, RepairOptions())
+
+
+def test_kgp_plan_follows_the_workspace_robot_and_refuses_the_ur5e_model(tmp_path):
+    save_workspace(cell(ARM6), tmp_path / "w.yaml")
+    out = tmp_path / "path.json"
+    run = subprocess.run([sys.executable, "-m", "kgp", "plan", "-w", str(tmp_path / "w.yaml"), "--planner", "rrtconnect",
+                          "--seed", "5", "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    document = read_path(out)
+    with CollisionChecker(cell(ARM6)) as checker:
+        path = np.asarray(document["waypoints"])
+        assert document["success"] and checker.is_valid_batch(densify(path, checker.resolution)).all()
+    run = subprocess.run([sys.executable, "-m", "kgp", "plan", "-w", str(tmp_path / "w.yaml"), "--planner", "kg-hybrid",
+                          "--seed", "5"], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2 and "trained for robot 'ur5e'" in run.stderr and len(run.stderr.strip().splitlines()) == 1
