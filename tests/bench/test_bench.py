@@ -16,12 +16,13 @@ import pytest
 
 from kgp.bench.ompldb import write_ompl_db
 from kgp.bench.problems import dataset_problems, fresh_problems
-from kgp.bench.protocol import OVER_MARGIN, Row, make_rows, run_row, validated
+from kgp.bench.protocol import OVER_MARGIN, Row, make_rows, run_row
 from kgp.bench.report import read_runs_csv, summarize, write_report
 from kgp.bench.runner import BenchSettings, run_bench
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError, SettingsMismatchError
 from kgp.formats import BENCH_RUN_COLUMNS
+from kgp.planning.result import settle
 from kgp.workspace import load_workspace
 
 from conftest import SHIPPED
@@ -59,10 +60,11 @@ def test_the_validator_rejects_a_path_in_collision(scene):
     checker, problems = scene
     for problem in problems:
         start, goal = problem.start, problem.goal
-        status, path, cost, _, reason = validated(checker, "solved", np.stack([start, goal]), start, goal)
-        assert status == "invalid" and len(path) == 0 and math.isnan(cost) and "collides" in reason
-        status, *_ = validated(checker, "solved", np.stack([start + 1e-9, goal]), start, goal)
-        assert status == "invalid"  # ends must match exactly
+        claim = dict(planning_time_s=0.0, collision_checks=0)
+        result = settle("kg-b", checker, start, goal, np.stack([start, goal]), **claim)
+        assert result.status == "invalid" and len(result.waypoints) == 0 and math.isnan(result.ee_path_length_m)
+        assert "collides" in result.reason and result.validation_checks > 0
+        assert settle("kg-b", checker, start, goal, np.stack([start + 1e-9, goal]), **claim).status == "invalid"  # exact ends
 
 
 @pytest.mark.parametrize("planner", ["rrtstar", "bfmt"])

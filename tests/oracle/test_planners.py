@@ -7,8 +7,11 @@ import pytest
 
 from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
-from kgp.oracle.planners import APPROXIMATE, FAILED, PLANNERS, SOLVED, get_planner, plan_ompl, validate_path
+from kgp.planning.ompl import PLANNERS, get_planner, plan_ompl
+from kgp.planning.result import PlanStatus, validate_path
 from kgp.oracle.problems import make_problem
+
+SOLVED, APPROXIMATE, FAILED = PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED
 
 
 @pytest.fixture
@@ -26,8 +29,9 @@ def test_solved_paths_are_exact_and_revalidate(name, problem):
         assert np.array_equal(result.waypoints[0], p.start)
         assert np.array_equal(result.waypoints[-1], p.goal)
         assert checker.is_path_valid(result.waypoints)
-        assert result.cost_ee_m > 0 and result.cost_joint_rad >= np.linalg.norm(p.goal - p.start) - 1e-9
-    assert result.checks > 0 and result.planning_time_s > 0
+        assert result.ee_path_length_m > 0 and result.joint_path_length_rad >= np.linalg.norm(p.goal - p.start) - 1e-9
+        assert result.validation_checks > 0 and result.validation_time_s > 0
+    assert result.collision_checks > 0 and result.planning_time_s > 0
 
 
 def test_bfmt_runs_with_configured_samples(problem):
@@ -58,8 +62,9 @@ def test_enclosed_goal_is_recorded_approximate_never_solved(make_workspace):
         assert checker.is_valid(start) and checker.is_valid(goal)
         result = plan_ompl(checker, start, goal, "rrtstar", time_limit=0.3)
     assert result.status == APPROXIMATE
-    assert not result.success and np.isnan(result.cost_ee_m)
-    assert len(result.waypoints) and not np.array_equal(result.waypoints[-1], goal)
+    assert not result.success and np.isnan(result.ee_path_length_m) and len(result.waypoints) == 0
+    # the path that stops short is kept for diagnosis only
+    assert len(result.rejected_waypoints) and not np.array_equal(result.rejected_waypoints[-1], goal)
 
 
 def test_tiny_time_limit_does_not_fake_a_success(problem):
@@ -90,7 +95,7 @@ def test_a_solve_that_spends_the_whole_limit_leaves_no_simplification_within_it(
     checker, p = problem
     result = plan_ompl(checker, p.start, p.goal, "rrtstar", time_limit=1.0, simplify=True, within_limit=True)
     assert result.status == SOLVED
-    assert result.simplify_time_s == 0.0
+    assert result.simplification_time_s == 0.0
 
 
 def test_the_simplification_budget_is_the_one_given(problem):
@@ -98,4 +103,4 @@ def test_the_simplification_budget_is_the_one_given(problem):
     skipped = plan_ompl(checker, p.start, p.goal, "rrtconnect", time_limit=1.0, simplify=True, simplify_time=0.0)
     ran = plan_ompl(checker, p.start, p.goal, "rrtconnect", time_limit=1.0, simplify=True, simplify_time=1.0)
     assert skipped.status == ran.status == SOLVED
-    assert skipped.simplify_time_s == 0.0 and ran.simplify_time_s > 0.0
+    assert skipped.simplification_time_s == 0.0 and ran.simplification_time_s > 0.0

@@ -156,15 +156,12 @@ def test_problems():
 def test_repairing_planners_solve_more_and_every_path_is_valid(test_problems, monkeypatch):
     """With the shipped model, kg-b (repair) solves more than Algorithm 1 as written, every returned
     path passes pybullet's check end to end, and no pure-neural planner calls OMPL."""
-    import kgp.oracle.planners
-    from kgp.planner.base import planner_names
-
-    planner_names()  # import every planner module now: one imported under the patch would keep it
+    import kgp.planning.ompl
 
     def no_ompl(*args, **kwargs):
         raise AssertionError("a pure-neural planner called OMPL")
 
-    monkeypatch.setattr(kgp.oracle.planners, "plan_ompl", no_ompl)
+    monkeypatch.setattr(kgp.planning.ompl, "plan_ompl", no_ompl)  # kg-hybrid looks it up at call time
     model = resolve_model(None)
     solved = {}
     for name in ("kg-b-paper", "kg-b", "kg-a"):

@@ -35,8 +35,9 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
 from kgp.human import HumanMotion
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.planner.queries import random_query
+from kgp.planning.ompl import seed_ompl
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.simulate.episode import EpisodeResult, SimulationConfig, simulate
 from kgp.workspace import Workspace
@@ -56,7 +57,7 @@ class DynamicRow:
 
     @property
     def neural(self) -> bool:
-        from kgp.planner.base import is_neural
+        from kgp.planner.registry import is_neural
 
         return is_neural(self.planner)
 
@@ -129,14 +130,6 @@ def make_episodes(checker: CollisionChecker, motion: HumanMotion, count: int, se
         checker.set_human(before)
 
 
-def _seed_ompl(seed: int) -> None:
-    from ompl import util as ou
-
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # OMPL takes a seed only before its first use; later ones are ignored
-    ou.RNG.setSeed(int(seed) % (2**31) or 1)
-    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
-
-
 def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: EpisodeResult, wall_s: float) -> dict[str, Any]:
     """The runs.csv record of one episode."""
     latencies = result.replan_latencies_s
@@ -162,7 +155,7 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
     if any(r.neural for r in rows) and model is None:
         raise InputError("the neural rows need a model (--model)")
-    _seed_ompl(seed)
+    seed_ompl(seed)
     runs, calls = [], []
     with CollisionChecker(workspace, backend=checker) as checking:
         for row in rows:

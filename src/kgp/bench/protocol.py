@@ -23,25 +23,29 @@ How the cost check is done (the time of every step is counted):
   re-run from scratch with 100, 200, 400, ... samples until a path is within
   the target or the time is spent; every attempt's time and checks count.
 
-Every returned path is re-validated here (exact ends, densified segments
-collision-free) and its costs re-measured; planners' own numbers are not trusted.
+Every row runs through the planner registry (:func:`kgp.planner.registry.make_planner`),
+neural or OMPL, so every returned path was re-validated (exact ends, densified
+segments collision-free) and measured by the same function,
+:func:`kgp.planning.result.settle`, once; a row's time and checks are the
+planner's, validation excluded (it is counted in the result's ``validation_*``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import time
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.metrics import ee_path_length, joint_path_length
-from kgp.oracle.planners import PLANNERS, plan_ompl, validate_path
-from kgp.planner.base import is_neural, make_planner, planner_names
+from kgp.metrics import ee_path_length
+from kgp.planner.registry import is_neural, make_planner, planner_names
+from kgp.planning.ompl import PLANNERS
+from kgp.planning.result import PlanResult, PlanStatus
 
 #: Status of a margin row whose best path stayed above the target cost.
 OVER_MARGIN = "over-margin"
@@ -116,51 +120,59 @@ def make_rows(planners: list[str], against: list[str], margins: list[float]) -> 
 
 @dataclass(frozen=True)
 class Attempt:
-    """What one row did on one problem, after the benchmark's own validation.
+    """What one row did on one problem: the planner's result under the row's rule.
 
     Attributes:
-        status: ``solved``, ``over-margin``, or the planner's failure status.
-        waypoints: the validated path [rad], (N, 6); (0, 6) unless a path was returned and is valid.
-        planning_time_s: wall-clock time of the row on the problem [s], every attempt included.
-        ee_path_length_m: flange path length [m] measured here (NaN without a valid path).
-        joint_path_length_rad: joint-space length [rad] measured here.
-        collision_checks: configurations checked while planning (validation here excluded).
-        network_calls: forward passes of the network (neural rows).
+        result: the planner's :class:`~kgp.planning.result.PlanResult` (for BFMT* re-runs: the last
+            run's path and status, times and checks summed over every run).
         attempts: solves run (BFMT* re-runs; 1 otherwise).
         target_cost_m: the cost a margin row had to reach [m] (NaN for other rows).
-        reason: why it failed (empty when solved).
+        over_margin: a valid path was found but its cost stayed above the target.
     """
 
-    status: str
-    waypoints: np.ndarray
-    planning_time_s: float
-    ee_path_length_m: float = math.nan
-    joint_path_length_rad: float = math.nan
-    collision_checks: int = 0
-    network_calls: int = 0
+    result: PlanResult
     attempts: int = 1
     target_cost_m: float = math.nan
-    reason: str = ""
+    over_margin: bool = False
+
+    @property
+    def status(self) -> str:
+        """``solved``, ``over-margin``, or the planner's failure status."""
+        return OVER_MARGIN if self.over_margin else str(self.result.status)
 
     @property
     def success(self) -> bool:
-        return self.status == "solved"
+        return self.status == PlanStatus.SOLVED
 
+    @property
+    def reason(self) -> str:
+        if self.over_margin:
+            return f"best path {self.result.ee_path_length_m:.3f} m is above the target {self.target_cost_m:.3f} m"
+        return self.result.reason or ("" if self.result.success else str(self.result.status))
 
-def validated(checker: CollisionChecker, status: str, waypoints, start, goal, reason: str = "") -> tuple[str, np.ndarray, float, float, str]:
-    """Re-check a planner's claim: (status, waypoints, ee cost [m], joint cost [rad], reason).
+    @property
+    def waypoints(self) -> np.ndarray:
+        return self.result.waypoints
 
-    A path claimed ``solved`` that misses an end or collides anywhere along its
-    densified segments becomes ``invalid``; unsolved claims keep their status.
-    """
-    empty = np.zeros((0, 6))
-    if status != "solved":
-        return status, empty, math.nan, math.nan, reason or status
-    waypoints = np.asarray(waypoints, dtype=float)
-    problem = validate_path(checker, waypoints, np.asarray(start, float), np.asarray(goal, float))
-    if problem:
-        return "invalid", empty, math.nan, math.nan, f"rejected by the benchmark: {problem}"
-    return "solved", waypoints, ee_path_length(waypoints, checker.workspace.base), joint_path_length(waypoints), ""
+    @property
+    def planning_time_s(self) -> float:
+        return self.result.planning_time_s
+
+    @property
+    def ee_path_length_m(self) -> float:
+        return self.result.ee_path_length_m
+
+    @property
+    def joint_path_length_rad(self) -> float:
+        return self.result.joint_path_length_rad
+
+    @property
+    def collision_checks(self) -> int:
+        return self.result.collision_checks
+
+    @property
+    def network_calls(self) -> int:
+        return self.result.network_calls
 
 
 # -- anytime planners: the cost check polled during the solve ------------------------
@@ -214,37 +226,44 @@ class _BestPathWatch:
         self.last_cost = cost
         if path is None or len(path) < 2:
             return False
-        ee = ee_path_length(path, self.checker.workspace.base)
+        ee = ee_path_length(path, self.checker.workspace.base, robot=self.checker.robot)
         self.measured.append((cost, ee))
         return ee <= self.target
 
 
-def _anytime_to_target(checker, name, start, goal, target, max_time) -> tuple[Any, int]:
+def _anytime_to_target(planner, checker, start, goal, target, max_time) -> tuple[PlanResult, int]:
     watch = _BestPathWatch(checker, target)
-    raw = plan_ompl(checker, start, goal, planner=name, time_limit=max_time, simplify=False,
-                    stop=watch, configure=watch.configure)
-    return raw, 1
+    return planner.plan(checker, start, goal, time_limit=max_time, stop=watch, configure=watch.configure), 1
 
 
-def _bfmt_to_target(checker, start, goal, target, max_time) -> tuple[Any, int]:
+def _bfmt_to_target(planner, checker, start, goal, target, max_time) -> tuple[PlanResult, int]:
     started = time.perf_counter()
-    samples, attempts, raw = BFMT_FIRST_SAMPLES, 0, None
+    samples, runs = BFMT_FIRST_SAMPLES, []
     while True:
         left = max_time - (time.perf_counter() - started)
         if left <= 0.0:
             break
-        attempts += 1
-        raw = plan_ompl(checker, start, goal, planner="bfmt", time_limit=left, simplify=False,
-                        configure=lambda planner, n=samples: planner.setNumSamples(n))
-        if raw.success and raw.cost_ee_m <= target:
+        runs.append(planner.plan(checker, start, goal, time_limit=left,
+                                 configure=lambda instance, n=samples: instance.setNumSamples(n)))
+        if runs[-1].success and runs[-1].ee_path_length_m <= target:
             break
         samples *= BFMT_GROWTH
-    return raw, max(attempts, 1)
+    if not runs:
+        return PlanResult(planner.name, PlanStatus.TIMEOUT, np.zeros((0, 6)), 0.0, reason="time limit"), 1
+    last = runs[-1]
+    return dataclasses.replace(
+        last,
+        planning_time_s=sum(r.planning_time_s for r in runs),
+        simplification_time_s=sum(r.simplification_time_s for r in runs),
+        validation_time_s=sum(r.validation_time_s for r in runs),
+        collision_checks=sum(r.collision_checks for r in runs),
+        validation_checks=sum(r.validation_checks for r in runs),
+    ), len(runs)
 
 
 def run_row(row: Row, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, max_time: float,
             reference_cost: float = math.nan, model=None, seed: int | None = None) -> Attempt:
-    """Run ``row`` on one problem and validate what it returns.
+    """Run ``row`` on one problem through the planner registry.
 
     Args:
         reference_cost: KG-Planner B's EE cost [m] on this problem (or the
@@ -252,26 +271,15 @@ def run_row(row: Row, checker: CollisionChecker, start: np.ndarray, goal: np.nda
         model: the network (neural rows).
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
-    checks_before = checker.checks
     target = (1.0 + row.margin) * reference_cost if row.margin is not None else math.nan
     rule = row.margin is not None and math.isfinite(target)
-    t0 = time.perf_counter()
-    calls, attempts = 0, 1
-    if row.neural:
-        result = make_planner(row.planner, model=model).plan(checker, start, goal, time_limit=max_time, seed=seed)
-        status, waypoints, reason, calls = result.status, result.waypoints, result.reason, result.network_calls
-    elif row.margin is not None:
-        if row.planner == "bfmt":
-            raw, attempts = _bfmt_to_target(checker, start, goal, target if rule else math.inf, max_time)
-        else:
-            raw, attempts = _anytime_to_target(checker, row.planner, start, goal, target if rule else math.inf, max_time)
-        status, waypoints, reason = raw.status, raw.waypoints, raw.reason
+    planner = make_planner(row.planner, model=model) if row.neural else make_planner(row.planner, simplify=False)
+    attempts = 1
+    if row.neural or row.margin is None:
+        result = planner.plan(checker, start, goal, time_limit=max_time, seed=seed)
+    elif row.planner == "bfmt":
+        result, attempts = _bfmt_to_target(planner, checker, start, goal, target if rule else math.inf, max_time)
     else:
-        raw = plan_ompl(checker, start, goal, planner=row.planner, time_limit=max_time, simplify=False)
-        status, waypoints, reason = raw.status, raw.waypoints, raw.reason
-    elapsed = time.perf_counter() - t0
-    checks = checker.checks - checks_before
-    status, waypoints, ee, joint, reason = validated(checker, status, waypoints, start, goal, reason)
-    if status == "solved" and rule and not ee <= target:
-        status, reason = OVER_MARGIN, f"best path {ee:.3f} m is above the target {target:.3f} m"
-    return Attempt(status, waypoints, elapsed, ee, joint, checks, calls, attempts, target, reason)
+        result, attempts = _anytime_to_target(planner, checker, start, goal, target if rule else math.inf, max_time)
+    over = result.success and rule and not result.ee_path_length_m <= target
+    return Attempt(result, attempts, target, over)

@@ -38,7 +38,7 @@ from kgp.bench.protocol import Row, run_row
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError, SettingsMismatchError
 from kgp.formats import BENCH_JOURNAL_FORMAT
-from kgp.oracle.planners import plan_ompl
+from kgp.planning.ompl import import_ompl, plan_ompl, seed_ompl
 from kgp.workspace import Workspace
 
 log = logging.getLogger(__name__)
@@ -164,7 +164,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
         else:
             long_run = plan_ompl(checker, problem.start, problem.goal, "rrtstar", settings.reference_time_s, simplify=True)
             if long_run.success:
-                reference, source = long_run.cost_ee_m, REFERENCE_LONG_RRTSTAR
+                reference, source = long_run.ee_path_length_m, REFERENCE_LONG_RRTSTAR
     for row in (r for r in rows if not r.neural):
         done[row.label] = run_row(row, checker, problem.start, problem.goal, settings.max_time_s, reference_cost=reference)
     records = [_record(row, problem, done[row.label], reference, source) for row in rows]
@@ -172,18 +172,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
 
 
 # -- the worker side ----------------------------------------------------------------------
-_state: dict[str, Any] = {"checkers": {}, "models": {}, "ompl_seeded": False}
-
-
-def _seed_ompl(seed: int) -> None:
-    if _state["ompl_seeded"]:
-        return
-    from ompl import util as ou  # noqa: PLC0415
-
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # a second seed in one process would log an error; it is harmless
-    ou.RNG.setSeed(int(seed) % (2**31) or 1)
-    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
-    _state["ompl_seeded"] = True
+_state: dict[str, Any] = {"checkers": {}, "models": {}}
 
 
 def _model(source):
@@ -210,9 +199,7 @@ def _checker(workspace: Workspace, resolution: float, backend: str, motion_check
 
 def _warm_up(model, workspace: Workspace) -> None:
     """One network call and an OMPL import, so no timed query pays for first use."""
-    from kgp.oracle.planners import _ompl  # noqa: PLC0415 - the same quiet import the planners use
-
-    _ompl()
+    import_ompl()  # the same quiet import the planners use
     if model is not None:
         q = np.zeros((2, 6))
         humans = getattr(model, "human_nodes", 0)
@@ -233,7 +220,7 @@ def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, mode
         set_threads(1)  # and so would the fast checker's
     _state["workspaces"], _state["settings"] = workspaces, settings
     _state["model"] = _model(model_source)
-    _seed_ompl(settings.seed)
+    seed_ompl(settings.seed)
     _warm_up(_state["model"], next(iter(workspaces.values())))
 
 
@@ -272,7 +259,7 @@ def _ray_solve(problem: BenchProblem, workspaces: dict[str, Workspace], settings
         torch.set_num_threads(1)
         _state["workspaces"], _state["settings"] = workspaces, settings
         _state["model"] = _model(model_source)
-        _seed_ompl(settings.seed)
+        seed_ompl(settings.seed)
         _warm_up(_state["model"], next(iter(workspaces.values())))
     return _solve(problem)
 

@@ -126,7 +126,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows, write_report
     from kgp.bench.runner import JOURNAL_NAME, BenchSettings, run_bench
     from kgp.collision import check_motion_check
-    from kgp.planner.base import planner_names
+    from kgp.planner.registry import planner_names
     from kgp.workspace import load_workspace
 
     neural = planners if planners else planner_names(neural=True)

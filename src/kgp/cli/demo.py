@@ -25,7 +25,7 @@ def demo(
     from importlib import resources
 
     from kgp.collision import CollisionChecker
-    from kgp.planner.base import make_planner
+    from kgp.planner.registry import make_planner
     from kgp.planner.models import resolve_model
     from kgp.planner.pathfile import write_path
     from kgp.planner.queries import random_query

@@ -34,7 +34,7 @@ def plan(
 ) -> None:
     """Plan a collision-free motion and print a summary."""
     from kgp.collision import CollisionChecker
-    from kgp.planner.base import is_neural, make_planner
+    from kgp.planner.registry import is_neural, make_planner
     from kgp.planner.models import resolve_model
     from kgp.planner.pathfile import write_path
     from kgp.workspace import load_workspace

@@ -47,7 +47,7 @@ def simulate(
     """Plan, then follow the path at a bounded joint speed while the arm moves; re-plan when a collision is coming."""
     from kgp.collision import CollisionChecker
     from kgp.human import load_scene_with_arm
-    from kgp.planner.base import is_neural, make_planner
+    from kgp.planner.registry import is_neural, make_planner
     from kgp.planner.models import resolve_model
     from kgp.simulate import SimulationConfig
     from kgp.simulate import simulate as run_episode

@@ -32,7 +32,6 @@ from importlib import resources
 from pathlib import Path
 from typing import Callable, Iterable, Iterator
 
-import numpy as np
 
 from kgp._io import output_lock
 from kgp.collision import CollisionChecker
@@ -40,7 +39,8 @@ from kgp.errors import InputError, SettingsMismatchError
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.human import OracleMotion, with_arm
 from kgp.oracle.journal import Journal, journal_motion, journal_path, read_journal
-from kgp.oracle.planners import SOLVED, get_planner, plan_ompl
+from kgp.planning.ompl import get_planner, plan_ompl
+from kgp.planning.result import PlanStatus
 from kgp.oracle.problems import Problem, make_problem, problem_roadmap
 from kgp.scenes import disassembly
 from kgp.workspace import Workspace, load_workspace
@@ -183,11 +183,11 @@ def solve_problem(problem: Problem) -> Outcome:
         start=problem.start,
         goal=problem.goal,
         split=problem.split,
-        status=result.status,
+        status=result.status.value,
         planning_time_s=result.planning_time_s,
-        cost_ee_m=result.cost_ee_m,
-        cost_joint_rad=result.cost_joint_rad,
-        waypoints=result.waypoints if result.status == SOLVED else np.zeros((0, 6)),
+        cost_ee_m=result.ee_path_length_m,
+        cost_joint_rad=result.joint_path_length_rad,
+        waypoints=result.waypoints,  # (0, 6) unless solved
         human=problem.human,
         human_time_s=problem.human_time_s,
     )
@@ -476,7 +476,7 @@ def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_
     checkpoint()  # the file opens from the first second on, and holds the journal's records
     if not tasks:
         journal_file.unlink(missing_ok=True)
-        return RunSummary(len(records), 0, sum(r.status == SOLVED for r in records.values()), 0.0, 0.0, 0.0, 0)
+        return RunSummary(len(records), 0, sum(r.status == PlanStatus.SOLVED for r in records.values()), 0.0, 0.0, 0.0, 0)
     journal = Journal(journal_file, settings, None if human is None else {"sha256": human.sha256, "source": human.source})
     ordered = list(merged.values())
     pending: dict[int, list[int]] = {}
@@ -514,6 +514,6 @@ def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_
     backend.close()
     checkpoint()
     journal.remove()
-    solved = sum(r.status == SOLVED for r in records.values())
+    solved = sum(r.status == PlanStatus.SOLVED for r in records.values())
     log.info("oracle: %d planned in %.1f s, %d of %d solved", planned, wall, solved, len(records))
     return RunSummary(len(records), planned, solved, wall, planning_time, task_time, backend.workers)

@@ -1,7 +1,16 @@
 """Online planning: KG-Planner A and B (the paper), named improvements, and the
-OMPL planners, all behind one interface (:class:`~kgp.planner.base.Planner`)
-and one result type (:class:`~kgp.planner.base.PlanResult`)."""
+OMPL planners, all behind one interface (:class:`~kgp.planning.result.Planner`),
+one result type (:class:`~kgp.planning.result.PlanResult`) and one registry
+(:mod:`kgp.planner.registry`, which loads torch: imported on first use)."""
 
-from kgp.planner.base import PlanResult, Planner, make_planner, planner_names
+from kgp.planning.result import PlanResult, Planner, PlanStatus
 
-__all__ = ["PlanResult", "Planner", "make_planner", "planner_names"]
+__all__ = ["PlanResult", "PlanStatus", "Planner", "is_neural", "make_planner", "planner_names"]
+
+
+def __getattr__(name: str):
+    if name in ("is_neural", "make_planner", "planner_names"):
+        from kgp.planner import registry  # noqa: PLC0415
+
+        return getattr(registry, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

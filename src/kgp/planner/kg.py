@@ -40,8 +40,11 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.planner.base import FAILED, SOLVED, TIMEOUT, PlanResult, finish, register
 from kgp.planner.repair import Projector, RepairOptions, repair
+from kgp.planning import ompl
+from kgp.planning.result import PlanResult, PlanStatus, settle
+
+SOLVED, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.FAILED, PlanStatus.TIMEOUT
 
 TARGET_MODES = ("frontier", "fixed")
 #: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair (at most a quarter of what is left).
@@ -91,6 +94,17 @@ class KGOptions:
     @property
     def repair_options(self) -> RepairOptions:
         return RepairOptions(steps=self.repair_steps, step_rad=self.repair_step_rad, gauss_newton=bool(self.gauss_newton))
+
+
+def finish(name: str, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, waypoints: np.ndarray | None,
+           started: float, checks_before: int, network_calls: int = 0, repaired=(), status: str = SOLVED,
+           reason: str = "", repair_rounds: int = 0, simplification_time_s: float = 0.0) -> PlanResult:
+    """The neural planners' result: time and checks since ``started`` / ``checks_before``, then
+    :func:`kgp.planning.result.settle` (which re-validates a solved path, outside the planning time)."""
+    return settle(name, checker, start, goal, waypoints, status=status, reason=reason,
+                  planning_time_s=time.perf_counter() - started, simplification_time_s=simplification_time_s,
+                  collision_checks=checker.checks - checks_before, network_calls=network_calls, repaired=repaired,
+                  repair_rounds=repair_rounds)
 
 
 def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarray, backward: bool = False) -> bool:
@@ -295,9 +309,13 @@ class KGPlannerB(_Neural):
             return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=status, reason=reason,
                           repair_rounds=tally.rounds)
         path = np.stack(forward + backward[::-1])
+        shortened = 0.0
         if self.shortcut:
+            t0 = time.perf_counter()
             path = contract(checker, path)
-        return finish(self.name, checker, start, goal, path, started, checks, tally.calls, repair_rounds=tally.rounds)
+            shortened = time.perf_counter() - t0
+        return finish(self.name, checker, start, goal, path, started, checks, tally.calls, repair_rounds=tally.rounds,
+                      simplification_time_s=shortened)
 
 
 class KGPlannerBContracted(KGPlannerB):
@@ -311,8 +329,6 @@ class KGHybrid(_Neural):
     name = "kg-hybrid"
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        from kgp.oracle.planners import plan_ompl
-
         started, checks = time.perf_counter(), checker.checks
         start, goal = np.asarray(start, float), np.asarray(goal, float)
         if checker.is_motion_valid(start, goal):
@@ -341,9 +357,9 @@ class KGHybrid(_Neural):
                               reason="time limit", repair_rounds=tally.rounds)
             # RRTConnect's raw path zigzags: OMPL's simplification shortens the
             # stretch, with a budget that keeps the query inside its time limit
-            raw = plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
+            raw = ompl.plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
                             simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining), within_limit=True,
-                            validate=False)  # finish() validates the stitched path end to end
+                            validate=False)  # settle() validates the stitched path end to end
             if not raw.success:
                 return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=FAILED,
                               reason=f"repair failed: {raw.reason or raw.status}", repair_rounds=tally.rounds)
@@ -353,10 +369,12 @@ class KGHybrid(_Neural):
         flags = np.zeros(len(path), dtype=bool)
         if repaired_from is not None:
             flags[repaired_from + 1: repaired_from + 1 + len(middle)] = True
+        t0 = time.perf_counter()
         contracted = contract(checker, path, deadline=started + time_limit)
+        shortened = time.perf_counter() - t0 + (raw.simplification_time_s if repaired_from is not None else 0.0)
         repaired = _repaired_ranges(path, flags, contracted)
         return finish(self.name, checker, start, goal, contracted, started, checks, tally.calls, repaired=repaired,
-                      status=SOLVED, repair_rounds=tally.rounds)
+                      status=SOLVED, repair_rounds=tally.rounds, simplification_time_s=shortened)
 
 
 def _repaired_ranges(path: np.ndarray, flags: np.ndarray, contracted: np.ndarray) -> list[tuple[int, int]]:
@@ -385,22 +403,3 @@ class KGPlannerBPaper(KGPlannerB):
     """Algorithm 1 exactly as written: the first infeasible prediction ends the query."""
 
     name = "kg-b-paper"
-
-
-def _register(name: str, cls, help: str, **defaults) -> None:
-    def make(model, options: KGOptions | None = None, **overrides):
-        return cls(model, options, **{**defaults, **overrides})
-
-    register(name, neural=True, help=help)(make)
-
-
-_register("kg-a", KGPlannerA, "KG-Planner A (single-directional) with repair of infeasible predictions")
-_register("kg-b", KGPlannerB, "KG-Planner B (bi-directional) with repair of infeasible predictions")
-_register("kg-b-lsc", KGPlannerBContracted, "kg-b + lazy states contraction")
-# kg-hybrid hands a stuck gap to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
-_register("kg-hybrid", KGHybrid, "kg-b's expansion keeping either branch, RRTConnect for the gap, contraction",
-          max_steps=50, repair_budget=10)
-# the step budget delta the paper's planners were measured with before repair (docs/results.md)
-_register("kg-a-paper", KGPlannerAPaper, "KG-Planner A as in the paper (no repair)", repair=False, max_steps=50)
-_register("kg-b-paper", KGPlannerBPaper, "KG-Planner B, the paper's Algorithm 1 as written (no repair)", repair=False,
-          max_steps=50)

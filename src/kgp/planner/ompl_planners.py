@@ -1,4 +1,4 @@
-"""OMPL's planners (from the oracle's registry) behind the common planner interface."""
+"""OMPL's planners behind the common planner interface (the registry names them: ``rrt``, ``rrtstar`` ...)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,12 @@ from typing import Callable
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.oracle.planners import PLANNERS, plan_ompl
-from kgp.planner.base import PlanResult, register
+from kgp.errors import InputError
+from kgp.planning import ompl
+from kgp.planning.result import PlanResult
+
+#: The options an OMPL planner takes from :func:`kgp.planner.registry.make_planner`.
+OPTIONS = ("simplify",)
 
 
 @dataclass
@@ -29,28 +33,21 @@ class OmplPlanner:
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None,
              stop: Callable[[], bool] | None = None, configure: Callable[[object], None] | None = None) -> PlanResult:
-        raw = plan_ompl(checker, np.asarray(start, float), np.asarray(goal, float), planner=self.ompl_name,
-                        time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure,
-                        within_limit=True)
-        solved = raw.success
-        return PlanResult(
-            planner=self.name,
-            status=raw.status,
-            waypoints=raw.waypoints if solved else np.zeros((0, 6)),
-            planning_time_s=raw.planning_time_s,
-            ee_path_length_m=raw.cost_ee_m,
-            joint_path_length_rad=raw.cost_joint_rad,
-            collision_checks=raw.checks,
-            reason=raw.reason,
-        )
+        """Plan within ``time_limit`` [s], simplification included; the result is settled by
+        :func:`kgp.planning.result.settle` inside :func:`kgp.planning.ompl.plan_ompl`."""
+        return ompl.plan_ompl(checker, np.asarray(start, float), np.asarray(goal, float), planner=self.ompl_name,
+                              time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure,
+                              within_limit=True)
 
 
-def _factory(ompl_name: str):
-    def make(simplify: bool = False, **_ignored) -> OmplPlanner:
-        return OmplPlanner(name=ompl_name, ompl_name=ompl_name, simplify=simplify)
+def make_ompl_planner(name: str, simplify: bool = False, **unknown) -> OmplPlanner:
+    """The OMPL planner ``name`` (a key of :data:`kgp.planning.ompl.PLANNERS`).
 
-    return make
-
-
-for _name in PLANNERS:
-    register(_name, neural=False, help=f"OMPL {_name}")(_factory(_name))
+    Raises:
+        InputError: ``name`` is not an OMPL planner, or an option is not one of :data:`OPTIONS`
+            (a typo must not silently do nothing).
+    """
+    spec = ompl.get_planner(name)
+    if unknown:
+        raise InputError(f"planner {name!r} does not take {', '.join(sorted(unknown))}; allowed: {', '.join(OPTIONS)}")
+    return OmplPlanner(name=spec.name, ompl_name=spec.name, simplify=bool(simplify))

@@ -12,7 +12,7 @@ import numpy as np
 from kgp._io import atomic_write_text
 from kgp.errors import FormatError
 from kgp.formats import PATH_FORMAT
-from kgp.planner.base import PlanResult
+from kgp.planning.result import PlanResult
 
 
 def _number(x: float):

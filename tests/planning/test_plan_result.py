@@ -1,0 +1,104 @@
+"""The planning contract: one status enum, one result type, one counts convention for every planner kind."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from kgp.collision import CollisionChecker, interpolate
+from kgp.errors import InputError
+from kgp.planner.queries import random_query
+from kgp.planner.registry import is_neural, make_planner, planner_names
+from kgp.planning.ompl import seed_ompl
+from kgp.planning.result import PlanResult, PlanStatus, settle
+from kgp.workspace import load_workspace
+
+from conftest import SHIPPED
+from standin import StepToward
+
+#: One of each kind: the neural planners share kg's code, OMPL's share plan_ompl's.
+KINDS = ["kg-a", "kg-b", "kg-hybrid", "rrtconnect", "rrt"]
+
+
+@pytest.fixture(scope="module")
+def straight_queries():
+    """Seeded random queries whose straight motion is free: every planner can return [start, goal]."""
+    seed_ompl(7)
+    checker = CollisionChecker(load_workspace(SHIPPED / "train" / "ws02.yaml"))
+    rng = np.random.default_rng(31)
+    queries = []
+    while len(queries) < 3:
+        start, goal = random_query(checker, rng)
+        if checker.is_motion_valid(start, goal):
+            queries.append((start, goal))
+    yield checker, queries
+    checker.close()
+
+
+def _planner(name: str):
+    return make_planner(name, model=StepToward()) if is_neural(name) else make_planner(name, simplify=True)
+
+
+def test_statuses_keep_the_strings_files_hold():
+    assert [s.value for s in PlanStatus] == ["solved", "failed", "timeout", "invalid", "approximate"]
+    assert PlanStatus.SOLVED == "solved" and f"{PlanStatus.TIMEOUT}" == "timeout" and str(PlanStatus.INVALID) == "invalid"
+    assert json.dumps({"status": PlanStatus.APPROXIMATE}) == '{"status": "approximate"}'
+    assert np.array([PlanStatus.FAILED], dtype=str)[0] == "failed"
+    assert PlanResult("rrt", "solved", np.zeros((2, 6)), 0.1).status is PlanStatus.SOLVED
+    with pytest.raises(ValueError):
+        PlanResult("rrt", "done", np.zeros((0, 6)), 0.1)
+
+
+@pytest.mark.parametrize("name", KINDS)
+def test_counts_follow_one_convention(straight_queries, name):
+    """collision_checks are the planner's, validation_checks the acceptance's; together they are all the checker did."""
+    checker, queries = straight_queries
+    planner = _planner(name)
+    for start, goal in queries:
+        before = checker.checks
+        result = planner.plan(checker, start, goal, time_limit=2.0)
+        assert result.success and np.array_equal(result.waypoints, np.stack([start, goal]))
+        assert result.collision_checks > 0
+        assert result.collision_checks + result.validation_checks == checker.checks - before
+        assert result.validation_time_s > 0 and result.total_time_s >= result.planning_time_s
+        assert 0.0 <= result.simplification_time_s <= result.planning_time_s
+
+
+def test_equal_work_counts_equal_across_planner_kinds(straight_queries):
+    """The same straight solvable query through a neural planner and an OMPL planner: the same path,
+    validated by the same function, reports the same validation_checks (the states of its densified segment)."""
+    checker, queries = straight_queries
+    for start, goal in queries:
+        results = {name: _planner(name).plan(checker, start, goal, time_limit=2.0) for name in KINDS}
+        states = len(interpolate(start, goal, checker.resolution))
+        counts = {name: r.validation_checks for name, r in results.items()}
+        assert set(counts.values()) == {counts["kg-b"]}, counts
+        assert states <= counts["kg-b"] <= states + 1  # the segment's states (and the start once)
+        lengths = {r.ee_path_length_m for r in results.values()}
+        assert len(lengths) == 1 and math.isfinite(lengths.pop())
+
+
+def test_settle_rejects_and_keeps_the_claim_for_diagnosis(straight_queries):
+    checker, queries = straight_queries
+    start, goal = queries[0]
+    off = np.stack([start, goal + 1e-9])
+    result = settle("rrt", checker, start, goal, off, planning_time_s=0.01, collision_checks=5)
+    assert result.status == PlanStatus.INVALID and "goal" in result.reason
+    assert len(result.waypoints) == 0 and np.array_equal(result.rejected_waypoints, off)
+    assert result.collision_checks == 5 and result.planning_time_s == 0.01
+    failed = settle("kg-b", checker, start, goal, None, status="failed", reason="step budget spent",
+                    planning_time_s=0.02, collision_checks=3)
+    assert failed.status == PlanStatus.FAILED and failed.validation_checks == 0 and math.isnan(failed.ee_path_length_m)
+
+
+def test_the_registry_refuses_unknown_options():
+    """A typo in an option must not silently do nothing (the OMPL factory used to swallow **_ignored)."""
+    with pytest.raises(InputError, match=r"'rrtconnect' does not take simplfy; allowed: simplify"):
+        make_planner("rrtconnect", simplfy=True)
+    with pytest.raises(InputError, match=r"'kg-b' does not take max_step;"):
+        make_planner("kg-b", model=StepToward(), max_step=3)
+    assert make_planner("kg-b", model=StepToward(), max_steps=3).options.max_steps == 3
+    assert set(planner_names(neural=False)) == {"rrtstar", "rrt", "rrtconnect", "bfmt", "bitstar", "informed-rrtstar"}
