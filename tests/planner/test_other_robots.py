@@ -84,3 +84,37 @@ def test_kgp_plan_follows_the_workspace_robot_and_refuses_the_ur5e_model(tmp_pat
     run = subprocess.run([sys.executable, "-m", "kgp", "plan", "-w", str(tmp_path / "w.yaml"), "--planner", "kg-hybrid",
                           "--seed", "5"], capture_output=True, text=True, timeout=300)
     assert run.returncode == 2 and "trained for robot 'ur5e'" in run.stderr and len(run.stderr.strip().splitlines()) == 1
+
+
+def test_oracle_train_plan_for_ur5_record_the_robot_end_to_end(tmp_path):
+    """A tiny ur5 model: the dataset and the checkpoint record ur5, kg-b-paper (no repair) plans with it
+    and the path is re-validated, kg-hybrid refuses (its repair is the UR5e's), the UR5e refuses the model."""
+    import h5py
+    import torch
+
+    save_workspace(cell("ur5"), tmp_path / "w.yaml")
+
+    def kgp(*args):
+        return subprocess.run([sys.executable, "-m", "kgp", *args], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+
+    run = kgp("oracle", "--workspaces", "w.yaml", "--per", "12", "--planner", "rrtconnect", "--time", "0.5", "-j", "1",
+              "--seed", "1", "--out", "d.h5")
+    assert run.returncode == 0, run.stderr
+    with h5py.File(tmp_path / "d.h5") as data:
+        assert data.attrs["robot"] == "ur5"
+    run = kgp("train", "--data", "d.h5", "--out", "run", "--epochs", "1", "--hidden", "8", "--layers", "1", "--threads", "1")
+    assert run.returncode == 0, run.stderr
+    assert torch.load(tmp_path / "run" / "last.pt", weights_only=True)["robot"] == "ur5"
+    run = kgp("plan", "-w", "w.yaml", "--planner", "kg-b-paper", "--model", "run/last.pt", "--seed", "3", "--time", "1",
+              "--out", "p.json")
+    assert run.returncode in (0, 1), run.stderr  # 1: no path (a one-epoch network mostly fails), the file says so
+    document = read_path(tmp_path / "p.json")
+    assert document["planner"] == "kg-b-paper" and document["success"] == (run.returncode == 0)
+    if document["success"]:
+        with CollisionChecker(cell("ur5")) as checker:
+            assert checker.is_valid_batch(densify(np.asarray(document["waypoints"]), checker.resolution)).all()
+    run = kgp("plan", "-w", "w.yaml", "--planner", "kg-hybrid", "--model", "run/last.pt", "--seed", "3")
+    assert run.returncode == 2 and "repair knows the UR5e's collision spheres only" in run.stderr
+    run = kgp("plan", "-w", str(REPO / "src" / "kgp" / "assets" / "workspaces" / "unseen" / "a.yaml"), "--planner", "kg-b-paper",
+              "--model", "run/last.pt")
+    assert run.returncode == 2 and "checkpoint was trained for robot 'ur5'; this needs 'ur5e'" in run.stderr

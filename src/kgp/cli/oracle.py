@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 from typing import Annotated, Optional
@@ -57,6 +58,7 @@ def oracle(
     if ctx.invoked_subcommand is not None:
         return
     from kgp.collision import check_motion_check
+    from kgp.errors import InputError
     from kgp.oracle.dataset import OracleSettings
     from kgp.oracle.planners import get_planner
     from kgp.oracle.run import resolve_workspaces, run_oracle
@@ -73,6 +75,10 @@ def oracle(
         checker=checker, motion_check=check_motion_check(motion_check, checker),
     )
     chosen = resolve_workspaces(workspaces)
+    robots = sorted({w.robot for w in chosen})
+    if len(robots) > 1:
+        raise InputError(f"the workspaces are for robots {', '.join(robots)}; one dataset holds one robot's problems")
+    settings = dataclasses.replace(settings, robot=robots[0])
     counts = {"solved": 0, "failed": 0}
     columns = (
         TextColumn("[bold]oracle[/]"),

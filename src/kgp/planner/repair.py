@@ -80,6 +80,9 @@ class Projector:
     """
 
     def __init__(self, checker: CollisionChecker, options: RepairOptions) -> None:
+        if checker.robot.name != "ur5e":  # kgp.clearance's spheres and DH chain are the UR5e's
+            raise InputError(f"the neural planners' repair knows the UR5e's collision spheres only, not robot "
+                             f"{checker.robot.name!r}; plan with an OMPL planner (rrtconnect, ...)")
         self.checker = checker
         self.workspace = checker.workspace
         self.options = options
