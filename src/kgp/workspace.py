@@ -30,7 +30,7 @@ from kgp.formats import (
     WORKSPACE_KEYS,
     WORKSPACE_KEYS_V2,
 )
-from kgp.human import HumanArm
+from kgp.arm import HumanArm
 from kgp.robot import get_robot
 
 #: Limits of what a workspace may hold (docs/formats.md, "Limits"). The collision

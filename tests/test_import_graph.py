@@ -1,0 +1,107 @@
+"""The modules of src/kgp import each other in one direction: no import circle, not even through a
+function-level import.
+
+Edges come from every ``import`` statement of every module (module level, in functions, under
+``TYPE_CHECKING``): ``from a.b import c`` points at ``a.b.c`` when that is a module, else at ``a.b``.
+A package's ``__init__`` is a module like any other; importing ``a.b.c`` is an edge to ``a.b.c``
+only (Python also runs ``a.b``'s ``__init__``, but an ``__init__`` that re-exports its children
+would otherwise make every package a circle).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from conftest import REPO
+
+SRC = REPO / "src"
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in sorted((SRC / "kgp").rglob("*.py")):
+        parts = list(path.relative_to(SRC).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module name -> the kgp modules it imports."""
+    modules = _modules()
+    graph: dict[str, set[str]] = {name: set() for name in modules}
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            targets: list[str] = []
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:  # relative: from . import x / from ..a import b
+                    anchor = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                    base = ".".join(anchor + ([base] if base else []))
+                targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base for alias in node.names]
+            for target in targets:
+                while target and target not in modules:  # "import kgp.a.b" of a name inside a module
+                    target = target.rpartition(".")[0]
+                if target and target != name and target.startswith("kgp"):
+                    graph[name].add(target)
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import circle as [a, b, ..., a], or None."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: finished
+    path: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        path.append(node)
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                return path[path.index(nxt):] + [nxt]
+            if nxt not in state:
+                found = visit(nxt)
+                if found:
+                    return found
+        path.pop()
+        state[node] = 2
+        return None
+
+    for start in sorted(graph):
+        if start not in state:
+            found = visit(start)
+            if found:
+                return found
+    return None
+
+
+def test_the_finder_sees_a_circle_through_a_function_level_import(tmp_path):
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
+    graph = import_graph()
+    assert "kgp.planner.kg" in graph["kgp.planner.registry"]  # module level
+    assert "kgp.planner.registry" in graph["kgp.planner.base"]  # inside a function
+
+
+#: The one circle left (issue 13): kgp.simulate.episode dispatches to kgp.simulate.timed, which builds
+#: episode's result types; both imports are inside functions. Its edge is set aside here, by name,
+#: until the shared types move to a module of their own; any other circle fails.
+KNOWN_EDGE = ("kgp.simulate.timed", "kgp.simulate.episode")
+
+
+def test_no_import_circles_in_src_kgp():
+    graph = import_graph()
+    graph[KNOWN_EDGE[0]].discard(KNOWN_EDGE[1])
+    cycle = find_cycle(graph)
+    assert cycle is None, "import circle: " + " -> ".join(cycle)
+
+
+def test_human_and_workspace_no_longer_import_each_other():
+    graph = import_graph()
+    assert "kgp.human" not in graph["kgp.workspace"] and "kgp.arm" in graph["kgp.workspace"]
+    assert not any(name.startswith("kgp.") and name != "kgp.errors" for name in graph["kgp.arm"])
+    assert "kgp.planner.base" not in graph["kgp.planner.kg"] | graph["kgp.planner.ompl_planners"]
