@@ -119,7 +119,7 @@ _worker_workspaces: list[Workspace] = []
 _worker_settings: OracleSettings | None = None
 _worker_motion: OracleMotion | None = None
 _worker_key: str | None = None
-_worker_checkers: dict[str, CollisionChecker] = {}
+_worker_checkers: dict[tuple, CollisionChecker] = {}
 #: Checkers a worker keeps open; tasks arrive in workspace order, so a few suffice.
 _CHECKERS_KEPT = 4
 
@@ -139,8 +139,12 @@ def _init_worker(
 
 
 def _checker(workspace: Workspace, resolution: float, backend: str, motion_check: str = "sampled") -> CollisionChecker:
-    """One checker (pybullet client) per workspace per worker, built on first use."""
-    key = workspace.to_yaml()
+    """One checker per workspace and checker setting per worker, built on first use.
+
+    The key holds everything that changes what a checker answers: the workspace (its YAML,
+    the worker's arm included), the resolution [rad], the backend and the motion check.
+    """
+    key = (workspace.to_yaml(), float(resolution), backend, motion_check)
     checker = _worker_checkers.get(key)
     if checker is None:
         if len(_worker_checkers) >= _CHECKERS_KEPT:
