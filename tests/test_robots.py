@@ -231,3 +231,18 @@ def test_closed_form_ik_follows_the_robots_dh(rng):
         assert not np.any(np.abs(ik_unlimited(target) - q).max(axis=1) <= 1e-6) if len(ik_unlimited(target)) else True
     with pytest.raises(PoseError, match="closed-form IK of a UR-family arm"):
         ik(np.eye(4), robot=get_robot(str(ARM6)))
+
+
+def test_kgp_workspace_new_takes_the_robot(tmp_path):
+    import subprocess
+
+    def kgp(*args):
+        return subprocess.run([sys.executable, "-m", "kgp", *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+
+    (tmp_path / "arm.urdf").write_text(ARM6.read_text())
+    assert kgp("workspace", "new", "a.yaml", "--robot", "ur5").returncode == 0
+    assert load_workspace(tmp_path / "a.yaml").robot == "ur5"
+    assert kgp("workspace", "new", "b.yaml", "--robot", "arm.urdf").returncode == 0
+    assert "robot: arm.urdf" in (tmp_path / "b.yaml").read_text()
+    run = kgp("workspace", "new", "c.yaml", "--robot", "panda")
+    assert run.returncode == 2 and run.stderr.strip() == "kgp: error: robot: unknown robot 'panda'; allowed: ur5e, ur5 or the path of a .urdf file"

@@ -20,15 +20,19 @@ def new(
     template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell) or random.")] = "disassembly",
     seed: Seed = 0,
     name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the file's stem).")] = None,
+    robot: Annotated[str, typer.Option("--robot", help="ur5e, ur5, or a URDF file (docs/robot.md, \"Robots\").")] = "ur5e",
     force: Force = False,
 ) -> None:
     """Write a new workspace from a template."""
+    import dataclasses
+
     from kgp.collision import CollisionChecker
     from kgp.scenes import make_workspace
     from kgp.workspace import save_workspace
 
     refuse_overwrite(path, force)
-    workspace = make_workspace(template, seed, name=name or path.stem)
+    # the templates place their boxes for the UR5e's reach; another robot stands in the same cell
+    workspace = dataclasses.replace(make_workspace(template, seed, name=name or path.stem), robot=robot)
     CollisionChecker(workspace).close()  # rejects a box cutting into the base
     save_workspace(workspace, path)
     console.print(f"wrote {path} ({template}, seed {seed}, {len(workspace.obstacles)} obstacles)")
