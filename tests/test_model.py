@@ -117,9 +117,9 @@ def test_refuses_objects_that_weights_only_cannot_load(tmp_path):
 
 
 def test_config_validation():
-    with pytest.raises(ValueError, match="allowed"):
+    with pytest.raises(InputError, match="allowed"):
         ModelConfig(arch="transformer")
-    with pytest.raises(ValueError):
+    with pytest.raises(InputError, match="step"):
         ModelConfig(step=0.0)
     config = ModelConfig(arch="paper", hidden=4)
     assert ModelConfig.from_dict(config.to_dict()) == config
@@ -183,7 +183,7 @@ def test_predict_refuses_a_missing_or_unexpected_arm(rng):
     with pytest.raises(InputError, match="without a human"):
         small_model().predict(q, q, corners, human=np.zeros((4, 3)))
     assert small_model().human_nodes == 0
-    with pytest.raises(ValueError, match="human_nodes"):
+    with pytest.raises(InputError, match="human_nodes"):
         ModelConfig(human_nodes=-1)
 
 

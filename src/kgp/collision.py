@@ -116,7 +116,7 @@ class CollisionChecker:
     def __init__(self, workspace: Workspace, resolution: float = DEFAULT_RESOLUTION, backend: str = DEFAULT_BACKEND,
                  motion_check: str = "sampled") -> None:
         if not (resolution > 0 and math.isfinite(resolution)):
-            raise ValueError(f"resolution must be a positive number of radians, got {resolution}")
+            raise InputError(f"resolution must be a positive number of radians, got {resolution}")
         self.motion_check = check_motion_check(motion_check, backend)
         self.workspace = workspace
         self.robot: Robot = get_robot(workspace.robot)

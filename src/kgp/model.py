@@ -60,13 +60,13 @@ class ModelConfig:
 
     def __post_init__(self) -> None:
         if self.arch not in ARCHS:
-            raise ValueError(f"unknown arch {self.arch!r}; allowed: {', '.join(ARCHS)}")
+            raise InputError(f"unknown arch {self.arch!r}; allowed: {', '.join(ARCHS)}")
         if self.hidden < 1 or self.layers < 1:
-            raise ValueError("hidden and layers must be >= 1")
+            raise InputError("hidden and layers must be >= 1")
         if not (self.step > 0 and math.isfinite(self.step)):
-            raise ValueError(f"step must be a positive number of radians, got {self.step}")
+            raise InputError(f"step must be a positive number of radians, got {self.step}")
         if isinstance(self.human_nodes, bool) or not isinstance(self.human_nodes, int) or self.human_nodes < 0:
-            raise ValueError(f"human_nodes must be an integer >= 0, got {self.human_nodes!r}")
+            raise InputError(f"human_nodes must be an integer >= 0, got {self.human_nodes!r}")
         object.__setattr__(self, "obstacle_mean", tuple(float(v) for v in self.obstacle_mean))
         object.__setattr__(self, "obstacle_std", tuple(float(v) for v in self.obstacle_std))
 
@@ -466,7 +466,7 @@ def model_from_checkpoint(data: dict[str, Any], source: str = "<checkpoint>") ->
             raise ValueError(f"hidden {config.hidden!r} and layers {config.layers!r} must be at most {MAX_HIDDEN} and {MAX_LAYERS}")
         model = KGNet(config)
         model.load_state_dict(data["state_dict"])
-    except (TypeError, ValueError, KeyError, RuntimeError, AttributeError, OverflowError) as exc:
+    except (TypeError, ValueError, KeyError, RuntimeError, AttributeError, OverflowError, InputError) as exc:
         raise FormatError(f"{source}: checkpoint config or weights do not fit a KGNet: {str(exc).splitlines()[0][:200]}") from None
     if not all(bool(torch.isfinite(t).all()) for t in model.state_dict().values() if t.is_floating_point()):
         raise FormatError(f"{source}: checkpoint weights hold NaN or infinity; the file is damaged")

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.errors import InputError
 from kgp.human import HumanMotion
 from kgp.oracle.human import human_time
 from kgp.reachability import Roadmap, RoadmapConfig
@@ -116,7 +117,8 @@ def sample_pair(
             continue
         if allow_trivial or not checker.is_motion_valid(start, goal):
             return start, goal
-    raise RuntimeError(f"{checker.workspace.name}: no valid start/goal pair in {MAX_TRIES} tries")
+    raise InputError(f"{checker.workspace.name}: no valid start/goal pair in {MAX_TRIES} tries; the workspace leaves the "
+                     "robot too little free space (check its boxes)")
 
 
 def make_problem(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.errors import InputError
 from kgp.reachability import Roadmap, RoadmapConfig
 
 
@@ -23,4 +24,5 @@ def random_query(checker: CollisionChecker, rng: np.random.Generator, start=None
         drawn = [q for q, given in ((a, start), (b, goal)) if given is None]
         if all(roadmap.reachable(q) for q in drawn) and (allow_trivial or not checker.is_motion_valid(a, b)):
             return a, b
-    raise RuntimeError(f"{checker.workspace.name}: no reachable, non-trivial query found")
+    raise InputError(f"{checker.workspace.name}: no reachable, non-trivial query in 100000 draws; the workspace leaves the "
+                     "robot too little free space (check its boxes), or give the start and goal")
