@@ -13,7 +13,6 @@ BOX_KEYS = ("name", "center", "size", "rpy")
 BOX_REQUIRED = ("name", "center", "size")
 #: Version 2 adds the optional ``human`` section; a file without one is still written as /1.
 WORKSPACE_FORMAT_V2 = "kgp-workspace/2"
-WORKSPACE_FORMATS = (WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2)
 WORKSPACE_KEYS_V2 = WORKSPACE_KEYS + ("human",)
 HUMAN_KEYS = ("shoulder", "upper_arm", "forearm", "hand", "radii", "side", "motion")
 HUMAN_REQUIRED = ("shoulder",)

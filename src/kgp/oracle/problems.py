@@ -50,7 +50,8 @@ class Problem:
         workspace: workspace name.
         workspace_index: position of the workspace in the run (part of the seed).
         index: problem number within its workspace, from 0.
-        seed: the problem's own seed; ``problem_from_seed`` regenerates it alone.
+        seed: the problem's own seed (:func:`problem_seed`); :func:`make_problem` with the same
+            ``(seed, workspace_index, index)`` regenerates the problem alone.
         start: start configuration [rad], (6,).
         goal: goal configuration [rad], (6,).
         split: ``"train"`` or ``"test"``.
