@@ -400,7 +400,7 @@ def _run(scene: _Scene, start: np.ndarray, goal: np.ndarray, planner: Planner, c
             times=np.asarray(times), configurations=executed, plan_ids=np.asarray(plan_ids, dtype=int),
             moving=np.asarray(moving, dtype=bool), contact_ticks=np.asarray(contact, dtype=bool),
             replans=tuple(replans), initial_plan_s=initial_s,
-            path_cost_m=ee_path_length(executed, checker.workspace.base), joint_path_rad=joint_path_length(executed),
+            path_cost_m=ee_path_length(executed, checker.workspace.base, robot=checker.robot), joint_path_rad=joint_path_length(executed),
         )
 
     path, plan_id = start[None], 0  # no plan yet: hold at the start
