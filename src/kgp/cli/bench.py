@@ -85,6 +85,9 @@ def bench(
 
         config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
                                   replan_time_s=replan_time, rejoin=rejoin, timed=timed)
+        from kgp.bench.dynamic import make_rows
+
+        make_rows(planners)  # a misspelt row is the user's first error, before anything about the folder
         out = out if out is not None else Path("bench-dynamic")
         with output_lock(out, folder=True):  # one writer per folder
             # no journal: whatever the folder holds is some other run's, and is kept without --force
