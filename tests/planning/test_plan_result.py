@@ -11,6 +11,7 @@ import pytest
 from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
 from kgp.planner.queries import random_query
+from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.planner.registry import is_neural, make_planner, planner_names
 from kgp.planning.ompl import seed_ompl
 from kgp.planning.result import PlanResult, PlanStatus, settle
@@ -29,11 +30,15 @@ def straight_queries():
     seed_ompl(7)
     checker = CollisionChecker(load_workspace(SHIPPED / "train" / "ws02.yaml"))
     rng = np.random.default_rng(31)
+    roadmap = Roadmap(checker, RoadmapConfig(nodes=600, seed=31))
     queries = []
-    while len(queries) < 3:
-        start, goal = random_query(checker, rng)
+    for _ in range(200):  # about a third of reachable pairs in ws02 are joined straight
+        start, goal = random_query(checker, rng, allow_trivial=True, roadmap=roadmap)
         if checker.is_motion_valid(start, goal):
             queries.append((start, goal))
+            if len(queries) == 3:
+                break
+    assert len(queries) == 3, "ws02 should have straight solvable queries"
     yield checker, queries
     checker.close()
 
