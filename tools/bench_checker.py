@@ -118,4 +118,6 @@ def _motion_checks(workspace, free: np.ndarray, rng: np.random.Generator, repeat
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from kgp._quiet import exit_quietly
+
+    exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -107,4 +107,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from kgp._quiet import exit_quietly
+
+    exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -62,3 +62,14 @@ def import_pybullet():
         import pybullet  # noqa: PLC0415
 
     return pybullet
+
+
+def exit_quietly(code: int | None) -> None:
+    """End the process with ``code`` after flushing, skipping interpreter teardown.
+
+    OMPL's nanobind bindings print ~45 "leaked ..." lines at interpreter exit;
+    the CLI (:func:`kgp.cli.main`) and the tools in tools/ end this way so a
+    user's terminal stays clean.
+    """
+    _flush_all()
+    os._exit(int(code or 0))
