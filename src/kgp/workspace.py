@@ -32,6 +32,7 @@ from kgp.formats import (
 )
 from kgp.arm import HumanArm
 from kgp.robot import get_robot
+from kgp.rotations import rpy_matrix  # noqa: F401 - also kgp.workspace.rpy_matrix, as before
 
 #: Limits of what a workspace may hold (docs/formats.md, "Limits"). The collision
 #: checker represents every value inside them exactly enough; past them a file is
@@ -61,19 +62,6 @@ def check_name(name, what: str) -> str:
 _CORNER_SIGNS = np.array(
     [[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)]
 )
-
-
-def rpy_matrix(rpy) -> np.ndarray:
-    """Rotation matrix of fixed-axis roll, pitch, yaw [rad]: ``Rz(y) @ Ry(p) @ Rx(r)``."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 @dataclass(frozen=True)

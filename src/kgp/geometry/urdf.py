@@ -25,22 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from kgp.errors import FormatError
+from kgp.rotations import rpy_matrix
 
 #: Joint types that move; ``fixed`` joints are kept as rigid links (pybullet does the same).
 MOVING_JOINTS = ("revolute", "continuous", "prismatic")
-
-
-def rpy_matrix(rpy) -> np.ndarray:
-    """URDF fixed-axis roll, pitch, yaw [rad] -> rotation ``Rz(y) @ Ry(p) @ Rx(r)``, (3, 3)."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 @dataclass(frozen=True, eq=False)
