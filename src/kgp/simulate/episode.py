@@ -329,6 +329,21 @@ class _Scene:
 VALIDATION_SHARE = 0.2
 
 
+def _initial_plan(scene, planner, start, goal, q, t: float, config, seed):
+    """The first plan, made once the worker's arm at ``t`` leaves the start (``q``) and the goal free.
+
+    Returns (the planner's result, its wall time [s]), or (None, nan) while the arm is on the
+    goal or the start: there is no path now, so the robot waits for the arm to go before planning.
+    """
+    checker = scene.checker
+    checker.set_human(scene.motion.at(t))
+    if not (checker.is_valid(goal) and checker.is_valid(q)):
+        return None, math.nan
+    began = time.perf_counter()
+    first = planner.plan(checker, start, goal, time_limit=config.plan_time_s, seed=seed)
+    return first, time.perf_counter() - began
+
+
 def _replan(scene: _Scene, planner: Planner, q: np.ndarray, path: np.ndarray, goal: np.ndarray, t: float,
             config: SimulationConfig, seed: int) -> tuple[np.ndarray | None, str]:
     """A new path from ``q`` (the robot now) to ``goal`` around the arm at ``t``; (path or None, scope).
@@ -410,12 +425,8 @@ def _run(scene: _Scene, start: np.ndarray, goal: np.ndarray, planner: Planner, c
         t = t0 + (tick - 1) * dt
         q = path[0]
         if math.isnan(initial_s):
-            checker.set_human(scene.motion.at(t))
-            # the arm on the goal (or the start) leaves no path now: wait for it to go before planning
-            if checker.is_valid(goal) and checker.is_valid(q):
-                began = time.perf_counter()
-                first = planner.plan(checker, start, goal, time_limit=config.plan_time_s, seed=seed)
-                initial_s = time.perf_counter() - began
+            first, initial_s = _initial_plan(scene, planner, start, goal, q, t, config, seed)
+            if first is not None:
                 if not first.success:
                     return result(PLAN_FAILED, f"initial plan {first.status}: {first.reason}")
                 path = np.asarray(first.waypoints, dtype=float)

@@ -201,6 +201,7 @@ def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: f
     """The timed control loop over ``scene`` (the episode's ``_Scene``); returns an EpisodeResult."""
     from kgp.metrics import ee_path_length, joint_path_length
     from kgp.simulate.episode import COLLISION, PLAN_FAILED, REACHED, TIMEOUT, EpisodeResult, Replan
+    from kgp.simulate.episode import _initial_plan as initial_plan
     from kgp.simulate.episode import _replan as replan_fn
 
     checker, dt = scene.checker, config.dt
@@ -228,11 +229,8 @@ def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: f
         t = t0 + (tick - 1) * dt
         q = motion.positions[k]
         if math.isnan(initial_s):
-            checker.set_human(scene.motion.at(t))
-            if checker.is_valid(goal) and checker.is_valid(q):
-                began = time.perf_counter()
-                first = planner.plan(checker, start, goal, time_limit=config.plan_time_s, seed=seed)
-                initial_s = time.perf_counter() - began
+            first, initial_s = initial_plan(scene, planner, start, goal, q, t, config, seed)
+            if first is not None:
                 if not first.success:
                     return result(PLAN_FAILED, f"initial plan {first.status}: {first.reason}")
                 motion, k = Motion.of_path(np.asarray(first.waypoints, dtype=float), timed.limits, timed.rate), 0
