@@ -329,6 +329,22 @@ class _Scene:
 VALIDATION_SHARE = 0.2
 
 
+def _verdict(result, contact: list[bool], initial_s: float, config, reached_s: float | None = None):
+    """How an episode ended: at the goal after ``reached_s`` [s], or out of time (``reached_s`` None).
+
+    ``result(status, reason, **fields)`` builds the episode's result; ``contact`` holds one flag per tick.
+    """
+    if reached_s is not None:
+        if any(contact):
+            return result(COLLISION, f"reached the goal but touched the arm in {sum(contact)} tick(s)", reached_s=reached_s)
+        return result(REACHED, "", reached_s=reached_s)
+    if any(contact):
+        return result(COLLISION, f"touched the arm in {sum(contact)} tick(s); goal not reached")
+    if math.isnan(initial_s):
+        return result(TIMEOUT, f"the arm kept the goal or the start blocked for {config.time_limit_s:g} s; nothing was planned")
+    return result(TIMEOUT, f"goal not reached within {config.time_limit_s:g} s")
+
+
 def _initial_plan(scene, planner, start, goal, q, t: float, config, seed):
     """The first plan, made once the worker's arm at ``t`` leaves the start (``q``) and the goal free.
 
@@ -463,11 +479,5 @@ def _run(scene: _Scene, start: np.ndarray, goal: np.ndarray, planner: Planner, c
         moving.append(move)
         contact.append(touched)
         if done:
-            if any(contact):
-                return result(COLLISION, f"reached the goal but touched the arm in {sum(contact)} tick(s)", reached_s=tick * dt)
-            return result(REACHED, "", reached_s=tick * dt)
-    if any(contact):
-        return result(COLLISION, f"touched the arm in {sum(contact)} tick(s); goal not reached")
-    if math.isnan(initial_s):
-        return result(TIMEOUT, f"the arm kept the goal or the start blocked for {config.time_limit_s:g} s; nothing was planned")
-    return result(TIMEOUT, f"goal not reached within {config.time_limit_s:g} s")
+            return _verdict(result, contact, initial_s, config, reached_s=tick * dt)
+    return _verdict(result, contact, initial_s, config)

@@ -200,8 +200,9 @@ class TimedScene:
 def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: float, seed: int):
     """The timed control loop over ``scene`` (the episode's ``_Scene``); returns an EpisodeResult."""
     from kgp.metrics import ee_path_length, joint_path_length
-    from kgp.simulate.episode import COLLISION, PLAN_FAILED, REACHED, TIMEOUT, EpisodeResult, Replan
+    from kgp.simulate.episode import PLAN_FAILED, EpisodeResult, Replan
     from kgp.simulate.episode import _initial_plan as initial_plan
+    from kgp.simulate.episode import _verdict as verdict
     from kgp.simulate.episode import _replan as replan_fn
 
     checker, dt = scene.checker, config.dt
@@ -299,11 +300,5 @@ def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: f
         moving.append(k > before and bool(np.any(motion.positions[before] != motion.positions[k])))
         contact.append(touched)
         if not math.isnan(initial_s) and k == len(motion) - 1 and np.array_equal(motion.positions[-1], goal):
-            if any(contact):
-                return result(COLLISION, f"reached the goal but touched the arm in {sum(contact)} tick(s)", reached_s=tick * dt)
-            return result(REACHED, "", reached_s=tick * dt)
-    if any(contact):
-        return result(COLLISION, f"touched the arm in {sum(contact)} tick(s); goal not reached")
-    if math.isnan(initial_s):
-        return result(TIMEOUT, f"the arm kept the goal or the start blocked for {config.time_limit_s:g} s; nothing was planned")
-    return result(TIMEOUT, f"goal not reached within {config.time_limit_s:g} s")
+            return verdict(result, contact, initial_s, config, reached_s=tick * dt)
+    return verdict(result, contact, initial_s, config)
