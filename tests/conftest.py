@@ -15,6 +15,18 @@ REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / "src" / "kgp" / "assets" / "workspaces"
 
 
+def urdf_generator():
+    """tools/make_ur5e_urdf.py as a module (the URDFs' generator, not part of the package)."""
+    import sys
+
+    sys.path.insert(0, str(REPO / "tools"))
+    try:
+        import make_ur5e_urdf
+    finally:
+        sys.path.pop(0)
+    return make_ur5e_urdf
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)

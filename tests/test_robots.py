@@ -18,7 +18,7 @@ from kgp.errors import ConfigurationError, FormatError, KgpError, WorkspaceError
 from kgp.robot import UR5, UR5E, get_robot, link_frames, load_urdf_robot
 from kgp.workspace import Box, Workspace, load_workspace, save_workspace
 
-from conftest import REPO
+from conftest import REPO, urdf_generator as generator
 
 ARM6 = REPO / "tests" / "assets" / "arm6.urdf"
 ASSETS = Path(str(resources.files("kgp") / "assets"))
@@ -50,13 +50,6 @@ def reference_frames(path: Path, names: tuple[str, ...], q: np.ndarray) -> dict[
     return frames
 
 
-def generator():
-    sys.path.insert(0, str(REPO / "tools"))
-    try:
-        import make_ur5e_urdf
-    finally:
-        sys.path.pop(0)
-    return make_ur5e_urdf
 
 
 def test_shipped_ur5_files_are_the_generators_output():

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from importlib import resources
 from pathlib import Path
 
@@ -11,20 +10,13 @@ import pytest
 
 from kgp.robot import BASE_SHAPE, CAPSULES, JOINT_NAMES, LINK_NAMES, UR5E, link_frames
 
-from conftest import REPO
+from conftest import urdf_generator as generator
 
 yourdfpy = pytest.importorskip("yourdfpy")  # the test extra
 
 STANDARD = Path(str(resources.files("kgp") / "assets" / "ur5e_standard.urdf"))
 
 
-def generator():
-    sys.path.insert(0, str(REPO / "tools"))
-    try:
-        import make_ur5e_urdf
-    finally:
-        sys.path.pop(0)
-    return make_ur5e_urdf
 
 
 @pytest.fixture(scope="module")
