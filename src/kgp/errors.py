@@ -68,3 +68,11 @@ def shown(value, limit: int = ECHO_CHARS) -> str:
 
 class OutputBusyError(InputError):
     """Another kgp process is writing the same output (it holds the output's lock)."""
+
+
+class ProblemError(InputError):
+    """A problem file (``kgp-problem/1``) or value is invalid (its workspace, start, goal, joint names)."""
+
+
+class SceneError(InputError):
+    """A MoveIt planning scene or motion plan request cannot be imported (names the object and what is wrong)."""
