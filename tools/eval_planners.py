@@ -116,17 +116,20 @@ def main() -> int:
         t0 = time.perf_counter()
         results[name] = [planner.plan(checkers[w], a, b, time_limit=args.time) for w, a, b, _ in queries]
         wall = time.perf_counter() - t0
-        rows = results[name]
+        # a refused query (an endpoint in collision under this checker) has no answer: counted apart
+        refused = sum(r.status == "refused" for r in results[name])
+        rows = [r for r in results[name] if r.status != "refused"]
         times = np.array([r.planning_time_s for r in rows]) * 1000
         ok = [r for r in rows if r.success]
-        both = [(r, q[3]) for r, q in zip(rows, queries) if r.success and not math.isnan(q[3])]
+        both = [(r, q[3]) for r, q in zip(results[name], queries) if r.success and not math.isnan(q[3])]
         ratio = np.mean([r.ee_path_length_m / cost for r, cost in both]) if both else math.nan
         print(f"{name:12s} success {len(ok)}/{len(rows)} ({len(ok) / len(rows):.1%}) | time median {np.median(times):.1f} ms "
               f"p95 {np.percentile(times, 95):.1f} ms max {times.max():.0f} ms | cost {np.mean([r.ee_path_length_m for r in ok]):.3f} m "
               f"| cost/oracle {ratio:.3f} on {len(both)} | calls {np.mean([r.network_calls for r in rows]):.1f} "
-              f"| repaired steps {np.mean([r.repair_rounds for r in rows]):.2f} | wall {wall:.1f} s", flush=True)
+              f"| repaired steps {np.mean([r.repair_rounds for r in rows]):.2f} | refused {refused} | wall {wall:.1f} s", flush=True)
         if len(workspaces) > 1:
-            per = {w: [r.success for r, q in zip(rows, queries) if q[0] == w] for w in workspaces}
+            per = {w: [r.success for r, q in zip(results[name], queries) if q[0] == w and r.status != "refused"]
+                   for w in workspaces}
             print("             per workspace: " + ", ".join(f"{w} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for w, v in per.items()),
                   flush=True)
     common = [i for i, q in enumerate(queries) if not math.isnan(q[3]) and all(results[n][i].success for n in results)]

@@ -48,7 +48,7 @@ def _planner(name: str):
 
 
 def test_statuses_keep_the_strings_files_hold():
-    assert [s.value for s in PlanStatus] == ["solved", "failed", "timeout", "invalid", "approximate"]
+    assert [s.value for s in PlanStatus] == ["solved", "failed", "timeout", "invalid", "approximate", "refused"]
     assert PlanStatus.SOLVED == "solved" and f"{PlanStatus.TIMEOUT}" == "timeout" and str(PlanStatus.INVALID) == "invalid"
     assert json.dumps({"status": PlanStatus.APPROXIMATE}) == '{"status": "approximate"}'
     assert np.array([PlanStatus.FAILED], dtype=str)[0] == "failed"

@@ -47,7 +47,10 @@ def summarize(records: list[dict[str, Any]], rows: Iterable[str]) -> dict[str, A
     planners: dict[str, Any] = {}
     workspaces = list(dict.fromkeys(r["workspace"] for r in records))
     for label in rows:
-        mine = [r for r in records if r["planner"] == label]
+        everything = [r for r in records if r["planner"] == label]
+        # a refused query (an endpoint in collision or outside the limits under this run's
+        # checker) has no answer: counted apart, not as the planner's failure
+        mine = [r for r in everything if r["status"] != "refused"]
         ok = [r for r in mine if r["success"]]
         sources: dict[str, int] = {}
         for r in mine:
@@ -55,13 +58,14 @@ def summarize(records: list[dict[str, Any]], rows: Iterable[str]) -> dict[str, A
                 sources[r["reference_source"]] = sources.get(r["reference_source"], 0) + 1
         planners[label] = {
             "runs": len(mine),
+            "refused": len(everything) - len(mine),
             "successes": len(ok),
             "success_rate": len(ok) / len(mine) if mine else None,
             "cost_m": _stats([r["ee_path_length_m"] for r in ok]),
             "joint_cost_rad": _stats([r["joint_path_length_rad"] for r in ok]),
             "time_s": _stats([r["planning_time_s"] for r in mine]),
             "collision_checks": _stats([float(r["collision_checks"]) for r in mine]),
-            "statuses": {s: sum(r["status"] == s for r in mine) for s in sorted({r["status"] for r in mine})},
+            "statuses": {s: sum(r["status"] == s for r in everything) for s in sorted({r["status"] for r in everything})},
             "reference_sources": sources,
             "per_workspace": {
                 w: {"runs": sum(r["workspace"] == w for r in mine), "successes": sum(r["workspace"] == w for r in ok)}
@@ -178,6 +182,11 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
                          + " (kg-b failed there" + ("; `none`: no reference found, any valid path counted" if "none" in other else "") + ").")
     if notes:
         parts.append("## Reference costs\n\n" + "\n".join(notes))
+    refused = {label: s["refused"] for label, s in summary["planners"].items() if s.get("refused")}
+    if refused:
+        parts.append("## Refused problems\n\n" + "\n".join(
+            f"- `{label}`: {n} problem(s) refused (the start or goal is in collision or outside the joint limits "
+            "under this run's checker); left out of its runs and success rate." for label, n in refused.items()))
     header, rows = workspace_rows(summary)
     parts.append("## Success per workspace\n\n" + _markdown(header, rows))
     return "\n\n".join(parts) + "\n"

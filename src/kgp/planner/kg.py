@@ -42,7 +42,7 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.planning import ompl
-from kgp.planning.result import PlanResult, PlanStatus, settle
+from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
 SOLVED, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.FAILED, PlanStatus.TIMEOUT
 
@@ -167,6 +167,17 @@ class _Neural:
         self._corner_cache: tuple | None = None
         self._projector: Projector | None = None
 
+    def _direct(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, started: float,
+                checks: int) -> PlanResult | None:
+        """The answer that needs no network: ``refused`` for an endpoint outside the limits or in
+        collision, the straight motion when it is valid; None when the query needs planning."""
+        refusal = query_problem(checker, start, goal)
+        if refusal:
+            return finish(self.name, checker, start, goal, None, started, checks, status=PlanStatus.REFUSED, reason=refusal)
+        if checker.is_motion_valid(start, goal):
+            return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
+        return None
+
     def _repairs_left(self) -> int:
         """The repair budget of one query (0 with repair off)."""
         return self.options.repair_budget if self.options.repair else 0
@@ -203,8 +214,9 @@ class KGPlannerA(_Neural):
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
         started, checks = time.perf_counter(), checker.checks
         start, goal = np.asarray(start, float), np.asarray(goal, float)
-        if checker.is_motion_valid(start, goal):
-            return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
+        direct = self._direct(checker, start, goal, started, checks)
+        if direct is not None:
+            return direct
         path, calls, left, rounds = [start], 0, self._repairs_left(), 0
         for _ in range(self.options.max_steps):
             if time.perf_counter() - started > time_limit:
@@ -297,8 +309,9 @@ class KGPlannerB(_Neural):
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
         started, checks = time.perf_counter(), checker.checks
         start, goal = np.asarray(start, float), np.asarray(goal, float)
-        if checker.is_motion_valid(start, goal):
-            return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
+        direct = self._direct(checker, start, goal, started, checks)
+        if direct is not None:
+            return direct
         tally = _Tally(self._repairs_left())
         forward, backward, connected, reason = _bidirectional(
             self, checker, start, goal, started, time_limit, self.options.targets, strict=not self.options.keep_branch,
@@ -331,8 +344,9 @@ class KGHybrid(_Neural):
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
         started, checks = time.perf_counter(), checker.checks
         start, goal = np.asarray(start, float), np.asarray(goal, float)
-        if checker.is_motion_valid(start, goal):
-            return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
+        direct = self._direct(checker, start, goal, started, checks)
+        if direct is not None:
+            return direct
         steps = self.options.max_steps
         tally = _Tally(self._repairs_left())
         forward, backward, connected, reason = _bidirectional(

@@ -32,12 +32,12 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.planning.result import PlanResult, PlanStatus, settle
+from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
 log = logging.getLogger(__name__)
 
 #: Every status an OMPL solve may end with.
-STATUSES = (PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanStatus.INVALID)
+STATUSES = (PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanStatus.INVALID, PlanStatus.REFUSED)
 
 _ompl_ready = False
 
@@ -225,6 +225,10 @@ def plan_ompl(
     goal = np.asarray(goal, dtype=float)
     dof = checker.robot.dof
     checks_before = checker.checks
+    refusal = query_problem(checker, start, goal)
+    if refusal:  # OMPL would spend the whole time limit failing to sample a valid start or goal tree
+        return settle(planner, checker, start, goal, None, status=PlanStatus.REFUSED, reason=refusal, planning_time_s=0.0,
+                      collision_checks=checker.checks - checks_before)
     bound = _Space(checker)
     setup = bound.setup
     setup.setStartAndGoalStates(bound.state(start), bound.state(goal))

@@ -45,6 +45,10 @@ class PlanStatus(str, Enum):
     INVALID = "invalid"
     #: OMPL returned a path that stops short of the goal.
     APPROXIMATE = "approximate"
+    #: The query has no answer as asked: its start or goal is outside the joint limits or in
+    #: collision (:func:`query_problem`, checked before planning). No planner is at fault:
+    #: benchmarks count such problems apart instead of as a planner's failure.
+    REFUSED = "refused"
 
     def __str__(self) -> str:  # "solved", not "PlanStatus.SOLVED", in messages and f-strings
         return self.value
@@ -154,6 +158,22 @@ def endpoint_problem(waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray)
         return "the path does not start exactly at the start"
     if not np.array_equal(waypoints[-1], goal):
         return "the path does not end exactly at the goal"
+    return ""
+
+
+def query_problem(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray) -> str:
+    """Why no path can join ``start`` and ``goal`` ((6,) each [rad]); ``""`` if both are valid.
+
+    An endpoint outside the joint limits (or not finite) or in collision by ``checker``
+    makes the query unanswerable: every planner returns :attr:`PlanStatus.REFUSED` with
+    this line instead of spending its time limit on it. Costs at most two state checks.
+    """
+    for what, q in (("start", start), ("goal", goal)):
+        q = np.asarray(q, dtype=float)
+        if q.shape != (checker.robot.dof,) or not np.all(np.isfinite(q)) or not checker.robot.within_limits(q[None])[0]:
+            return f"the {what} is outside the joint limits"
+        if not checker.is_valid(q):
+            return f"the {what} is in collision"
     return ""
 
 
