@@ -239,7 +239,7 @@ def v2(**human):
     ("data", "message"),
     [
         ({**v2(), "format": "kgp-workspace/1"}, "the human section needs format 'kgp-workspace/2'"),
-        ({**v2(), "format": "kgp-workspace/3"}, "format must be 'kgp-workspace/1' or 'kgp-workspace/2'"),
+        ({**v2(), "format": "kgp-workspace/9"}, "format must be 'kgp-workspace/1' or 'kgp-workspace/2'"),
         ({**v2(), "human": [1, 2]}, "human must be a mapping with keys shoulder"),
         ({**v2(), "human": {"upper_arm": 0.3}}, "human: missing key(s) shoulder"),
         (v2(elbow=[1, 2, 3]), "human: unknown key(s) elbow; allowed: shoulder, upper_arm"),

@@ -16,6 +16,28 @@ WORKSPACE_FORMAT_V2 = "kgp-workspace/2"
 WORKSPACE_KEYS_V2 = WORKSPACE_KEYS + ("human",)
 HUMAN_KEYS = ("shoulder", "upper_arm", "forearm", "hand", "radii", "side", "motion")
 HUMAN_REQUIRED = ("shoulder",)
+#: Version 3 adds cylinder and sphere obstacles: an entry of ``obstacles`` may carry ``shape``
+#: (absent = box). A workspace holding only boxes is still written as /1 or /2.
+WORKSPACE_FORMAT_V3 = "kgp-workspace/3"
+WORKSPACE_KEYS_V3 = WORKSPACE_KEYS_V2
+OBSTACLE_SHAPES = ("box", "cylinder", "sphere")
+#: Keys of each shape's entry in a /3 file (``shape`` may be left out of a box's only).
+SHAPE_KEYS = {
+    "box": ("name", "shape", "center", "size", "rpy"),
+    "cylinder": ("name", "shape", "center", "radius", "length", "rpy"),
+    "sphere": ("name", "shape", "center", "radius"),
+}
+SHAPE_REQUIRED = {
+    "box": ("name", "center", "size"),
+    "cylinder": ("name", "shape", "center", "radius", "length"),
+    "sphere": ("name", "shape", "center", "radius"),
+}
+
+# --- problem YAML (kgp.problem) ----------------------------------------------------
+#: One planning query: a workspace file (relative to the problem file), a start and a goal.
+PROBLEM_FORMAT = "kgp-problem/1"
+PROBLEM_KEYS = ("format", "name", "workspace", "start", "goal", "joint_names")
+PROBLEM_REQUIRED = ("format", "name", "workspace", "start", "goal")
 
 # --- human motion CSV (kgp.human) --------------------------------------------------
 #: The header, exactly; rows are one sample each: time [s], then the 4 joints' x, y, z [m].

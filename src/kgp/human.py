@@ -320,7 +320,8 @@ class _Scene:
             floor=table_top(workspace),
             centers=np.array([b.center for b in boxes]).reshape(-1, 3),
             rotations=np.array([b.rotation for b in boxes]).reshape(-1, 3, 3),
-            halves=np.array([b.size for b in boxes]).reshape(-1, 3) / 2,
+            # a cylinder or sphere is avoided as its bounding box: the poses only have to stay clear
+            halves=np.array([b.half_extents for b in boxes]).reshape(-1, 3),
         )
 
     def poses_ok(self, poses: np.ndarray, radii: np.ndarray, margin: float = 0.005) -> np.ndarray:

@@ -1,5 +1,5 @@
-"""Workspaces: the robot's base, a set of named box obstacles and, optionally, a
-human worker's arm, stored as YAML.
+"""Workspaces: the robot's base, a set of named obstacles (boxes, cylinders, spheres) and,
+optionally, a human worker's arm, stored as YAML.
 
 A workspace is a value (a frozen dataclass), validated where it enters the
 program; every error names the file, the field and what is allowed.
@@ -12,7 +12,7 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar, Union
 
 import numpy as np
 import yaml
@@ -26,9 +26,14 @@ from kgp.formats import (
     HUMAN_KEYS,
     HUMAN_REQUIRED,
     WORKSPACE_FORMAT,
+    OBSTACLE_SHAPES,
+    SHAPE_KEYS,
+    SHAPE_REQUIRED,
     WORKSPACE_FORMAT_V2,
+    WORKSPACE_FORMAT_V3,
     WORKSPACE_KEYS,
     WORKSPACE_KEYS_V2,
+    WORKSPACE_KEYS_V3,
 )
 from kgp.arm import HumanArm
 from kgp.robot import get_robot
@@ -39,11 +44,11 @@ from kgp.rotations import rpy_matrix  # noqa: F401 - also kgp.workspace.rpy_matr
 #: refused at load time, never silently changed: pybullet drops a box it cannot
 #: represent (a 1e308 m wall vanished and a plan through it came back "solved").
 MAX_OBSTACLES = 256
-#: Box sizes [m], each of the 3: [min, max].
+#: Box sizes, cylinder and sphere radii, cylinder lengths [m]: [min, max].
 SIZE_RANGE_M = (0.001, 100.0)
-#: Largest |coordinate| of a box centre, the robot base or the worker's shoulder [m].
+#: Largest |coordinate| of an obstacle's centre, the robot base or the worker's shoulder [m].
 MAX_COORDINATE_M = 100.0
-#: Largest |angle| of a box's roll, pitch, yaw [rad].
+#: Largest |angle| of an obstacle's roll, pitch, yaw [rad].
 MAX_ANGLE_RAD = 10.0
 #: Workspace and box names: letters, digits, ``_``, ``.``, ``-``; not starting with ``.`` or ``-``;
 #: 1 to 64 characters. Names become HDF5 group names and parts of file names.
@@ -64,6 +69,37 @@ _CORNER_SIGNS = np.array(
 )
 
 
+def _check_pose(obstacle, with_rpy: bool = True) -> None:
+    """Validate and normalise ``center`` (and ``rpy``) of ``obstacle`` in place (a frozen dataclass)."""
+    limits = [("center", obstacle.center, -MAX_COORDINATE_M, MAX_COORDINATE_M, "numbers", "m")]
+    if with_rpy:
+        limits.append(("rpy", obstacle.rpy, -MAX_ANGLE_RAD, MAX_ANGLE_RAD, "angles", "rad"))
+    for label, value, lo, hi, kind, unit in limits:
+        values = _three_numbers(value, f"obstacle {obstacle.name!r}: {label}")
+        if not all(lo <= v <= hi for v in values):
+            raise WorkspaceError(f"obstacle {obstacle.name!r}: {label} must be 3 {kind} in [{lo:g}, {hi:g}] {unit}, got {shown(list(values))}")
+        object.__setattr__(obstacle, label, values)
+
+
+def _check_length(obstacle, label: str) -> None:
+    """Validate the positive length ``label`` (a radius or a length [m]) of ``obstacle`` in place."""
+    value = getattr(obstacle, label)
+    lo, hi = SIZE_RANGE_M
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise WorkspaceError(f"obstacle {obstacle.name!r}: {label} must be a number in [{lo:g}, {hi:g}] m, got {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not (lo <= number <= hi):  # NaN fails too
+        raise WorkspaceError(f"obstacle {obstacle.name!r}: {label} must be a number in [{lo:g}, {hi:g}] m, got {shown(value)}")
+    object.__setattr__(obstacle, label, number)
+
+
+def _box_corners(center, rotation, half) -> np.ndarray:
+    return np.asarray(center) + (_CORNER_SIGNS * np.asarray(half)) @ rotation.T
+
+
 @dataclass(frozen=True)
 class Box:
     """A box obstacle.
@@ -75,6 +111,7 @@ class Box:
         rpy: orientation as fixed-axis roll, pitch, yaw [rad], (3,).
     """
 
+    shape: ClassVar[str] = "box"
     name: str
     center: tuple[float, float, float]
     size: tuple[float, float, float]
@@ -82,25 +119,26 @@ class Box:
 
     def __post_init__(self) -> None:
         check_name(self.name, "an obstacle name")
-        limits = (
-            ("center", self.center, -MAX_COORDINATE_M, MAX_COORDINATE_M, "numbers", "m"),
-            ("size", self.size, SIZE_RANGE_M[0], SIZE_RANGE_M[1], "positive numbers", "m"),
-            ("rpy", self.rpy, -MAX_ANGLE_RAD, MAX_ANGLE_RAD, "angles", "rad"),
-        )
-        for label, value, lo, hi, kind, unit in limits:
-            values = _three_numbers(value, f"obstacle {self.name!r}: {label}")
-            if not all(lo <= v <= hi for v in values):
-                raise WorkspaceError(f"obstacle {self.name!r}: {label} must be 3 {kind} in [{lo:g}, {hi:g}] {unit}, got {shown(list(values))}")
-            object.__setattr__(self, label, values)
+        _check_pose(self)
+        values = _three_numbers(self.size, f"obstacle {self.name!r}: size")
+        lo, hi = SIZE_RANGE_M
+        if not all(lo <= v <= hi for v in values):
+            raise WorkspaceError(f"obstacle {self.name!r}: size must be 3 positive numbers in [{lo:g}, {hi:g}] m, got {shown(list(values))}")
+        object.__setattr__(self, "size", values)
 
     @property
     def rotation(self) -> np.ndarray:
+        """Box frame -> world rotation, (3, 3)."""
         return rpy_matrix(self.rpy)
+
+    @property
+    def half_extents(self) -> np.ndarray:
+        """Half extents [m] (3,) along the box's own axes."""
+        return np.asarray(self.size) / 2
 
     def corners(self) -> np.ndarray:
         """The 8 corners in the world frame [m], shape (8, 3), in a fixed order."""
-        half = np.asarray(self.size) / 2
-        return np.asarray(self.center) + (_CORNER_SIGNS * half) @ self.rotation.T
+        return _box_corners(self.center, self.rotation, self.half_extents)
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Whether each point [m] (N, 3) lies inside the box (boundary excluded); (N,)."""
@@ -114,21 +152,146 @@ class Box:
         return out
 
 
+#: What stands for a round obstacle in the graph (:meth:`Cylinder.corners`, :meth:`Sphere.corners`):
+#: ``bounding``, the corners of its oriented bounding box (the network sees the box it fits in), or
+#: ``inscribed``, the corners of the largest box of the same frame inside it (4 points on each rim of
+#: a cylinder). docs/results.md ("Cylinders and spheres") measures both; the graph uses this one.
+ROUND_CORNERS = "bounding"
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A solid cylinder obstacle (URDF's and MoveIt's convention).
+
+    Attributes:
+        name: unique within its workspace.
+        center: the cylinder's centre in the world frame [m], (3,): midway along its axis.
+        radius: [m], > 0.
+        length: full height along the cylinder's own z axis [m], > 0.
+        rpy: orientation as fixed-axis roll, pitch, yaw [rad], (3,); the axis is the rotated z.
+    """
+
+    shape: ClassVar[str] = "cylinder"
+    name: str
+    center: tuple[float, float, float]
+    radius: float
+    length: float
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        check_name(self.name, "an obstacle name")
+        _check_pose(self)
+        _check_length(self, "radius")
+        _check_length(self, "length")
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Cylinder frame -> world rotation, (3, 3); column 2 is the axis."""
+        return rpy_matrix(self.rpy)
+
+    @property
+    def axis(self) -> np.ndarray:
+        """Unit axis in the world frame, (3,)."""
+        return self.rotation[:, 2]
+
+    @property
+    def half_extents(self) -> np.ndarray:
+        """Half extents [m] (3,) of its bounding box in its own frame: radius, radius, half length."""
+        return np.array([self.radius, self.radius, self.length / 2])
+
+    def corners(self) -> np.ndarray:
+        """8 points [m] (8, 3) that stand for it in the graph, in :meth:`Box.corners`' order
+        (:data:`ROUND_CORNERS`: its bounding box's corners, or 4 points on each rim)."""
+        half = self.half_extents
+        if ROUND_CORNERS == "inscribed":
+            half = half * np.array([math.sqrt(0.5), math.sqrt(0.5), 1.0])
+        return _box_corners(self.center, self.rotation, half)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether each point [m] (N, 3) lies inside the cylinder (boundary excluded); (N,)."""
+        local = (np.atleast_2d(points) - np.asarray(self.center)) @ self.rotation
+        return (np.abs(local[:, 2]) < self.length / 2) & (np.hypot(local[:, 0], local[:, 1]) < self.radius)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name, "shape": "cylinder", "center": list(self.center),
+                               "radius": self.radius, "length": self.length}
+        if any(self.rpy):
+            out["rpy"] = list(self.rpy)
+        return out
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A solid sphere obstacle.
+
+    Attributes:
+        name: unique within its workspace.
+        center: the sphere's centre in the world frame [m], (3,).
+        radius: [m], > 0.
+    """
+
+    shape: ClassVar[str] = "sphere"
+    name: str
+    center: tuple[float, float, float]
+    radius: float
+
+    def __post_init__(self) -> None:
+        check_name(self.name, "an obstacle name")
+        _check_pose(self, with_rpy=False)
+        _check_length(self, "radius")
+
+    @property
+    def rpy(self) -> tuple[float, float, float]:
+        """A sphere has no orientation: (0, 0, 0)."""
+        return (0.0, 0.0, 0.0)
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """The identity, (3, 3): the frame its corners are laid out in."""
+        return np.eye(3)
+
+    @property
+    def half_extents(self) -> np.ndarray:
+        """Half extents [m] (3,) of its bounding cube: the radius, 3 times."""
+        return np.full(3, self.radius)
+
+    def corners(self) -> np.ndarray:
+        """8 points [m] (8, 3) that stand for it in the graph, in :meth:`Box.corners`' order
+        (:data:`ROUND_CORNERS`: its bounding cube's corners, or those of the cube inside it)."""
+        half = self.half_extents
+        if ROUND_CORNERS == "inscribed":
+            half = half / math.sqrt(3.0)
+        return _box_corners(self.center, self.rotation, half)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Whether each point [m] (N, 3) lies inside the sphere (boundary excluded); (N,)."""
+        return np.linalg.norm(np.atleast_2d(points) - np.asarray(self.center), axis=-1) < self.radius
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "shape": "sphere", "center": list(self.center), "radius": self.radius}
+
+
+#: Any obstacle of a workspace.
+Obstacle = Union[Box, Cylinder, Sphere]
+SHAPES = {"box": Box, "cylinder": Cylinder, "sphere": Sphere}
+
+
 @dataclass(frozen=True)
 class Workspace:
-    """A robot cell: the robot, where its base stands, and the box obstacles.
+    """A robot cell: the robot, where its base stands, and the obstacles.
 
     Attributes:
         name: identifier, stored in datasets and reports.
         robot: a shipped robot's name (``ur5e``, ``ur5``) or a URDF's path (:func:`kgp.robot.get_robot`;
             kept absolute, written relative to the YAML file's folder).
         base: robot base position in the world frame [m], (3,).
-        obstacles: the boxes, names unique.
-        human: the worker's arm, or None (a workspace without a human is written as format /1).
+        obstacles: the boxes, cylinders and spheres, names unique.
+        human: the worker's arm, or None (written as format /1 without a human and without round
+            obstacles, /2 with a human and only boxes, /3 with any cylinder or sphere).
     """
 
     name: str
-    obstacles: tuple[Box, ...] = field(default_factory=tuple)
+    obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
     robot: str = "ur5e"
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
     human: HumanArm | None = None
@@ -153,8 +316,8 @@ class Workspace:
             raise WorkspaceError(f"{len(self.obstacles)} obstacles; a workspace holds at most {MAX_OBSTACLES}, so that checks and time limits stay bounded")
         seen: set[str] = set()
         for box in self.obstacles:
-            if not isinstance(box, Box):
-                raise WorkspaceError(f"obstacles must be Box values, got {type(box).__name__}")
+            if not isinstance(box, (Box, Cylinder, Sphere)):
+                raise WorkspaceError(f"obstacles must be Box, Cylinder or Sphere values, got {type(box).__name__}")
             if box.name in seen:
                 raise WorkspaceError(f"obstacle name {box.name!r} is used twice; names must be unique")
             seen.add(box.name)
@@ -167,11 +330,19 @@ class Workspace:
             if np.any(box.contains(axis)):
                 raise WorkspaceError(
                     f"obstacle {box.name!r} swallows the robot base at {list(self.base)}; "
-                    "the base may rest on a box but not sit inside one"
+                    "the base may rest on an obstacle but not sit inside one"
                 )
 
+    @property
+    def format(self) -> str:
+        """The oldest format that holds this workspace: /3 with a cylinder or sphere, else /2 with a human, else /1."""
+        if any(obstacle.shape != "box" for obstacle in self.obstacles):
+            return WORKSPACE_FORMAT_V3
+        return WORKSPACE_FORMAT if self.human is None else WORKSPACE_FORMAT_V2
+
     def corners(self) -> np.ndarray:
-        """Corners of every obstacle [m], shape (K, 8, 3), in obstacle order."""
+        """The 8 points that stand for every obstacle [m], shape (K, 8, 3), in obstacle order
+        (a box's corners; :meth:`Cylinder.corners`, :meth:`Sphere.corners`)."""
         if not self.obstacles:
             return np.zeros((0, 8, 3))
         return np.stack([box.corners() for box in self.obstacles])
@@ -179,7 +350,7 @@ class Workspace:
     def to_dict(self, relative_to: str | os.PathLike | None = None) -> dict[str, Any]:
         """The YAML mapping; an absolute ``human.motion`` is written relative to ``relative_to`` (a folder)."""
         out: dict[str, Any] = {
-            "format": WORKSPACE_FORMAT if self.human is None else WORKSPACE_FORMAT_V2,
+            "format": self.format,
             "name": self.name,
             "robot": self.robot if relative_to is None or not os.path.isabs(self.robot)
             else Path(os.path.relpath(self.robot, relative_to)).as_posix(),
@@ -240,12 +411,13 @@ def _three_numbers(value: Any, label: str) -> tuple[float, float, float]:
 def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspace:
     if not isinstance(data, dict):
         raise WorkspaceError("a workspace file must be a YAML mapping with keys " + ", ".join(WORKSPACE_KEYS))
-    version2 = data.get("format") == WORKSPACE_FORMAT_V2
-    if "human" in data and data.get("format") == WORKSPACE_FORMAT:
+    version = data.get("format")
+    if "human" in data and version == WORKSPACE_FORMAT:
         raise WorkspaceError(f"the human section needs format {WORKSPACE_FORMAT_V2!r}; this file says {WORKSPACE_FORMAT!r}")
-    if data.get("format") not in (WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2):
-        raise WorkspaceError(f"format must be {WORKSPACE_FORMAT!r} or {WORKSPACE_FORMAT_V2!r}, got {shown(data.get('format'))}")
-    keys = WORKSPACE_KEYS_V2 if version2 else WORKSPACE_KEYS
+    if version not in (WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3):
+        raise WorkspaceError(f"format must be {WORKSPACE_FORMAT!r} or {WORKSPACE_FORMAT_V2!r} (or {WORKSPACE_FORMAT_V3!r}, "
+                             f"which adds cylinders and spheres), got {shown(version)}")
+    keys = {WORKSPACE_FORMAT: WORKSPACE_KEYS, WORKSPACE_FORMAT_V2: WORKSPACE_KEYS_V2}.get(version, WORKSPACE_KEYS_V3)
     unknown = sorted(set(data) - set(keys))
     if unknown:
         raise WorkspaceError(f"unknown key(s) {_keys(unknown)}; allowed: {', '.join(keys)}")
@@ -256,24 +428,11 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
     if obstacles_raw is None:
         obstacles_raw = []
     if not isinstance(obstacles_raw, list):
-        raise WorkspaceError("obstacles must be a list of boxes")
+        raise WorkspaceError("obstacles must be a list of " + ("boxes" if version != WORKSPACE_FORMAT_V3 else "boxes, cylinders and spheres"))
     if len(obstacles_raw) > MAX_OBSTACLES:  # refused before building thousands of boxes
         raise WorkspaceError(f"{len(obstacles_raw)} obstacles; a workspace holds at most {MAX_OBSTACLES}, so that checks and time limits stay bounded")
-    boxes = []
-    for index, raw in enumerate(obstacles_raw):
-        label = f"obstacles[{index}]"
-        if not isinstance(raw, dict):
-            raise WorkspaceError(f"{label} must be a mapping with keys {', '.join(BOX_KEYS)}")
-        unknown = sorted(set(raw) - set(BOX_KEYS))
-        if unknown:
-            raise WorkspaceError(f"{label}: unknown key(s) {_keys(unknown)}; allowed: {', '.join(BOX_KEYS)}")
-        missing = [k for k in BOX_REQUIRED if k not in raw]
-        if missing:
-            raise WorkspaceError(f"{label}: missing key(s) {', '.join(missing)}")
-        try:
-            boxes.append(Box(name=raw["name"], center=raw["center"], size=raw["size"], rpy=raw.get("rpy", (0.0, 0.0, 0.0))))
-        except WorkspaceError as exc:
-            raise WorkspaceError(f"{label}: {exc}") from None
+    boxes = [_obstacle_from_dict(raw, f"obstacles[{index}]", version == WORKSPACE_FORMAT_V3)
+             for index, raw in enumerate(obstacles_raw)]
     human = _human_from_dict(data["human"], base_dir) if data.get("human") is not None else None
     name = data["name"]
     if isinstance(name, (int, float)) and not isinstance(name, bool):
@@ -285,6 +444,36 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         obstacles=tuple(boxes),
         human=human,
     )
+
+
+def _obstacle_from_dict(raw: Any, label: str, shapes: bool) -> Obstacle:
+    """One entry of ``obstacles``; ``shapes``: the file is /3, where ``shape`` may name a cylinder or sphere."""
+    if not shapes:
+        if not isinstance(raw, dict):
+            raise WorkspaceError(f"{label} must be a mapping with keys {', '.join(BOX_KEYS)}")
+        unknown = sorted(set(raw) - set(BOX_KEYS))
+        if unknown:
+            hint = f" (cylinders and spheres need format {WORKSPACE_FORMAT_V3!r})" if "shape" in unknown else ""
+            raise WorkspaceError(f"{label}: unknown key(s) {_keys(unknown)}; allowed: {', '.join(BOX_KEYS)}{hint}")
+        shape = "box"
+    else:
+        if not isinstance(raw, dict):
+            raise WorkspaceError(f"{label} must be a mapping with keys name, shape ({' | '.join(OBSTACLE_SHAPES)}), center, ...")
+        shape = raw.get("shape", "box")
+        if shape not in OBSTACLE_SHAPES:
+            raise WorkspaceError(f"{label}: shape must be one of {', '.join(OBSTACLE_SHAPES)}, got {shown(shape)}")
+    allowed = BOX_KEYS if not shapes else SHAPE_KEYS[shape]
+    unknown = sorted(set(raw) - set(allowed))
+    if unknown:
+        raise WorkspaceError(f"{label}: unknown key(s) {_keys(unknown)} for a {shape}; allowed: {', '.join(allowed)}")
+    missing = [k for k in (BOX_REQUIRED if not shapes else SHAPE_REQUIRED[shape]) if k not in raw]
+    if missing:
+        raise WorkspaceError(f"{label}: missing key(s) {', '.join(missing)}")
+    fields = {k: v for k, v in raw.items() if k != "shape"}
+    try:
+        return SHAPES[shape](**fields)
+    except WorkspaceError as exc:
+        raise WorkspaceError(f"{label}: {exc}") from None
 
 
 def _robot_path(robot: Any, base_dir: str | os.PathLike | None) -> Any:
