@@ -68,6 +68,10 @@ class KGOptions:
             infeasible after repair, instead of failing (not Algorithm 1; kg-hybrid always does).
         retarget_after: a branch that needed repair this many planning steps in a row aims at
             the other branch's frontier until a prediction is feasible as predicted (0: never).
+        neural_share: ``kg-hybrid`` only: the share of the time limit, in (0, 1], its neural
+            phases may use, so that RRTConnect always gets at least the rest for the gap (on a
+            loaded machine the network's steps slow down, and a query whose neural phases ran
+            to the limit failed with no time left for the repair).
     """
 
     # 75 network calls, each of which may be repaired: 91.6% of the 960 hard test problems at a
@@ -81,8 +85,11 @@ class KGOptions:
     gauss_newton: bool = True
     keep_branch: bool = False
     retarget_after: int = 0
+    neural_share: float = 0.5
 
     def __post_init__(self) -> None:
+        if not 0.0 < self.neural_share <= 1.0:
+            raise InputError(f"neural_share must be in (0, 1], got {self.neural_share}")
         if self.max_steps < 1:
             raise InputError(f"max_steps must be >= 1, got {self.max_steps}")
         if self.targets not in TARGET_MODES:
@@ -348,15 +355,17 @@ class KGHybrid(_Neural):
         if direct is not None:
             return direct
         steps = self.options.max_steps
+        neural_limit = self.options.neural_share * time_limit  # the rest is RRTConnect's at the least
         tally = _Tally(self._repairs_left())
         forward, backward, connected, reason = _bidirectional(
-            self, checker, start, goal, started, time_limit, self.options.targets, strict=False, max_steps=steps, tally=tally
+            self, checker, start, goal, started, neural_limit, self.options.targets, strict=False, max_steps=steps,
+            tally=tally,
         )
         middle: list[np.ndarray] = []
-        if not connected and time.perf_counter() - started < time_limit:
+        if not connected and time.perf_counter() - started < neural_limit:
             other = "fixed" if self.options.targets == "frontier" else "frontier"
             a, b, connected, reason = _bidirectional(
-                self, checker, forward[-1], backward[-1], started, time_limit, other, strict=False, max_steps=steps,
+                self, checker, forward[-1], backward[-1], started, neural_limit, other, strict=False, max_steps=steps,
                 tally=tally,
             )
             if connected:

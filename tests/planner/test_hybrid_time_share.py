@@ -1,0 +1,61 @@
+"""kg-hybrid keeps time for its RRTConnect repair however slow the network's steps are."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.planner.kg import KGOptions
+from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner
+from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.workspace import load_workspace
+
+from conftest import SHIPPED
+from standin import StepToward
+
+
+class SlowStepToward(StepToward):
+    """StepToward on a machine where every forward pass takes ``delay`` seconds."""
+
+    def __init__(self, step: float, delay: float) -> None:
+        super().__init__(step)
+        self.delay = delay
+
+    def predict(self, current, goal, corners):
+        time.sleep(self.delay)
+        return super().predict(current, goal, corners)
+
+
+@pytest.fixture(scope="module")
+def queries():
+    checker = CollisionChecker(load_workspace(SHIPPED / "train" / "ws04.yaml"))
+    roadmap = Roadmap(checker, RoadmapConfig(nodes=500, seed=4))
+    rng = np.random.default_rng(41)
+    yield checker, [random_query(checker, rng, roadmap=roadmap) for _ in range(4)]
+    checker.close()
+
+
+def test_slow_neural_steps_leave_the_repair_its_share(queries):
+    checker, pairs = queries
+    limit, share = 1.0, 0.5
+    for start, goal in pairs:
+        model = SlowStepToward(0.3, delay=0.05)  # 20 steps fill the neural share; 50 would run past the limit
+        planner = make_planner("kg-hybrid", model=model, neural_share=share)
+        seen: list[float] = []
+        planner.observer = lambda *args: seen.append(time.perf_counter())
+        t0 = time.perf_counter()
+        result = planner.plan(checker, start, goal, time_limit=limit)
+        assert result.success, result.reason
+        # the neural phases stop at the share (a step that started before it may still finish)
+        assert not seen or seen[-1] - t0 <= share * limit + 2 * model.delay + 0.05
+
+
+@pytest.mark.parametrize("share", [0.0, -0.5, 1.5, float("nan")])
+def test_the_share_is_validated(share):
+    with pytest.raises(InputError, match="neural_share"):
+        KGOptions(neural_share=share)
