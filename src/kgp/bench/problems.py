@@ -1,4 +1,4 @@
-"""The benchmark's problems: an oracle dataset's test split, or fresh seeded queries.
+"""The benchmark's problems: an oracle dataset's test split, fresh seeded queries, or a folder of problem files.
 
 A :class:`BenchProblem` carries what every planner row sees (workspace,
 start, goal) and the fallback reference cost for the margin rule (the
@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -130,3 +131,44 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
     ordered = interleave(problems, names)
     source = "fresh+trivial" if allow_trivial else "fresh"  # a resumed run must not mix the two protocols
     return ProblemSet(source, {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)
+
+
+def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: int | None = None,
+                  checker: str = "fast") -> ProblemSet:
+    """The problem files (``kgp-problem/1``) of ``folder``, each in its own workspace.
+
+    Problems that share a workspace (by name; the same name must mean the same layout)
+    are numbered in file-name order within it. Every start and goal must be free in
+    ``checker``'s backend (refused in one line otherwise: no planner could solve it). The
+    source names the folder and a hash of every problem and workspace, so that a resumed
+    run refuses a folder whose problems changed instead of mixing old rows with new ones.
+    """
+    import hashlib  # noqa: PLC0415
+
+    from kgp.problem import load_problem, problem_files  # noqa: PLC0415
+
+    digest = hashlib.sha256()
+    workspaces: dict[str, Workspace] = {}
+    checkers: dict[str, CollisionChecker] = {}
+    problems: list[BenchProblem] = []
+    try:
+        for path in problem_files(folder):
+            problem = load_problem(path)
+            workspace = problem.workspace
+            known = workspaces.setdefault(workspace.name, workspace)
+            if known.to_yaml() != workspace.to_yaml():
+                raise InputError(f"{path}: workspace {workspace.name!r} differs from the one of that name another "
+                                 "problem file uses; give each layout its own name")
+            if workspace.name not in checkers:
+                checkers[workspace.name] = CollisionChecker(workspace, resolution=resolution, backend=checker)
+            problem.check_free(checkers[workspace.name], str(path))
+            index = sum(p.workspace == workspace.name for p in problems)
+            problems.append(BenchProblem(workspace.name, index, problem.start.copy(), problem.goal.copy()))
+            for text in (path.name, problem.to_yaml(), workspace.to_yaml()):
+                digest.update(text.encode() + b"\0")
+    finally:
+        for checking in checkers.values():
+            checking.close()
+    ordered = interleave(problems, list(workspaces))
+    return ProblemSet(f"problems:{Path(folder)} (sha256 {digest.hexdigest()[:16]})", workspaces,
+                      tuple(_limited(ordered, limit)), resolution)

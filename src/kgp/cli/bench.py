@@ -44,10 +44,11 @@ def _number(token: str) -> bool:
 def bench(
     data: Annotated[Path, typer.Option("--data", help="Oracle dataset whose test split is benchmarked.")] = Path("data/oracle-800.h5"),
     workspace: Annotated[Optional[List[Path]], typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
+    problems_dir: Annotated[Optional[Path], typer.Option("--problems", help="A folder of problem files (kgp-problem/1, *.yaml; workspace files there are skipped) instead of --data.")] = None,
     per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="With --workspace: keep pairs joined by a valid straight motion (uniform reachable pairs, the paper-comparable protocol).")] = False,
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
-    planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
+    planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them; none: OMPL rows only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
     against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar.")] = None,
     margins: Annotated[Optional[List[float]], typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
     max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
@@ -81,6 +82,10 @@ def bench(
     replans.csv, summary.md, summary.json.
     """
     if dynamic:
+        if problems_dir is not None:
+            from kgp.errors import InputError
+
+            raise InputError("--dynamic draws its episodes in one --workspace; --problems is for the static benchmark")
         from kgp.simulate import SimulationConfig
 
         config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
@@ -98,7 +103,7 @@ def bench(
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
         _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
                       split, resolution, seed, jobs, ray, ray_address, fresh, force, checker, motion_check,
-                      allow_trivial=allow_trivial)
+                      allow_trivial=allow_trivial, problems_dir=problems_dir)
 
 
 #: What a static run writes in --out (besides its journal) and what --dynamic writes.
@@ -118,13 +123,13 @@ def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
 
 def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
                   split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast",
-                  motion_check: str = "sampled", allow_trivial: bool = False) -> None:
+                  motion_check: str = "sampled", allow_trivial: bool = False, problems_dir: Path | None = None) -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
     from rich.table import Table
 
     from kgp.bench.ompldb import write_ompl_db
-    from kgp.bench.problems import dataset_problems, fresh_problems
+    from kgp.bench.problems import dataset_problems, file_problems, fresh_problems
     from kgp.bench.protocol import make_rows
     from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows, write_report
     from kgp.bench.runner import JOURNAL_NAME, BenchSettings, run_bench
@@ -132,10 +137,18 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     from kgp.planner.registry import planner_names
     from kgp.workspace import load_workspace
 
-    neural = planners if planners else planner_names(neural=True)
+    # `--planners none`: OMPL rows only (a robot no shipped model was trained for)
+    neural = [] if planners == ["none"] else planners if planners else planner_names(neural=True)
     rows = make_rows(neural, against if against is not None else ["rrt", "rrtstar", "bfmt"],
                      margins if margins is not None else [0.1, 0.3])
-    if workspace:
+    if problems_dir is not None:
+        from kgp.errors import InputError
+
+        if workspace or allow_trivial:
+            raise InputError("--problems takes its workspaces and queries from the problem files; give it without "
+                             "--workspace and --allow-trivial")
+        problems = file_problems(problems_dir, resolution=resolution or 0.01, limit=limit, checker=checker)
+    elif workspace:
         scenes = [load_workspace(path) for path in workspace]
         problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker,
                                   allow_trivial=allow_trivial)
@@ -148,12 +161,14 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
         problems = dataset_problems(data, split=split, limit=limit)
     model_source: Any = None
     model_name = ""
-    if any(r.neural for r in rows) or any(r.margin is not None for r in rows):
+    robots = sorted({w.robot for w in problems.workspaces.values()})
+    if any(r.neural for r in rows) or (any(r.margin is not None for r in rows) and _model_fits(model, robots)):
         from kgp.model import sha256_file
         from kgp.planner.models import model_file, resolve_model
 
         path = model_file(model)
-        resolve_model(model)  # fail early, in one line, on a missing or broken checkpoint
+        for robot in robots:  # fail early, in one line, on a missing or broken checkpoint or another robot's
+            resolve_model(model, robot)
         # the checkpoint's hash, so that a rerun with another model of the same name is refused, not mixed in
         model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
@@ -196,6 +211,16 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     console.print(per_ws)
     console.print(f"wrote {out}/runs.csv, summary.md, summary.json, workspaces.csv, cost.png, time.png, "
                   "success_by_workspace.png, ompl-logs/, ompl.db")
+
+
+def _model_fits(model: Optional[Path], robots: list[str]) -> bool:
+    """Whether the model was trained for every robot of the problems: margin rows alone then take kg-b's cost
+    as their reference; otherwise they fall back to the oracle's or a long RRT* run's (kgp.bench.runner)."""
+    from kgp.model import load_checkpoint
+    from kgp.planner.models import model_file
+
+    trained_for = load_checkpoint(model_file(model), robot=None)["robot"]  # a broken file is refused here, in one line
+    return all(robot == trained_for for robot in robots)
 
 
 def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episodes: int, planners: Optional[List[str]],

@@ -13,7 +13,8 @@ from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Seed, consol
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
 def plan(
-    workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML.")],
+    workspace: Annotated[Optional[Path], typer.Option("--workspace", "-w", help="Workspace YAML.")] = None,
+    problem: Annotated[Optional[Path], typer.Option("--problem", help="A problem file (kgp-problem/1: workspace, start, goal) instead of --workspace, --start and --goal.")] = None,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
     start_pose: Annotated[Optional[str], typer.Option("--start-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 in the robot base frame (the pendant's rotation vector); instead of --start.")] = None,
@@ -39,7 +40,8 @@ def plan(
     from kgp.planner.pathfile import write_path
     from kgp.workspace import load_workspace
 
-    scene = load_workspace(workspace)
+    posed = _problem(problem, workspace, start, goal, start_pose, goal_pose)
+    scene = posed.workspace if posed is not None else load_workspace(workspace)
     for target in (out, render, trajectory):
         if target is not None:
             refuse_overwrite(target, force)
@@ -54,7 +56,11 @@ def plan(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
-        pairs = _queries(checker, start, goal, start_pose, goal_pose, ik_mode, degrees, seed)
+        if posed is not None:
+            posed.check_free(checker, str(problem))  # in collision: one line that says which end touches what
+            pairs = [(posed.start.copy(), posed.goal.copy())]
+        else:
+            pairs = _queries(checker, start, goal, start_pose, goal_pose, ik_mode, degrees, seed)
         for attempt, (q_start, q_goal) in enumerate(pairs if ik_mode == "all" else pairs[:1], 1):
             result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
             if result.success:
@@ -99,6 +105,24 @@ def plan(
             console.print(f"wrote {render}")
     if not result.success:
         raise typer.Exit(1)
+
+
+def _problem(path: Path | None, workspace: Path | None, start: str, goal: str, start_pose: str | None,
+             goal_pose: str | None):
+    """The problem file's query (None without ``--problem``); refuses --problem with the options it replaces."""
+    from kgp.errors import InputError
+
+    if path is None:
+        if workspace is None:
+            raise InputError("give --workspace (with --start/--goal or their poses) or --problem")
+        return None
+    given = [name for name, value in (("--workspace", workspace), ("--start-pose", start_pose), ("--goal-pose", goal_pose))
+             if value is not None] + [name for name, value in (("--start", start), ("--goal", goal)) if value != "random"]
+    if given:
+        raise InputError(f"--problem gives the workspace, start and goal; drop {', '.join(given)}")
+    from kgp.problem import load_problem
+
+    return load_problem(path)
 
 
 def _queries(checker, start: str, goal: str, start_pose: str | None, goal_pose: str | None, ik_mode: str,

@@ -1,0 +1,78 @@
+"""`kgp bench --problems DIR`: every problem file of a folder, each in its own workspace, resumable."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import pytest
+import yaml
+
+from kgp.bench.problems import file_problems
+from kgp.bench.report import read_runs_csv
+from kgp.errors import InputError
+from kgp.workspace import Box, save_workspace
+
+from test_problem import IN_THE_PILLAR, TURNED, UPRIGHT, cell
+
+#: A second free pair in :func:`cell`, round the pillar's other side.
+AROUND = ([-1.0, -1.57, 0.0, -1.57, 0.0, 0.0], [2.5, -1.2, 1.2, -1.5, -1.5, 0.0])
+
+
+def problem(folder, file, workspace, start, goal):
+    data = {"format": "kgp-problem/1", "name": file, "workspace": workspace, "start": list(start), "goal": list(goal)}
+    (folder / f"{file}.yaml").write_text(yaml.safe_dump(data))
+
+
+@pytest.fixture()
+def folder(tmp_path):
+    problems = tmp_path / "problems"
+    problems.mkdir()
+    save_workspace(cell(), problems / "pcell.yaml")  # a workspace file beside the problems: skipped
+    other = dataclasses.replace(cell(), name="open", obstacles=(Box("table", (0.0, 0.0, -0.05), (1.6, 1.6, 0.1)),))
+    save_workspace(other, tmp_path / "open.yaml")
+    problem(problems, "a", "pcell.yaml", UPRIGHT, TURNED)
+    problem(problems, "b", "../open.yaml", UPRIGHT, TURNED)
+    problem(problems, "c", "pcell.yaml", *AROUND)
+    return problems
+
+
+def test_problems_are_numbered_per_workspace_and_interleaved(folder):
+    problems = file_problems(folder)
+    assert [(p.workspace, p.index) for p in problems.problems] == [("pcell", 0), ("open", 0), ("pcell", 1)]
+    assert set(problems.workspaces) == {"pcell", "open"} and problems.source.startswith(f"problems:{folder} (sha256 ")
+    assert list(problems.problems[2].start) == AROUND[0]
+
+
+def test_a_problem_in_collision_or_two_layouts_of_one_name_are_refused(folder, tmp_path):
+    problem(folder, "d", "pcell.yaml", IN_THE_PILLAR, TURNED)
+    with pytest.raises(InputError, match="d.yaml: the start of problem 'd' is in collision"):
+        file_problems(folder)
+    (folder / "d.yaml").unlink()
+    save_workspace(dataclasses.replace(cell(), obstacles=cell().obstacles[:1]), tmp_path / "same-name.yaml")
+    problem(folder, "e", "../same-name.yaml", UPRIGHT, TURNED)
+    with pytest.raises(InputError, match="workspace 'pcell' differs from the one of that name"):
+        file_problems(folder)
+
+
+def test_cli_benchmarks_the_folder_and_resumes(folder, tmp_path, capsys):
+    from kgp.cli import _run
+
+    out = tmp_path / "bench"
+    argv = ["bench", "--problems", str(folder), "--planners", "none", "--against", "rrtconnect", "rrt",
+            "--max-time", "3", "--out", str(out), "--jobs", "1"]
+    assert _run(argv) == 0, capsys.readouterr().err
+    records = read_runs_csv(out / "runs.csv")
+    assert {(r["workspace"], r["problem"], r["planner"]) for r in records} == {
+        (w, i, p) for w, i in (("pcell", 0), ("open", 0), ("pcell", 1)) for p in ("rrtconnect", "rrt")}
+    assert all(r["success"] for r in records if r["planner"] == "rrtconnect")  # each solved path was re-validated
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["problems"] == 3 and summary["run"]["source"].startswith("problems:")
+    capsys.readouterr()
+    assert _run(argv) == 0  # resumed: nothing left to plan
+    assert "0 run now" in capsys.readouterr().out
+    problem(folder, "c", "pcell.yaml", AROUND[1], AROUND[0])  # a changed problem is not mixed in
+    assert _run(argv) == 2
+    assert "other settings" in capsys.readouterr().err
+    assert _run(["bench", "--problems", str(folder), "-w", str(folder / "pcell.yaml"), "--out", str(tmp_path / "x")]) == 2
+    assert "--problems takes its workspaces" in capsys.readouterr().err
