@@ -38,6 +38,49 @@ def new(
     console.print(f"wrote {path} ({template}, seed {seed}, {len(workspace.obstacles)} obstacles)")
 
 
+@app.command("import")
+def import_(
+    scene: Annotated[Path, typer.Argument(help="MoveIt planning scene YAML (moveit_msgs/PlanningScene).")],
+    out: Annotated[Path, typer.Option("--out", help="Where to write the workspace YAML.")],
+    robot: Annotated[str, typer.Option("--robot", help="ur5e, ur5, or a URDF file (docs/robot.md, \"Robots\").")],
+    base: Annotated[str, typer.Option("--base", help="x,y,z[,qx,qy,qz,qw]: the robot's base frame in the scene's planning frame [m].")],
+    request: Annotated[Optional[Path], typer.Option("--request", help="MoveIt motion plan request YAML: its start state and joint goal.")] = None,
+    problem: Annotated[Optional[Path], typer.Option("--problem", help="With --request: write the query here as a problem file (kgp-problem/1).")] = None,
+    name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the --out file's stem).")] = None,
+    force: Force = False,
+) -> None:
+    """Import a MoveIt planning scene's boxes, cylinders and spheres into the robot's base frame."""
+    from kgp.collision import CollisionChecker
+    from kgp.errors import InputError
+    from kgp.moveit import import_scene, sanitized
+    from kgp.problem import Problem, save_problem
+    from kgp.workspace import save_workspace
+
+    if problem is not None and request is None:
+        raise InputError("--problem writes the request's start and goal; give --request too")
+    for target in (out, problem):
+        if target is not None:
+            refuse_overwrite(target, force)
+    imported = import_scene(scene, robot, base, name or sanitized(out.stem, set()), request)
+    workspace = imported.workspace
+    with CollisionChecker(workspace) as checker:  # refuses an obstacle cutting into the base
+        notes = [f"the {label} is in collision ({', '.join(sorted({f'{a}-{b}' for a, b, _ in checker.contacts(q)}))})"
+                 for label, q in (("start", imported.start), ("goal", imported.goal))
+                 if q is not None and checker.robot.within_limits(q) and not checker.is_valid(q)]
+    posed = None
+    if problem is not None:
+        posed = Problem(sanitized(problem.stem, set()), workspace, imported.start, imported.goal,
+                        workspace_path=str(out.absolute()))  # refuses a start or goal outside the limits
+    save_workspace(workspace, out)
+    kinds = ", ".join(f"{sum(o.shape == k for o in workspace.obstacles)} {k}" for k in ("box", "cylinder", "sphere"))
+    console.print(f"wrote {out} ({len(workspace.obstacles)} obstacles: {kinds})")
+    if posed is not None:
+        save_problem(posed, problem)
+        console.print(f"wrote {problem}")
+    for note in notes:
+        console.print(f"note: {note}; kgp plan will refuse it")
+
+
 @app.command("check")
 def check(
     paths: Annotated[list[Path], typer.Argument(help="Workspace YAML files.")],
