@@ -9,7 +9,8 @@ import pytest
 from kgp.collision import CollisionChecker
 from kgp.metrics import densify
 from kgp.planner.base import make_planner, planner_names
-from kgp.planner.kg import KGOptions, contract
+from kgp.planner.kg import KGOptions
+from kgp.planner.shorten import contract
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace

@@ -9,12 +9,13 @@
   call; an infeasible prediction (state or motion from the previous frontier)
   is repaired (both branches' candidates in one projection); both branches
   must advance, and the "virtual interpolation" between the two new frontiers
-  is checked; on success the branches are stitched.
+  is checked; on success the branches are stitched, contracted and, when a step
+  was repaired, shortened by a few seeded shortcuts (:mod:`kgp.planner.shorten`).
 - ``kg-a-paper``, ``kg-b-paper``: the paper's planners exactly as written: an
   infeasible prediction ends the query as a failure (``return {}``), step
   budget 50. They keep the paper's figures reproducible beside the repaired ones.
-- ``kg-b-lsc``: ``kg-b`` followed by lazy states contraction (MPNet): drop
-  every waypoint whose neighbours connect directly.
+- ``kg-b-lsc``: ``kg-b`` with lazy states contraction (MPNet) only: drop
+  every waypoint whose neighbours connect directly; no shortcuts.
 - ``kg-hybrid``: bi-directional expansion that keeps a branch's feasible
   prediction even when the other branch's is not (with a small repair budget);
   if the branches have not met, the gap between the frontiers is closed by a
@@ -41,12 +42,16 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.repair import Projector, RepairOptions, repair
+from kgp.planner.shorten import contract, shortcut
 from kgp.planning import ompl
 from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
 SOLVED, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.FAILED, PlanStatus.TIMEOUT
 
 TARGET_MODES = ("frontier", "fixed")
+#: How ``kg-b`` shortens its path: not at all (Algorithm 1), contraction, or contraction plus
+#: shortcuts after a repaired step (see :mod:`kgp.planner.shorten`).
+SHORTEN_MODES = ("none", "contract", "shortcut")
 #: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair (at most a quarter of what is left).
 REPAIR_SIMPLIFY_S = 0.02
 
@@ -68,6 +73,10 @@ class KGOptions:
             infeasible after repair, instead of failing (not Algorithm 1; kg-hybrid always does).
         retarget_after: a branch that needed repair this many planning steps in a row aims at
             the other branch's frontier until a prediction is feasible as predicted (0: never).
+        shorten: ``kg-b`` only: ``none``, ``contract`` or ``shortcut`` (:data:`SHORTEN_MODES`);
+            10 shortcuts after a repaired step bring the flange cost of repaired paths from
+            1.06x to 1.015x the oracle's for 0.45 ms median (docs/results.md).
+        shortcut_attempts: shortcuts ``shortcut`` tries after a repaired step.
         neural_share: ``kg-hybrid`` only: the share of the time limit, in (0, 1], its neural
             phases may use, so that RRTConnect always gets at least the rest for the gap (on a
             loaded machine the network's steps slow down, and a query whose neural phases ran
@@ -86,8 +95,14 @@ class KGOptions:
     keep_branch: bool = False
     retarget_after: int = 0
     neural_share: float = 0.5
+    shorten: str = "shortcut"
+    shortcut_attempts: int = 10
 
     def __post_init__(self) -> None:
+        if self.shorten not in SHORTEN_MODES:
+            raise InputError(f"shorten must be one of {', '.join(SHORTEN_MODES)}, got {self.shorten!r}")
+        if self.shortcut_attempts < 0:
+            raise InputError(f"shortcut_attempts must be >= 0, got {self.shortcut_attempts}")
         if not 0.0 < self.neural_share <= 1.0:
             raise InputError(f"neural_share must be in (0, 1], got {self.neural_share}")
         if self.max_steps < 1:
@@ -124,35 +139,6 @@ def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarr
     if not checker.is_valid(proposal):
         return False
     return checker.is_motion_valid(proposal, current) if backward else checker.is_motion_valid(current, proposal)
-
-
-def contract(checker: CollisionChecker, path: np.ndarray, deadline: float | None = None) -> np.ndarray:
-    """Lazy states contraction: from each kept waypoint jump to the farthest one it sees directly.
-
-    Args:
-        path: a valid path (N, 6).
-        deadline: a ``time.perf_counter()`` value; past it the rest of the path is
-            kept as it is (still valid, only less short).
-
-    Returns:
-        A valid sub-sequence of ``path`` (M, 6), M <= N, with the same ends.
-    """
-    path = np.asarray(path, dtype=float)
-    if len(path) <= 2:
-        return path
-    kept = [0]
-    i = 0
-    last = len(path) - 1
-    while i < last:
-        if deadline is not None and time.perf_counter() > deadline:
-            kept.extend(range(i + 1, last + 1))
-            break
-        j = last
-        while j > i + 1 and not checker.is_motion_valid(path[i], path[j]):
-            j -= 1
-        kept.append(j)
-        i = j
-    return path[kept]
 
 
 #: ``observer(frontiers, targets, feasible, accepted)``: (B, 6) [rad], (B, 6) [rad], (B,) bool, (B,) bool.
@@ -311,7 +297,6 @@ def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarra
 
 class KGPlannerB(_Neural):
     name = "kg-b"
-    shortcut = False
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
         started, checks = time.perf_counter(), checker.checks
@@ -329,18 +314,28 @@ class KGPlannerB(_Neural):
             return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=status, reason=reason,
                           repair_rounds=tally.rounds)
         path = np.stack(forward + backward[::-1])
-        shortened = 0.0
-        if self.shortcut:
-            t0 = time.perf_counter()
-            path = contract(checker, path)
-            shortened = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        path = self._shorten(checker, path, tally.rounds, seed, deadline=started + time_limit)
+        shortened = time.perf_counter() - t0
         return finish(self.name, checker, start, goal, path, started, checks, tally.calls, repair_rounds=tally.rounds,
                       simplification_time_s=shortened)
 
 
+    def _shorten(self, checker: CollisionChecker, path: np.ndarray, repaired_steps: int, seed: int | None,
+                 deadline: float) -> np.ndarray:
+        """``path`` shortened as :attr:`KGOptions.shorten` says; shortcuts only after a repaired step."""
+        mode = self.options.shorten
+        if mode == "none":
+            return path
+        path = contract(checker, path, deadline=deadline)
+        if mode == "shortcut" and repaired_steps and self.options.shortcut_attempts:
+            path = shortcut(checker, path, self.options.shortcut_attempts, seed=seed or 0, deadline=deadline)
+            path = contract(checker, path, deadline=deadline)
+        return path
+
+
 class KGPlannerBContracted(KGPlannerB):
     name = "kg-b-lsc"
-    shortcut = True
 
 
 class KGHybrid(_Neural):

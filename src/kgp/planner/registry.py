@@ -86,15 +86,17 @@ def _neural(cls, **defaults) -> Callable[..., Planner]:
 
 
 register("kg-a", _neural(kg.KGPlannerA), True, "KG-Planner A (single-directional) with repair of infeasible predictions")
-register("kg-b", _neural(kg.KGPlannerB), True, "KG-Planner B (bi-directional) with repair of infeasible predictions")
-register("kg-b-lsc", _neural(kg.KGPlannerBContracted), True, "kg-b + lazy states contraction")
+register("kg-b", _neural(kg.KGPlannerB), True,
+         "KG-Planner B (bi-directional) with repair of infeasible predictions, contraction and shortcuts")
+register("kg-b-lsc", _neural(kg.KGPlannerBContracted, shorten="contract"), True,
+         "kg-b with lazy states contraction only (no shortcuts)")
 # kg-hybrid hands a stuck gap to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
 register("kg-hybrid", _neural(kg.KGHybrid, max_steps=50, repair_budget=10), True,
          "kg-b's expansion keeping either branch, RRTConnect for the gap, contraction")
 # the step budget delta the paper's planners were measured with before repair (docs/results.md)
 register("kg-a-paper", _neural(kg.KGPlannerAPaper, repair=False, max_steps=50), True,
          "KG-Planner A as in the paper (no repair)")
-register("kg-b-paper", _neural(kg.KGPlannerBPaper, repair=False, max_steps=50), True,
+register("kg-b-paper", _neural(kg.KGPlannerBPaper, repair=False, max_steps=50, shorten="none"), True,
          "KG-Planner B, the paper's Algorithm 1 as written (no repair)")
 for _name, _spec in PLANNERS.items():
     register(_name, lambda n=_name, **options: make_ompl_planner(n, **options), False, f"OMPL {_spec.description}")
