@@ -122,7 +122,7 @@ def test_every_primitive_surface_is_where_the_scene_says_in_the_base_frame():
 def test_the_request_gives_start_over_the_scene_state_and_the_joint_goal():
     imported = import_scene(SCENE, "ur5", BASE, "cell", REQUEST)
     assert np.array_equal(imported.start, [1.2, -1.9, 1.6, -1.2, -1.5708, 0.0])  # pan from the request, the rest from the scene
-    assert np.array_equal(imported.goal, [-1.3, -1.9, 1.6, -1.2, -1.5708, 0.5])  # finger_joint ignored
+    assert np.array_equal(imported.goal, [-2.8, -1.2, 1.6, -1.2, -1.5708, 0.5])  # finger_joint ignored
 
 
 def test_base_without_rotation_and_a_shipped_robot_by_name():
@@ -241,3 +241,42 @@ def test_names_follow_the_workspace_rule_and_stay_unique():
     taken: set[str] = set()
     assert [sanitized(n, taken) for n in ("bin #2", "bin_#2", "-x", "", "a" * 80, "a" * 80)] == [
         "bin__2", "bin__2-2", "_-x", "object", "a" * 64, "a" * 62 + "-2"]
+
+
+def test_import_then_plan_and_bench_the_problem_end_to_end(tmp_path, capsys):
+    """kgp workspace import -> kgp plan --problem -> kgp bench --problems, with real OMPL; paths re-validated."""
+    from kgp.bench.report import read_runs_csv
+    from kgp.cli import _run
+    from kgp.collision import CollisionChecker
+    from kgp.planner.pathfile import read_path
+    from kgp.problem import load_problem
+    from kgp.workspace import load_workspace
+
+    folder = tmp_path / "cell"
+    folder.mkdir()
+    workspace_file, problem_file = folder / "cell.yaml", folder / "pick.yaml"
+    assert _run(["workspace", "import", str(SCENE), "--request", str(REQUEST), "--robot", "ur5", "--base", BASE,
+                 "--out", str(workspace_file), "--problem", str(problem_file)]) == 0, capsys.readouterr().err
+    assert "7 obstacles: 3 box, 2 cylinder, 2 sphere" in " ".join(capsys.readouterr().out.split())
+    assert "format: kgp-workspace/3" in workspace_file.read_text() and "workspace: cell.yaml" in problem_file.read_text()
+    problem = load_problem(problem_file)
+    assert np.array_equal(problem.start, [1.2, -1.9, 1.6, -1.2, -1.5708, 0.0])
+    path_file = tmp_path / "path.json"
+    assert _run(["plan", "--problem", str(problem_file), "--planner", "rrtconnect", "--time", "5", "--out", str(path_file)]) == 0
+    document = read_path(path_file)
+    assert document["success"] and document["workspace"] == "cell" and len(document["waypoints"]) > 2
+    workspace = load_workspace(workspace_file)
+    for backend in ("fast", "pybullet"):
+        with CollisionChecker(workspace, backend=backend) as checker:
+            assert not checker.is_motion_valid(problem.start, problem.goal)  # the post is in the way
+            assert checker.is_path_valid(document["waypoints"]), backend
+    out = tmp_path / "bench"
+    capsys.readouterr()
+    # a margin row with no model for the UR5: its reference is a long RRT* run's cost
+    assert _run(["bench", "--problems", str(folder), "--planners", "none", "--against", "rrtconnect", "bitstar",
+                 "--margins", "0.3", "--max-time", "2", "--reference-time", "1", "--out", str(out), "--jobs", "1"]) == 0, \
+        capsys.readouterr().err
+    records = read_runs_csv(out / "runs.csv")
+    assert [(r["workspace"], r["problem"], r["planner"]) for r in records] == [("cell", 0, "rrtconnect"), ("cell", 0, "bitstar@30%")]
+    assert records[0]["success"], records[0]
+    assert records[1]["reference_source"] in ("rrtstar-long", "none")

@@ -1,6 +1,7 @@
 # A hand-written moveit_msgs/MotionPlanRequest for cell_scene.yaml. Its start_state is a diff
 # (MoveIt's default): the joints it lists replace the scene's robot_state, the others come from
-# there; finger_joint is the gripper's and is ignored. One joint goal.
+# there; finger_joint is the gripper's and is ignored. One joint goal, behind the post: the
+# straight motion there collides.
 workspace_parameters:
   header: {seq: 0, stamp: {secs: 0, nsecs: 0}, frame_id: world}
   min_corner: {x: -1.0, y: -1.0, z: -1.0}
@@ -17,8 +18,8 @@ start_state:
 goal_constraints:
   - name: ''
     joint_constraints:
-      - {joint_name: shoulder_pan_joint, position: -1.3, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
-      - {joint_name: shoulder_lift_joint, position: -1.9, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
+      - {joint_name: shoulder_pan_joint, position: -2.8, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
+      - {joint_name: shoulder_lift_joint, position: -1.2, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
       - {joint_name: elbow_joint, position: 1.6, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
       - {joint_name: wrist_1_joint, position: -1.2, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
       - {joint_name: wrist_2_joint, position: -1.5708, tolerance_above: 0.0001, tolerance_below: 0.0001, weight: 1.0}
