@@ -5,8 +5,8 @@ The unit of work is one problem: a worker runs every row on it in order
 need it) with one collision checker per workspace, and returns the rows. The
 main process is the only writer: it appends each finished problem to
 ``<out>/runs.jsonl`` (flushed), so a rerun of the same command skips the
-problems already there and plans only the rest. The local pool (``spawn``)
-and the bounded Ray window follow :mod:`kgp.oracle.run`.
+problems already there and plans only the rest. Workers, their checkers and the
+journal are the oracle's too (:mod:`kgp.parallel`).
 
 Warm timing: each worker loads the model, imports OMPL, and runs one network
 call before its first problem; checkers are built outside the timed calls.
@@ -17,27 +17,26 @@ problems take theirs from the run seed and the problem.
 
 from __future__ import annotations
 
-import gc
-import json
 import logging
 import math
-import multiprocessing
 import os
-import signal
 import time
 import zlib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
 import numpy as np
 
-from kgp._io import atomic_write_text
+from kgp._json import json_number
 from kgp.bench.problems import BenchProblem, ProblemSet
 from kgp.bench.protocol import Row, run_row
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError, SettingsMismatchError
 from kgp.formats import BENCH_JOURNAL_FORMAT
+from kgp.parallel.checkers import worker_checker
+from kgp.parallel.journal import JournalWriter, read_lines
+from kgp.parallel.pool import open_workers, run_all
 from kgp.planning.ompl import import_ompl, plan_ompl, seed_ompl
 from kgp.workspace import Workspace
 
@@ -117,10 +116,6 @@ class ProblemOutcome:
 
 
 # -- one problem ----------------------------------------------------------------------
-def _number(value: float) -> float | None:
-    return None if value is None or not math.isfinite(value) else float(value)
-
-
 def _record(row: Row, problem: BenchProblem, attempt, reference: float, source: str) -> dict[str, Any]:
     return {
         "planner": row.label,
@@ -131,15 +126,15 @@ def _record(row: Row, problem: BenchProblem, attempt, reference: float, source: 
         "success": attempt.success,
         "status": attempt.status,
         "planning_time_s": attempt.planning_time_s,
-        "ee_path_length_m": _number(attempt.ee_path_length_m),
-        "joint_path_length_rad": _number(attempt.joint_path_length_rad),
+        "ee_path_length_m": json_number(attempt.ee_path_length_m),
+        "joint_path_length_rad": json_number(attempt.joint_path_length_rad),
         "collision_checks": attempt.collision_checks,
         "network_calls": attempt.network_calls,
         "attempts": attempt.attempts,
         "waypoints": len(attempt.waypoints),
-        "reference_cost_m": _number(reference) if row.margin is not None else None,
+        "reference_cost_m": json_number(reference) if row.margin is not None else None,
         "reference_source": source if row.margin is not None else "",
-        "target_cost_m": _number(attempt.target_cost_m),
+        "target_cost_m": json_number(attempt.target_cost_m),
         "reason": attempt.reason,
     }
 
@@ -172,7 +167,16 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
 
 
 # -- the worker side ----------------------------------------------------------------------
-_state: dict[str, Any] = {"checkers": {}, "models": {}}
+@dataclass(frozen=True)
+class WorkerPayload:
+    """What every worker of a run holds: the workspaces by name, the settings and the model (a path or an object)."""
+
+    workspaces: dict[str, Workspace]
+    settings: BenchSettings
+    model_source: Any = None
+
+
+_state: dict[str, Any] = {"models": {}}
 
 
 def _model(source):
@@ -187,16 +191,6 @@ def _model(source):
     return models[source]
 
 
-def _checker(workspace: Workspace, resolution: float, backend: str, motion_check: str = "sampled") -> CollisionChecker:
-    key = (workspace.to_yaml(), resolution, backend, motion_check)
-    checkers = _state["checkers"]
-    if key not in checkers:
-        if len(checkers) >= 4:
-            checkers.pop(next(iter(checkers))).close()
-        checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend, motion_check=motion_check)
-    return checkers[key]
-
-
 def _warm_up(model, workspace: Workspace) -> None:
     """One network call and an OMPL import, so no timed query pays for first use."""
     import_ompl()  # the same quiet import the planners use
@@ -209,111 +203,39 @@ def _warm_up(model, workspace: Workspace) -> None:
             model.predict(q, q, workspace.corners())
 
 
-def _init_worker(workspaces: dict[str, Workspace], settings: BenchSettings, model_source, pooled: bool = True) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer handles Ctrl-C and stops the pool
+def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
+    """Load the model, seed OMPL and warm both up in this worker process (:data:`kgp.parallel.pool.Setup`)."""
     if pooled:
         import torch  # noqa: PLC0415
 
         torch.set_num_threads(1)  # one core per worker: torch's own threads would fight the other workers
-        from kgp.geometry.scene import set_threads  # noqa: PLC0415
-
-        set_threads(1)  # and so would the fast checker's
-    _state["workspaces"], _state["settings"] = workspaces, settings
-    _state["model"] = _model(model_source)
-    seed_ompl(settings.seed)
-    _warm_up(_state["model"], next(iter(workspaces.values())))
+    _state["run"] = payload
+    _state["model"] = _model(payload.model_source)
+    seed_ompl(payload.settings.seed)
+    _warm_up(_state["model"], next(iter(payload.workspaces.values())))
 
 
 def _solve(problem: BenchProblem) -> ProblemOutcome:
-    settings: BenchSettings = _state["settings"]
-    checker = _checker(_state["workspaces"][problem.workspace], settings.resolution_rad, settings.checker, settings.motion_check)
+    """Worker task: every row of the run on ``problem``."""
+    run: WorkerPayload = _state["run"]
+    settings = run.settings
+    checker = worker_checker(run.workspaces[problem.workspace], settings.resolution_rad, settings.checker, settings.motion_check)
     return bench_problem(problem, checker, settings, _state["model"])
 
 
-def _run_local(problems: list[BenchProblem], workspaces, settings, model_source, jobs: int) -> Iterator[ProblemOutcome]:
-    if jobs == 1:
-        _init_worker(workspaces, settings, model_source, pooled=False)
-        signal.signal(signal.SIGINT, signal.default_int_handler)  # in-process: Ctrl-C must reach the writer
-        for problem in problems:
-            yield _solve(problem)
-        return
-    # spawn, not fork: the writer may already run threads (the progress bar), torch and OMPL.
-    context = multiprocessing.get_context("spawn")
-    pool = context.Pool(jobs, initializer=_init_worker, initargs=(workspaces, settings, model_source))
-    try:
-        yield from pool.imap_unordered(_solve, problems, chunksize=1)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
-        # Release the pool's semaphores now: the CLI ends with os._exit, and the resource
-        # tracker would otherwise print a "leaked semaphore" warning (as kgp.oracle.run does).
-        del pool
-        gc.collect()
-
-
-def _ray_solve(problem: BenchProblem, workspaces: dict[str, Workspace], settings: BenchSettings, model_source) -> ProblemOutcome:
-    if "settings" not in _state or _state["settings"] != settings:
-        import torch  # noqa: PLC0415
-
-        torch.set_num_threads(1)
-        _state["workspaces"], _state["settings"] = workspaces, settings
-        _state["model"] = _model(model_source)
-        seed_ompl(settings.seed)
-        _warm_up(_state["model"], next(iter(workspaces.values())))
-    return _solve(problem)
-
-
-def _run_ray(problems: list[BenchProblem], workspaces, settings, model_source, address: str) -> Iterator[ProblemOutcome]:
-    try:
-        import ray  # noqa: PLC0415
-    except ImportError:
-        raise InputError("--ray needs the optional Ray extra: pip install 'kgp[ray]'") from None
-    if not ray.is_initialized():
-        ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING, include_dashboard=False)
-    remote = ray.remote(num_cpus=1)(_ray_solve)
-    shared = ray.put(workspaces), ray.put(settings), ray.put(model_source)
-    window = max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
-    queue = list(reversed(problems))
-    running: list = []
-    try:
-        while queue or running:
-            while queue and len(running) < window:
-                running.append(remote.remote(queue.pop(), *shared))
-            ready, running = ray.wait(running, num_returns=1)
-            for ref in ready:
-                yield ray.get(ref)
-    finally:
-        for ref in running:
-            ray.cancel(ref, force=True)
-
-
 # -- the journal ---------------------------------------------------------------------------
+def _outcome(data: dict[str, Any]) -> ProblemOutcome:
+    return ProblemOutcome(data["workspace"], int(data["problem"]), data["rows"], data.get("task_time_s", 0.0))
+
+
 def read_journal(path: Path) -> tuple[BenchSettings | None, list[ProblemOutcome]]:
     """Settings and finished problems of ``<out>/runs.jsonl``; a torn last line is ignored."""
-    if not path.exists():
+    header, outcomes = read_lines(path, BENCH_JOURNAL_FORMAT, _outcome, "delete it to re-run that problem")
+    if header is None:
         return None, []
-    lines = [line for line in path.read_text(encoding="utf-8").split("\n") if line.strip()]
-    if not lines:
-        return None, []
-    try:
-        header = json.loads(lines[0])
-    except json.JSONDecodeError:
-        raise FormatError(f"{path}: the first line is not a {BENCH_JOURNAL_FORMAT} header") from None
-    if not isinstance(header, dict) or header.get("format") != BENCH_JOURNAL_FORMAT:
-        raise FormatError(f"{path}: not a {BENCH_JOURNAL_FORMAT} journal")
-    settings = BenchSettings.from_json(header["settings"])
-    outcomes = []
-    for i, line in enumerate(lines[1:]):
-        try:
-            data = json.loads(line)
-            outcomes.append(ProblemOutcome(data["workspace"], int(data["problem"]), data["rows"], data.get("task_time_s", 0.0)))
-        except (json.JSONDecodeError, KeyError, TypeError):
-            if i == len(lines) - 2:
-                log.info("%s: ignoring a torn last line", path)
-                continue
-            raise FormatError(f"{path}: line {i + 2} is damaged; delete it to re-run that problem") from None
-    return settings, outcomes
+    if not isinstance(header.get("settings"), dict):
+        raise FormatError(f"{path}: the header holds no settings; delete the journal to start over")
+    return BenchSettings.from_json(header["settings"]), outcomes
 
 
 @dataclass(frozen=True)
@@ -374,39 +296,25 @@ def run_bench(
     todo = [p for p in problems.problems if p.key not in finished]
     if on_start is not None:
         on_start(len(finished), len(problems.problems))
-    if old_settings is None:  # written whole, so a crash never leaves half a header
-        atomic_write_text(journal, json.dumps({"format": BENCH_JOURNAL_FORMAT, "settings": settings.to_json()}) + "\n")
-    else:
-        # Cut a torn last line (read_journal ignored it: its problem runs again) before appending, even
-        # when it is the first record: left in place, it becomes a damaged middle line for every later run.
-        text = journal.read_bytes()
-        if not text.endswith(b"\n"):
-            with open(journal, "r+b") as handle:
-                handle.truncate(text.rfind(b"\n") + 1)
-    workers = 0
+    header = {"format": BENCH_JOURNAL_FORMAT, "settings": settings.to_json()}
+    workers = None
     t0 = time.perf_counter()
-    if todo:
-        if ray_address is not None:
-            stream = _run_ray(todo, problems.workspaces, settings, model_source, ray_address)
-        else:
-            workers = min(jobs if jobs > 0 else (os.cpu_count() or 1), len(todo))
-            stream = _run_local(todo, problems.workspaces, settings, model_source, workers)
-        with open(journal, "a", encoding="utf-8") as handle:
+    # A kept journal has its torn last line (read_journal ignored it: its problem runs again) cut before
+    # anything is appended, even when it is the first record: left in place, it would become a damaged
+    # middle line for every later run.
+    with JournalWriter(journal, header, keep=old_settings is not None) as lines:
+        if todo:
+            workers = open_workers(setup_worker, WorkerPayload(dict(problems.workspaces), settings, model_source),
+                                   jobs, len(todo), ray_address)
             try:
-                for outcome in stream:
-                    handle.write(json.dumps({"workspace": outcome.workspace, "problem": outcome.problem,
-                                             "task_time_s": outcome.task_time_s, "rows": outcome.rows}, allow_nan=False) + "\n")
-                    handle.flush()
+                for outcome in run_all(workers, _solve, todo):
+                    lines.append({"workspace": outcome.workspace, "problem": outcome.problem,
+                                  "task_time_s": outcome.task_time_s, "rows": outcome.rows})
                     finished[(outcome.workspace, outcome.problem)] = outcome
                     if on_result is not None:
                         on_result(outcome)
             finally:
-                if hasattr(stream, "close"):
-                    stream.close()
-        if ray_address is not None:
-            import ray  # noqa: PLC0415
-
-            workers = int(ray.cluster_resources().get("CPU", 1))
+                workers.close()
     wall = time.perf_counter() - t0
     ordered = [finished[p.key] for p in problems.problems if p.key in finished]
-    return BenchRun(settings, ordered, len(todo), wall, max(workers, 1), dict(problems.workspaces))
+    return BenchRun(settings, ordered, len(todo), wall, 1 if workers is None else workers.workers, dict(problems.workspaces))

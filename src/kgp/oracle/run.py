@@ -1,11 +1,10 @@
 """Running the oracle: problems out to workers, results back to one writer.
 
-The main process is the only writer. Workers (a local process pool, or Ray
-tasks on a cluster) first generate the pending problems, one task per
-workspace (its reachability roadmap is built once there), then plan one
-problem per task with their own pybullet checker and send back an
-:class:`OracleRecord`. The writer
-appends each record to the journal (flushed), rewrites the HDF5 file
+The main process is the only writer. Workers (:mod:`kgp.parallel.pool`: this
+process, a local process pool, or Ray tasks on a cluster) first generate the
+pending problems, one task per workspace (its reachability roadmap is built once
+there), then plan one problem per task with their own checker and send back an
+:class:`OracleRecord` (:mod:`kgp.oracle.tasks`). The writer appends each record to the journal (flushed), rewrites the HDF5 file
 atomically every ``checkpoint_s`` seconds, and once more at the end, when the
 journal is deleted. Rerunning the same command resumes: finished problems are
 read back from the file and the journal, and only the rest are planned.
@@ -17,21 +16,15 @@ problem a pose of it, which generation, planning and validation all see.
 
 from __future__ import annotations
 
-import collections
-import gc
 import logging
 import math
-import multiprocessing
 import os
-import queue
-import signal
 import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from importlib import resources
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
-
+from typing import Callable, Iterable
 
 from kgp._io import output_lock
 from kgp.collision import CollisionChecker
@@ -39,9 +32,10 @@ from kgp.errors import InputError, SettingsMismatchError
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.human import OracleMotion, with_arm
 from kgp.oracle.journal import Journal, journal_motion, journal_path, read_journal
-from kgp.planning.ompl import get_planner, plan_ompl
+from kgp.oracle.tasks import Outcome, WorkerPayload, schedule, setup_worker
+from kgp.parallel.pool import open_workers
+from kgp.planning.ompl import get_planner
 from kgp.planning.result import PlanStatus
-from kgp.oracle.problems import Problem, make_problem, problem_roadmap
 from kgp.scenes import disassembly
 from kgp.workspace import Workspace, load_workspace
 
@@ -103,217 +97,6 @@ def resolve_workspaces(specs: Iterable[str]) -> list[Workspace]:
     if len(out) > MAX_WORKSPACES:
         raise InputError(f"{len(out)} workspaces; one run takes at most {MAX_WORKSPACES}")
     return out
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """A finished problem as a worker returns it: the record, its checker work and its wall time [s]."""
-
-    record: OracleRecord
-    checks: int
-    task_time_s: float
-
-
-# -- the worker side: module globals hold the run's workspaces and checkers ---------
-_worker_workspaces: list[Workspace] = []
-_worker_settings: OracleSettings | None = None
-_worker_motion: OracleMotion | None = None
-_worker_key: str | None = None
-_worker_checkers: dict[tuple, CollisionChecker] = {}
-#: Checkers a worker keeps open; tasks arrive in workspace order, so a few suffice.
-_CHECKERS_KEPT = 4
-
-
-def _init_worker(
-    workspaces: list[Workspace], settings: OracleSettings, motion: OracleMotion | None = None, ignore_interrupt: bool = True
-) -> None:
-    global _worker_workspaces, _worker_settings, _worker_motion
-    if ignore_interrupt:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the writer handles Ctrl-C and stops the pool
-        from kgp.geometry.scene import set_threads  # noqa: PLC0415
-
-        set_threads(1)  # one core per worker: the fast checker's threads would fight the other workers
-    _worker_workspaces = list(workspaces)
-    _worker_settings = settings
-    _worker_motion = motion
-
-
-def _checker(workspace: Workspace, resolution: float, backend: str, motion_check: str = "sampled") -> CollisionChecker:
-    """One checker per workspace and checker setting per worker, built on first use.
-
-    The key holds everything that changes what a checker answers: the workspace (its YAML,
-    the worker's arm included), the resolution [rad], the backend and the motion check.
-    """
-    key = (workspace.to_yaml(), float(resolution), backend, motion_check)
-    checker = _worker_checkers.get(key)
-    if checker is None:
-        if len(_worker_checkers) >= _CHECKERS_KEPT:
-            oldest = next(iter(_worker_checkers))
-            _worker_checkers.pop(oldest).close()
-        checker = _worker_checkers[key] = CollisionChecker(workspace, resolution=resolution, backend=backend,
-                                                           motion_check=motion_check)
-    return checker
-
-
-def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
-    """Worker task: the problems ``indices`` of workspace number ``workspace_index``.
-
-    Each workspace's roadmap is built once here, not once per problem.
-    """
-    workspace_index, indices = item
-    settings = _worker_settings
-    assert settings is not None
-    checker = _checker(_worker_workspaces[workspace_index], settings.resolution_rad, settings.checker)
-    roadmap = problem_roadmap(checker, settings.seed)
-    motion = None if _worker_motion is None else _worker_motion.motion
-    return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap, motion) for i in indices]
-
-
-def solve_problem(problem: Problem) -> Outcome:
-    """Worker task: plan ``problem`` with the run's oracle settings."""
-    settings = _worker_settings
-    assert settings is not None
-    t0 = time.perf_counter()
-    checker = _checker(_worker_workspaces[problem.workspace_index], settings.resolution_rad, settings.checker,
-                       settings.motion_check)
-    if checker.workspace.human is not None:
-        checker.set_human(problem.human)  # None parks it: a static problem in a workspace with an arm
-    checks_before = checker.checks
-    result = plan_ompl(checker, problem.start, problem.goal, settings.planner, settings.time_limit_s, simplify=settings.simplify)
-    record = OracleRecord(
-        workspace=problem.workspace,
-        index=problem.index,
-        seed=problem.seed,
-        start=problem.start,
-        goal=problem.goal,
-        split=problem.split,
-        status=result.status.value,
-        planning_time_s=result.planning_time_s,
-        cost_ee_m=result.ee_path_length_m,
-        cost_joint_rad=result.joint_path_length_rad,
-        waypoints=result.waypoints,  # (0, 6) unless solved
-        human=problem.human,
-        human_time_s=problem.human_time_s,
-    )
-    return Outcome(record, checker.checks - checks_before, time.perf_counter() - t0)
-
-
-# -- backends: ``submit`` a worker task, ``next`` returns (tag, result) of a finished one ------
-class _LocalBackend:
-    """``jobs`` spawned processes (or this process for ``jobs == 1``)."""
-
-    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, jobs: int, motion: OracleMotion | None = None) -> None:
-        self.workers = jobs
-        self._pool = None
-        self._done: queue.Queue = queue.Queue()
-        if jobs == 1:
-            _init_worker(workspaces, settings, motion, ignore_interrupt=False)
-        else:
-            # spawn, not fork: the writer may already run threads (the progress bar) and OMPL.
-            context = multiprocessing.get_context("spawn")
-            self._pool = context.Pool(jobs, initializer=_init_worker, initargs=(workspaces, settings, motion))
-
-    def submit(self, tag: str, function: Callable, item) -> None:
-        if self._pool is None:
-            self._done.put((tag, function(item)))
-            return
-        self._pool.apply_async(
-            function, (item,), callback=lambda result: self._done.put((tag, result)),
-            error_callback=lambda error: self._done.put(("error", error)),
-        )
-
-    def next(self):
-        while True:
-            try:
-                tag, result = self._done.get(timeout=0.5)  # a timeout keeps Ctrl-C responsive
-            except queue.Empty:
-                continue
-            if tag == "error":
-                raise result
-            return tag, result
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
-            # Release the pool's semaphores now: the CLI ends with os._exit, and the
-            # resource tracker would otherwise warn about them on the user's terminal.
-            gc.collect()
-
-
-def _ray_call(function: Callable, workspace_yamls: list[str], settings: dict, motion: OracleMotion | None, item):
-    """Ray task body: set up this worker process for the run (once), then run ``function(item)``."""
-    global _worker_key
-    key = repr((workspace_yamls, settings, None if motion is None else motion.sha256))
-    if _worker_key != key:
-        _init_worker([Workspace.from_yaml(text) for text in workspace_yamls], OracleSettings(**settings), motion, ignore_interrupt=False)
-        _worker_key = key
-    return function(item)
-
-
-class _RayBackend:
-    """Ray tasks on an existing cluster (``address``), or on the instance this process already started."""
-
-    def __init__(self, workspaces: list[Workspace], settings: OracleSettings, address: str, motion: OracleMotion | None = None) -> None:
-        try:
-            import ray  # noqa: PLC0415
-        except ImportError:
-            raise InputError("--ray needs the optional Ray extra: pip install 'kgp[ray]'") from None
-        self._ray = ray
-        if not ray.is_initialized():
-            ray.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
-        self.workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        self._remote = ray.remote(num_cpus=1)(_ray_call)
-        self._workspaces = ray.put([w.to_yaml() for w in workspaces])
-        self._settings = settings.to_attrs()
-        self._motion = ray.put(motion)
-        self._running: dict = {}
-
-    def submit(self, tag: str, function: Callable, item) -> None:
-        self._running[self._remote.remote(function, self._workspaces, self._settings, self._motion, item)] = tag
-
-    def next(self):
-        ready, _ = self._ray.wait(list(self._running), num_returns=1)
-        tag = self._running.pop(ready[0])
-        return tag, self._ray.get(ready[0])
-
-    def close(self) -> None:
-        for ref in self._running:
-            self._ray.cancel(ref, force=True)
-        self._running = {}
-
-
-def _schedule(backend, pending: dict[int, list[int]]) -> Iterator[Outcome]:
-    """Run the pending problems on ``backend``; yield each outcome as it arrives.
-
-    One workspace's problems are generated (roadmap and all) while the other
-    workers plan the previous workspace's problems, so the roadmaps cost one
-    worker's time, not everyone's. At most ``2 x workers`` tasks are in flight,
-    so a stop loses little and results stream back in order of completion.
-    """
-    generate = [(w, tuple(indices)) for w, indices in pending.items()]
-    generate.reverse()
-    problems: collections.deque[Problem] = collections.deque()
-    window = 2 * backend.workers
-    in_flight = generating = 0
-    while generate or problems or in_flight:
-        while in_flight < window:
-            if generate and not generating and len(problems) < window:
-                backend.submit("generate", generate_problems, generate.pop())
-                generating = 1
-            elif problems:
-                backend.submit("solve", solve_problem, problems.popleft())
-            else:
-                break
-            in_flight += 1
-        tag, result = backend.next()
-        in_flight -= 1
-        if tag == "generate":
-            generating = 0
-            problems.extend(sorted(result, key=lambda p: p.index))
-        else:
-            yield result
 
 
 # -- the writer ----------------------------------------------------------------------
@@ -438,11 +221,18 @@ def _remove_if_empty(out: Path) -> None:
         log.debug("could not check %s for removal", out, exc_info=True)
 
 
-def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, human) -> RunSummary:
-    """:func:`run_oracle` once its lock is held."""
-    if human is not None:
-        workspaces = [with_arm(w) for w in workspaces]
-    journal_file = journal_path(out)
+@dataclass(frozen=True)
+class _Resumed:
+    """What the file and its journal hold, merged with the workspaces this run asks for."""
+
+    records: dict[tuple[str, int], OracleRecord]
+    workspaces: dict[str, Workspace]  # the file's, then the new ones: positions are part of the seeds
+    attrs: dict
+
+
+def _resume(out: Path, journal_file: Path, workspaces: list[Workspace], settings: OracleSettings,
+            human: OracleMotion | None) -> _Resumed:
+    """Read ``out`` and its journal back, refusing either if made with other settings or another motion."""
     records: dict[tuple[str, int], OracleRecord] = {}
     known: dict[str, Workspace] = {}
     attrs: dict = {}
@@ -465,38 +255,42 @@ def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_
     if unknown:
         # A journal written before its workspaces reached the HDF5 file: they must be requested now.
         raise SettingsMismatchError(f"{journal_file} holds problems of {', '.join(sorted(unknown))}, which this run does not name")
-    index_of = {name: i for i, name in enumerate(merged)}
-    tasks = [(index_of[w.name], i) for w in workspaces for i in range(per) if (w.name, i) not in records]
-    total = len(records) + len(tasks)
-    if on_start is not None:
-        on_start(len(records), total)
-
     # the creation time is the first run's, not the last rewrite's
     attrs = {**attrs, "created_utc": attrs.get("created_utc") or datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    return _Resumed(records, merged, attrs)
+
+
+def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, human) -> RunSummary:
+    """:func:`run_oracle` once its lock is held."""
+    if human is not None:
+        workspaces = [with_arm(w) for w in workspaces]
+    journal_file = journal_path(out)
+    resumed = _resume(out, journal_file, workspaces, settings, human)
+    records, merged = resumed.records, resumed.workspaces
+    index_of = {name: i for i, name in enumerate(merged)}
+    pending: dict[int, list[int]] = {}  # workspace position -> problem indices to plan
+    for workspace in workspaces:
+        todo = [i for i in range(per) if (workspace.name, i) not in records]
+        if todo:
+            pending[index_of[workspace.name]] = todo
+    planning = sum(len(indices) for indices in pending.values())
+    if on_start is not None:
+        on_start(len(records), len(records) + planning)
 
     def checkpoint() -> None:
-        write_dataset(out, build_dataset(settings, merged, records.values(), attrs, human))
+        write_dataset(out, build_dataset(settings, merged, records.values(), resumed.attrs, human))
 
     checkpoint()  # the file opens from the first second on, and holds the journal's records
-    if not tasks:
+    if not planning:
         journal_file.unlink(missing_ok=True)
-        return RunSummary(len(records), 0, sum(r.status == PlanStatus.SOLVED for r in records.values()), 0.0, 0.0, 0.0, 0)
+        return RunSummary(len(records), 0, _solved(records), 0.0, 0.0, 0.0, 0)
     journal = Journal(journal_file, settings, None if human is None else {"sha256": human.sha256, "source": human.source})
-    ordered = list(merged.values())
-    pending: dict[int, list[int]] = {}
-    for workspace_index, index in tasks:
-        pending.setdefault(workspace_index, []).append(index)
-    if ray_address is not None:
-        backend = _RayBackend(ordered, settings, ray_address, human)
-    else:
-        workers = jobs if jobs > 0 else (os.cpu_count() or 1)
-        backend = _LocalBackend(ordered, settings, min(workers, len(tasks)), human)
-    planned = 0
-    planning_time = task_time = 0.0
-    t0 = time.perf_counter()
-    last_checkpoint = time.monotonic()
+    workers = open_workers(setup_worker, WorkerPayload(tuple(merged.values()), settings, human), jobs, planning, ray_address)
+    planned, planning_time, task_time = 0, 0.0, 0.0
+    t0 = last_checkpoint = time.perf_counter()
     try:
-        for outcome in _schedule(backend, pending):
+        # Ctrl-C or an error ends the loop: what finished is in the journal, and the finally keeps it.
+        for outcome in schedule(workers, pending):
             journal.append(outcome.record)
             records[outcome.record.key] = outcome.record
             planned += 1
@@ -504,20 +298,19 @@ def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_
             task_time += outcome.task_time_s
             if on_result is not None:
                 on_result(outcome)
-            if time.monotonic() - last_checkpoint >= checkpoint_s:
+            if time.perf_counter() - last_checkpoint >= checkpoint_s:
                 checkpoint()
                 journal.reset()
-                last_checkpoint = time.monotonic()
+                last_checkpoint = time.perf_counter()
         wall = time.perf_counter() - t0
-    except BaseException:
-        # Ctrl-C or an error: keep what finished (the journal already has it), then stop.
-        backend.close()
+    finally:
+        workers.close()
         checkpoint()
         journal.remove()
-        raise
-    backend.close()
-    checkpoint()
-    journal.remove()
-    solved = sum(r.status == PlanStatus.SOLVED for r in records.values())
+    solved = _solved(records)
     log.info("oracle: %d planned in %.1f s, %d of %d solved", planned, wall, solved, len(records))
-    return RunSummary(len(records), planned, solved, wall, planning_time, task_time, backend.workers)
+    return RunSummary(len(records), planned, solved, wall, planning_time, task_time, workers.workers)
+
+
+def _solved(records: dict[tuple[str, int], OracleRecord]) -> int:
+    return sum(r.status == PlanStatus.SOLVED for r in records.values())

@@ -1,0 +1,95 @@
+"""Workers: this process, a spawned pool, or Ray; set up once per process, a bounded window of tasks."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from kgp.parallel.pool import LocalWorkers, open_workers, run_all, window
+
+# -- tasks: module-level, so a spawned worker finds them by name -------------------------
+_state: dict = {}
+
+
+def _setup(payload, pooled: bool) -> None:
+    _state.update(payload=payload, pooled=pooled, setups=_state.get("setups", 0) + 1)
+
+
+def _task(item: int) -> tuple[int, int, object, bool, int]:
+    return item, item * item, _state["payload"], _state["pooled"], os.getpid()
+
+
+def _fails(item: int) -> int:
+    raise ValueError(f"task {item} failed")
+
+
+@pytest.fixture(autouse=True)
+def _clean():
+    _state.clear()
+    yield
+    _state.clear()
+
+
+def test_one_job_runs_in_this_process_in_order_after_one_setup():
+    workers = open_workers(_setup, {"seed": 3}, jobs=1)
+    try:
+        results = list(run_all(workers, _task, range(10)))
+    finally:
+        workers.close()
+    assert [r[:2] for r in results] == [(i, i * i) for i in range(10)]
+    assert {r[2]["seed"] for r in results} == {3} and not any(r[3] for r in results)
+    assert {r[4] for r in results} == {os.getpid()} and _state["setups"] == 1
+
+
+def test_a_pool_sets_every_worker_up_and_returns_every_result_once():
+    workers = open_workers(_setup, {"seed": 5}, jobs=2, tasks=50)
+    try:
+        assert isinstance(workers, LocalWorkers) and workers.workers == 2 and window(workers) == 4
+        results = list(run_all(workers, _task, range(12)))
+    finally:
+        workers.close()
+    assert sorted(r[:2] for r in results) == [(i, i * i) for i in range(12)]
+    assert all(r[2] == {"seed": 5} and r[3] for r in results)  # the payload reached the workers; they know they are pooled
+    assert os.getpid() not in {r[4] for r in results} and "setups" not in _state  # nothing ran here
+
+
+def test_no_more_processes_than_tasks():
+    workers = open_workers(_setup, None, jobs=8, tasks=1)
+    assert workers.workers == 1
+    workers.close()
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_failing_task_raises_its_error_in_the_writer(jobs):
+    workers = open_workers(_setup, None, jobs=jobs)
+    try:
+        with pytest.raises(ValueError, match="task 0 failed"):
+            list(run_all(workers, _fails, range(3)))
+    finally:
+        workers.close()
+
+
+def test_tags_come_back_with_their_results():
+    workers = open_workers(_setup, "p", jobs=1)
+    workers.submit(_task, 2, "square")
+    workers.submit(_task, 3, "other")
+    assert [workers.next()[0], workers.next()[0]] == ["square", "other"]
+    workers.close()
+
+
+@pytest.mark.ray
+def test_ray_sets_each_worker_up_once_per_run():
+    ray = pytest.importorskip("ray")
+    # Ray's workers import this module by name too: give them its folder
+    path = os.pathsep.join(p for p in (os.path.dirname(__file__), os.environ.get("PYTHONPATH", "")) if p)
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
+    try:
+        first = open_workers(_setup, "one", ray_address="auto")
+        results = list(run_all(first, _task, range(6)))
+        second = open_workers(_setup, "two", ray_address="auto")
+        again = list(run_all(second, _task, range(6)))
+    finally:
+        ray.shutdown()
+    assert first.workers == 2 and sorted(r[:2] for r in results) == [(i, i * i) for i in range(6)]
+    assert {r[2] for r in results} == {"one"} and {r[2] for r in again} == {"two"}  # a new run, a new setup
