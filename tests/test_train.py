@@ -16,7 +16,9 @@ from kgp.errors import InputError, SettingsMismatchError
 from kgp.formats import CHECKPOINT_KEYS, MODEL_FORMAT
 from kgp.model import ModelConfig, load_model
 from kgp.oracle.dataset import read_dataset
-from kgp.train import BEST, LAST, LOG_COLUMNS, LOG_CSV, LOSS_PNG, TrainConfig, motion_set, resample, split_motions, train
+from kgp.train import BEST, LAST, LOG_COLUMNS, LOG_CSV, LOSS_PNG, TrainConfig, train
+from kgp.train.motions import motion_set, split_motions
+from kgp.train.targets import resample, resample_keeping_vertices
 
 TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
 
@@ -42,8 +44,6 @@ def test_resample_keeps_ends_and_bounds_the_step(step, rng):
 @pytest.mark.parametrize("step", [0.05, 0.13, 0.5])
 def test_vertex_keeping_resampling_stays_on_the_path(step, rng):
     """Every vertex is kept and every state lies on its own segment of the path (property, seeded)."""
-    from kgp.train import resample_keeping_vertices
-
     for _ in range(20):
         path = np.cumsum(rng.uniform(-0.4, 0.4, (rng.integers(2, 6), 6)), axis=0)
         out = resample_keeping_vertices(path, step)
