@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 import torch
 
+from kgp.archs import ARCHS
 from kgp.graph import CORNERS, FEATURES, FIRST_OBSTACLE, JOINTS, build_graph, node_count, normalized_adjacency, structure
-from kgp.model import ARCHS, KGNet, ModelConfig
+from kgp.model import KGNet, ModelConfig
 
 ARCH_NAMES = sorted(ARCHS)
 
@@ -30,6 +31,16 @@ def double_model(arch: str, seed: int = 0, hidden: int = 8, layers: int = 3) -> 
 def graph_of(model: KGNet, current, goal, corners, box_mask=None, human=None):
     return build_graph(current, goal, corners, box_mask, human, model.config.spec.features, model.config.stats, torch.float64,
                        model.config.spec.degree)
+
+
+def dense_embeddings(model: KGNet, graph) -> np.ndarray:
+    """Node embeddings after the model's last layer on the graph's dense adjacency, (B, N, hidden):
+    the paper's layer stack, as :meth:`KGNet.forward` runs it before the read-out."""
+    h = graph.features
+    with torch.no_grad():
+        for conv in model.convs:
+            h = conv(h, graph.adjacency)
+    return h.numpy()
 
 
 def output(model: KGNet, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
@@ -112,21 +123,21 @@ def test_feature_width_is_common_and_zero_padded(arch, rng):
 def test_information_flows_into_the_joints_only(arch, rng):
     model = double_model(arch)
     current, goal, corners, human = random_inputs(rng, 3, 2, humans=2)
-    base = model.embeddings(graph_of(model, current, goal, corners, human=human)).detach().numpy()
+    base = dense_embeddings(model, graph_of(model, current, goal, corners, human=human))
 
     moved = corners.copy()
     moved[:, 1, 4] += rng.uniform(0.05, 0.2, 3)
-    after = model.embeddings(graph_of(model, current, goal, moved, human=human)).detach().numpy()
+    after = dense_embeddings(model, graph_of(model, current, goal, moved, human=human))
     assert np.all(np.abs(after[:, :JOINTS] - base[:, :JOINTS]).max(axis=(1, 2)) > 1e-9), "an obstacle must reach the joints"
     np.testing.assert_array_equal(after[:, JOINTS:FIRST_OBSTACLE], base[:, JOINTS:FIRST_OBSTACLE])
 
     human2 = human + 0.1
-    after = model.embeddings(graph_of(model, current, goal, corners, human=human2)).detach().numpy()
+    after = dense_embeddings(model, graph_of(model, current, goal, corners, human=human2))
     assert np.all(np.abs(after[:, :JOINTS] - base[:, :JOINTS]).max(axis=(1, 2)) > 1e-9), "the human must reach the joints"
 
     bent = current.copy()
     bent[:, 2] += 0.3
-    after = model.embeddings(graph_of(model, bent, goal, corners, human=human)).detach().numpy()
+    after = dense_embeddings(model, graph_of(model, bent, goal, corners, human=human))
     assert np.all(np.abs(after[:, :JOINTS] - base[:, :JOINTS]).max(axis=(1, 2)) > 1e-9)
     np.testing.assert_array_equal(after[:, JOINTS:], base[:, JOINTS:])  # goal, obstacle, human nodes untouched
 
@@ -190,7 +201,9 @@ def test_structured_propagation_equals_the_dense_product(arch, rng):
     graph = graph_of(model, current, goal, corners, mask, human)
     with torch.no_grad():
         dense = model(graph, torch.as_tensor(current), torch.as_tensor(goal)).numpy()
-        fast = model.propagate(graph.features, graph.mask, torch.as_tensor(current), torch.as_tensor(goal)).numpy()
+        own = 2 * JOINTS  # the current-joint and goal nodes come first; the trainer's grouped path, one group a graph
+        fast = model.propagate_grouped(graph.features[:, :own], graph.features[:, own:], graph.mask[:, own:],
+                                       torch.arange(len(current)), torch.as_tensor(current), torch.as_tensor(goal)).numpy()
     np.testing.assert_allclose(fast, dense, rtol=0, atol=1e-12)
 
 

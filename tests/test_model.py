@@ -9,7 +9,8 @@ import torch
 from kgp.errors import FormatError, InputError
 from kgp.formats import MODEL_FORMAT
 from kgp.graph import CORNERS
-from kgp.model import ARCHS, GraphConvolution, KGNet, ModelConfig, load_checkpoint, load_model, save_checkpoint
+from kgp.archs import ARCHS
+from kgp.model import GraphConvolution, KGNet, ModelConfig, load_checkpoint, load_model, save_checkpoint
 
 
 def small_model(arch: str = "residual", seed: int = 0, **kw) -> KGNet:

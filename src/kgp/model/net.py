@@ -1,0 +1,181 @@
+"""The motion generator :class:`KGNet` (KG-Planner Sec. IV-B): stacked graph convolutions, a sum
+read-out over all nodes and an output layer to the next configuration."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from kgp.errors import InputError
+from kgp.graph import FEATURES, JOINTS, Graph, node_features
+from kgp.model.config import ModelConfig
+from kgp.model.layers import GraphConvolution, normalisation, straight_step
+from kgp.model.planning import SharedNodes
+
+
+class KGNet(nn.Module):
+    r"""KG-Planner's motion generator Delta_gen.
+
+    .. math::
+        H^k = \mathrm{ReLU}(\hat A H^{k-1} W^{k-1}),\quad
+        \hat\theta = O_w\Big(\sum_{v_m \in G} h^K_{v_m}\Big)
+
+    For a ``residual`` arch the output is ``q + step * O_w(...)`` (plus the straight
+    step toward the goal for ``straight_prior``); see :data:`ARCHS`.
+
+    :meth:`forward` is the literal dense product; :meth:`propagate_grouped` (training)
+    and :meth:`predict` (planning) compute the same without N x N matrices.
+
+    Args:
+        config: the :class:`ModelConfig`.
+
+    Shapes:
+        - input: a :class:`kgp.graph.Graph` (features (B, N, F), adjacency (B, N, N),
+          mask (B, N)), the current configurations (B, 6) [rad] and the goals (B, 6)
+        - output: next configurations (B, 6) [rad]
+    """
+
+    def __init__(self, config: ModelConfig) -> None:
+        super().__init__()
+        self.config = config
+        width = FEATURES[config.spec.features]
+        sizes = [width] + [config.hidden] * config.layers
+        self.convs = nn.ModuleList(GraphConvolution(a, b) for a, b in zip(sizes[:-1], sizes[1:]))
+        readout = config.hidden * (1 + JOINTS if config.spec.joint_readout else 1)
+        self.output = nn.Linear(readout, 6)
+        self._shared = SharedNodes()  # predict's cache (a plain object: not in the state dict)
+        self.reset_parameters()
+
+    def reset_parameters(self) -> None:
+        for conv in self.convs:
+            conv.reset_parameters()
+        self.output.reset_parameters()
+
+    @property
+    def human_nodes(self) -> int:
+        """Human-arm joint nodes the model was trained with (0: a static model)."""
+        return self.config.human_nodes
+
+    def forward(self, graph: Graph, current: torch.Tensor, goal: torch.Tensor | None = None) -> torch.Tensor:
+        """The literal computation: dense ``A_hat @ (H W)`` with the graph's adjacency.
+
+        The reference the two fast paths are tested against (tests/test_graph.py, tests/test_model.py);
+        training runs :meth:`propagate_grouped`, planning :meth:`predict`.
+        """
+        h = graph.features
+        for conv in self.convs:
+            h = conv(h, graph.adjacency)
+        readout = (h * graph.mask.unsqueeze(-1).to(h.dtype)).sum(dim=1)
+        return self._head(readout, h, current, goal)
+
+    def propagate_grouped(
+        self, own: torch.Tensor, shared: torch.Tensor, shared_mask: torch.Tensor, group: torch.Tensor, current: torch.Tensor,
+        goal: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """The paper's propagation with the obstacle / human nodes computed once per group.
+
+        Equal to :meth:`forward` up to rounding (tested). With the directional
+        adjacency every goal / obstacle / human node has degree 1, so its row of
+        ``A_hat`` is its self-loop: its embedding never depends on the joints, and
+        graphs that share a workspace (all steps of a motion, or the forward and
+        backward query of the planner) share those embeddings. Joint row ``i`` is
+        the chain part plus ``1 / sqrt(d_i)`` times the sum over the present
+        non-joint nodes, ``d_i = 1 + chain neighbours + present non-joint nodes``.
+
+        Shapes:
+            - own: current-joint and goal node features (B, 12, F)
+            - shared: obstacle / human node features (G, M, F); shared_mask (G, M) bool
+            - group: which shared set each graph uses, (B,) long in [0, G)
+            - current: (B, 6) [rad] -> output (B, 6) [rad]
+            - goal: (B, 6) [rad], needed by a ``straight_prior`` arch only
+        """
+        present = shared_mask.to(own.dtype).unsqueeze(-1)  # (G, M, 1)
+        chain, inv_sqrt, own_scale = normalisation(self.config.spec.degree, present, group)
+        h, g = own, shared
+        for conv in self.convs:
+            xw = h @ conv.weight.T
+            gw = g @ conv.weight.T
+            incoming = xw[:, JOINTS:].sum(dim=1, keepdim=True) + (present * gw).sum(dim=1, keepdim=True)[group]
+            joints = torch.bmm(chain, xw[:, :JOINTS]) + inv_sqrt * incoming
+            h = torch.relu(torch.cat([joints, own_scale * xw[:, JOINTS:]], dim=1) + conv.bias)
+            g = torch.relu(own_scale * gw + conv.bias)
+        readout = h.sum(dim=1) + (present * g).sum(dim=1)[group]
+        return self._head(readout, h, current, goal)
+
+    def _head(self, readout: torch.Tensor, h: torch.Tensor, current: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
+        """Output layer O_w on the read-out (B, hidden); ``h`` (B, >=6, hidden) holds the joint nodes first."""
+        spec = self.config.spec
+        if spec.joint_readout:
+            readout = torch.cat([readout, h[:, :JOINTS].flatten(1)], dim=1)
+        out = self.output(readout)
+        if not spec.residual:
+            return out
+        out = current + self.config.step * out
+        if spec.straight_prior:
+            if goal is None:
+                raise ValueError(f"arch {self.config.arch!r} needs the goal configurations")
+            out = out + straight_step(current, goal, self.config.step)
+        return out
+
+    def features(self, current: torch.Tensor, goal: torch.Tensor, corners: torch.Tensor, human: torch.Tensor | None = None) -> torch.Tensor:
+        """This arch's node features, (B, N, F)."""
+        return node_features(current, goal, corners, human, self.config.spec.features, self.config.stats)
+
+    @torch.inference_mode()
+    def predict(self, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
+        """Next configurations for a batch, numpy in and out (the planner's entry).
+
+        Forward and backward branches of the bi-directional planner go in one call:
+        ``current = [q_a, q_b]``, ``goal = [q_b, q_a]``.
+
+        Args:
+            current: (B, 6) or (6,) [rad].
+            goal: (B, 6) or (6,) [rad].
+            corners: (K, 8, 3) shared by the batch, or (B, K, 8, 3) [m].
+            box_mask: (B, K) bool for padded ``corners``; default all present.
+            human: (B, H, 3) or (H, 3) [m] or None.
+
+        Returns:
+            (B, 6) or (6,) [rad], float64.
+
+        Raises:
+            InputError: ``human`` is missing for a model with human nodes, given to
+                one without, or has another number of joints than the model's.
+        """
+        self._check_human(human)
+        current = np.asarray(current, dtype=np.float32)
+        single = current.ndim == 1
+        current_t = torch.from_numpy(np.atleast_2d(current))
+        goal_t = torch.from_numpy(np.atleast_2d(np.asarray(goal, dtype=np.float32)))
+        batch = current_t.shape[0]
+        shared, shared_mask = self._shared.nodes(self, corners, box_mask, human, batch)
+        plan = self._shared.plan(self, shared, shared_mask, batch)
+        own = self.features(current_t, goal_t, current_t.new_zeros(batch, 0, 8, 3))
+        out = self._propagate_planned(own, plan, current_t, goal_t).double().numpy()
+        return out[0] if single else out
+
+    def _check_human(self, human) -> None:
+        wanted = self.config.human_nodes
+        if human is None:
+            if wanted:
+                raise InputError(
+                    f"this model was trained with the worker's arm ({wanted} human nodes); pass human= its joints (H, 3) or (B, H, 3) [m]"
+                )
+            return
+        if not wanted:
+            raise InputError("this model was trained without a human (human_nodes 0); call predict without human=")
+        shape = np.shape(human)
+        if len(shape) not in (2, 3) or shape[-2:] != (wanted, 3):
+            raise InputError(f"human must have shape ({wanted}, 3) or (B, {wanted}, 3) [m] for this model, got {shape}")
+
+    def _propagate_planned(self, own: torch.Tensor, plan: dict[str, Any], current: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        """:meth:`propagate_grouped` with the shared nodes' part taken from ``plan`` (:meth:`SharedNodes.plan`)."""
+        h = own
+        for conv, incoming in zip(self.convs, plan["sums"]):
+            xw = h @ conv.weight.T
+            joints = torch.bmm(plan["chain"], xw[:, :JOINTS]) + plan["inv_sqrt"] * (xw[:, JOINTS:].sum(dim=1, keepdim=True) + incoming)
+            h = torch.relu(torch.cat([joints, plan["own_scale"] * xw[:, JOINTS:]], dim=1) + conv.bias)
+        return self._head(h.sum(dim=1) + plan["readout"], h, current, goal)

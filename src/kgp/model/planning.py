@@ -1,0 +1,85 @@
+"""What :meth:`kgp.model.KGNet.predict` keeps between a planner's calls: the shared nodes of the
+last workspace seen and what every layer computes from them alone.
+
+A planner asks for one or two predictions per step, always in the same workspace; the obstacle
+and human nodes (and their part of each layer) do not depend on the joints, so they are computed
+once per workspace and set of weights, not once per call.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+from kgp.graph import JOINTS, node_mask
+from kgp.model.layers import normalisation
+
+
+class SharedNodes:
+    """The cache of one network (inference only): the shared nodes' features and their per-layer sums.
+
+    Its methods take the network (a :class:`kgp.model.KGNet`) as an argument: the network holds
+    the cache, so this module cannot import it.
+    """
+
+    def __init__(self) -> None:
+        self._nodes: tuple[bytes, torch.Tensor, torch.Tensor] | None = None
+        self._serial = 0  # bumped whenever the nodes change
+        self._plan: dict[str, Any] | None = None
+
+    def nodes(self, model: torch.nn.Module, corners, box_mask, human, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Obstacle / human node features and mask, (G, M, F) and (G, M), cached for the last
+        workspace seen; G = 1 when the whole batch shares one workspace."""
+        corners = np.asarray(corners, dtype=np.float32)
+        human_np = None if human is None else np.asarray(human, dtype=np.float32)
+        mask_np = None if box_mask is None else np.asarray(box_mask, dtype=bool)
+        key = b"|".join(
+            [corners.tobytes(), str(corners.shape).encode(), b"" if mask_np is None else mask_np.tobytes(),
+             b"" if human_np is None else human_np.tobytes() + str(human_np.shape).encode(), str(batch).encode()]
+        )
+        if self._nodes is not None and self._nodes[0] == key:
+            return self._nodes[1], self._nodes[2]
+        per_graph = corners.ndim == 4 or (human_np is not None and human_np.ndim == 3) or mask_np is not None and mask_np.ndim == 2
+        groups = batch if per_graph else 1
+        corners_t = torch.from_numpy(corners)
+        corners_t = corners_t.expand(groups, -1, -1, -1) if corners_t.dim() == 4 else corners_t.unsqueeze(0).expand(groups, -1, -1, -1)
+        human_t = None
+        if human_np is not None:
+            human_t = torch.from_numpy(human_np)
+            human_t = human_t.expand(groups, -1, -1) if human_t.dim() == 3 else human_t.unsqueeze(0).expand(groups, -1, -1)
+        if mask_np is None:
+            mask_t = torch.ones(corners_t.shape[:2], dtype=torch.bool)
+        else:
+            mask_t = torch.from_numpy(mask_np)
+            mask_t = mask_t.expand(groups, -1) if mask_t.dim() == 2 else mask_t.unsqueeze(0).expand(groups, -1)
+        zeros = corners_t.new_zeros(groups, JOINTS)
+        own = 2 * JOINTS
+        shared = model.features(zeros, zeros, corners_t, human_t)[:, own:].contiguous()
+        humans = 0 if human_t is None else human_t.shape[1]
+        self._nodes = (key, shared, node_mask(mask_t, humans)[:, own:].contiguous())
+        self._serial += 1
+        return self._nodes[1], self._nodes[2]
+
+    def plan(self, model: torch.nn.Module, shared: torch.Tensor, shared_mask: torch.Tensor, batch: int) -> dict[str, Any]:
+        """What :meth:`KGNet.propagate_grouped` computes from the shared nodes alone, per layer,
+        cached until the workspace or the weights change."""
+        version = tuple(p._version for p in model.parameters())  # bumped by every in-place update
+        key = (self._serial, batch, version)
+        if self._plan is not None and self._plan["key"] == key:
+            return self._plan
+        groups = shared.shape[0]
+        group = torch.zeros(batch, dtype=torch.long) if groups == 1 else torch.arange(batch)
+        present = shared_mask.to(shared.dtype).unsqueeze(-1)
+        chain, inv_sqrt, own_scale = normalisation(model.config.spec.degree, present, group)
+        sums, g = [], shared
+        for conv in model.convs:
+            gw = g @ conv.weight.T
+            sums.append((present * gw).sum(dim=1, keepdim=True)[group])
+            g = torch.relu(own_scale * gw + conv.bias)
+        self._plan = {
+            "key": key, "chain": chain, "inv_sqrt": inv_sqrt, "own_scale": own_scale, "sums": sums,
+            "readout": (present * g).sum(dim=1)[group],
+        }
+        return self._plan
