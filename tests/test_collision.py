@@ -167,25 +167,99 @@ def test_checkers_are_independent(make_workspace, make_checker):
     assert not blocked.is_valid(UPRIGHT) and free.is_valid(UPRIGHT)
 
 
+def _arm_workspace(make_workspace) -> Workspace:
+    from kgp.arm import HumanArm
+
+    return Workspace(name="with-arm", obstacles=make_workspace().obstacles, human=HumanArm(shoulder=(0.6, -0.6, 0.45)))
+
+
+def _hand_on_the_flange() -> np.ndarray:
+    """Arm joints (4, 3) [m]: the hand reaching to UPRIGHT's flange, the arm hanging from a shoulder beside it."""
+    shoulder = link_frames(UPRIGHT)[7, :3, 3] + np.array([0.0, -0.6, 0.0])
+    return np.array([shoulder, shoulder + [0, 0.3, 0], shoulder + [0, 0.57, 0], shoulder + [0, 0.76, 0]])
+
+
 def test_the_workers_arm_blocks_only_where_it_is(make_workspace, make_checker):
-    from kgp.human import HumanArm
+    checker = make_checker(_arm_workspace(make_workspace))
+    assert checker.is_valid(UPRIGHT) and checker.human_joints is None  # a checker sees no arm
+    armed = checker.with_human(_hand_on_the_flange())
+    assert not armed.is_valid(UPRIGHT)
+    assert armed.is_valid(UPRIGHT + np.array([np.pi / 2, 0, 0, 0, 0, 0]))  # panned away from the hand
+    assert any(other.startswith("human:") for _, other, _ in armed.contacts(UPRIGHT))
+    assert checker.is_valid(UPRIGHT) and not any(other.startswith("human:") for _, other, _ in checker.contacts(UPRIGHT))
+    assert checker.with_human(None).is_valid(UPRIGHT)
 
-    arm = HumanArm(shoulder=(0.6, -0.6, 0.45))
-    base = make_workspace()
-    workspace = Workspace(name="with-arm", obstacles=base.obstacles, human=arm)
+
+def test_a_view_leaves_its_checker_alone_and_counts_its_own_checks(make_workspace, make_checker):
+    checker = make_checker(_arm_workspace(make_workspace))
+    joints = _hand_on_the_flange()
+    armed = checker.with_human(joints)
+    joints[:] = 0.0  # the caller's array is not the view's
+    assert not armed.is_valid(UPRIGHT) and armed.human_joints[0, 0] != 0.0
+    with pytest.raises(ValueError):
+        armed.human_joints[0, 0] = 1.0  # read-only
+    before = checker.checks
+    armed.is_valid_batch(np.stack([UPRIGHT] * 3))
+    assert armed.checks == 4 and checker.checks == before
+    with armed:  # closing a view leaves the backend to its checker
+        pass
+    assert checker.is_valid(UPRIGHT) and not checker.with_human(_hand_on_the_flange()).is_motion_valid(UPRIGHT, UPRIGHT)
+
+
+def test_views_at_two_poses_answer_as_fresh_checkers_do(make_workspace, make_checker):
+    """Property (seeded): interleaving two views of one checker gives what a fresh checker per pose gives."""
+    workspace = _arm_workspace(make_workspace)
     checker = make_checker(workspace)
-    assert checker.is_valid(UPRIGHT) and checker.human_joints is None  # parked at first
-    flange = link_frames(UPRIGHT)[7, :3, 3]
-    # the hand reaching to the robot's flange, the arm hanging from a shoulder beside it
-    shoulder = flange + np.array([0.0, -0.6, 0.0])
-    joints = np.array([shoulder, shoulder + [0, 0.3, 0], shoulder + [0, 0.57, 0], shoulder + [0, 0.76, 0]])
-    checker.set_human(joints)
-    assert not checker.is_valid(UPRIGHT)
-    assert checker.is_valid(UPRIGHT + np.array([np.pi / 2, 0, 0, 0, 0, 0]))  # panned away from the hand
-    checker.set_human(None)
-    assert checker.is_valid(UPRIGHT)
+    rng = np.random.default_rng(3)
+    poses = [_hand_on_the_flange(), _hand_on_the_flange() + np.array([0.0, 0.0, -0.25])]
+    views = [checker.with_human(pose) for pose in poses]
+    qs = checker.robot.sample(rng, 60) * 0.4 + UPRIGHT
+    got = np.array([[views[k].is_valid(q) for k in (0, 1)] for q in qs])
+    for k, pose in enumerate(poses):
+        fresh = make_checker(workspace).with_human(pose)
+        np.testing.assert_array_equal(got[:, k], fresh.is_valid_batch(qs))
+    assert got[:, 0].sum() != got[:, 1].sum() or not np.array_equal(got[:, 0], got[:, 1])  # the poses matter
 
 
-def test_set_human_without_a_human_section_is_an_error(make_checker):
+def test_first_invalid_among_is_each_state_against_its_own_pose(make_workspace, make_checker):
+    """Property (seeded): the index and the check count equal one view per state, checked in order."""
+    checker = make_checker(_arm_workspace(make_workspace))
+    rng = np.random.default_rng(4)
+    base = _hand_on_the_flange()
+    for _ in range(10):
+        qs = UPRIGHT + rng.normal(0.0, 0.3, (12, 6))
+        poses = base + rng.normal(0.0, 0.15, (12, 1, 3))
+        expected, checks = None, 0
+        for i, (q, pose) in enumerate(zip(qs, poses)):
+            view = checker.with_human(pose)
+            ok = view.is_valid(q)
+            checks += view.checks
+            if not ok:
+                expected = i
+                break
+        before = checker.checks
+        assert checker.first_invalid_among(qs, poses) == expected
+        assert checker.checks - before == checks
+    assert checker.first_invalid_among(np.zeros((0, 6)), np.zeros((0, 4, 3))) is None
+
+
+def test_a_pose_changed_in_place_is_seen_by_the_backend(make_workspace, make_checker):
+    """first_invalid_among passes the caller's rows; a backend must not answer from an old pose's shapes."""
+    checker = make_checker(_arm_workspace(make_workspace))
+    pose = _hand_on_the_flange()[None].copy()
+    assert checker.first_invalid_among(UPRIGHT[None], pose) == 0
+    pose[0] += np.array([0.0, 0.0, -5.0])  # far below the cell
+    assert checker.first_invalid_among(UPRIGHT[None], pose) is None
+
+
+def test_an_arm_pose_without_a_human_section_is_an_error(make_checker, make_workspace):
+    from kgp.errors import InputError
+
+    empty = make_checker(Workspace("empty"))
     with pytest.raises(WorkspaceError, match="no human section"):
-        make_checker(Workspace("empty")).set_human(np.zeros((4, 3)))
+        empty.with_human(np.zeros((4, 3)))
+    with pytest.raises(WorkspaceError, match="no human section"):
+        empty.first_invalid_among(UPRIGHT[None], np.zeros((1, 4, 3)))
+    assert empty.with_human(None).is_valid(UPRIGHT)  # no arm: allowed anywhere
+    with pytest.raises(InputError, match=r"shape \(4, 3\)"):
+        make_checker(_arm_workspace(make_workspace)).with_human(np.zeros((3, 3)))

@@ -87,21 +87,20 @@ def test_the_finder_sees_a_circle_through_a_function_level_import(tmp_path):
     assert "kgp.planner.registry" in graph["kgp.planner.base"]  # inside a function
 
 
-#: The one circle left (issue 13): kgp.simulate.episode dispatches to kgp.simulate.timed, which builds
-#: episode's result types; both imports are inside functions. Its edge is set aside here, by name,
-#: until the shared types move to a module of their own; any other circle fails.
-KNOWN_EDGE = ("kgp.simulate.timed", "kgp.simulate.episode")
-
-
 def test_no_import_circles_in_src_kgp():
-    graph = import_graph()
-    graph[KNOWN_EDGE[0]].discard(KNOWN_EDGE[1])
-    cycle = find_cycle(graph)
+    cycle = find_cycle(import_graph())
     assert cycle is None, "import circle: " + " -> ".join(cycle)
+
+
+def test_the_simulate_loops_share_modules_below_both():
+    graph = import_graph()
+    assert "kgp.simulate.timed" in graph["kgp.simulate.episode"]
+    assert not any(name == "kgp.simulate.episode" for name in graph["kgp.simulate.timed"])
 
 
 def test_human_and_workspace_no_longer_import_each_other():
     graph = import_graph()
-    assert "kgp.human" not in graph["kgp.workspace"] and "kgp.arm" in graph["kgp.workspace"]
+    assert not any(name.startswith("kgp.human") for name in graph["kgp.workspace"]) and "kgp.arm" in graph["kgp.workspace"]
+    assert "kgp.workspace" not in graph["kgp.human.motion"] | graph["kgp.human.bodies"] | graph["kgp.human.poses"]
     assert not any(name.startswith("kgp.") and name != "kgp.errors" for name in graph["kgp.arm"])
     assert "kgp.planner.base" not in graph["kgp.planner.kg"] | graph["kgp.planner.ompl_planners"]

@@ -51,9 +51,7 @@ def dynamic(path, n: int, poses: int, rng: np.random.Generator) -> Agreement:
     with CollisionChecker(workspace) as fast, CollisionChecker(workspace, backend="pybullet") as bullet:
         for t in np.linspace(motion.start, motion.end, poses):
             joints = motion.at(t)
-            fast.set_human(joints)
-            bullet.set_human(joints)
-            total.add(compare(fast, bullet, fast.robot.sample(rng, n // poses)))
+            total.add(compare(fast.with_human(joints), bullet.with_human(joints), fast.robot.sample(rng, n // poses)))
     return total
 
 
@@ -61,10 +59,7 @@ def hand_built() -> tuple[Agreement, list[str]]:
     total, lines = Agreement(), []
     for case in contact_cases():
         with CollisionChecker(case.workspace) as fast, CollisionChecker(case.workspace, backend="pybullet") as bullet:
-            if case.human is not None:
-                fast.set_human(case.human)
-                bullet.set_human(case.human)
-            result = compare(fast, bullet, case.q[None])
+            result = compare(fast.with_human(case.human), bullet.with_human(case.human), case.q[None])
         total.add(result)
         kind = result.differences[0].kind if result.differences else "agree"
         lines.append(f"| {case.name} | {'free' if result.fast_free else 'collision'} | "

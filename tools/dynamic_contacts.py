@@ -59,8 +59,8 @@ def main() -> int:
             for i in hits:
                 ticks["moving" if result.moving[i] else "holding"] += 1
                 if result.moving[i]:
-                    checker.set_human(motion.at(result.times[i]))
-                    depth = [min([d for _, other, d in checker.contacts(q) if other.startswith("human")], default=0.0)
+                    at_tick = checker.with_human(motion.at(result.times[i]))
+                    depth = [min([d for _, other, d in at_tick.contacts(q) if other.startswith("human")], default=0.0)
                              for q in (result.configurations[i - 1], result.configurations[i])]
                     ticks["moving toward the arm"] += depth[1] < depth[0]
             if len(hits):

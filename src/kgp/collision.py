@@ -101,15 +101,16 @@ class CollisionChecker:
             each capsule can move, give the stretch of the motion that cannot touch anything.
             ``checks`` then counts the states evaluated.
 
-    A workspace with a ``human`` section also gets the worker's arm (three
-    capsules). It starts absent (parked out of reach); :meth:`set_human` moves
-    it to a pose (4, 3) [m], after which every check includes it. Like the
-    boxes, the arm is not checked against the base link, which cannot move out
-    of its way.
+    A workspace with a ``human`` section also has the worker's arm (three
+    capsules), as a value: a checker sees no arm, and :meth:`with_human` gives
+    a view of it that sees the arm at one pose (4, 3) [m] in every check, so
+    nothing is set and restored. :meth:`first_invalid_among` checks states
+    each against its own pose (an arm in motion). Like the boxes, the arm is
+    not checked against the base link, which cannot move out of its way.
 
     Attributes:
-        checks: number of configurations checked so far.
-        human_joints: the arm's current pose (4, 3) [m], or None while parked / absent.
+        checks: number of configurations checked so far through this object (a view counts its own).
+        human_joints: the arm's pose this checker sees (4, 3) [m], read-only, or None (no arm).
         backend: the backend's name.
     """
 
@@ -122,7 +123,8 @@ class CollisionChecker:
         self.robot: Robot = get_robot(workspace.robot)
         self.resolution = float(resolution)
         self.checks = 0
-        self.human_joints: np.ndarray | None = None
+        self._arm: np.ndarray | None = None  # the pose every check sees: None, or read-only (4, 3) [m]
+        self._owner = True  # views share the backend; only the checker that made it closes it
         # plain floats: OMPL asks about one state at a time, and numpy's overhead is most of a fast check
         self._lower, self._upper = [float(v) for v in self.robot.lower], [float(v) for v in self.robot.upper]
         self._steps, self._offsets = np.ones(1, dtype=np.int64), np.zeros(2, dtype=np.int64)
@@ -140,21 +142,39 @@ class CollisionChecker:
         """Whether the workspace has the worker's arm (a ``human`` section)."""
         return self.workspace.human is not None
 
-    def set_human(self, joints) -> None:
-        """Put the worker's arm at ``joints`` (4, 3) [m] (shoulder, elbow, wrist, hand), or park it (None)."""
-        if not self.has_human:
-            raise WorkspaceError(f"{self.workspace.name} has no human section; there is no arm to move")
+    @property
+    def human_joints(self) -> np.ndarray | None:
+        """The worker's arm as this checker sees it: joints (4, 3) [m] (read-only), or None for no arm."""
+        return self._arm
+
+    def _pose(self, joints) -> np.ndarray | None:
+        """``joints`` as a read-only (4, 3) float array of its own (None stays None)."""
         if joints is None:
-            self._backend.set_human(None)
-            self.human_joints = None
-        else:
-            joints = np.asarray(joints, dtype=float)
-            self._backend.set_human(joints)
-            self.human_joints = joints
+            return None
+        if not self.has_human:
+            raise WorkspaceError(f"{self.workspace.name} has no human section; there is no arm to put at a pose")
+        pose = np.array(joints, dtype=float)
+        if pose.shape != (4, 3):
+            raise InputError(f"the arm's joints must have shape (4, 3) (shoulder, elbow, wrist, hand) [m], got {pose.shape}")
+        pose.setflags(write=False)
+        return pose
+
+    def with_human(self, joints) -> "CollisionChecker":
+        """This checker with the worker's arm at ``joints`` (4, 3) [m] (shoulder, elbow, wrist, hand), or with
+        no arm (None): a view that shares the backend (valid while this checker is open) and counts its own
+        ``checks`` from 0. Nothing of this checker changes. WorkspaceError for a pose in a workspace without
+        a ``human`` section."""
+        pose = self._pose(joints)
+        view = object.__new__(CollisionChecker)
+        view.__dict__.update(self.__dict__)
+        view._owner = False
+        view._arm = pose
+        view.checks = 0
+        return view
 
     # -- lifecycle -----------------------------------------------------------------
     def close(self) -> None:
-        if self._backend is not None:
+        if self._backend is not None and self._owner:
             self._backend.close()
 
     def __enter__(self) -> "CollisionChecker":
@@ -164,7 +184,7 @@ class CollisionChecker:
         self.close()
 
     def __del__(self) -> None:  # pragma: no cover - best effort
-        if getattr(self, "_backend", None) is not None:
+        if getattr(self, "_backend", None) is not None and getattr(self, "_owner", False):
             self.close()
 
     def _check_base(self) -> None:
@@ -186,7 +206,25 @@ class CollisionChecker:
         if not self._within(q):
             return False
         self.checks += 1
-        return bool(self._backend.free(q[None])[0])
+        return bool(self._backend.free(q[None], self._arm)[0])
+
+    def first_invalid_among(self, qs, poses) -> int | None:
+        """Index of the first of ``qs`` (M, 6) [rad] that is invalid with the arm at its own pose, ``poses``
+        (M, 4, 3) [m] (the arm in motion: ``poses[i]`` where it is when the robot is at ``qs[i]``); None if
+        every one is valid. Checked in order, up to the first invalid one, each as :meth:`is_valid` would."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, 6)
+        poses = np.asarray(poses, dtype=float)
+        if poses.shape != (len(qs), 4, 3):
+            raise InputError(f"one arm pose (4, 3) per configuration: {len(qs)} configurations, poses of shape {poses.shape}")
+        if len(qs) and not self.has_human:
+            raise WorkspaceError(f"{self.workspace.name} has no human section; there is no arm to put at a pose")
+        for i, (q, pose) in enumerate(zip(qs, poses)):  # a writable row: the backend does not keep its shapes
+            if not self._within(q):
+                return i
+            self.checks += 1
+            if not self._backend.free(q[None], pose)[0]:
+                return i
+        return None
 
     def is_valid_batch(self, qs) -> np.ndarray:
         """:meth:`is_valid` for each row of ``qs`` (B, 6); returns (B,) bool."""
@@ -195,12 +233,12 @@ class CollisionChecker:
         inside = np.flatnonzero(ok)
         if len(inside):
             self.checks += len(inside)
-            ok[inside] = self._backend.free(qs[inside])
+            ok[inside] = self._backend.free(qs[inside], self._arm)
         return ok
 
     def contacts(self, q) -> list[tuple[str, str, float]]:
         """What ``q`` touches: (robot link, other link or obstacle name, signed distance [m])."""
-        return self._backend.contacts(np.asarray(q, dtype=float))
+        return self._backend.contacts(np.asarray(q, dtype=float), self._arm)
 
     # -- motions and paths ---------------------------------------------------------
     def is_motion_valid(self, q0, q1) -> bool:
@@ -218,14 +256,14 @@ class CollisionChecker:
         if not all(lower[i] <= a[i] <= upper[i] and lower[i] <= b[i] <= upper[i] for i in range(6)):
             return False  # NaN fails every comparison
         if self.motion_check == "certified":
-            ok, counts = self._backend.scene.motions_certified(q0[None], q1[None])
+            ok, counts = self._backend.motions_certified(q0[None], q1[None], self._arm)
             self.checks += int(counts[0])
             return bool(ok[0])
         # the largest joint change in plain floats: the same IEEE arithmetic as motion_steps, without numpy's overhead
         largest = max(abs(y - x) for x, y in zip(a, b))
         n = max(1, math.ceil(largest / self.resolution - 1e-9))
         self._steps[0] = self._offsets[1] = n
-        ok, counts = self._backend.motions_free(q0[None], q1[None], self._steps, _bisection_order(n), self._offsets)
+        ok, counts = self._backend.motions_free(q0[None], q1[None], self._steps, _bisection_order(n), self._offsets, self._arm)
         self.checks += int(counts[0])
         return bool(ok[0])
 
@@ -237,7 +275,7 @@ class CollisionChecker:
               & self.robot.within_limits(q0s) & self.robot.within_limits(q1s))
         chosen = np.flatnonzero(ok)
         if len(chosen) and self.motion_check == "certified":
-            free, counts = self._backend.scene.motions_certified(q0s[chosen], q1s[chosen])
+            free, counts = self._backend.motions_certified(q0s[chosen], q1s[chosen], self._arm)
             self.checks += int(counts.sum())
             ok[chosen] = free
         elif len(chosen):
@@ -245,7 +283,7 @@ class CollisionChecker:
             steps = np.maximum(1, np.ceil(np.max(np.abs(b - a), axis=-1) / self.resolution - 1e-9)).astype(np.int64)
             orders = np.concatenate([_bisection_order(int(n)) for n in steps])
             offsets = np.concatenate([[0], np.cumsum(steps)])
-            free, counts = self._backend.motions_free(a, b, steps, orders, offsets)
+            free, counts = self._backend.motions_free(a, b, steps, orders, offsets, self._arm)
             self.checks += int(counts.sum())
             ok[chosen] = free
         return ok

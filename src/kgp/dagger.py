@@ -344,7 +344,7 @@ def _run_task(task: _Task) -> _Outcome:
     settings: RoundSettings = _worker["settings"]
     checker = _checker(task.workspace)
     if checker.workspace.human is not None:
-        checker.set_human(task.human)
+        checker = checker.with_human(task.human)  # the arm at the problem's pose (None: a static problem)
     rollout = roll_out(_worker["planner"], checker, task.start, task.goal, settings.rollout_time_s)
     rng = np.random.default_rng([settings.seed, _STREAM, settings.round, task.problem])
     records, new = [], []

@@ -80,17 +80,23 @@ class Roadmap:
         self.main_share = float(counts.max() / n)
         log.info("roadmap of %s: %d nodes, %d components, largest %.1f%%", checker.workspace.name, n, len(values), 100 * self.main_share)
 
-    def component_of(self, q) -> int | None:
-        """Label of the component ``q`` connects to straight, nearest nodes first; None if none."""
+    def component_of(self, q, checker: CollisionChecker | None = None) -> int | None:
+        """Label of the component ``q`` connects to straight, nearest nodes first; None if none.
+
+        ``q`` and its connections are checked with ``checker`` (default: the roadmap's own), e.g.
+        the roadmap's checker with the worker's arm at a pose (:meth:`CollisionChecker.with_human`).
+        """
+        checker = self.checker if checker is None else checker
         q = np.asarray(q, dtype=float)
-        if not self.checker.is_valid(q):
+        if not checker.is_valid(q):
             return None
         order = np.argsort(np.linalg.norm(self.nodes - q, axis=1))[: self.config.neighbours]
         for j in order:
-            if self.checker.is_motion_valid(q, self.nodes[j]):
+            if checker.is_motion_valid(q, self.nodes[j]):
                 return int(self.labels[j])
         return None
 
-    def reachable(self, q) -> bool:
-        """Whether ``q`` is valid and connects straight to the largest component."""
-        return self.component_of(q) == self.main
+    def reachable(self, q, checker: CollisionChecker | None = None) -> bool:
+        """Whether ``q`` is valid and connects straight to the largest component (checked with ``checker``,
+        default the roadmap's own, as in :meth:`component_of`)."""
+        return self.component_of(q, checker) == self.main

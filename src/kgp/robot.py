@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from kgp.errors import ConfigurationError
+from kgp.kinematic_chain import SUPPORTED, axis_rotations, chain_of
 
 #: Joint names as in Universal Robots' own description.
 JOINT_NAMES: tuple[str, ...] = (
@@ -81,20 +82,33 @@ class Cylinder:
 #: The base housing. It never moves, so it is only checked against the arm itself.
 BASE_SHAPE = Cylinder("base_link", radius=0.075, z0=0.0, z1=0.09)
 
+
+def ur_capsules(*, shoulder_from: float, d1: float, upper_arm_offset: float, forearm_offset: float, a2: float,
+                a3: float, d4: float, d5: float, wrist_3_length: float, forearm_radius: float) -> tuple[Capsule, ...]:
+    """The eight capsules of a Universal Robots arm, from its DH lengths ``d1, a2, a3, d4, d5`` [m] and where
+    its housings sit [m]: the shoulder's vertical capsule from ``shoulder_from`` up, the upper arm and forearm
+    tubes ``upper_arm_offset`` and ``forearm_offset`` along the joint-2/3 axes (folded into ``d4`` by DH).
+    Radii: shoulder 0.075 m, upper arm and elbow 0.06 m, the forearm ``forearm_radius``, wrists 0.045 m."""
+    return (
+        Capsule("shoulder_link", (0.0, 0.0, shoulder_from), (0.0, 0.0, d1), 0.075),
+        Capsule("shoulder_link", (0.0, 0.0, d1), (0.0, -0.08, d1), 0.075),
+        Capsule("upper_arm_link", (0.0, 0.0, upper_arm_offset), (a2, 0.0, upper_arm_offset), 0.06),
+        Capsule("forearm_link", (0.0, 0.0, upper_arm_offset), (0.0, 0.0, forearm_offset), 0.06),
+        Capsule("forearm_link", (0.0, 0.0, forearm_offset), (a3, 0.0, forearm_offset), forearm_radius),
+        Capsule("wrist_1_link", (0.0, 0.0, forearm_offset), (0.0, 0.0, d4), 0.045),
+        Capsule("wrist_2_link", (0.0, 0.0, 0.0), (0.0, 0.0, d5), 0.045),
+        Capsule("wrist_3_link", (0.0, 0.0, 0.0), (0.0, 0.0, wrist_3_length), 0.045),
+    )
+
+
 #: Capsules enclosing the moving links of a real UR5e (radii from the housings:
 #: shoulder 0.075 m, upper arm 0.06 m, forearm 0.05 m, wrists 0.045 m). The
 #: upper arm and forearm sit at their real offsets along the joint-2/3 axes
 #: (0.138 m and 0.007 m), which the DH model folds into ``d4``.
-CAPSULES: tuple[Capsule, ...] = (
-    Capsule("shoulder_link", (0.0, 0.0, 0.10), (0.0, 0.0, 0.1625), 0.075),
-    Capsule("shoulder_link", (0.0, 0.0, 0.1625), (0.0, -0.08, 0.1625), 0.075),
-    Capsule("upper_arm_link", (0.0, 0.0, 0.138), (-0.425, 0.0, 0.138), 0.06),
-    Capsule("forearm_link", (0.0, 0.0, 0.138), (0.0, 0.0, 0.007), 0.06),
-    Capsule("forearm_link", (0.0, 0.0, 0.007), (-0.3922, 0.0, 0.007), 0.05),
-    Capsule("wrist_1_link", (0.0, 0.0, 0.007), (0.0, 0.0, 0.1333), 0.045),
-    Capsule("wrist_2_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0997), 0.045),
-    Capsule("wrist_3_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0546), 0.045),
-)
+CAPSULES: tuple[Capsule, ...] = ur_capsules(shoulder_from=0.10, d1=0.1625, upper_arm_offset=0.138, forearm_offset=0.007,
+                                            a2=-0.425, a3=-0.3922, d4=0.1333, d5=0.0997, wrist_3_length=0.0546,
+                                            forearm_radius=0.05)
+
 
 # UR5 (CB3) DH parameters [m], [rad] (Universal Robots, the same table).
 UR5_DH_D = np.array([0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823])
@@ -116,16 +130,9 @@ UR5_BASE_SHAPE = Cylinder("base_link", radius=0.07, z0=0.0, z1=0.05)
 #: (ur_description's ur5 joint origins), which the DH model folds into ``d4``. The shoulder's
 #: vertical capsule starts 0.085 m up so that its 0.075 m sphere stays 1 cm above the floor the
 #: base stands on (the base cylinder covers the rest).
-UR5_CAPSULES: tuple[Capsule, ...] = (
-    Capsule("shoulder_link", (0.0, 0.0, 0.085), (0.0, 0.0, 0.089159), 0.075),
-    Capsule("shoulder_link", (0.0, 0.0, 0.089159), (0.0, -0.08, 0.089159), 0.075),
-    Capsule("upper_arm_link", (0.0, 0.0, 0.13585), (-0.425, 0.0, 0.13585), 0.06),
-    Capsule("forearm_link", (0.0, 0.0, 0.13585), (0.0, 0.0, 0.01615), 0.06),
-    Capsule("forearm_link", (0.0, 0.0, 0.01615), (-0.39225, 0.0, 0.01615), 0.045),
-    Capsule("wrist_1_link", (0.0, 0.0, 0.01615), (0.0, 0.0, 0.10915), 0.045),
-    Capsule("wrist_2_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.09465), 0.045),
-    Capsule("wrist_3_link", (0.0, 0.0, 0.0), (0.0, 0.0, 0.0373), 0.045),
-)
+UR5_CAPSULES: tuple[Capsule, ...] = ur_capsules(shoulder_from=0.085, d1=0.089159, upper_arm_offset=0.13585,
+                                                forearm_offset=0.01615, a2=-0.425, a3=-0.39225, d4=0.10915, d5=0.09465,
+                                                wrist_3_length=0.0373, forearm_radius=0.045)
 
 
 def _as_batch(q: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -172,8 +179,9 @@ def link_frames(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
     return _dh_frames(q, base, _FIXED)
 
 
-def _dh_frames(q: np.ndarray, base, fixed: np.ndarray) -> np.ndarray:
-    """:func:`link_frames` for the DH chain whose fixed parts are ``fixed`` (6, 4, 4)."""
+def _root_frames(q: np.ndarray, base) -> tuple[np.ndarray, bool, np.ndarray, np.ndarray]:
+    """(q as (B, 6), whether it was one configuration, the link frames (B, 8, 4, 4) to fill, the
+    root's frame (B, 4, 4) at ``base`` [m] (default the origin), already in slot 0)."""
     q, single = _as_batch(q)
     batch = q.shape[0]
     out = np.empty((batch, 8, 4, 4))
@@ -181,6 +189,13 @@ def _dh_frames(q: np.ndarray, base, fixed: np.ndarray) -> np.ndarray:
     if base is not None:
         current[:, :3, 3] = np.asarray(base, dtype=float)
     out[:, 0] = current
+    return q, single, out, current
+
+
+def _dh_frames(q: np.ndarray, base, fixed: np.ndarray) -> np.ndarray:
+    """:func:`link_frames` for the DH chain whose fixed parts are ``fixed`` (6, 4, 4)."""
+    q, single, out, current = _root_frames(q, base)
+    batch = q.shape[0]
     c, s = np.cos(q), np.sin(q)
     for i in range(6):
         rz = np.zeros((batch, 4, 4))
@@ -255,25 +270,19 @@ class Robot:
         """(origin (4, 4), revolute axis (3,) or None for a fixed joint) from the root to the tool."""
         from kgp.geometry.urdf import read_urdf  # noqa: PLC0415 - numba-free; only robots without DH need it
 
-        return _chain_of(read_urdf(self.urdf_path, strict=False), self.link_names[-1])[0]
+        return chain_of(read_urdf(self.urdf_path, strict=False), self.link_names[-1])[0]
 
     def link_frames(self, q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
         """World poses of :attr:`link_names` for configurations ``q`` [rad] (6,) or (B, 6):
         (8, 4, 4) or (B, 8, 4, 4); ``base`` [m] (3,) translates them (default origin)."""
         if self.dh is not None:
             return _dh_frames(q, base, self._fixed)
-        q, single = _as_batch(q)
-        batch = q.shape[0]
-        out = np.empty((batch, 8, 4, 4))
-        current = np.broadcast_to(np.eye(4), (batch, 4, 4)).copy()
-        if base is not None:
-            current[:, :3, 3] = np.asarray(base, dtype=float)
-        out[:, 0] = current
+        q, single, out, current = _root_frames(q, base)
         joint = 0
         for origin, axis in self._chain:
             current = current @ origin
             if axis is not None:
-                current = current @ _axis_rotations(axis, q[:, joint])
+                current = current @ axis_rotations(axis, q[:, joint])
                 joint += 1
                 out[:, joint] = current
         out[:, 7] = current
@@ -331,40 +340,6 @@ UR5 = Robot(name="ur5", dh=(tuple(UR5_DH_D.tolist()), tuple(UR5_DH_A.tolist()), 
             base_shape=UR5_BASE_SHAPE)
 #: The shipped robots by name.
 SHIPPED: dict[str, Robot] = {"ur5e": UR5E, "ur5": UR5}
-#: What a robot read from a URDF may be; every refusal of :func:`load_urdf_robot` says it.
-SUPPORTED = ("6 revolute joints with limits from the root link to the tool frame (no other moving joint), "
-             "collision shapes sphere, capsule (pybullet's tag), cylinder or box")
-
-
-def _axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rotations about the unit ``axis`` (3,) by ``angles`` [rad] (B,), as (B, 4, 4) (Rodrigues)."""
-    x, y, z = axis
-    c, s = np.cos(angles), np.sin(angles)
-    t = 1.0 - c
-    out = np.zeros((len(angles), 4, 4))
-    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2] = t * x * x + c, t * x * y - s * z, t * x * z + s * y
-    out[:, 1, 0], out[:, 1, 1], out[:, 1, 2] = t * x * y + s * z, t * y * y + c, t * y * z - s * x
-    out[:, 2, 0], out[:, 2, 1], out[:, 2, 2] = t * x * z - s * y, t * y * z + s * x, t * z * z + c
-    out[:, 3, 3] = 1.0
-    return out
-
-
-def _chain_of(model, tool: str) -> tuple[list[tuple[np.ndarray, np.ndarray | None]], list]:
-    """The joints from ``model``'s root to the link ``tool``: ([(origin, axis or None)], [Joint])."""
-    if tool not in model.links:
-        raise ConfigurationError(f"the URDF has no link {tool!r} (the tool frame); supported: {SUPPORTED}")
-    by_child = {joint.child: joint for joint in model.joints}
-    path, link = [], model.links.index(tool)
-    while link in by_child:
-        path.append(by_child[link])
-        link = by_child[link].parent
-    path.reverse()
-    chain = []
-    for joint in path:
-        origin = np.eye(4)
-        origin[:3, :3], origin[:3, 3] = joint.rotation, joint.translation
-        chain.append((origin, None if joint.kind == "fixed" else joint.axis))
-    return chain, path
 
 
 @lru_cache(maxsize=32)
@@ -378,7 +353,7 @@ def load_urdf_robot(path: str, tool: str = "tool0") -> Robot:
     from kgp.geometry.urdf import read_urdf  # noqa: PLC0415
 
     model = read_urdf(path, strict=False)
-    _, joints = _chain_of(model, tool)
+    _, joints = chain_of(model, tool)
     moving = [j for j in joints if j.kind != "fixed"]
     if len(moving) != 6 or any(j.kind != "revolute" for j in moving):
         kinds = ", ".join(j.kind for j in moving) or "none"

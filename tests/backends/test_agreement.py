@@ -46,21 +46,18 @@ def test_the_dynamic_cell_with_the_workers_arm_at_poses_of_its_motion(pair):
     rng = np.random.default_rng(5)
     blocked_by_arm = 0
     for t in np.linspace(motion.start, motion.end, 6):
-        fast.set_human(motion.at(t))
-        bullet.set_human(motion.at(t))
+        armed_fast, armed_bullet = fast.with_human(motion.at(t)), bullet.with_human(motion.at(t))
         qs = fast.robot.sample(rng, 500)
-        result = compare(fast, bullet, qs)
+        result = compare(armed_fast, armed_bullet, qs)
         assert result.outside == 0
-        blocked_by_arm += sum(any(other.startswith("human:") for _, other, _ in fast.contacts(q)) for q in qs[:100])
+        blocked_by_arm += sum(any(other.startswith("human:") for _, other, _ in armed_fast.contacts(q)) for q in qs[:100])
     assert blocked_by_arm > 0  # the arm is really in the way somewhere
 
 
 @pytest.mark.parametrize("case", contact_cases(), ids=lambda c: c.name)
 def test_hand_built_contacts(case, pair):
     fast, bullet = pair(case.workspace)
-    if case.human is not None:
-        fast.set_human(case.human)
-        bullet.set_human(case.human)
+    fast, bullet = fast.with_human(case.human), bullet.with_human(case.human)
     result = compare(fast, bullet, case.q[None])
     if case.gap != 0.0:  # 1 mm from the surface: both must give the geometric answer
         assert fast.is_valid(case.q) is bullet.is_valid(case.q) is (case.gap > 0)

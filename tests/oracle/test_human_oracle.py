@@ -61,9 +61,9 @@ def test_each_problem_stores_the_arm_at_its_seeded_time(human_run):
 def test_every_solved_path_is_valid_around_its_arm(human_run):
     data = human_run[3]
     assert data.solved.any()
-    with CollisionChecker(data.workspaces["ws01"], resolution=data.settings.resolution_rad) as checker:
+    with CollisionChecker(data.workspaces["ws01"], resolution=data.settings.resolution_rad) as static:
         for p in range(PER):
-            checker.set_human(data.human[p])
+            checker = static.with_human(data.human[p])
             assert checker.is_valid(data.start[p]) and checker.is_valid(data.goal[p])
             assert not checker.is_motion_valid(data.start[p], data.goal[p]), "trivial pairs are rejected with the arm in place"
             if data.solved[p]:

@@ -63,9 +63,9 @@ def near_misses(checker: CollisionChecker, rng: np.random.Generator, count: int,
     return np.array(frontiers), np.array(proposals)
 
 
-def autograd(projector: Projector, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def autograd(projector: Projector, q: np.ndarray, arm=None) -> tuple[np.ndarray, np.ndarray]:
     x = torch.tensor(q, dtype=torch.float64, requires_grad=True)
-    value = projector.penalty(x)
+    value = projector.penalty(x, arm)
     value.sum().backward()
     return value.detach().numpy(), x.grad.numpy()
 
@@ -73,16 +73,14 @@ def autograd(projector: Projector, q: np.ndarray) -> tuple[np.ndarray, np.ndarra
 def test_closed_form_gradient_equals_autograd(cell, worker_cell, rng):
     """The compiled penalty and gradient equal torch autograd of the same penalty (boxes, self, the arm)."""
     worker, motion = worker_cell
-    worker.set_human(motion.at(motion.start + 3.0))
-    for checker in (cell, worker):
+    for checker, arm in ((cell, None), (worker, motion.at(motion.start + 3.0))):
         projector = Projector(checker, RepairOptions())
         q = checker.robot.sample(rng, 200)
-        value, gradient = projector.penalty_and_gradient(q)
-        expected_value, expected_gradient = autograd(projector, q)
+        value, gradient = projector.penalty_and_gradient(q, arm)
+        expected_value, expected_gradient = autograd(projector, q, arm)
         assert (value > 0).sum() > 50  # most uniform configurations collide: the test sees the contact terms
         np.testing.assert_allclose(value, expected_value, rtol=1e-9, atol=1e-15)
         np.testing.assert_allclose(gradient, expected_gradient, rtol=1e-7, atol=1e-12)
-    worker.set_human(None)
 
 
 def test_projection_lowers_the_penalty_and_keeps_the_limits(cell, rng):
@@ -107,7 +105,7 @@ def test_repair_never_returns_a_state_pybullet_refuses(cell, worker_cell, arm):
     checker = cell
     if arm:
         checker, motion = worker_cell
-        checker.set_human(motion.at(motion.start + 7.5))
+        checker = checker.with_human(motion.at(motion.start + 7.5))
     projector = Projector(checker, RepairOptions())
     frontiers, proposals = near_misses(checker, rng, 60)
     feasible = np.zeros(len(frontiers), dtype=bool)
@@ -118,8 +116,6 @@ def test_repair_never_returns_a_state_pybullet_refuses(cell, worker_cell, arm):
             assert checker.is_valid(q1) and checker.is_motion_valid(q0, q1)
         else:
             np.testing.assert_array_equal(q1, proposal)  # a failure returns the proposal untouched
-    if arm:
-        checker.set_human(None)
 
 
 def test_repair_leaves_feasible_rows_alone(cell, rng):

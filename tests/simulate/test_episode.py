@@ -85,18 +85,18 @@ def test_a_local_replan_rejoins_the_path_past_the_hand(checker):
 
 
 def test_the_rejoin_point_lies_past_the_blocked_stretch(checker):
-    from kgp.simulate.episode import _Scene
+    from kgp.simulate.scene import ArmScene
 
     motion = crossing_motion()
-    scene = _Scene(checker, motion)
+    scene = ArmScene(checker, motion)
     path = np.stack([START, GOAL])
     t = 1.5  # the hand lies on the swing's middle
     config = dataclasses.replace(CONFIG, rejoin_clear_rad=0.2)
     rest = scene.rejoin(path, t, config)
     assert rest is not None and np.array_equal(rest[-1], GOAL)
     states, distances = sample_along(path, checker.resolution)
-    checker.set_human(motion.at(t))
-    clear = np.array([checker.is_valid(q) for q in states])
+    at_t = checker.with_human(motion.at(t))
+    clear = np.array([at_t.is_valid(q) for q in states])
     rejoin_at = np.max(np.abs(rest[0] - START))  # arc length along this one-segment path
     first_blocked = distances[np.argmin(clear)]
     assert not clear.all() and rejoin_at > first_blocked
@@ -114,9 +114,11 @@ def test_replan_latencies_are_recorded(checker):
     assert len(result.planning_latencies_s) == len(latencies) + 1
 
 
-def test_the_checker_keeps_its_arm_pose(checker):
-    checker.set_human(None)
-    run(checker, crossing_motion(leave_at=2.0))
+def test_the_checker_is_not_changed_by_an_episode(checker):
+    armed = checker.with_human(crossing_motion().at(1.5))
+    pose = armed.human_joints.copy()
+    run(armed, crossing_motion(leave_at=2.0))
+    np.testing.assert_array_equal(armed.human_joints, pose)  # the episode's poses went to the checks as values
     assert checker.human_joints is None
 
 

@@ -7,6 +7,9 @@
 
 Both answer the same questions on configurations already within the joint
 limits; the checker does the rest (limits, interpolation, the ``checks`` counter).
+The worker's arm is an argument of every question, ``arm``: its joints (4, 3) [m]
+at that instant, or None for no arm; a backend keeps nothing of it between
+questions that a caller could see (at most the last pose's shapes, to reuse).
 """
 
 from __future__ import annotations
@@ -27,21 +30,18 @@ class Backend(Protocol):
 
     name: str
 
-    def free(self, qs: np.ndarray) -> np.ndarray:
-        """Whether each configuration is collision-free; (B,) bool."""
+    def free(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
+        """Whether each configuration is collision-free (with the worker's arm at ``arm``); (B,) bool."""
 
     def motions_free(self, q0s: np.ndarray, q1s: np.ndarray, steps: np.ndarray, orders: np.ndarray,
-                     offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                     offsets: np.ndarray, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Straight motions checked in the given step order up to the first collision: (free (M,), states checked (M,))."""
 
-    def contacts(self, q: np.ndarray) -> list[tuple[str, str, float]]:
+    def contacts(self, q: np.ndarray, arm: np.ndarray | None = None) -> list[tuple[str, str, float]]:
         """(robot link, other link or obstacle, signed distance [m]) of every contact (<= 0) at ``q``."""
 
     def base_depths(self) -> list[tuple[str, float]]:
         """(box name, how deep it cuts into the robot's base [m]) for every box."""
-
-    def set_human(self, joints: np.ndarray | None) -> None:
-        """Put the worker's arm at ``joints`` (4, 3) [m], or remove it (None)."""
 
     def close(self) -> None:
         """Release what the backend holds."""

@@ -104,15 +104,14 @@ def compare(fast, bullet, qs: np.ndarray) -> Agreement:
     if len(differing):
         from kgp.collision import CollisionChecker  # noqa: PLC0415 - the checker module imports this package
 
-        exact_scene: Scene = fast._backend.scene  # noqa: SLF001 - the exact distances of the very scene checked
+        backend = fast._backend  # noqa: SLF001 - the exact distances of the very scene checked
+        exact_scene: Scene = backend.scene
         rounded = Scene(exact_scene.model, fast.workspace.base, fast.workspace.obstacles, margin=PYBULLET_MARGIN)
-        rounded._human = exact_scene._human  # noqa: SLF001 - the same arm pose
+        arm = backend.arm_capsules(fast.human_joints)  # the same arm pose in both scenes
         for i in differing:
-            d_exact, d_rounded = exact_scene.clearance(qs[i]), rounded.clearance(qs[i])
+            d_exact, d_rounded = exact_scene.clearance(qs[i], human=arm), rounded.clearance(qs[i], human=arm)
             with CollisionChecker(fast.workspace, backend="pybullet") as fresh:
-                if fast.human_joints is not None:
-                    fresh.set_human(fast.human_joints)
-                again = fresh.is_valid(qs[i])
+                again = fresh.with_human(fast.human_joints).is_valid(qs[i])
             kind = "history" if again == bool(a[i]) else classify(d_exact, d_rounded, bool(b[i]))
             setattr(result, kind, getattr(result, kind) + 1)
             result.differences.append(Difference(kind, d_exact, d_rounded, bool(a[i]), qs[i].copy()))

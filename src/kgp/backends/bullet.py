@@ -68,9 +68,10 @@ class PybulletBackend:
         self._link_names = {row[0]: row[12].decode() for row in info} | {-1: robot.link_names[0]}
         self._arm_ids: tuple[int, ...] = ()
         if workspace.human is not None:
-            from kgp.human import add_arm  # noqa: PLC0415 - only cells with a worker need it
+            from kgp.human.bodies import add_arm  # noqa: PLC0415 - only cells with a worker need it
 
             self._arm_ids = add_arm(self._client, workspace.human, joints=self._parked_arm())
+        self._placed: np.ndarray | None = None  # the arm's pose now: parked (None) or a read-only (4, 3) pose
         for body in (*self._box_ids, *self._arm_ids):
             self._p.setCollisionFilterPair(self._robot_id, body, -1, -1, 0, physicsClientId=self._client)
 
@@ -79,10 +80,14 @@ class PybulletBackend:
         arm = self.workspace.human
         return np.asarray(arm.shoulder) + np.array([0.0, 0.0, -100.0]) - np.outer([0.0, *np.cumsum(arm.lengths)], [0.0, 0.0, 1.0])
 
-    def set_human(self, joints: np.ndarray | None) -> None:
-        from kgp.human import set_arm_pose  # noqa: PLC0415
+    def _place_arm(self, joints: np.ndarray | None) -> None:
+        """Move the arm's bodies to ``joints`` (4, 3) [m] (None: parked) unless they are there already."""
+        if not self._arm_ids or (joints is self._placed and (joints is None or not joints.flags.writeable)):
+            return
+        from kgp.human.bodies import set_arm_pose  # noqa: PLC0415
 
         set_arm_pose(self._client, self._arm_ids, self._parked_arm() if joints is None else joints)
+        self._placed = joints
 
     def close(self) -> None:
         if self._client is not None:
@@ -110,10 +115,12 @@ class PybulletBackend:
                 return False
         return True
 
-    def free(self, qs: np.ndarray) -> np.ndarray:
+    def free(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
+        self._place_arm(arm)
         return np.fromiter((self._free(q) for q in qs), dtype=bool, count=len(qs))
 
-    def motions_free(self, q0s, q1s, steps, orders, offsets) -> tuple[np.ndarray, np.ndarray]:
+    def motions_free(self, q0s, q1s, steps, orders, offsets, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        self._place_arm(arm)
         ok = np.ones(len(q0s), dtype=bool)
         counts = np.zeros(len(q0s), dtype=np.int64)
         for m, (q0, q1, n) in enumerate(zip(q0s, q1s, steps)):
@@ -126,7 +133,8 @@ class PybulletBackend:
                     break
         return ok, counts
 
-    def contacts(self, q: np.ndarray) -> list[tuple[str, str, float]]:
+    def contacts(self, q: np.ndarray, arm: np.ndarray | None = None) -> list[tuple[str, str, float]]:
+        self._place_arm(arm)
         self._set(np.asarray(q, dtype=float))
         self._p.performCollisionDetection(physicsClientId=self._client)
         names = {body: box.name for body, box in zip(self._box_ids, self.workspace.obstacles)}

@@ -13,8 +13,9 @@ from typing import Callable
 
 import numpy as np
 
+from kgp.arm import HumanArm
 from kgp.geometry import Scene, read_urdf
-from kgp.human import HumanArm
+from kgp.geometry.scene import pack_human
 from kgp.robot import UR5E, link_frames
 from kgp.scenes import TABLE
 from kgp.workspace import Box, Workspace
@@ -41,9 +42,8 @@ def _clearance(workspace: Workspace, q: np.ndarray, human: np.ndarray | None) ->
     from kgp.backends.fast import arm_segments  # noqa: PLC0415
 
     scene = Scene(read_urdf(UR5E.urdf_path), workspace.base, workspace.obstacles)
-    if human is not None:
-        scene.set_human(arm_segments(workspace.human, human), workspace.human.radii)
-    return scene.clearance(q)
+    arm = None if human is None else pack_human(arm_segments(workspace.human, human), workspace.human.radii)
+    return scene.clearance(q, human=arm)
 
 
 def _solve(family: Callable[[float], tuple[Workspace, np.ndarray, np.ndarray | None]], lo: float, hi: float, gap: float):

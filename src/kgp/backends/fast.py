@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from kgp.geometry.base import box_base_penetration
-from kgp.geometry.scene import Scene
+from kgp.geometry.scene import Scene, pack_human
 from kgp.geometry.urdf import read_urdf
 from kgp.robot import Robot
 from kgp.workspace import Workspace
@@ -40,12 +40,21 @@ class FastBackend:
         self.model = read_urdf(robot.urdf_path)
         self.scene = Scene(self.model, workspace.base, workspace.obstacles)
         self._arm = workspace.human
+        self._last: tuple = (None, None)  # (a read-only pose (4, 3), its packed capsules)
 
-    def set_human(self, joints: np.ndarray | None) -> None:
+    def arm_capsules(self, joints: np.ndarray | None) -> np.ndarray | None:
+        """The scene's ``human`` argument for the worker's arm at ``joints`` (4, 3) [m]: packed capsules
+        (3, 13), or None for no arm. A read-only pose's capsules are kept until another pose comes:
+        a moving arm is asked about at one pose many times in a row (a writable one may change, so
+        it is packed every time)."""
         if joints is None:
-            self.scene.set_human(None)
-        else:
-            self.scene.set_human(arm_segments(self._arm, joints), self._arm.radii)
+            return None
+        pose, packed = self._last
+        if joints is not pose:
+            packed = pack_human(arm_segments(self._arm, joints), self._arm.radii)
+            if not joints.flags.writeable:
+                self._last = (joints, packed)
+        return packed
 
     def close(self) -> None:
         pass
@@ -53,15 +62,18 @@ class FastBackend:
     def base_depths(self) -> list[tuple[str, float]]:
         return [(box.name, box_base_penetration(box, self.workspace.base, self.model)) for box in self.workspace.obstacles]
 
-    def free(self, qs: np.ndarray) -> np.ndarray:
-        return self.scene.free(qs)
+    def free(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
+        return self.scene.free(qs, None if arm is None else self.arm_capsules(arm))
 
-    def motions_free(self, q0s, q1s, steps, orders, offsets) -> tuple[np.ndarray, np.ndarray]:
-        return self.scene.motions_free(q0s, q1s, steps, orders, offsets)
+    def motions_free(self, q0s, q1s, steps, orders, offsets, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.motions_free(q0s, q1s, steps, orders, offsets, None if arm is None else self.arm_capsules(arm))
 
-    def contacts(self, q: np.ndarray) -> list[tuple[str, str, float]]:
+    def motions_certified(self, q0s, q1s, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(arm))
+
+    def contacts(self, q: np.ndarray, arm: np.ndarray | None = None) -> list[tuple[str, str, float]]:
         segments = ("upper_arm", "forearm", "hand")
         return [
             (c.link, f"human:{segments[int(c.other)]}" if c.kind == "human" else c.other, c.distance)
-            for c in self.scene.contacts(np.asarray(q, dtype=float))
+            for c in self.scene.contacts(np.asarray(q, dtype=float), human=self.arm_capsules(arm))
         ]

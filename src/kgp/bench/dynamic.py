@@ -110,24 +110,19 @@ def make_episodes(checker: CollisionChecker, motion: HumanMotion, count: int, se
     if count < 1:
         raise InputError(f"--episodes must be >= 1, got {count}")
     rng = np.random.default_rng(np.random.SeedSequence([seed, _EPISODE_STREAM]))
-    before = checker.human_joints
-    checker.set_human(None)
-    try:
-        roadmap = Roadmap(checker, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
-        queries = [random_query(checker, rng, roadmap=roadmap) for _ in range(count)]
-        episodes = []
-        for index, (start, goal) in enumerate(queries):
-            for _ in range(1000):
-                t0 = float(rng.uniform(motion.start, max(motion.start, motion.end - horizon_s)))
-                checker.set_human(motion.at(t0))
-                if checker.is_valid(start):
-                    break
-            else:
-                raise InputError(f"the arm touches episode {index}'s start configuration all through the motion")
-            episodes.append(DynamicEpisode(index, start, goal, t0, int(rng.integers(2**31))))
-        return episodes
-    finally:
-        checker.set_human(before)
+    static = checker.with_human(None)  # the queries are the static scene's
+    roadmap = Roadmap(static, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
+    queries = [random_query(static, rng, roadmap=roadmap) for _ in range(count)]
+    episodes = []
+    for index, (start, goal) in enumerate(queries):
+        for _ in range(1000):
+            t0 = float(rng.uniform(motion.start, max(motion.start, motion.end - horizon_s)))
+            if checker.with_human(motion.at(t0)).is_valid(start):
+                break
+        else:
+            raise InputError(f"the arm touches episode {index}'s start configuration all through the motion")
+        episodes.append(DynamicEpisode(index, start, goal, t0, int(rng.integers(2**31))))
+    return episodes
 
 
 def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: EpisodeResult, wall_s: float) -> dict[str, Any]:

@@ -58,16 +58,25 @@ def pack_boxes(boxes: Sequence, shrink: float = 0.0) -> np.ndarray:
 
 
 def pack_human(segments: np.ndarray | None, radii) -> np.ndarray:
-    """Capsule segments (H, 2, 3) [m] and radii (H,) -> (H, 13); None: no arm, (0, 13)."""
+    """Capsule segments (H, 2, 3) [m] and radii (H,) -> (H, 13), the ``human`` argument of
+    :class:`Scene`'s checks; None: no arm, :data:`NO_HUMAN`."""
     if segments is None:
-        return np.zeros((0, 13))
+        return NO_HUMAN
     segments = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
     return np.concatenate([segments.reshape(-1, 6), np.asarray(radii, dtype=float).reshape(-1, 1),
                            segments.min(axis=1), segments.max(axis=1)], axis=1)
 
 
+#: The packed capsules of no arm at all, (0, 13). Not flagged read-only: numba would compile
+#: every kernel a second time for a read-only argument.
+NO_HUMAN = np.zeros((0, 13))
+
+
 class Scene:
     """The robot ``model`` with its root at ``base`` among ``boxes``.
+
+    The worker's arm is not part of the scene: every check takes it as a value,
+    ``human`` (packed capsules (H, 13) from :func:`pack_human`; None: no arm).
 
     Args:
         model: the robot's kinematics and collision shapes (:func:`kgp.geometry.urdf.read_urdf`).
@@ -122,7 +131,6 @@ class Scene:
              if tuple(sorted((y.link, capsule.link))) in linked], dtype=np.int64,
         ).reshape(-1, 2)
         self._boxes = pack_boxes(boxes, shrink=margin)
-        self._human = pack_human(None, ())
         self._links = len(model.links)
         self._lever_table: np.ndarray | None = None
 
@@ -150,18 +158,14 @@ class Scene:
                 link = joint.parent
         return levers
 
-    # -- the worker's arm ------------------------------------------------------------
-    def set_human(self, segments: np.ndarray | None, radii=()) -> None:
-        """Capsules of the worker's arm: segment ends (H, 2, 3) [m] and radii (H,) [m]; None removes them."""
-        self._human = pack_human(segments, radii)
-
     # -- checks ------------------------------------------------------------------------
-    def _arrays(self) -> tuple:
+    def _arrays(self, human: np.ndarray | None) -> tuple:
         return (self._joints_int, self._joints, self._base, self._capsules, self._capsule_link, self._moving, self._pairs,
-                self._cylinders, self._cylinder_pairs, self._boxes, self._human, self.margin, self._links)
+                self._cylinders, self._cylinder_pairs, self._boxes, NO_HUMAN if human is None else human, self.margin,
+                self._links)
 
-    def free(self, qs: np.ndarray) -> np.ndarray:
-        """Whether each configuration of ``qs`` (B, dof) [rad] is collision-free; (B,) bool."""
+    def free(self, qs: np.ndarray, human: np.ndarray | None = None) -> np.ndarray:
+        """Whether each configuration of ``qs`` (B, dof) [rad] is collision-free (with the arm ``human``); (B,) bool."""
         if not (qs.dtype == np.float64 and qs.flags.c_contiguous and qs.ndim == 2):
             qs = np.ascontiguousarray(qs, dtype=float).reshape(-1, self.dof)
         out = np.empty(len(qs), dtype=np.bool_)
@@ -169,13 +173,13 @@ class Scene:
             # small chunks handed out one at a time: a thread the OS puts aside (other processes on the
             # cores) holds up one chunk, not its static half of the batch
             with numba.parallel_chunksize(1):
-                kernels.valid_parallel(qs, *self._arrays(), out, max(numba.get_num_threads(), len(qs) // CHUNK))
+                kernels.valid_parallel(qs, *self._arrays(human), out, max(numba.get_num_threads(), len(qs) // CHUNK))
         else:
-            kernels.valid_serial(qs, *self._arrays(), out)
+            kernels.valid_serial(qs, *self._arrays(human), out)
         return out
 
     def motions_free(self, q0s: np.ndarray, q1s: np.ndarray, steps: np.ndarray, orders: np.ndarray,
-                     offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                     offsets: np.ndarray, human: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Straight motions ``q0s[m] -> q1s[m]`` (M, dof), ``steps[m]`` steps each, states checked in the
         order ``orders[offsets[m]:offsets[m + 1]]`` (step indices 1..n; the three int64 arrays); returns
         (free (M,), states checked (M,))."""
@@ -187,13 +191,13 @@ class Scene:
         counts = np.empty(len(q0s), dtype=np.int64)
         if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH and numba.get_num_threads() > 1:
             with numba.parallel_chunksize(1):
-                kernels.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
+                kernels.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
         else:
-            kernels.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(), ok, counts)
+            kernels.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
         return ok, counts
 
     def motions_certified(self, q0s: np.ndarray, q1s: np.ndarray, floor: float = 1e-5,
-                          max_states: int = 100_000) -> tuple[np.ndarray, np.ndarray]:
+                          max_states: int = 100_000, human: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Straight motions proved collision-free by conservative advancement (:func:`kgp.geometry.advancement.certified_motions`):
         (proved free (M,), states evaluated (M,)). ``floor`` [m]: a pair this close is not proved apart."""
         q0s = np.ascontiguousarray(q0s, dtype=float).reshape(-1, self.dof)
@@ -204,7 +208,8 @@ class Scene:
             self._lever_table = self._levers()
         advancement.certified_motions(q0s, q1s, self._lever_table, float(floor), int(max_states), self._joints_int, self._joints,
                                   self._base, self._capsules, self._capsule_link, self._moving, self._pairs, self._cylinders,
-                                  self._cylinder_pairs, self._boxes, self._human, self._links, ok, counts)
+                                  self._cylinder_pairs, self._boxes, NO_HUMAN if human is None else human, self._links,
+                                  ok, counts)
         return ok, counts
 
     def segments(self, q: np.ndarray) -> np.ndarray:
@@ -220,18 +225,19 @@ class Scene:
         kernels.forward(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, rotations, translations)
         return rotations, translations
 
-    def contacts(self, q: np.ndarray, within: float = 0.0) -> list[Contact]:
-        """Every tested pair at ``q`` (dof,) whose signed distance [m] is <= ``within``, closest first."""
+    def contacts(self, q: np.ndarray, within: float = 0.0, human: np.ndarray | None = None) -> list[Contact]:
+        """Every tested pair at ``q`` (dof,) (with the arm ``human``) whose signed distance [m] is <= ``within``, closest first."""
+        human = NO_HUMAN if human is None else human
         ends = np.empty((len(self._capsules), 4, 3))
         kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, self._capsules,
                                  self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
         caps, names = self.model.capsules, self.model.links
         to_boxes = np.empty((len(caps), len(self._boxes)))
-        to_human = np.empty((len(caps), len(self._human)))
+        to_human = np.empty((len(caps), len(human)))
         self_pairs = np.empty(len(self._pairs))
         to_cylinders = np.empty(len(self._cylinder_pairs))
         kernels.signed_distances(ends, self._capsules, self._moving, self._pairs, self._cylinders, self._cylinder_pairs,
-                                 self._boxes, self._human, self.margin, to_boxes, to_human, self_pairs, to_cylinders)
+                                 self._boxes, human, self.margin, to_boxes, to_human, self_pairs, to_cylinders)
         out = []
         for c, k in zip(*np.nonzero(to_boxes <= within)):
             out.append(Contact("box", names[caps[c].link], self.box_names[k], float(to_boxes[c, k])))
@@ -245,9 +251,9 @@ class Scene:
             out.append(Contact("base", names[caps[c].link], names[self.model.cylinders[y].link], float(to_cylinders[p])))
         return sorted(out, key=lambda contact: contact.distance)
 
-    def clearance(self, q: np.ndarray) -> float:
-        """The smallest signed distance [m] of any tested pair at ``q`` (dof,); +inf with nothing to test."""
-        found = self.contacts(q, within=np.inf)
+    def clearance(self, q: np.ndarray, human: np.ndarray | None = None) -> float:
+        """The smallest signed distance [m] of any tested pair at ``q`` (dof,) (with the arm ``human``); +inf with nothing to test."""
+        found = self.contacts(q, within=np.inf, human=human)
         return found[0].distance if found else float("inf")
 
 

@@ -90,12 +90,10 @@ def split_of(seed: int, workspace_index: int, index: int) -> str:
 def problem_roadmap(checker: CollisionChecker, seed: int) -> Roadmap:
     """The roadmap that decides which configurations problems of run ``seed`` may use.
 
-    Built with the worker's arm (if the checker has one) parked: the arm moves,
+    Built without the worker's arm (whatever pose ``checker`` sees): the arm moves,
     the roadmap is the static free space.
     """
-    if checker.workspace.human is not None:
-        checker.set_human(None)
-    return Roadmap(checker, RoadmapConfig(seed=seed))
+    return Roadmap(checker.with_human(None), RoadmapConfig(seed=seed))
 
 
 def sample_pair(
@@ -114,7 +112,7 @@ def sample_pair(
         goal = checker.robot.sample(rng)
         if not checker.is_valid(goal):
             continue
-        if roadmap is not None and not (roadmap.reachable(start) and roadmap.reachable(goal)):
+        if roadmap is not None and not (roadmap.reachable(start, checker) and roadmap.reachable(goal, checker)):
             continue
         if allow_trivial or not checker.is_motion_valid(start, goal):
             return start, goal
@@ -135,15 +133,15 @@ def make_problem(
 
     The oracle passes ``problem_roadmap(checker, seed)``; without a roadmap the
     pair may straddle unreachable islands. With a ``motion`` (the checker's
-    workspace must have a human arm) the arm is put at the problem's time and
-    left there; the pair is drawn against it.
+    workspace must have a human arm) the pair is drawn against the arm at the
+    problem's time (``checker`` itself is not changed).
     """
     own_seed = problem_seed(seed, workspace_index, index)
     pose, time_s = None, math.nan
     if motion is not None:
         time_s = human_time(own_seed, motion)
         pose = motion.at(time_s)
-        checker.set_human(pose)
+        checker = checker.with_human(pose)
     start, goal = sample_pair(checker, np.random.default_rng(own_seed), allow_trivial, roadmap)
     return Problem(
         workspace=checker.workspace.name,

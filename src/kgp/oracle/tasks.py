@@ -78,7 +78,7 @@ def solve_problem(problem: Problem) -> Outcome:
     checker = worker_checker(run.workspaces[problem.workspace_index], settings.resolution_rad, settings.checker,
                              settings.motion_check)
     if checker.workspace.human is not None:
-        checker.set_human(problem.human)  # None parks it
+        checker = checker.with_human(problem.human)  # None: a static problem in a workspace with an arm
     checks_before = checker.checks
     result = plan_ompl(checker, problem.start, problem.goal, settings.planner, settings.time_limit_s, simplify=settings.simplify)
     record = OracleRecord(

@@ -178,7 +178,7 @@ class _Neural:
     def _repair(self, checker: CollisionChecker, frontiers: np.ndarray, proposals: np.ndarray,
                 feasible: np.ndarray, backward: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """:func:`kgp.planner.repair.repair` with a projector kept per checker (the boxes' arrays)."""
-        if self._projector is None or self._projector.checker is not checker or self._projector.workspace is not checker.workspace:
+        if self._projector is None or self._projector.workspace is not checker.workspace or self._projector.robot is not checker.robot:
             self._projector = Projector(checker, self.options.repair_options)
         return repair(checker, self._projector, frontiers, proposals, feasible, backward)
 

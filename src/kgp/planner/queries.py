@@ -22,7 +22,7 @@ def random_query(checker: CollisionChecker, rng: np.random.Generator, start=None
         a = start if start is not None else checker.robot.sample(rng)
         b = goal if goal is not None else checker.robot.sample(rng)
         drawn = [q for q, given in ((a, start), (b, goal)) if given is None]
-        if all(roadmap.reachable(q) for q in drawn) and (allow_trivial or not checker.is_motion_valid(a, b)):
+        if all(roadmap.reachable(q, checker) for q in drawn) and (allow_trivial or not checker.is_motion_valid(a, b)):
             return a, b
     raise InputError(f"{checker.workspace.name}: no reachable, non-trivial query in 100000 draws; the workspace leaves the "
                      "robot too little free space (check its boxes), or give the start and goal")

@@ -137,7 +137,7 @@ def stopping_time(motion: Motion, k: int, limits: Limits) -> float:
 
 
 class TimedScene:
-    """Look-ahead checks of a timed motion against the arm's motion (wraps the episode's ``_Scene``)."""
+    """Look-ahead checks of a timed motion against the arm's motion (wraps a :class:`kgp.simulate.scene.ArmScene`)."""
 
     def __init__(self, scene, config) -> None:
         self.scene = scene
@@ -187,8 +187,7 @@ class TimedScene:
         rest = motion.path_from(beyond)
         if len(rest) < 2:
             return False
-        checker = self.scene.checker
-        checker.set_human(self.scene.motion.at(t))
+        checker = self.scene.at(t)  # the arm where it is now
         return any(not checker.is_motion_valid(a, b) for a, b in zip(rest[:-1], rest[1:]))
 
     def blocked(self, motion: Motion, k: int, t: float) -> str:
@@ -198,12 +197,11 @@ class TimedScene:
 
 
 def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: float, seed: int):
-    """The timed control loop over ``scene`` (the episode's ``_Scene``); returns an EpisodeResult."""
+    """The timed control loop over ``scene`` (a :class:`kgp.simulate.scene.ArmScene`); returns an EpisodeResult."""
     from kgp.metrics import ee_path_length, joint_path_length
-    from kgp.simulate.episode import PLAN_FAILED, EpisodeResult, Replan
-    from kgp.simulate.episode import _initial_plan as initial_plan
-    from kgp.simulate.episode import _verdict as verdict
-    from kgp.simulate.episode import _replan as replan_fn
+    from kgp.simulate.result import PLAN_FAILED, EpisodeResult, Replan, verdict
+    from kgp.simulate.scene import initial_plan
+    from kgp.simulate.scene import replan as replan_fn
 
     checker, dt = scene.checker, config.dt
     timed = TimedScene(scene, config)
@@ -245,8 +243,8 @@ def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: f
                 q_stop = stop.positions[-1]
                 # the new path starts when the robot has come to rest: plan against the arm then
                 t_rest = t + (len(stop) - 1) / timed.rate
-                checker.set_human(scene.motion.at(t_rest))
-                if checker.is_valid(goal) and checker.is_valid(q_stop):
+                at_rest = scene.at(t_rest)
+                if at_rest.is_valid(goal) and at_rest.is_valid(q_stop):
                     began = time.perf_counter()
                     old = np.vstack([q_stop, motion.waypoints[motion.segment(k):]]) if k < len(motion) - 1 else q_stop[None]
                     fresh, scope = replan_fn(scene, planner, q_stop, old, goal, t_rest, config, seed + len(replans) + 1)

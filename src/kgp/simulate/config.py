@@ -1,0 +1,74 @@
+"""The control loop's settings (:class:`SimulationConfig`), validated where they enter."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from kgp.errors import InputError
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """The control loop's settings.
+
+    Attributes:
+        rate_hz: control rate [Hz]: one tick every ``1 / rate_hz`` s.
+        speed_rad_s: largest speed of any joint [rad/s].
+        lookahead_s: how far ahead [s] the path is checked against the arm's motion.
+        time_limit_s: simulated time [s] after ``t0`` by which the goal must be reached.
+        plan_time_s: wall-clock budget [s] of the initial plan.
+        replan_time_s: wall-clock budget [s] of each re-plan (all its planner calls).
+        replan: re-plan when a collision is coming; False follows the first plan blindly.
+        rejoin: re-plan locally first: from the robot to the first point of its path
+            past the blocked stretch (``rejoin_clear_rad`` of clear path after it),
+            keeping the rest, with ``rejoin_share`` of the budget; the full re-plan to
+            the goal gets what is left when that fails. False: always the full re-plan.
+        rejoin_clear_rad: how much clear path [rad] must follow the blocked stretch
+            where the local re-plan rejoins it.
+        rejoin_share: the local re-plan's share of ``replan_time_s``.
+        timed: follow the timed trajectory of each path (:mod:`kgp.simulate.timed`):
+            accelerations within the limits, a stop at every waypoint, braking before a
+            re-plan; ``speed_rad_s`` is then unused.
+        velocity_scale, acceleration_scale: with ``timed``, fractions in (0, 1] of the
+            UR5e's joint limits (pi rad/s, 5 rad/s^2).
+        retreat_rad: with ``timed``, when the arm comes at the robot and neither going on,
+            a re-plan nor stopping is clear, go back this far [rad] along the executed
+            path (0: never).
+    """
+
+    rate_hz: float = 30.0
+    speed_rad_s: float = 1.0
+    lookahead_s: float = 0.5
+    time_limit_s: float = 30.0
+    plan_time_s: float = 1.0
+    replan_time_s: float = 0.04
+    replan: bool = True
+    rejoin: bool = True
+    rejoin_clear_rad: float = 0.25
+    rejoin_share: float = 0.6
+    timed: bool = False
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+    retreat_rad: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("rate_hz", 1.0, 1000.0), ("speed_rad_s", 1e-3, 10.0), ("lookahead_s", 0.0, 10.0),
+                             ("time_limit_s", 1e-3, 3600.0), ("plan_time_s", 1e-3, 600.0), ("replan_time_s", 1e-3, 600.0),
+                             ("rejoin_clear_rad", 0.0, 10.0), ("rejoin_share", 0.05, 1.0),
+                             ("velocity_scale", 1e-3, 1.0), ("acceleration_scale", 1e-3, 1.0),
+                             ("retreat_rad", 0.0, 10.0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (lo <= value <= hi):
+                raise InputError(f"{name} must be a number in [{lo:g}, {hi:g}], got {value!r}")
+            object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "replan", bool(self.replan))
+        object.__setattr__(self, "rejoin", bool(self.rejoin))
+        object.__setattr__(self, "timed", bool(self.timed))
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return 1.0 / self.rate_hz
+
+    def to_dict(self) -> dict:
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
