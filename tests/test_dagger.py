@@ -22,10 +22,11 @@ from kgp.model import ModelConfig, load_checkpoint, sha256_file
 from kgp.metrics import ee_path_length, joint_path_length
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.journal import journal_path, read_journal
-from kgp.oracle.planners import plan_ompl, validate_path
 from kgp.oracle.problems import sample_pair
-from kgp.planner.base import make_planner
 from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner
+from kgp.planning.ompl import plan_ompl
+from kgp.planning.result import validate_path
 from kgp.train import LAST, TrainConfig, train
 from kgp.workspace import load_workspace
 

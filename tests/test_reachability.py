@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
 

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from kgp.collision import BACKENDS, CollisionChecker
-from kgp.planner.base import is_neural, make_planner
+from kgp.planner.registry import is_neural, make_planner
 from kgp.planner.models import resolve_model
 
 

@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from eval_planners import dataset_queries  # noqa: E402
 
 from kgp.collision import CollisionChecker  # noqa: E402
-from kgp.planner.base import make_planner  # noqa: E402
+from kgp.planner.registry import make_planner  # noqa: E402
 from kgp.planner.models import resolve_model  # noqa: E402
 
 

@@ -13,7 +13,7 @@ Prints per planner: success, median / p95 / max planning time, mean flange path 
 the cost ratio to the oracle's stored path on the problems that planner and the oracle
 solved, the same ratio on the problems every planner of the run (and the oracle) solved,
 network calls and repaired steps per query. Every solved path was re-validated end to end
-by the planner (``kgp.planner.base.finish``). Used for docs/results.md; `kgp bench` is the
+by the planner (``kgp.planning.result.settle``). Used for docs/results.md; `kgp bench` is the
 full protocol.
 """
 
@@ -28,7 +28,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.oracle.dataset import read_dataset
-from kgp.planner.base import is_neural, make_planner
+from kgp.planner.registry import is_neural, make_planner
 from kgp.planner.models import resolve_model
 
 

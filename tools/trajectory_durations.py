@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.planner.base import is_neural, make_planner
+from kgp.planner.registry import is_neural, make_planner
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig

@@ -13,7 +13,7 @@ import pytest
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError
 from kgp.metrics import densify, ee_path_length
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.planner.models import resolve_model
 from kgp.planner.pathfile import read_path
 from kgp.planner.queries import random_query
@@ -21,7 +21,7 @@ from kgp.reachability import Roadmap, RoadmapConfig
 try:
     from kgp.planning.ompl import PLANNERS
 except ImportError:  # before the planning package (another change in flight)
-    from kgp.oracle.planners import PLANNERS
+    from kgp.planning.ompl import PLANNERS
 from kgp.workspace import Box, Workspace, save_workspace
 
 from conftest import REPO

@@ -8,7 +8,7 @@ import pytest
 
 from kgp.collision import CollisionChecker
 from kgp.metrics import densify
-from kgp.planner.base import make_planner, planner_names
+from kgp.planner.registry import make_planner, planner_names
 from kgp.planner.kg import KGOptions
 from kgp.planner.shorten import contract
 from kgp.planner.queries import random_query

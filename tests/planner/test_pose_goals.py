@@ -9,7 +9,7 @@ from kgp.cli import _run
 from kgp.collision import CollisionChecker
 from kgp.errors import PoseError
 from kgp.ik import Pose, fk, ik, pose_error
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.planner.pathfile import read_path
 from kgp.planner.poses import by_distance, pose_configurations, pose_queries
 from kgp.planner.queries import random_query

@@ -7,7 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.planner.queries import random_query
 from kgp.workspace import load_workspace
 

@@ -14,7 +14,7 @@ from kgp.cli import _run
 from kgp.collision import CollisionChecker
 from kgp.errors import TrajectoryError
 from kgp.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT
-from kgp.planner.base import PlanResult
+from kgp.planning.result import PlanResult
 from kgp.planner.pathfile import read_path, write_path
 from kgp.robot import JOINT_NAMES, UR5E
 from kgp.trajectory import Limits, time_parameterise, write_trajectory

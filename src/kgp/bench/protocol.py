@@ -122,6 +122,9 @@ def make_rows(planners: list[str], against: list[str], margins: list[float]) -> 
 class Attempt:
     """What one row did on one problem: the planner's result under the row's rule.
 
+    The path, its costs, times and counts are the result's (``attempt.result.planning_time_s`` ...);
+    the row's rule adds its status and reason.
+
     Attributes:
         result: the planner's :class:`~kgp.planning.result.PlanResult` (for BFMT* re-runs: the last
             run's path and status, times and checks summed over every run).
@@ -149,30 +152,6 @@ class Attempt:
         if self.over_margin:
             return f"best path {self.result.ee_path_length_m:.3f} m is above the target {self.target_cost_m:.3f} m"
         return self.result.reason or ("" if self.result.success else str(self.result.status))
-
-    @property
-    def waypoints(self) -> np.ndarray:
-        return self.result.waypoints
-
-    @property
-    def planning_time_s(self) -> float:
-        return self.result.planning_time_s
-
-    @property
-    def ee_path_length_m(self) -> float:
-        return self.result.ee_path_length_m
-
-    @property
-    def joint_path_length_rad(self) -> float:
-        return self.result.joint_path_length_rad
-
-    @property
-    def collision_checks(self) -> int:
-        return self.result.collision_checks
-
-    @property
-    def network_calls(self) -> int:
-        return self.result.network_calls
 
 
 # -- anytime planners: the cost check polled during the solve ------------------------

@@ -125,13 +125,13 @@ def _record(row: Row, problem: BenchProblem, attempt, reference: float, source: 
         "problem": problem.index,
         "success": attempt.success,
         "status": attempt.status,
-        "planning_time_s": attempt.planning_time_s,
-        "ee_path_length_m": json_number(attempt.ee_path_length_m),
-        "joint_path_length_rad": json_number(attempt.joint_path_length_rad),
-        "collision_checks": attempt.collision_checks,
-        "network_calls": attempt.network_calls,
+        "planning_time_s": attempt.result.planning_time_s,
+        "ee_path_length_m": json_number(attempt.result.ee_path_length_m),
+        "joint_path_length_rad": json_number(attempt.result.joint_path_length_rad),
+        "collision_checks": attempt.result.collision_checks,
+        "network_calls": attempt.result.network_calls,
         "attempts": attempt.attempts,
-        "waypoints": len(attempt.waypoints),
+        "waypoints": len(attempt.result.waypoints),
         "reference_cost_m": json_number(reference) if row.margin is not None else None,
         "reference_source": source if row.margin is not None else "",
         "target_cost_m": json_number(attempt.target_cost_m),
@@ -153,7 +153,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
         if kg_b is None and model is not None:  # not a row, but the margin rule needs its cost
             kg_b = run_row(Row("kg-b"), checker, problem.start, problem.goal, settings.max_time_s, model=model, seed=seed)
         if kg_b is not None and kg_b.success:
-            reference, source = kg_b.ee_path_length_m, REFERENCE_KG_B
+            reference, source = kg_b.result.ee_path_length_m, REFERENCE_KG_B
         elif math.isfinite(problem.oracle_cost_m):
             reference, source = problem.oracle_cost_m, REFERENCE_ORACLE
         else:

@@ -60,7 +60,7 @@ def oracle(
     from kgp.collision import check_motion_check
     from kgp.errors import InputError
     from kgp.oracle.dataset import OracleSettings
-    from kgp.oracle.planners import get_planner
+    from kgp.planning.ompl import get_planner
     from kgp.oracle.run import resolve_workspaces, run_oracle
 
     get_planner(planner)

@@ -3,20 +3,16 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 from pathlib import Path
 
 import numpy as np
 
 from kgp._io import atomic_write_text
+from kgp._json import json_number
 from kgp.errors import FormatError
 from kgp.formats import PATH_FORMAT
 from kgp.planning.result import PlanResult
-
-
-def _number(x: float):
-    return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else float(x)
 
 
 def path_document(result: PlanResult, workspace: str, start, goal) -> dict:
@@ -32,8 +28,8 @@ def path_document(result: PlanResult, workspace: str, start, goal) -> dict:
         "goal": [float(v) for v in goal],
         "waypoints": np.asarray(result.waypoints, dtype=float).tolist(),
         "planning_time_s": float(result.planning_time_s),
-        "ee_path_length_m": _number(result.ee_path_length_m),
-        "joint_path_length_rad": _number(result.joint_path_length_rad),
+        "ee_path_length_m": json_number(result.ee_path_length_m),
+        "joint_path_length_rad": json_number(result.joint_path_length_rad),
         "collision_checks": int(result.collision_checks),
         "network_calls": int(result.network_calls),
         "repaired": [list(r) for r in result.repaired],

@@ -178,6 +178,41 @@ def _path_array(path, dof: int) -> np.ndarray:
     return np.array([[s[i] for i in range(dof)] for s in states], dtype=float)
 
 
+def _prepared(checker: CollisionChecker, spec: PlannerSpec, start: np.ndarray, goal: np.ndarray,
+              configure: Callable[[object], None] | None) -> _Space:
+    """A fresh space for ``checker`` holding the query and a new ``spec`` planner, configured."""
+    bound = _Space(checker)
+    setup = bound.setup
+    setup.setStartAndGoalStates(bound.state(start), bound.state(goal))
+    instance = spec.create(setup.getSpaceInformation())
+    if configure is not None:
+        configure(instance)
+    setup.setPlanner(instance)
+    return bound
+
+
+def _simplify(setup, budget: float) -> float:
+    """Shorten the solution path for at most ``budget`` [s]; the seconds it took."""
+    if budget <= 0:  # OMPL reads a duration of 0 as "no limit" (simplifyMax): no time left means none
+        return 0.0
+    t0 = time.perf_counter()
+    setup.simplifySolution(budget)
+    return time.perf_counter() - t0
+
+
+def _solve(bound: _Space, time_limit: float, stop: Callable[[], bool] | None, within_limit: bool) -> tuple[float, str]:
+    """Run the prepared planner until ``time_limit`` [s] or ``stop``; (its wall time [s], OMPL's status)."""
+    ob, _ = import_ompl()
+    condition = ob.timedPlannerTerminationCondition(float(time_limit))
+    if stop is not None:
+        condition = ob.plannerOrTerminationCondition(condition, ob.PlannerTerminationCondition(stop))
+    t0 = time.perf_counter()
+    if within_limit:
+        bound.deadline = t0 + time_limit
+    status = bound.setup.solve(condition)
+    return time.perf_counter() - t0, status.asString() if hasattr(status, "asString") else str(status)
+
+
 def plan_ompl(
     checker: CollisionChecker,
     start: np.ndarray,
@@ -217,7 +252,6 @@ def plan_ompl(
         A :class:`PlanResult`; its status is ``solved`` only for an exact,
         re-validated path that starts at ``start`` and ends at ``goal`` exactly.
     """
-    ob, og = import_ompl()
     spec = get_planner(planner)
     if not (time_limit > 0 and math.isfinite(time_limit)):
         raise InputError(f"time limit must be a positive number of seconds, got {time_limit}")
@@ -229,23 +263,9 @@ def plan_ompl(
     if refusal:  # OMPL would spend the whole time limit failing to sample a valid start or goal tree
         return settle(planner, checker, start, goal, None, status=PlanStatus.REFUSED, reason=refusal, planning_time_s=0.0,
                       collision_checks=checker.checks - checks_before)
-    bound = _Space(checker)
+    bound = _prepared(checker, spec, start, goal, configure)
     setup = bound.setup
-    setup.setStartAndGoalStates(bound.state(start), bound.state(goal))
-    instance = spec.create(setup.getSpaceInformation())
-    if configure is not None:
-        configure(instance)
-    setup.setPlanner(instance)
-
-    condition = ob.timedPlannerTerminationCondition(float(time_limit))
-    if stop is not None:
-        condition = ob.plannerOrTerminationCondition(condition, ob.PlannerTerminationCondition(stop))
-    t0 = time.perf_counter()
-    if within_limit:
-        bound.deadline = t0 + time_limit
-    status = setup.solve(condition)
-    solve_time = time.perf_counter() - t0
-    ompl_status = status.asString() if hasattr(status, "asString") else str(status)
+    solve_time, ompl_status = _solve(bound, time_limit, stop, within_limit)
 
     def result(state: PlanStatus, waypoints: np.ndarray, simplify_time: float = 0.0, reason: str = "") -> PlanResult:
         return settle(planner, checker, start, goal, waypoints, status=state, reason=reason,
@@ -258,15 +278,10 @@ def plan_ompl(
         return result(PlanStatus.APPROXIMATE, _path_array(setup.getSolutionPath(), dof),
                       reason="the path stops short of the goal")
 
-    simplified_s = 0.0
     budget = float(time_limit if simplify_time is None else simplify_time)
     if within_limit:
         budget = min(budget, time_limit - solve_time)
-    # OMPL reads a duration of 0 as "no limit" (simplifyMax): no time left means no simplification
-    if simplify and budget > 0:
-        t1 = time.perf_counter()
-        setup.simplifySolution(budget)
-        simplified_s = time.perf_counter() - t1
+    simplified_s = _simplify(setup, budget) if simplify else 0.0
     bound.deadline = None
     solved = result(PlanStatus.SOLVED, _path_array(setup.getSolutionPath(), dof), simplified_s)
     if not solved.success:

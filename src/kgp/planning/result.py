@@ -117,27 +117,6 @@ class PlanResult:
         """Planning plus validation [s]."""
         return self.planning_time_s + self.validation_time_s
 
-    # The oracle's result had its own names; code written against it keeps reading them.
-    @property
-    def cost_ee_m(self) -> float:
-        """Older name of :attr:`ee_path_length_m`."""
-        return self.ee_path_length_m
-
-    @property
-    def cost_joint_rad(self) -> float:
-        """Older name of :attr:`joint_path_length_rad`."""
-        return self.joint_path_length_rad
-
-    @property
-    def simplify_time_s(self) -> float:
-        """Older name of :attr:`simplification_time_s`."""
-        return self.simplification_time_s
-
-    @property
-    def checks(self) -> int:
-        """The oracle's older count: planning and validation together."""
-        return self.collision_checks + self.validation_checks
-
 
 class Planner(Protocol):
     """Anything that plans a query in a checker's workspace."""

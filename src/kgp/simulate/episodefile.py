@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 
 import numpy as np
 
 from kgp._io import atomic_write_text
+from kgp._json import json_number
 from kgp.formats import EPISODE_FORMAT
 from kgp.simulate.episode import EpisodeResult, SimulationConfig
-
-
-def _number(x: float) -> float | None:
-    return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
 def episode_document(result: EpisodeResult, workspace: str, start, goal, config: SimulationConfig,
@@ -34,12 +30,12 @@ def episode_document(result: EpisodeResult, workspace: str, start, goal, config:
         "success": result.success,
         "status": result.status,
         "reason": result.reason,
-        "time_to_goal_s": _number(result.time_to_goal_s),
+        "time_to_goal_s": json_number(result.time_to_goal_s),
         "contacts": result.contacts,
-        "first_contact_s": _number(result.first_contact_s),
-        "path_cost_m": _number(result.path_cost_m),
-        "joint_path_rad": _number(result.joint_path_rad),
-        "initial_plan_s": _number(result.initial_plan_s),
+        "first_contact_s": json_number(result.first_contact_s),
+        "path_cost_m": json_number(result.path_cost_m),
+        "joint_path_rad": json_number(result.joint_path_rad),
+        "initial_plan_s": json_number(result.initial_plan_s),
         "replans": [{"time_s": r.time_s, "latency_s": r.latency_s, "success": r.success, "scope": r.scope}
                     for r in result.replans],
         "retreats": [float(t) for t in result.retreats],
