@@ -73,27 +73,38 @@ ORACLE_FORMAT = "kgp-oracle/1"
 ORACLE_ROOT_ATTRS = (
     "format", "kgp_version", "robot", "planner", "time_limit_s", "simplify", "seed",
     "resolution_rad", "allow_trivial", "created_utc", "checker",  # checker: absent in files made with pybullet only
+    "motion_check",  # absent in files made before certified motion checks (they were sampled)
 )
 ORACLE_WORKSPACES = "workspaces"  # group; one subgroup per workspace
 ORACLE_WORKSPACE_YAML = "yaml"  # attr of /workspaces/<name>: the full workspace YAML
 ORACLE_WORKSPACE_INDEX = "index"  # attr of /workspaces/<name>: its position in the run (part of the seeds)
 ORACLE_PROBLEMS = "problems"  # group of per-problem arrays, all of length P
-ORACLE_PROBLEM_KEYS = (
-    "workspace", "index", "start", "goal", "seed", "split", "status",
-    "planning_time_s", "cost_ee_m", "cost_joint_rad",
-)
+#: Every array of /problems, in the order they are written: how it is stored ("text": UTF-8
+#: strings, "int": int64, "float": float64) and its shape after the problem axis (P, ...).
+ORACLE_PROBLEM_ARRAYS = {
+    "workspace": ("text", ()), "split": ("text", ()), "status": ("text", ()),
+    "index": ("int", ()), "seed": ("int", ()),
+    "start": ("float", (6,)), "goal": ("float", (6,)),
+    "planning_time_s": ("float", ()), "cost_ee_m": ("float", ()), "cost_joint_rad": ("float", ()),
+}
+ORACLE_PROBLEM_KEYS = tuple(ORACLE_PROBLEM_ARRAYS)
 ORACLE_HUMAN = "human"  # optional /problems/human (P, 4, 3): the worker's arm joints of each problem [m]
 ORACLE_HUMAN_TIME = "human_time_s"  # optional /problems/human_time_s (P,): the motion time of that pose [s]
+ORACLE_HUMAN_ARRAYS = {ORACLE_HUMAN: ("float", (4, 3)), ORACLE_HUMAN_TIME: ("float", ())}
 #: Optional group /human: the motion the arm poses were sampled from (a run with ``--human``).
 ORACLE_MOTION = "human"
 ORACLE_MOTION_TIMES = "times"  # /human/times (T,) [s]
 ORACLE_MOTION_JOINTS = "joints"  # /human/joints (T, 4, 3) [m]
 ORACLE_MOTION_SOURCE = "source"  # attr of /human: the motion CSV as given on the command line
 ORACLE_MOTION_SHA256 = "sha256"  # attr of /human: motion_sha256 of times and joints; resuming needs the same
-ORACLE_PATHS = "paths"  # group: offsets (P+1,), waypoints (W, 6)
+ORACLE_PATHS = "paths"  # group: offsets (P+1,) int64, waypoints (W, 6) float64 [rad]
 ORACLE_PATH_KEYS = ("offsets", "waypoints")
 #: First line of ``<out>.journal`` carries this tag; later lines are one finished problem each.
 ORACLE_JOURNAL_FORMAT = "kgp-oracle-journal/1"
+#: A DAgger round's output (kgp.dagger) adds the optional /problems/round (P,) int64 (0 for the oracle's
+#: own problems, r for round r's labels) and the root attribute ``rounds`` (JSON: one entry per round).
+ORACLE_ROUND = "round"
+ORACLE_ROUNDS = "rounds"
 
 # --- path JSON --------------------------------------------------------------------
 PATH_FORMAT = "kgp-path/1"

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from kgp.errors import FormatError, SettingsMismatchError
-from kgp.formats import ORACLE_FORMAT
+from kgp.formats import ORACLE_FORMAT, ORACLE_PATH_KEYS, ORACLE_PATHS, ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.journal import Journal, journal_path, read_journal
 
@@ -54,6 +54,22 @@ def test_round_trip_keeps_every_value(tmp_path, shipped, make_records, rng):
         assert np.array_equal(data.path(p), original.waypoints)
         assert record.status == original.status and record.seed == original.seed
 
+
+
+def test_the_file_holds_the_arrays_kgp_formats_declares(tmp_path, shipped, make_records, rng):
+    """/problems holds exactly the arrays of kgp.formats.ORACLE_PROBLEM_ARRAYS, each of its kind and shape,
+    and /paths the two of ORACLE_PATH_KEYS: the key table the reader and writer share is the file's."""
+    records = make_records("ws01", 7, rng)
+    write_dataset(tmp_path / "o.h5", build_dataset(OracleSettings(), {"ws01": shipped[0]}, records))
+    kinds = {"text": "OSU", "int": "i", "float": "f"}
+    with h5py.File(tmp_path / "o.h5", "r") as f:
+        problems = f[ORACLE_PROBLEMS]
+        assert set(problems) == set(ORACLE_PROBLEM_ARRAYS)
+        for key, (kind, shape) in ORACLE_PROBLEM_ARRAYS.items():
+            assert problems[key].dtype.kind in kinds[kind] and problems[key].shape == (7, *shape), key
+        offsets, waypoints = (f[ORACLE_PATHS][key] for key in ORACLE_PATH_KEYS)
+        assert set(f[ORACLE_PATHS]) == set(ORACLE_PATH_KEYS) and offsets.dtype == np.int64 and offsets.shape == (8,)
+        assert waypoints.dtype == np.float64 and waypoints.shape == (sum(len(r.waypoints) for r in records), 6)
 
 def test_not_an_oracle_file_is_one_clear_error(tmp_path):
     (tmp_path / "junk.h5").write_bytes(b"not hdf5 at all")
