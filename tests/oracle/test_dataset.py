@@ -55,7 +55,6 @@ def test_round_trip_keeps_every_value(tmp_path, shipped, make_records, rng):
         assert record.status == original.status and record.seed == original.seed
 
 
-
 def test_the_file_holds_the_arrays_kgp_formats_declares(tmp_path, shipped, make_records, rng):
     """/problems holds exactly the arrays of kgp.formats.ORACLE_PROBLEM_ARRAYS, each of its kind and shape,
     and /paths the two of ORACLE_PATH_KEYS: the key table the reader and writer share is the file's."""
@@ -70,6 +69,7 @@ def test_the_file_holds_the_arrays_kgp_formats_declares(tmp_path, shipped, make_
         offsets, waypoints = (f[ORACLE_PATHS][key] for key in ORACLE_PATH_KEYS)
         assert set(f[ORACLE_PATHS]) == set(ORACLE_PATH_KEYS) and offsets.dtype == np.int64 and offsets.shape == (8,)
         assert waypoints.dtype == np.float64 and waypoints.shape == (sum(len(r.waypoints) for r in records), 6)
+
 
 def test_not_an_oracle_file_is_one_clear_error(tmp_path):
     (tmp_path / "junk.h5").write_bytes(b"not hdf5 at all")
