@@ -84,7 +84,7 @@ def test_the_finder_sees_a_circle_through_a_function_level_import(tmp_path):
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": set()}) is None
     graph = import_graph()
     assert "kgp.planner.kg" in graph["kgp.planner.registry"]  # module level
-    assert "kgp.planner.registry" in graph["kgp.planner.base"]  # inside a function
+    assert "kgp.planner.models" in graph["kgp.bench.runner"]  # inside a function
 
 
 def test_no_import_circles_in_src_kgp():
@@ -103,4 +103,14 @@ def test_human_and_workspace_no_longer_import_each_other():
     assert not any(name.startswith("kgp.human") for name in graph["kgp.workspace"]) and "kgp.arm" in graph["kgp.workspace"]
     assert "kgp.workspace" not in graph["kgp.human.motion"] | graph["kgp.human.bodies"] | graph["kgp.human.poses"]
     assert not any(name.startswith("kgp.") and name != "kgp.errors" for name in graph["kgp.arm"])
-    assert "kgp.planner.base" not in graph["kgp.planner.kg"] | graph["kgp.planner.ompl_planners"]
+    assert "kgp.planner.registry" not in graph["kgp.planner.kg"] | graph["kgp.planner.ompl_planners"]
+
+
+def test_the_worker_layer_knows_no_stage_above_it():
+    """kgp.parallel runs the oracle's and the benchmark's tasks; it never imports either, nor a planner."""
+    graph = import_graph()
+    layer = [name for name in graph if name == "kgp.parallel" or name.startswith("kgp.parallel.")]
+    assert len(layer) >= 4
+    above = ("kgp.oracle", "kgp.bench", "kgp.planner", "kgp.planning", "kgp.dagger", "kgp.cli")
+    assert not [(name, target) for name in layer for target in graph[name] if target.startswith(above)]
+    assert "kgp.parallel.pool" in graph["kgp.oracle.run"] and "kgp.parallel.pool" in graph["kgp.bench.runner"]

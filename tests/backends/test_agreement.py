@@ -98,7 +98,7 @@ def test_a_huge_box_is_never_dropped(backend, make_checker):
 
 @pytest.mark.parametrize("name", ["rrtconnect", "kg-hybrid"])
 def test_paths_the_fast_backend_validates_are_valid_under_pybullet(name, pair):
-    from kgp.planner.base import is_neural, make_planner
+    from kgp.planner.registry import is_neural, make_planner
     from kgp.planner.models import resolve_model
     from kgp.planner.queries import random_query
 

@@ -12,7 +12,7 @@ import torch
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
 from kgp.oracle.dataset import read_dataset
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.planner.kg import KGOptions
 from kgp.planner.models import resolve_model
 from kgp.planner.repair import Projector, RepairOptions, repair

@@ -11,7 +11,7 @@ from kgp.bench.dynamic import make_episodes
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.human import default_arm, synthesize_motion
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.episode import advance, sample_along
 from kgp.workspace import load_workspace

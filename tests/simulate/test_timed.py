@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from kgp.collision import CollisionChecker
-from kgp.planner.base import make_planner
+from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.timed import Motion, back_along, brake
 from kgp.trajectory import Limits, distance_to_polyline

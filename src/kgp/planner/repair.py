@@ -18,7 +18,7 @@ or two inside a box, a self-collision, or a motion that clips a corner
 
 The gradient only proposes: every state and motion accepted here is checked by
 the :class:`~kgp.collision.CollisionChecker`, and every returned path is
-re-validated end to end by :func:`kgp.planner.base.finish`. A query may repair
+re-validated end to end by :func:`kgp.planning.result.settle`. A query may repair
 at most :attr:`kgp.planner.kg.KGOptions.repair_budget` planning steps: after a repair the network often steers
 straight back into the same box, and without a cap those queries spend the
 whole time limit projecting again and again (docs/results.md measures it).

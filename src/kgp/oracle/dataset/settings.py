@@ -16,7 +16,7 @@ class OracleSettings:
     """Everything that decides what a run computes; a file is only resumed with equal settings.
 
     Attributes:
-        planner: OMPL planner name (see :data:`kgp.oracle.planners.PLANNERS`).
+        planner: OMPL planner name (see :data:`kgp.planning.ompl.PLANNERS`).
         time_limit_s: solve budget per problem [s].
         simplify: whether OMPL's path simplification ran after each solve.
         seed: run seed; problem seeds derive from it.
