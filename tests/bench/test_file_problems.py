@@ -76,3 +76,20 @@ def test_cli_benchmarks_the_folder_and_resumes(folder, tmp_path, capsys):
     assert "other settings" in capsys.readouterr().err
     assert _run(["bench", "--problems", str(folder), "-w", str(folder / "pcell.yaml"), "--out", str(tmp_path / "x")]) == 2
     assert "--problems takes its workspaces" in capsys.readouterr().err
+
+
+def test_a_model_for_the_problems_robot_benchmarks_and_another_robots_is_refused(folder, tmp_path, capsys):
+    """The workers load the checkpoint for the problems' robot (here the UR5's); the shipped UR5e model is refused first."""
+    from kgp.cli import _run
+    from kgp.model import KGNet, ModelConfig, save_checkpoint
+
+    model = tmp_path / "ur5-tiny.pt"
+    save_checkpoint(model, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5")))
+    out = tmp_path / "bench"
+    rows = ["bench", "--problems", str(folder), "--planners", "kg-b-paper", "--against", "rrtconnect", "--max-time", "2", "--jobs", "1"]
+    assert _run([*rows, "--model", str(model), "--out", str(out)]) == 0, capsys.readouterr().err
+    assert {r["planner"] for r in read_runs_csv(out / "runs.csv")} == {"kg-b-paper", "rrtconnect"}
+    capsys.readouterr()
+    assert _run([*rows, "--model", "kg-static", "--out", str(tmp_path / "refused")]) == 2
+    assert "checkpoint was trained for robot 'ur5e'; this needs 'ur5'" in capsys.readouterr().err
+    assert not (tmp_path / "refused" / "runs.jsonl").exists()

@@ -179,16 +179,17 @@ class WorkerPayload:
 _state: dict[str, Any] = {"models": {}}
 
 
-def _model(source):
-    """A model from a checkpoint path (loaded once per process) or the object itself."""
+def _model(source, workspaces: dict[str, Workspace]):
+    """A model from a checkpoint path (loaded once per process, for the workspaces' robot) or the object itself."""
     if source is None or hasattr(source, "predict"):
         return source
+    robot = next(iter(workspaces.values())).robot  # kgp bench checked that the model was trained for every one
     models = _state["models"]
-    if source not in models:
+    if (source, robot) not in models:
         from kgp.planner.models import resolve_model  # noqa: PLC0415
 
-        models[source] = resolve_model(Path(source))
-    return models[source]
+        models[(source, robot)] = resolve_model(Path(source), robot)
+    return models[(source, robot)]
 
 
 def _warm_up(model, workspace: Workspace) -> None:
@@ -210,7 +211,7 @@ def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
 
         torch.set_num_threads(1)  # one core per worker: torch's own threads would fight the other workers
     _state["run"] = payload
-    _state["model"] = _model(payload.model_source)
+    _state["model"] = _model(payload.model_source, payload.workspaces)
     seed_ompl(payload.settings.seed)
     _warm_up(_state["model"], next(iter(payload.workspaces.values())))
 
