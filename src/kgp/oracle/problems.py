@@ -92,6 +92,14 @@ def problem_roadmap(checker: CollisionChecker, seed: int) -> Roadmap:
 
     Built without the worker's arm (whatever pose ``checker`` sees): the arm moves,
     the roadmap is the static free space.
+
+    Its size (``RoadmapConfig``'s 1,000 nodes) and its seed (the run seed) are part of every
+    problem of a dataset: with 600 nodes, the size of the roadmap of the benchmark's fresh
+    problems and of :func:`kgp.planner.queries.random_query`, 1 of 40 sampled problems (ws01,
+    ws03, seed 0) comes out different, so an existing file would no longer extend with the
+    problems it would have had. The two samplers also draw in another order (here a goal is
+    drawn only for a valid start), which no change may touch without changing the oracle's
+    datasets or the benchmark's fresh problem sets (whose runs.jsonl records no start or goal).
     """
     return Roadmap(checker.with_human(None), RoadmapConfig(seed=seed))
 
