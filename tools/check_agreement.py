@@ -1,11 +1,13 @@
 """Compare the fast and the pybullet collision backends; explain every configuration where they differ.
 
-Run:  python tools/check_agreement.py [--n 100000] [--poses 20] [--seed 0]
+Run:  python tools/check_agreement.py [--n 100000] [--poses 20] [--seed 0] [--only shipped dynamic round cases]
 
 Every shipped workspace (train, unseen) gets ``--n`` uniform configurations;
 the dynamic cell (dynamic/ws01-worker.yaml) gets ``--n`` configurations
-spread over ``--poses`` poses of the worker's arm from its motion CSV; then the
-hand-built contact cases (kgp.backends.cases). Differences are classed as in
+spread over ``--poses`` poses of the worker's arm from its motion CSV; the two
+cells with cylinders and spheres (docs/results/round/*-round.yaml, written by
+tools/round_obstacles.py) ``--n`` each; then the hand-built contact cases
+(kgp.backends.cases). ``--only`` runs some of these sets. Differences are classed as in
 kgp.backends.agreement (surface: within 0.1 mm of an exact surface;
 rounding: pybullet's 1 mm collision margin; history: pybullet's answer
 depended on the state checked before it; outside: anything else). The exit
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import time
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
@@ -27,6 +30,8 @@ from kgp.human import read_motion_csv
 from kgp.workspace import load_workspace
 
 FOLDER = resources.files("kgp") / "assets" / "workspaces"
+ROUND = Path(__file__).resolve().parents[1] / "docs" / "results" / "round"
+SETS = ("shipped", "dynamic", "round", "cases")
 CHUNK = 20_000
 
 
@@ -72,28 +77,38 @@ def main() -> int:
     parser.add_argument("--n", type=int, default=100_000, help="configurations per workspace")
     parser.add_argument("--poses", type=int, default=20, help="poses of the worker's arm in the dynamic cell")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--only", nargs="+", choices=SETS, default=list(SETS), help="the sets to compare")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     print("| workspace | configurations | fast free | pybullet free | surface | rounding | history | outside | s |")
     print("|---|---|---|---|---|---|---|---|---|")
     grand = Agreement()
-    for split in ("train", "unseen"):
+    for split in ("train", "unseen") if "shipped" in args.only else ():
         for entry in sorted((e for e in (FOLDER / split).iterdir() if e.name.endswith(".yaml")), key=lambda e: e.name):
             began = time.perf_counter()
             result = static(entry, args.n, rng)
             grand.add(result)
             print(_row(f"{split}/{entry.name}", result, time.perf_counter() - began), flush=True)
-    began = time.perf_counter()
-    result = dynamic(FOLDER / "dynamic" / "ws01-worker.yaml", args.n, args.poses, rng)
-    grand.add(result)
-    print(_row(f"dynamic/ws01-worker.yaml ({args.poses} arm poses)", result, time.perf_counter() - began), flush=True)
-    began = time.perf_counter()
-    cases, lines = hand_built()
-    grand.add(cases)
-    print(_row("hand-built contact cases", cases, time.perf_counter() - began))
+    if "dynamic" in args.only:
+        began = time.perf_counter()
+        result = dynamic(FOLDER / "dynamic" / "ws01-worker.yaml", args.n, args.poses, rng)
+        grand.add(result)
+        print(_row(f"dynamic/ws01-worker.yaml ({args.poses} arm poses)", result, time.perf_counter() - began), flush=True)
+    for entry in sorted(ROUND.glob("*-round.yaml")) if "round" in args.only else ():
+        began = time.perf_counter()
+        result = static(entry, args.n, rng)
+        grand.add(result)
+        print(_row(f"round/{entry.name}", result, time.perf_counter() - began), flush=True)
+    lines: list[str] = []
+    if "cases" in args.only:
+        began = time.perf_counter()
+        cases, lines = hand_built()
+        grand.add(cases)
+        print(_row("hand-built contact cases", cases, time.perf_counter() - began))
     print(_row("**all**", grand, 0.0))
-    print("\n| hand-built case | fast | pybullet | class |\n|---|---|---|---|")
-    print("\n".join(lines))
+    if lines:
+        print("\n| hand-built case | fast | pybullet | class |\n|---|---|---|---|")
+        print("\n".join(lines))
     worst = sorted(grand.differences, key=lambda d: -abs(d.exact))[:10]
     if worst:
         print("\nlargest |exact clearance| among the differences [mm]: "

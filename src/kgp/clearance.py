@@ -1,10 +1,10 @@
-"""A differentiable clearance penalty: how far the robot's capsules reach into the boxes (torch).
+"""A differentiable clearance penalty: how far the robot's capsules reach into the obstacles (torch).
 
 Training with it (``kgp train --clearance W``) adds to the paper's imitation
 loss ``W`` times, per predicted configuration, the sum over the robot's
-collision spheres and the workspace's boxes of ``relu(r + margin - d)^2``
-[m^2], ``d`` the signed distance from a sphere's centre to a box, ``r`` its
-radius; with the worker's arm in the data (``/problems/human``), its three
+collision spheres and the workspace's obstacles of ``relu(r + margin - d)^2``
+[m^2], ``d`` the signed distance from a sphere's centre to a box, a solid
+cylinder or a ball (:func:`obstacle_signed_distance`), ``r`` its radius; with the worker's arm in the data (``/problems/human``), its three
 capsules count as well (distance from a sphere's centre to a capsule's axis,
 less the capsule's radius). The oracle's paths graze obstacles (median smallest clearance 10 mm
 on the test split, a quarter under 2 mm), so a prediction a few hundredths
@@ -28,10 +28,14 @@ import math
 import numpy as np
 import torch
 
+from kgp.errors import InputError
 from kgp.robot import _FIXED, CAPSULES, LINK_NAMES
 
 #: Largest distance between neighbouring spheres, as a fraction of the capsule radius.
 SPACING = 0.5
+#: Codes of :func:`obstacle_arrays`' ``kind``: the obstacle's shape.
+BOX, CYLINDER, SPHERE = 0, 1, 2
+_KINDS = {"box": BOX, "cylinder": CYLINDER, "sphere": SPHERE}
 
 
 def _spheres() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,20 +106,45 @@ def box_signed_distance(points: torch.Tensor, centre: torch.Tensor, rotation: to
     return outside + inside
 
 
-def penetration(q: torch.Tensor, base: torch.Tensor, centre: torch.Tensor, rotation: torch.Tensor, half: torch.Tensor,
-                mask: torch.Tensor, margin: float = 0.02) -> torch.Tensor:
-    """The penalty per configuration, ``sum relu(r + margin - d)^2`` [m^2] over spheres and present boxes, (B,).
+def obstacle_signed_distance(points: torch.Tensor, centre: torch.Tensor, rotation: torch.Tensor, half: torch.Tensor,
+                             kind: torch.Tensor | None = None) -> torch.Tensor:
+    """Signed distance [m] of points to boxes, solid cylinders and balls (negative inside: minus the depth).
 
-    Shapes: q (B, 6) [rad], base (B, 3) [m]; boxes as in :func:`box_signed_distance`; mask (B, K) bool.
+    Shapes: points (B, P, 3); centre (B, K, 3), rotation (B, K, 3, 3) (shape to world), half (B, K, 3) as
+    :func:`obstacle_arrays` gives them (a box's half extents; a cylinder's radius, radius, half length along its
+    z; a ball's radius 3 times), kind (B, K) int (:data:`BOX`, :data:`CYLINDER`, :data:`SPHERE`; None: all
+    boxes) -> (B, P, K). With boxes only the work is :func:`box_signed_distance`'s.
+    """
+    box = box_signed_distance(points, centre, rotation, half)
+    if kind is None or not bool((kind != BOX).any()):
+        return box
+    offset = points.unsqueeze(2) - centre.unsqueeze(1)  # (B, P, K, 3)
+    local = (offset.unsqueeze(-2) @ rotation.unsqueeze(1)).squeeze(-2)
+    radius, half_length = half[..., 0].unsqueeze(1), half[..., 2].unsqueeze(1)
+    radial = local[..., :2].norm(dim=-1) - radius
+    axial = local[..., 2].abs() - half_length
+    cylinder = torch.stack([radial.clamp(min=0.0), axial.clamp(min=0.0)], dim=-1).norm(dim=-1) + torch.maximum(radial, axial).clamp(max=0.0)
+    ball = offset.norm(dim=-1) - radius
+    kind = kind.unsqueeze(1)
+    return torch.where(kind == SPHERE, ball, torch.where(kind == CYLINDER, cylinder, box))
+
+
+def penetration(q: torch.Tensor, base: torch.Tensor, centre: torch.Tensor, rotation: torch.Tensor, half: torch.Tensor,
+                mask: torch.Tensor, margin: float = 0.02, kind: torch.Tensor | None = None) -> torch.Tensor:
+    """The penalty per configuration, ``sum relu(r + margin - d)^2`` [m^2] over spheres and present obstacles, (B,).
+
+    Shapes: q (B, 6) [rad], base (B, 3) [m]; obstacles as in :func:`obstacle_signed_distance` (``kind`` None:
+    all boxes); mask (B, K) bool.
     """
     points = sphere_centres(q, base)
-    distance = box_signed_distance(points, centre, rotation, half)  # (B, P, K)
+    distance = obstacle_signed_distance(points, centre, rotation, half, kind)  # (B, P, K)
     reach = sphere_radii(q.dtype, q.device)[None, :, None] + margin - distance
     return (reach.clamp(min=0.0) ** 2 * mask.unsqueeze(1).to(q.dtype)).sum(dim=(1, 2))
 
 
-def box_arrays(workspaces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(base (W, 3), centre (W, K, 3), rotation (W, K, 3, 3), half (W, K, 3), mask (W, K)) of workspaces, padded."""
+def obstacle_arrays(workspaces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(base (W, 3), centre (W, K, 3), rotation (W, K, 3, 3), half (W, K, 3), mask (W, K), kind (W, K) int64) of
+    workspaces, padded; ``half`` is each obstacle's ``half_extents`` (a cylinder's radius, radius, half length)."""
     workspaces = list(workspaces)
     kmax = max((len(w.obstacles) for w in workspaces), default=0)
     base = np.zeros((len(workspaces), 3))
@@ -123,11 +152,28 @@ def box_arrays(workspaces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     rotation = np.broadcast_to(np.eye(3), (len(workspaces), kmax, 3, 3)).copy()
     half = np.zeros((len(workspaces), kmax, 3))
     mask = np.zeros((len(workspaces), kmax), dtype=bool)
+    kind = np.zeros((len(workspaces), kmax), dtype=np.int64)
     for i, workspace in enumerate(workspaces):
         base[i] = workspace.base
-        for k, box in enumerate(workspace.obstacles):
-            centre[i, k], rotation[i, k], half[i, k], mask[i, k] = box.center, box.rotation, np.asarray(box.size) / 2, True
-    return base, centre, rotation, half, mask
+        for k, obstacle in enumerate(workspace.obstacles):
+            centre[i, k], rotation[i, k], half[i, k], mask[i, k] = obstacle.center, obstacle.rotation, obstacle.half_extents, True
+            kind[i, k] = _KINDS[obstacle.shape]
+    return base, centre, rotation, half, mask, kind
+
+
+def box_arrays(workspaces) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(base (W, 3), centre (W, K, 3), rotation (W, K, 3, 3), half (W, K, 3), mask (W, K)) of workspaces of boxes, padded.
+
+    A workspace with a cylinder or a sphere is refused (one line): these arrays would stand for it by its
+    bounding boxes; :func:`obstacle_arrays` adds the shapes' ``kind``.
+    """
+    workspaces = list(workspaces)
+    for workspace in workspaces:
+        for obstacle in workspace.obstacles:
+            if obstacle.shape != "box":
+                raise InputError(f"workspace {workspace.name!r}: obstacle {obstacle.name!r} is a {obstacle.shape}; "
+                                 "this clearance penalty takes boxes only (kgp.clearance.obstacle_arrays takes every shape)")
+    return obstacle_arrays(workspaces)[:5]
 
 
 def segment_distance(points: torch.Tensor, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:

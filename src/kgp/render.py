@@ -9,7 +9,7 @@ import numpy as np
 
 from kgp._io import atomic_path
 from kgp._quiet import import_pybullet
-from kgp.collision import add_box, load_robot
+from kgp.backends.bullet import add_obstacle, load_robot
 from kgp.robot import get_robot
 from kgp.workspace import Workspace
 
@@ -41,7 +41,7 @@ class SceneRenderer:
         self._client = self._p.connect(self._p.DIRECT)
         self._robot = load_robot(self._client, get_robot(workspace.robot), workspace.base)
         for index, box in enumerate(workspace.obstacles):
-            add_box(self._client, box, rgba=PALETTE[index % len(PALETTE)])
+            add_obstacle(self._client, box, rgba=PALETTE[index % len(PALETTE)])
         target = np.asarray(workspace.base) + np.array([0.2, 0.0, 0.25])
         self._view = self._p.computeViewMatrixFromYawPitchRoll(
             cameraTargetPosition=target.tolist(), distance=distance, yaw=yaw, pitch=pitch, roll=0.0, upAxisIndex=2,

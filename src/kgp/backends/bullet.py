@@ -1,10 +1,11 @@
 """The pybullet backend: one DIRECT client with the robot (capsules, self-collision except
-parent/child), the workspace's boxes and, where there is one, the worker's arm.
+parent/child), the workspace's boxes, cylinders and spheres and, where there is one, the worker's arm.
 
 A state is free when ``getContactPoints`` after ``performCollisionDetection``
-reports no point of signed distance <= 0. pybullet's boxes are rounded at
-their edges by a 1 mm collision margin (docs/collision.md), so at an edge or a
-corner it reports up to 0.73 mm more clearance than the exact box has.
+reports no point of signed distance <= 0. pybullet's boxes and cylinders are
+rounded at their edges by a 1 mm collision margin (docs/collision.md), so at an
+edge, a corner or a cylinder's rim it reports up to 0.73 mm more clearance than
+the exact shape has; its spheres are exact.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 
 from kgp._quiet import import_pybullet, quiet
 from kgp.robot import Robot
-from kgp.workspace import Box, Workspace
+from kgp.workspace import Obstacle, Workspace
 
 
 def _quaternion(rpy) -> tuple[float, float, float, float]:
@@ -21,14 +22,24 @@ def _quaternion(rpy) -> tuple[float, float, float, float]:
     return tuple(p.getQuaternionFromEuler(list(rpy)))
 
 
-def add_box(client: int, box: Box, rgba=None) -> int:
-    """Create a static box body in ``client``; with ``rgba`` it also gets a visual."""
+def add_obstacle(client: int, box: Obstacle, rgba=None) -> int:
+    """Create a static body for the box, cylinder or sphere ``box`` in ``client``; with ``rgba`` it also gets a visual.
+
+    pybullet's cylinder has its axis along its body's z, as :class:`kgp.workspace.Cylinder` has, and the
+    full height ("height", "length" for a visual) along it.
+    """
     p = import_pybullet()
-    half = [s / 2 for s in box.size]
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+    if box.shape == "cylinder":
+        geometry, collision, visible = p.GEOM_CYLINDER, {"radius": box.radius, "height": box.length}, {"radius": box.radius, "length": box.length}
+    elif box.shape == "sphere":
+        geometry, collision, visible = p.GEOM_SPHERE, {"radius": box.radius}, {"radius": box.radius}
+    else:
+        half = [s / 2 for s in box.size]
+        geometry, collision, visible = p.GEOM_BOX, {"halfExtents": half}, {"halfExtents": half}
+    shape = p.createCollisionShape(geometry, **collision, physicsClientId=client)
     visual = -1
     if rgba is not None:
-        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba), physicsClientId=client)
+        visual = p.createVisualShape(geometry, **visible, rgbaColor=list(rgba), physicsClientId=client)
     return p.createMultiBody(
         baseMass=0.0,
         baseCollisionShapeIndex=shape,
@@ -37,6 +48,10 @@ def add_box(client: int, box: Box, rgba=None) -> int:
         baseOrientation=_quaternion(box.rpy),
         physicsClientId=client,
     )
+
+
+#: The name kgp.collision and older callers import.
+add_box = add_obstacle
 
 
 def load_robot(client: int, robot: Robot, base) -> int:
@@ -59,7 +74,7 @@ class PybulletBackend:
         self._p = import_pybullet()
         self._client = self._p.connect(self._p.DIRECT)
         self._robot_id = load_robot(self._client, robot, workspace.base)
-        self._box_ids = [add_box(self._client, box) for box in workspace.obstacles]
+        self._box_ids = [add_obstacle(self._client, box) for box in workspace.obstacles]
         # pybullet numbers every URDF joint, fixed ones too: find the six by name
         info = [self._p.getJointInfo(self._robot_id, j, physicsClientId=self._client)
                 for j in range(self._p.getNumJoints(self._robot_id, physicsClientId=self._client))]

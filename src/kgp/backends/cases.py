@@ -1,5 +1,6 @@
 """Hand-built contact cases for comparing the backends: a box face, a rotated box, an edge and a
-corner beside the forearm, self-contacts, the base housing, and the worker's hand at the flange.
+corner beside the forearm; a sphere, a cylinder's side, flat face and rim, a rotated cylinder;
+self-contacts, the base housing, and the worker's hand at the flange.
 
 Each case is a one-parameter family (a box or the arm moved along a line, a
 joint turned) solved by bisection, with the fast backend's exact clearance,
@@ -18,7 +19,7 @@ from kgp.geometry import Scene, read_urdf
 from kgp.geometry.scene import pack_human
 from kgp.robot import UR5E, link_frames
 from kgp.scenes import TABLE
-from kgp.workspace import Box, Workspace
+from kgp.workspace import Box, Cylinder, Sphere, Workspace
 
 #: Gaps [m] every family is solved for.
 GAPS = (0.001, 0.0, -0.001)
@@ -73,6 +74,17 @@ def _box_family(rpy, direction) -> Callable:
     return family
 
 
+def _shape_family(make: Callable[[tuple], object], direction) -> Callable:
+    """``make(centre)`` (a cylinder or sphere at ``centre``) moved from the forearm along ``direction``."""
+    direction = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    anchor = _forearm_point()
+
+    def family(s: float):
+        return Workspace("contact", obstacles=(TABLE, make(tuple(anchor + s * direction)))), UPRIGHT, None
+
+    return family
+
+
 def _joint_family(start: np.ndarray, end: np.ndarray) -> Callable:
     def family(s: float):
         return Workspace("contact"), start + s * (end - start), None  # no table: the arm alone
@@ -100,6 +112,12 @@ def contact_cases() -> list[Case]:
         "rotated box": (_box_family((0.35, 0.2, 0.5), (1, 0.3, 0)), 0.05, 0.4),
         "box edge": (_box_family((0, 0, np.pi / 4), (1, 0, 0)), 0.05, 0.4),
         "box corner": (_box_family((np.pi / 4, np.arctan(1 / np.sqrt(2)), 0), (1, 0, 0)), 0.05, 0.4),
+        "sphere": (_shape_family(lambda c: Sphere("probe", c, 0.05), (1, 0.4, 0.2)), 0.03, 0.4),
+        # the upright forearm and an upright cylinder side by side: a line of contact
+        "cylinder side": (_shape_family(lambda c: Cylinder("probe", c, 0.05, 0.2), (1, 0, 0)), 0.03, 0.4),
+        "cylinder flat face": (_shape_family(lambda c: Cylinder("probe", c, 0.05, 0.2, (0, np.pi / 2, 0)), (1, 0, 0)), 0.05, 0.4),
+        "cylinder rim": (_shape_family(lambda c: Cylinder("probe", c, 0.05, 0.2, (0, np.pi / 4, 0)), (1, 0, 0)), 0.05, 0.4),
+        "rotated cylinder": (_shape_family(lambda c: Cylinder("probe", c, 0.04, 0.3, (0.35, 0.2, 0.5)), (1, 0.3, 0)), 0.03, 0.4),
         "self (wrist 2 - upper arm)": (_joint_family(folded, replace_joint(folded, 3, -0.524)), 0.0, 1.0),
         "self (elbow folded)": (_joint_family(np.array([0.0, -np.pi / 2, np.pi, 0, 0, 0]), np.array([0.0, -np.pi / 2, 1.5, 0, 0, 0])), 0.0, 1.0),
         # the forearm swung down onto the base housing (found by a random search), the elbow opening

@@ -12,8 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-from kgp.geometry.kernels import _box_sq, _segments_sq, capsule_segments
-from kgp.geometry.primitives import segment_cylinder_sq, segment_segment_sq
+from kgp.geometry.kernels import _box_sq, _segments_sq, capsule_segments, round_sq
+from kgp.geometry.primitives import segment_segment_sq
 
 
 @njit(cache=True, inline="always")
@@ -71,8 +71,7 @@ def _step(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human
         radius = capsules[c, 6]
         if (_gap(ends, c, cylinders, y, 9) - radius) / speeds[c] >= best:
             continue
-        d = math.sqrt(segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6],
-                                          cylinders[y, 7], -1.0)) - radius
+        d = math.sqrt(round_sq(ends, c, cylinders, y, -1.0)) - radius
         if d <= floor:
             return -1.0
         best = min(best, d / speeds[c])

@@ -1,12 +1,13 @@
-"""How deep a box cuts into the robot's static base shapes: the check made once, when a checker is built.
+"""How deep an obstacle (box, cylinder, sphere) cuts into the robot's static base shapes: the check made once,
+when a checker is built.
 
 For two convex bodies A and B the penetration depth is the smallest
 translation that separates them, ``min over unit n of h_A(n) + h_B(-n)``
 (``h`` the support function); when that minimum is negative they are apart.
 The minimum is searched on a dense set of directions (the box's face normals,
-the cylinder's axis and a Fibonacci sphere) and refined locally around the
+the cylinders' axes and a Fibonacci sphere) and refined locally around the
 best ones, which gives the depth to a few micrometres: the check only has to
-tell a box resting on the base (0) from one cutting more than 1 mm into it.
+tell an obstacle resting on the base (0) from one cutting more than 1 mm into it.
 """
 
 from __future__ import annotations
@@ -69,15 +70,25 @@ def penetration(support_a, support_b, hints: np.ndarray) -> float:
     return float(min(values.min(), overlap(best).min()))
 
 
-def box_base_penetration(box, base, model) -> float:
-    """Deepest cut [m] of ``box`` (center, size, rotation) into any static shape of the root link of ``model``
-    standing at ``base`` (3,) [m]; negative: the box is apart from all of them (by at least that much)."""
-    center = np.asarray(box.center, dtype=float)
-    rotation = np.asarray(box.rotation, dtype=float)
-    half = np.asarray(box.size, dtype=float) / 2
+def _obstacle_support(obstacle):
+    """(support function, hint directions (M, 3)) of a :mod:`kgp.workspace` obstacle."""
+    center = np.asarray(obstacle.center, dtype=float)
+    shape = getattr(obstacle, "shape", "box")
+    if shape == "sphere":
+        return (lambda n: n @ center + obstacle.radius), np.zeros((0, 3))
+    rotation = np.asarray(obstacle.rotation, dtype=float)
+    if shape == "cylinder":
+        axis = rotation[:, 2]
+        return (lambda n: _cylinder_support(n, center, axis, obstacle.length / 2, obstacle.radius)), axis[None]
+    half = np.asarray(obstacle.size, dtype=float) / 2
+    return (lambda n: _box_support(n, center, rotation, half)), rotation.T
 
-    def support_box(n):
-        return _box_support(n, center, rotation, half)
+
+def box_base_penetration(box, base, model) -> float:
+    """Deepest cut [m] of the obstacle ``box`` (a box, cylinder or sphere of :mod:`kgp.workspace`) into any
+    static shape of the root link of ``model`` standing at ``base`` (3,) [m]; negative: the obstacle is apart
+    from all of them (by at least that much)."""
+    support_box, hints = _obstacle_support(box)
 
     base = np.asarray(base, dtype=float)
     depths = []
@@ -87,12 +98,12 @@ def box_base_penetration(box, base, model) -> float:
         def support_cylinder(n, c=c, a=a, cylinder=cylinder):
             return _cylinder_support(n, c, a, cylinder.half_length, cylinder.radius)
 
-        depths.append(penetration(support_cylinder, support_box, np.vstack([rotation.T, a])))
+        depths.append(penetration(support_cylinder, support_box, np.vstack([hints, a])))
     for capsule in (c for c in model.capsules if c.link == 0):
         p0, p1 = base + capsule.p0, base + capsule.p1
 
         def support_capsule(n, p0=p0, p1=p1, capsule=capsule):
             return _capsule_support(n, p0, p1, capsule.radius)
 
-        depths.append(penetration(support_capsule, support_box, rotation.T))
+        depths.append(penetration(support_capsule, support_box, hints))
     return max(depths, default=-np.inf)

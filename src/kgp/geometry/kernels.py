@@ -2,7 +2,8 @@
 
 One configuration: forward kinematics of the URDF tree, the capsules' world
 segments, then the tests in the order that rejects most colliding states
-soonest (boxes, the worker's arm, self pairs, the base's static shapes); each
+soonest (boxes, the worker's arm, self pairs, the round shapes: the base's static
+cylinders and the workspace's cylinders and spheres); each
 pair first passes a bounding-box test and the first contact ends the check.
 
 Packed arrays (all float64 unless said):
@@ -12,12 +13,14 @@ Packed arrays (all float64 unless said):
     capsules (C, 8): p0 (3), p1 (3) in the link frame, radius, bounding radius (half length + radius).
     capsule_link (C,) int64; moving (C,) bool (not on the root link: tested against boxes and the arm).
     pairs (P, 2) int64: capsule pairs of the self-collision test.
-    cylinders (Y, 15): world centre (3), unit axis (3), half length, radius, bounding radius, world bounding box (lower 3, upper 3).
-    cylinder_pairs (Q, 2) int64: (cylinder, capsule).
+    cylinders (Y, 16): the round shapes: world centre (3), unit axis (3), half length, radius, bounding radius,
+        world bounding box (lower 3, upper 3), kind (0 a solid cylinder, 1 a ball: axis and half length unused).
+        The root link's cylinders come first, then the workspace's cylinders and spheres.
+    cylinder_pairs (Q, 2) int64: (round shape, capsule) pairs tested.
     boxes (K, 22): centre (3), rotation box -> world (9, row-major), half extents (3), bounding radius,
         world bounding box (lower 3, upper 3).
     human (H, 13): world segment ends (3 + 3), radius, the segment's bounding box (lower 3, upper 3).
-    pad: added to the capsule radii against boxes and cylinders [m] (0 for the checker; pybullet's margin when mimicking it).
+    pad: added to the capsule radii against boxes and round shapes [m] (0 for the checker; pybullet's margin when mimicking it).
 """
 
 from __future__ import annotations
@@ -32,8 +35,12 @@ from kgp.geometry.primitives import (
     segment_box_sq,
     segment_cylinder_depth,
     segment_cylinder_sq,
+    segment_point_sq,
     segment_segment_sq,
 )
+
+#: ``cylinders[y, 15]`` of a ball (a sphere obstacle).
+BALL = 1.0
 
 
 @njit(cache=True)
@@ -166,11 +173,30 @@ def _segments_sq(ends, c, d) -> float:
 
 
 @njit(cache=True)
+def round_sq(ends, c, cylinders, y, enough) -> float:
+    """Squared distance [m^2] from capsule ``c``'s segment to the solid round shape ``y`` (0 if it enters it);
+    a cylinder's search may stop once a value <= ``enough`` is seen (-1: the exact minimum)."""
+    if cylinders[y, 15] == BALL:
+        gap = math.sqrt(segment_point_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3])) - cylinders[y, 7]
+        return gap * gap if gap > 0.0 else 0.0
+    return segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7], enough)
+
+
+@njit(cache=True)
+def round_depth(ends, c, cylinders, y) -> float:
+    """How deep [m] capsule ``c``'s segment's deepest point lies in round shape ``y`` (< 0 inside; > 0 outside,
+    but then :func:`round_sq` is the exact distance)."""
+    if cylinders[y, 15] == BALL:
+        return math.sqrt(segment_point_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3])) - cylinders[y, 7]
+    return segment_cylinder_depth(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7])
+
+
+@njit(cache=True)
 def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad) -> bool:
     """Whether capsules at ``ends`` (C, 4, 3) touch nothing (every signed distance > 0).
 
     Broad phase: the bounding boxes (the capsule's segment box grown by the
-    radii against a box's, a cylinder's or another segment's box); only
+    radii against a box's, a round shape's or another segment's box); only
     overlapping pairs get the exact distance.
     """
     count = capsules.shape[0]
@@ -199,9 +225,8 @@ def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, hum
     for p in range(cylinder_pairs.shape[0]):
         y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
         radius = capsules[c, 6] + pad
-        if _overlap(ends, c, radius, cylinders, y, 9):  # rare: only near the base are the rows below sliced
-            if segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7],
-                                   radius * radius) <= radius * radius:
+        if _overlap(ends, c, radius, cylinders, y, 9):  # only near the shape are its rows sliced
+            if round_sq(ends, c, cylinders, y, radius * radius) <= radius * radius:
                 return False
     return True
 
@@ -291,10 +316,10 @@ def motions_parallel(q0s, q1s, steps, orders, offsets, joints_int, joints, base,
 def signed_distances(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad,
                      to_boxes, to_human, self_pairs, to_cylinders) -> None:
     """Every signed distance [m] at ``ends`` (no early exit, no broad phase): capsule-box (C, K),
-    capsule-arm (C, H), self pairs (P,), cylinder pairs (Q,); NaN where a pair is not tested.
+    capsule-arm (C, H), self pairs (P,), round-shape pairs (Q,); NaN where a pair is not tested.
 
     Outside a shape the value is exact; where a capsule's segment enters a
-    box or cylinder it is minus (radius + depth of the segment's deepest point).
+    box, cylinder or ball it is minus (radius + depth of the segment's deepest point).
     """
     for c in range(capsules.shape[0]):
         radius = capsules[c, 6] + pad
@@ -321,11 +346,10 @@ def signed_distances(ends, capsules, moving, pairs, cylinders, cylinder_pairs, b
         self_pairs[p] = math.sqrt(_segments_sq(ends, c, d)) - capsules[c, 6] - capsules[d, 6]
     for p in range(cylinder_pairs.shape[0]):
         y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
-        cylinder = cylinders[y]
         radius = capsules[c, 6] + pad
-        sq = segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinder[0:3], cylinder[3:6], cylinder[6], cylinder[7], -1.0)
+        sq = round_sq(ends, c, cylinders, y, -1.0)
         if sq > 0.0:
             to_cylinders[p] = math.sqrt(sq) - radius
         else:
-            to_cylinders[p] = segment_cylinder_depth(ends[c, 0], ends[c, 1], cylinder[0:3], cylinder[3:6], cylinder[6], cylinder[7]) - radius
+            to_cylinders[p] = round_depth(ends, c, cylinders, y) - radius
 

@@ -1,4 +1,4 @@
-"""Exact squared distances between a segment and a box, a segment, a solid cylinder (numba scalars).
+"""Exact squared distances between a segment and a box, a segment, a solid cylinder, a point (numba scalars).
 
 A capsule is a segment and a radius, so capsule-vs-X distances are these
 segment distances less the radius. Every function takes plain float64 values
@@ -145,6 +145,20 @@ def segment_segment_sq(p0, p1, p2, q0, q1, q2, r0, r1, r2, s0, s1, s2) -> float:
     x = rx + d1x * s - d2x * t
     y = ry + d1y * s - d2y * t
     z = rz + d1z * s - d2z * t
+    return x * x + y * y + z * z
+
+
+@njit(cache=True)
+def segment_point_sq(a, b, point) -> float:
+    """Squared distance [m^2] from the segment ``a``-``b`` (3,) to ``point`` (3,): the closest point's
+    parameter is the projection clamped to [0, 1] (closed form; a ball's distance is its root less the radius)."""
+    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    ux, uy, uz = point[0] - a[0], point[1] - a[1], point[2] - a[2]
+    length_sq = dx * dx + dy * dy + dz * dz
+    t = 0.0
+    if length_sq > 0.0:
+        t = min(max((ux * dx + uy * dy + uz * dz) / length_sq, 0.0), 1.0)
+    x, y, z = ux - t * dx, uy - t * dy, uz - t * dz
     return x * x + y * y + z * z
 
 

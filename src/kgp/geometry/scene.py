@@ -1,7 +1,7 @@
-"""A robot among boxes (and a worker's arm) as packed arrays, with batched exact checks.
+"""A robot among obstacles (and a worker's arm) as packed arrays, with batched exact checks.
 
 :class:`Scene` is what the ``fast`` collision backend holds: the robot model
-read from its URDF, the workspace's oriented boxes, and the arm's capsules
+read from its URDF, the workspace's oriented boxes, cylinders and spheres, and the arm's capsules
 where there is one. Its methods take configurations (B, dof) [rad] or
 motions and return numpy arrays; the work happens in
 :mod:`kgp.geometry.kernels`. Joint limits are the caller's business.
@@ -31,8 +31,8 @@ class Contact:
     """One tested pair and its signed distance [m] (<= 0: touching or overlapping).
 
     Attributes:
-        kind: ``box``, ``human``, ``self`` or ``base`` (a static shape of the root link).
-        link: the robot link's name; other: the box's name, the arm segment's index, or the other link's name.
+        kind: ``box``, ``cylinder``, ``sphere``, ``human``, ``self`` or ``base`` (a static shape of the root link).
+        link: the robot link's name; other: the obstacle's name, the arm segment's index, or the other link's name.
     """
 
     kind: str
@@ -57,6 +57,29 @@ def pack_boxes(boxes: Sequence, shrink: float = 0.0) -> np.ndarray:
     return out
 
 
+def _round_row(centre, axis, half_length, radius, kind) -> list[float]:
+    """One row of the round-shape table (kernels' ``cylinders``): a cylinder (kind 0) or a ball (kind 1)."""
+    centre, axis = np.asarray(centre, dtype=float), np.asarray(axis, dtype=float)
+    if kind == kernels.BALL:
+        reach, bound = np.full(3, radius), radius
+    else:  # the bounding box of a cylinder: half length along the axis, radius across it
+        reach = half_length * np.abs(axis) + radius * np.sqrt(np.clip(1.0 - axis**2, 0.0, None))
+        bound = float(np.hypot(half_length, radius))
+    return [*centre, *axis, half_length, radius, bound, *(centre - reach), *(centre + reach), kind]
+
+
+def pack_round(obstacles: Sequence, shrink: float = 0.0) -> np.ndarray:
+    """Cylinders and spheres (:class:`kgp.workspace.Cylinder`, :class:`~kgp.workspace.Sphere`) -> (N, 16) rows of the
+    round-shape table; ``shrink`` [m] comes off a cylinder's radius and half length and a sphere's radius."""
+    rows = []
+    for obstacle in obstacles:
+        if obstacle.shape == "sphere":
+            rows.append(_round_row(obstacle.center, (0.0, 0.0, 0.0), 0.0, obstacle.radius - shrink, kernels.BALL))
+        else:
+            rows.append(_round_row(obstacle.center, obstacle.axis, obstacle.length / 2 - shrink, obstacle.radius - shrink, 0.0))
+    return np.array(rows, dtype=float).reshape(-1, 16)
+
+
 def pack_human(segments: np.ndarray | None, radii) -> np.ndarray:
     """Capsule segments (H, 2, 3) [m] and radii (H,) -> (H, 13), the ``human`` argument of
     :class:`Scene`'s checks; None: no arm, :data:`NO_HUMAN`."""
@@ -73,7 +96,7 @@ NO_HUMAN = np.zeros((0, 13))
 
 
 class Scene:
-    """The robot ``model`` with its root at ``base`` among ``boxes``.
+    """The robot ``model`` with its root at ``base`` among ``obstacles``.
 
     The worker's arm is not part of the scene: every check takes it as a value,
     ``human`` (packed capsules (H, 13) from :func:`pack_human`; None: no arm).
@@ -81,19 +104,24 @@ class Scene:
     Args:
         model: the robot's kinematics and collision shapes (:func:`kgp.geometry.urdf.read_urdf`).
         base: world position of the root link [m], (3,).
-        boxes: oriented boxes (``center``, ``size``, ``rotation``), never dropped whatever their size.
-        margin: pybullet's collision margin [m], to mimic its shapes: a box is
-            shrunk by ``margin`` and swept by a ball of that radius (same faces,
-            rounded edges), a static cylinder swept by the ball (1 mm larger all
-            round for pybullet's 0.001 m). 0 (the default) gives the exact shapes;
+        obstacles: the workspace's boxes, cylinders and spheres (:mod:`kgp.workspace` values; anything with
+            ``center``, ``size`` and ``rotation`` is a box), never dropped whatever their size.
+        margin: pybullet's collision margin [m], to mimic its shapes: a box or a cylinder
+            obstacle is shrunk by ``margin`` and swept by a ball of that radius (same faces,
+            rounded edges), a sphere stays exact, the root's static cylinder is swept by the
+            ball (1 mm larger all round for pybullet's 0.001 m). 0 (the default) gives the exact shapes;
             :mod:`kgp.backends.agreement` uses pybullet's to explain where the two
             backends differ.
     """
 
-    def __init__(self, model: RobotModel, base, boxes: Sequence = (), margin: float = 0.0) -> None:
+    def __init__(self, model: RobotModel, base, obstacles: Sequence = (), margin: float = 0.0) -> None:
         self.model = model
         self.margin = float(margin)
+        boxes = [o for o in obstacles if getattr(o, "shape", "box") == "box"]
+        round_ = [o for o in obstacles if getattr(o, "shape", "box") != "box"]
         self.box_names = [getattr(box, "name", str(k)) for k, box in enumerate(boxes)]
+        #: (kind, name) of each workspace cylinder or sphere, in the order of the round-shape table after the root's.
+        self.round_names = [(o.shape, o.name) for o in round_]
         joints_int, joints = [], []
         dof = 0
         for joint in model.joints:
@@ -118,17 +146,16 @@ class Scene:
              if tuple(sorted((caps[i].link, caps[j].link))) in linked], dtype=np.int64,
         ).reshape(-1, 2)
         # the root's cylinders never move: their world pose is fixed here
-        cylinders = []
-        for y in model.cylinders:
-            centre = np.asarray(base, dtype=float) + y.center
-            # the bounding box of a cylinder: half length along the axis, radius across it
-            reach = y.half_length * np.abs(y.axis) + y.radius * np.sqrt(np.clip(1.0 - y.axis**2, 0.0, None))
-            cylinders.append([*centre, *y.axis, y.half_length, y.radius, float(np.hypot(y.half_length, y.radius)),
-                              *(centre - reach), *(centre + reach)])
-        self._cylinders = np.array(cylinders).reshape(-1, 15)
+        # one table of round shapes: the root's cylinders (paired with the capsules their link may touch), then
+        # the workspace's cylinders and spheres (paired, like boxes, with every capsule that moves)
+        cylinders = [_round_row(np.asarray(base, dtype=float) + y.center, y.axis, y.half_length, y.radius, 0.0)
+                     for y in model.cylinders]
+        self._cylinders = np.concatenate([np.array(cylinders).reshape(-1, 16), pack_round(round_, shrink=margin)])
+        own = len(model.cylinders)
         self._cylinder_pairs = np.array(
             [(k, c) for k, y in enumerate(model.cylinders) for c, capsule in enumerate(caps)
-             if tuple(sorted((y.link, capsule.link))) in linked], dtype=np.int64,
+             if tuple(sorted((y.link, capsule.link))) in linked]
+            + [(own + k, c) for k in range(len(round_)) for c in range(len(caps)) if self._moving[c]], dtype=np.int64,
         ).reshape(-1, 2)
         self._boxes = pack_boxes(boxes, shrink=margin)
         self._links = len(model.links)
@@ -246,9 +273,14 @@ class Scene:
         for p in np.flatnonzero(self_pairs <= within):
             c, d = self._pairs[p]
             out.append(Contact("self", names[caps[c].link], names[caps[d].link], float(self_pairs[p])))
+        own = len(self.model.cylinders)
         for p in np.flatnonzero(to_cylinders <= within):
             y, c = self._cylinder_pairs[p]
-            out.append(Contact("base", names[caps[c].link], names[self.model.cylinders[y].link], float(to_cylinders[p])))
+            if y < own:
+                out.append(Contact("base", names[caps[c].link], names[self.model.cylinders[y].link], float(to_cylinders[p])))
+            else:
+                kind, name = self.round_names[y - own]
+                out.append(Contact(kind, names[caps[c].link], name, float(to_cylinders[p])))
         return sorted(out, key=lambda contact: contact.distance)
 
     def clearance(self, q: np.ndarray, human: np.ndarray | None = None) -> float:

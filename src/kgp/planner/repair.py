@@ -7,7 +7,8 @@ or two inside a box, a self-collision, or a motion that clips a corner
 
 1. **Projection.** The infeasible state is pushed out of collision along the
    gradient of a differentiable penetration (:mod:`kgp.clearance`'s spheres:
-   ``relu(r + margin - d)^2`` against the boxes and the worker's arm, plus the
+   ``relu(r + margin - d)^2`` against the obstacles (boxes, cylinders, spheres:
+   exact signed distances) and the worker's arm, plus the
    self-penetration of link pairs the checker tests), at most ``steps``
    normalised steps of ``step_rad`` on the largest joint, clamped to the joint
    limits. Every candidate of a planning step goes through one batched torch
@@ -33,8 +34,8 @@ import torch
 from numba import njit
 
 from kgp.clearance import (
-    _CENTRES, _LINKS, _PAIR_I, _PAIR_J, _RADII, box_arrays, box_signed_distance, segment_distance, self_penetration_of,
-    sphere_centres, sphere_radii,
+    _CENTRES, _LINKS, _PAIR_I, _PAIR_J, _RADII, CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance,
+    self_penetration_of, sphere_centres, sphere_radii,
 )
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
@@ -87,15 +88,17 @@ class Projector:
         self.workspace = checker.workspace
         self.robot = checker.robot
         self.options = options
-        base, centre, rotation, half, mask = box_arrays([checker.workspace])
+        base, centre, rotation, half, mask, kind = obstacle_arrays([checker.workspace])
         as64 = lambda a: torch.as_tensor(a, dtype=torch.float64)  # noqa: E731
         self._base, self._centre, self._rotation, self._half = as64(base), as64(centre), as64(rotation), as64(half)
         self._mask = torch.as_tensor(mask)
+        self._kind = torch.as_tensor(kind)
         self._radii = sphere_radii(torch.float64)
         arm = checker.workspace.human
         self._arm_radii = None if arm is None else as64(arm.radii)
         self._np_base = np.asarray(checker.workspace.base, dtype=float)
-        self._np_centre, self._np_rotation, self._np_half = (np.ascontiguousarray(a[0][mask[0]]) for a in (centre, rotation, half))
+        self._np_centre, self._np_rotation, self._np_half, self._np_kind = (
+            np.ascontiguousarray(a[0][mask[0]]) for a in (centre, rotation, half, kind))
         self._np_arm_radii = None if arm is None else np.asarray(arm.radii, dtype=float)
         self.lower = checker.robot.lower_array
         self.upper = checker.robot.upper_array
@@ -108,8 +111,8 @@ class Projector:
         total = self_penetration_of(centres, self.options.self_margin_m)
         reach_base = self._radii[None, :, None] + self.options.margin_m
         if self._mask.any():
-            distance = box_signed_distance(centres, self._centre.expand(batch, -1, -1), self._rotation.expand(batch, -1, -1, -1),
-                                           self._half.expand(batch, -1, -1))
+            distance = obstacle_signed_distance(centres, self._centre.expand(batch, -1, -1), self._rotation.expand(batch, -1, -1, -1),
+                                                self._half.expand(batch, -1, -1), self._kind.expand(batch, -1))
             total = total + ((reach_base - distance).clamp(min=0.0) ** 2).sum(dim=(1, 2))
         if arm is not None and self._arm_radii is not None:
             axis = torch.as_tensor(np.asarray(arm), dtype=torch.float64).expand(batch, -1, -1)
@@ -131,7 +134,7 @@ class Projector:
         else:
             arm_a, arm_axis, arm_radii = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
         return _penalty_kernel(q, self._np_base, _FIXED, _LINKS, _CENTRES, _RADII, self._np_centre, self._np_rotation,
-                               self._np_half, self.options.margin_m, _PAIR_I, _PAIR_J, self.options.self_margin_m,
+                               self._np_half, self._np_kind, self.options.margin_m, _PAIR_I, _PAIR_J, self.options.self_margin_m,
                                arm_a, arm_axis, arm_radii)
 
     def project(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
@@ -201,13 +204,16 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
 
 
 @njit(cache=True)
-def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotation, box_half, margin, pair_i, pair_j,
+def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
                     self_margin, arm_a, arm_axis, arm_radii):
     """:meth:`Projector.penalty` and its gradient for configurations q (B, 6) [rad]; ((B,), (B, 6)).
 
     Forward kinematics as :func:`kgp.robot.link_frames`; each sphere centre p gets dL/dp,
     and a revolute joint j (axis z_j through o_j) moves it by z_j x (p - o_j), so
     dL/dq_j = z_j . sum (p - o_j) x dL/dp over the spheres on links after joint j.
+    ``box_kind`` (M,): each obstacle's shape (kgp.clearance's BOX, CYLINDER, SPHERE; ``box_half`` as
+    :func:`kgp.clearance.obstacle_arrays` gives it); the distance's gradient is the unit vector from
+    the closest surface point (outside) or towards the nearest face (inside).
     """
     batch, spheres = q.shape[0], links.shape[0]
     total = np.zeros(batch)
@@ -240,30 +246,60 @@ def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotatio
                 for a in range(3):
                     lx[a] = ((p[k, 0] - box_centre[m, 0]) * box_rotation[m, 0, a] + (p[k, 1] - box_centre[m, 1]) * box_rotation[m, 1, a]
                              + (p[k, 2] - box_centre[m, 2]) * box_rotation[m, 2, a])
-                out_sq, worst, axis = 0.0, -1e300, 0
-                excess = np.empty(3)
-                for a in range(3):
-                    excess[a] = abs(lx[a]) - box_half[m, a]
-                    if excess[a] > 0:
-                        out_sq += excess[a] * excess[a]
-                    if excess[a] > worst:
-                        worst, axis = excess[a], a
-                out_norm = np.sqrt(out_sq)
-                distance = out_norm + min(worst, 0.0)
-                reach = radii[k] + margin - distance
-                if reach <= 0:
-                    continue
-                value += reach * reach
-                d_local = np.zeros(3)
-                if out_norm > 0:
-                    for a in range(3):
-                        if excess[a] > 0:
-                            d_local[a] = excess[a] / out_norm
+                if box_kind[m] == SPHERE:
+                    norm = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1] + lx[2] * lx[2])
+                    distance = norm - box_half[m, 0]
+                    reach = radii[k] + margin - distance
+                    if reach <= 0:
+                        continue
+                    value += reach * reach
+                    d_local = np.zeros(3)
+                    if norm > 0:
+                        for a in range(3):
+                            d_local[a] = lx[a] / norm
+                elif box_kind[m] == CYLINDER:
+                    rho = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1])
+                    radial, axial = rho - box_half[m, 0], abs(lx[2]) - box_half[m, 2]
+                    if radial > 0 or axial > 0:
+                        er, ez = max(radial, 0.0), max(axial, 0.0)
+                        distance = np.sqrt(er * er + ez * ez)
+                    else:
+                        er, ez = (1.0, 0.0) if radial > axial else (0.0, 1.0)
+                        distance = max(radial, axial)
+                    reach = radii[k] + margin - distance
+                    if reach <= 0:
+                        continue
+                    value += reach * reach
+                    d_local = np.zeros(3)
+                    scale = max(np.sqrt(er * er + ez * ez), 1e-300)
+                    if rho > 0:
+                        d_local[0], d_local[1] = er / scale * lx[0] / rho, er / scale * lx[1] / rho
+                    d_local[2] = ez / scale if lx[2] >= 0 else -ez / scale
                 else:
-                    d_local[axis] = 1.0
-                for a in range(3):
-                    if lx[a] < 0:
-                        d_local[a] = -d_local[a]
+                    out_sq, worst, axis = 0.0, -1e300, 0
+                    excess = np.empty(3)
+                    for a in range(3):
+                        excess[a] = abs(lx[a]) - box_half[m, a]
+                        if excess[a] > 0:
+                            out_sq += excess[a] * excess[a]
+                        if excess[a] > worst:
+                            worst, axis = excess[a], a
+                    out_norm = np.sqrt(out_sq)
+                    distance = out_norm + min(worst, 0.0)
+                    reach = radii[k] + margin - distance
+                    if reach <= 0:
+                        continue
+                    value += reach * reach
+                    d_local = np.zeros(3)
+                    if out_norm > 0:
+                        for a in range(3):
+                            if excess[a] > 0:
+                                d_local[a] = excess[a] / out_norm
+                    else:
+                        d_local[axis] = 1.0
+                    for a in range(3):
+                        if lx[a] < 0:
+                            d_local[a] = -d_local[a]
                 for a in range(3):
                     world = box_rotation[m, a, 0] * d_local[0] + box_rotation[m, a, 1] * d_local[1] + box_rotation[m, a, 2] * d_local[2]
                     grad_p[k, a] += -2.0 * reach * world

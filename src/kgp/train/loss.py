@@ -75,8 +75,8 @@ class MotionTensors:
 
     def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
         """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`) of predictions (S, 6) of samples ``idx``, (S,)."""
-        base, centre, rotation, half, mask = (a[self.workspace[idx]] for a in self.boxes)
-        value = penetration(pred, base, centre, rotation, half, mask, margin)
+        base, centre, rotation, half, mask, kind = (a[self.workspace[idx]] for a in self.boxes)
+        value = penetration(pred, base, centre, rotation, half, mask, margin, kind=kind)
         if self.human is not None:
             value = value + human_penetration(pred, base, self.human[idx], self.human_radii[self.workspace[idx]], margin)
         return value

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kgp.clearance import box_arrays
+from kgp.clearance import obstacle_arrays
 from kgp.errors import InputError
 from kgp.graph import CORNERS
 from kgp.arm import HumanArm
@@ -31,8 +31,8 @@ class MotionSet:
         problem: (M,) index of each motion's problem in the dataset.
         parent: (M,) the full motion each motion was cut from (itself for a full one).
         corners: (W, K, 8, 3) [m], padded; box_mask: (W, K) bool.
-        boxes: per workspace (base, centre, rotation, half-extents, mask), as
-            :func:`kgp.clearance.box_arrays` gives them, for the clearance penalty.
+        boxes: per workspace (base, centre, rotation, half-extents, mask, kind), as
+            :func:`kgp.clearance.obstacle_arrays` gives them (boxes, cylinders, spheres), for the clearance penalty.
         human_radii: (W, 3) [m] capsule radii of each workspace's worker (its ``human``
             section, else the default arm's), for the clearance penalty.
         human: (S, H, 3) [m] the worker's arm joints of each sample, or None (a static dataset).
@@ -102,7 +102,7 @@ def motion_set(dataset, step: float, reverse: bool = False, subgoals: int = 0, s
         box_mask=box_mask,
         human=np.concatenate(human) if human else None,
         parent=np.asarray(parents),
-        boxes=box_arrays(dataset.workspaces[name] for name in names),
+        boxes=obstacle_arrays(dataset.workspaces[name] for name in names),
         human_radii=np.array([(dataset.workspaces[n].human or HumanArm(shoulder=(0.0, 0.0, 0.0))).radii for n in names],
                              dtype=float).reshape(len(names), 3),
     )
