@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from kgp.errors import InputError
-from kgp.planner import kg
+from kgp.planner import hybrid, kg
 from kgp.planner.ompl_planners import make_ompl_planner
 from kgp.planning.ompl import PLANNERS
 from kgp.planning.result import Planner
@@ -91,7 +91,7 @@ register("kg-b", _neural(kg.KGPlannerB), True,
 register("kg-b-lsc", _neural(kg.KGPlannerBContracted, shorten="contract"), True,
          "kg-b with lazy states contraction only (no shortcuts)")
 # kg-hybrid hands a stuck gap to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
-register("kg-hybrid", _neural(kg.KGHybrid, max_steps=50, repair_budget=10), True,
+register("kg-hybrid", _neural(hybrid.KGHybrid, max_steps=50, repair_budget=10), True,
          "kg-b's expansion keeping either branch, RRTConnect for the gap, contraction")
 # the step budget delta the paper's planners were measured with before repair (docs/results.md)
 register("kg-a-paper", _neural(kg.KGPlannerAPaper, repair=False, max_steps=50), True,
