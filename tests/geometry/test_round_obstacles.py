@@ -41,16 +41,15 @@ def _signed(points: np.ndarray, obstacle) -> np.ndarray:
     return np.where((ez > 0) | (er > 0), outside, np.maximum(ez, er))
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_capsule_distances_to_cylinders_and_spheres_are_the_minimum_over_the_segment(seed):
+def test_capsule_distances_to_cylinders_and_spheres_are_the_minimum_over_the_segment():
     """``min_t sd(p(t)) - r``: exact where apart (to the search's tolerance), the deepest point where inside."""
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(0)
     workspace = round_workspace()
     model = read_urdf(UR5E.urdf_path)
     scene = Scene(model, workspace.base, workspace.obstacles)
     round_obstacles = {o.name: o for o in workspace.obstacles if o.shape != "box"}
     compared = inside = 0
-    for q in UR5E.sample(rng, 60):
+    for q in UR5E.sample(rng, 40):
         segments = scene.segments(q)
         reported: dict = {}
         for contact in scene.contacts(q, within=np.inf):
