@@ -107,3 +107,37 @@ def test_the_registry_refuses_unknown_options():
         make_planner("kg-b", model=StepToward(), max_step=3)
     assert make_planner("kg-b", model=StepToward(), max_steps=3).options.max_steps == 3
     assert set(planner_names(neural=False)) == {"rrtstar", "rrt", "rrtconnect", "bfmt", "bitstar", "informed-rrtstar"}
+
+
+@pytest.fixture(scope="module")
+def bent_paths(straight_queries):
+    """Seeded queries whose straight motion collides, each with the multi-segment path RRTConnect found."""
+    checker, _ = straight_queries
+    rng = np.random.default_rng(47)
+    roadmap = Roadmap(checker, RoadmapConfig(nodes=600, seed=47))
+    found = []
+    while len(found) < 3:
+        start, goal = random_query(checker, rng, roadmap=roadmap)  # non-trivial: the straight motion collides
+        result = make_planner("rrtconnect", simplify=True).plan(checker, start, goal, time_limit=5.0)
+        if result.success and len(result.waypoints) > 2:
+            found.append((start, goal, result))
+    return checker, found
+
+
+def test_the_same_bent_path_counts_the_same_through_a_neural_and_an_ompl_planner(bent_paths):
+    """A path with several segments, accepted once as OMPL's result and once as a neural planner's claim
+    (kgp.planner.kg.finish, which every neural planner returns through): the same validation_checks, the same
+    costs; the claim made no planning checks of its own, and nothing is counted twice."""
+    import time
+
+    from kgp.planner.kg import finish
+
+    checker, found = bent_paths
+    for start, goal, ompl in found:
+        before = checker.checks
+        neural = finish("kg-b", checker, start, goal, ompl.waypoints.copy(), started=time.perf_counter(),
+                        checks_before=checker.checks)
+        assert neural.success and np.array_equal(neural.waypoints, ompl.waypoints)
+        assert neural.validation_checks == ompl.validation_checks > len(ompl.waypoints)
+        assert neural.collision_checks == 0 and checker.checks - before == neural.validation_checks
+        assert neural.ee_path_length_m == ompl.ee_path_length_m and neural.joint_path_length_rad == ompl.joint_path_length_rad
