@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from kgp.errors import WorkspaceError
 from kgp.formats import WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3
@@ -133,3 +135,21 @@ def test_corners_are_the_box_layout_of_the_chosen_points(rng, monkeypatch, kind)
         np.testing.assert_array_equal(np.sign(offsets), signs)
         distance = np.linalg.norm(offsets, axis=1)
         np.testing.assert_allclose(distance, sphere.radius * (math.sqrt(3) if kind == "bounding" else 1.0), atol=1e-12)
+
+
+VALUES = st.one_of(st.none(), st.booleans(), st.integers(-10**30, 10**30), st.floats(allow_nan=True), st.text(max_size=8),
+                   st.lists(st.floats(-200, 200), max_size=4), st.sampled_from(["box", "cylinder", "sphere", "cone"]))
+KEYS = st.one_of(st.sampled_from(["name", "shape", "center", "size", "radius", "length", "rpy"]), st.integers(0, 3), st.text(max_size=5))
+
+
+@settings(max_examples=300, deadline=None)
+@given(entries=st.lists(st.dictionaries(KEYS, VALUES, max_size=7), max_size=3),
+       version=st.sampled_from(["kgp-workspace/1", "kgp-workspace/2", "kgp-workspace/3"]))
+def test_any_obstacle_entry_loads_or_is_one_line(entries, version):
+    """Whatever an obstacle entry holds, a file is a workspace or one WorkspaceError line, never a traceback."""
+    try:
+        workspace = Workspace.from_dict({"format": version, "name": "fuzz", "obstacles": entries})
+    except WorkspaceError as exc:
+        assert "\n" not in str(exc)
+    else:
+        assert Workspace.from_yaml(workspace.to_yaml()) == workspace

@@ -418,7 +418,7 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         raise WorkspaceError(f"format must be {WORKSPACE_FORMAT!r} or {WORKSPACE_FORMAT_V2!r} (or {WORKSPACE_FORMAT_V3!r}, "
                              f"which adds cylinders and spheres), got {shown(version)}")
     keys = {WORKSPACE_FORMAT: WORKSPACE_KEYS, WORKSPACE_FORMAT_V2: WORKSPACE_KEYS_V2}.get(version, WORKSPACE_KEYS_V3)
-    unknown = sorted(set(data) - set(keys))
+    unknown = sorted(set(data) - set(keys), key=str)
     if unknown:
         raise WorkspaceError(f"unknown key(s) {_keys(unknown)}; allowed: {', '.join(keys)}")
     for key in ("name",):
@@ -451,7 +451,7 @@ def _obstacle_from_dict(raw: Any, label: str, shapes: bool) -> Obstacle:
     if not shapes:
         if not isinstance(raw, dict):
             raise WorkspaceError(f"{label} must be a mapping with keys {', '.join(BOX_KEYS)}")
-        unknown = sorted(set(raw) - set(BOX_KEYS))
+        unknown = sorted(set(raw) - set(BOX_KEYS), key=str)
         if unknown:
             hint = f" (cylinders and spheres need format {WORKSPACE_FORMAT_V3!r})" if "shape" in unknown else ""
             raise WorkspaceError(f"{label}: unknown key(s) {_keys(unknown)}; allowed: {', '.join(BOX_KEYS)}{hint}")
@@ -463,7 +463,7 @@ def _obstacle_from_dict(raw: Any, label: str, shapes: bool) -> Obstacle:
         if shape not in OBSTACLE_SHAPES:
             raise WorkspaceError(f"{label}: shape must be one of {', '.join(OBSTACLE_SHAPES)}, got {shown(shape)}")
     allowed = BOX_KEYS if not shapes else SHAPE_KEYS[shape]
-    unknown = sorted(set(raw) - set(allowed))
+    unknown = sorted(set(raw) - set(allowed), key=str)
     if unknown:
         raise WorkspaceError(f"{label}: unknown key(s) {_keys(unknown)} for a {shape}; allowed: {', '.join(allowed)}")
     missing = [k for k in (BOX_REQUIRED if not shapes else SHAPE_REQUIRED[shape]) if k not in raw]
@@ -486,7 +486,7 @@ def _robot_path(robot: Any, base_dir: str | os.PathLike | None) -> Any:
 def _human_from_dict(raw: Any, base_dir: str | os.PathLike | None) -> HumanArm:
     if not isinstance(raw, dict):
         raise WorkspaceError(f"human must be a mapping with keys {', '.join(HUMAN_KEYS)}")
-    unknown = sorted(set(raw) - set(HUMAN_KEYS))
+    unknown = sorted(set(raw) - set(HUMAN_KEYS), key=str)
     if unknown:
         raise WorkspaceError(f"human: unknown key(s) {_keys(unknown)}; allowed: {', '.join(HUMAN_KEYS)}")
     missing = [k for k in HUMAN_REQUIRED if k not in raw]
