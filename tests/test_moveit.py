@@ -125,10 +125,24 @@ def test_the_request_gives_start_over_the_scene_state_and_the_joint_goal():
     assert np.array_equal(imported.goal, [-2.8, -1.2, 1.6, -1.2, -1.5708, 0.5])  # finger_joint ignored
 
 
+def test_a_wrapped_scene_reads_the_same(tmp_path):
+    wrapped = tmp_path / "response.yaml"
+    wrapped.write_text(yaml.safe_dump({"scene": yaml.safe_load(SCENE.read_text())}))
+    assert import_scene(wrapped, "ur5", BASE, "cell").workspace.to_yaml() == import_scene(SCENE, "ur5", BASE, "cell").workspace.to_yaml()
+
+
 def test_base_without_rotation_and_a_shipped_robot_by_name():
     imported = import_scene(SCENE, "ur5e", "1.0,0.5,0.8", "cell").workspace
     table = imported.obstacles[0]
     assert np.allclose(table.center, (0.0, 0.0, -0.1), atol=1e-15) and np.allclose(table.rpy, 0.0, atol=1e-15)
+
+
+def test_a_robot_given_by_urdf_path_and_its_joint_names(tmp_path):
+    arm6 = str(REPO / "tests" / "assets" / "arm6.urdf")
+    imported = import_scene(SCENE, arm6, BASE, "cell").workspace
+    assert imported.robot == arm6 and len(imported.obstacles) == 7
+    with pytest.raises(SceneError, match="start_state: no position for"):  # the request names the UR5's joints
+        import_scene(SCENE, arm6, BASE, "cell", REQUEST)
 
 
 def mutated(tmp_path, change, source=SCENE, name="scene.yaml"):

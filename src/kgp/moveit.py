@@ -403,6 +403,8 @@ def import_scene(scene_path: str | os.PathLike, robot: str, base: str, name: str
     model = get_robot(robot)  # a refused URDF: its own one line
     pose = parse_base(base)
     scene = read_yaml_file(scene_path, "planning scene")
+    if isinstance(scene, dict) and "world" not in scene and isinstance(scene.get("scene"), dict):
+        scene = scene["scene"]  # a GetPlanningScene response wraps the scene
     try:
         obstacles = scene_obstacles(scene, pose)
     except SceneError as exc:
