@@ -29,7 +29,6 @@ solved path was re-validated end to end by the planner. Used for docs/results.md
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from importlib import resources
 from pathlib import Path
@@ -41,6 +40,7 @@ from kgp.bench.problems import fresh_problems
 from kgp.collision import CollisionChecker
 from kgp.planner.registry import is_neural, make_planner
 from kgp.planner.models import resolve_model
+from kgp.scenes import rounded
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
 
 UNSEEN = resources.files("kgp") / "assets" / "workspaces" / "unseen"
@@ -52,17 +52,9 @@ ADDED = {
 
 
 def round_variant(workspace: Workspace) -> Workspace:
-    """The container as an upright bin, the screwdriver box as a cylinder lying along its long side, plus :data:`ADDED`."""
-    out = []
-    for box in workspace.obstacles:
-        yaw = box.rpy[2]
-        if box.name == "container":  # a round bin as wide as the box is deep, as tall
-            out.append(Cylinder(box.name, box.center, round(box.size[0] / 2 + 0.02, 4), box.size[2]))
-        elif box.name == "screwdriver_box":  # its axis along the box's y: roll -pi/2 turns z onto y, then the yaw
-            out.append(Cylinder(box.name, box.center, round(box.size[2] / 2, 4), box.size[1], (round(-math.pi / 2, 4), 0.0, yaw)))
-        else:
-            out.append(box)
-    return Workspace(f"{workspace.name}-round", obstacles=tuple(out) + ADDED[workspace.name], base=workspace.base)
+    """The container as an upright bin, the screwdriver box as a cylinder lying along its long side
+    (:func:`kgp.scenes.rounded`), plus :data:`ADDED`."""
+    return Workspace(f"{workspace.name}-round", obstacles=rounded(workspace).obstacles + ADDED[workspace.name], base=workspace.base)
 
 
 def boxed_variant(workspace: Workspace) -> Workspace:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.errors import InputError
-from kgp.workspace import Box, Workspace
+from kgp.workspace import Box, Cylinder, Workspace
 
 #: The table the robot is bolted to, 0.15 m from its back edge: its top is the
 #: plane z = 0 [m]; behind the table the arm may reach down.
@@ -106,7 +106,27 @@ def random_boxes(seed: int, count: int = 4, name: str | None = None) -> Workspac
     return Workspace(name=name or f"random-{seed}", obstacles=tuple(boxes))
 
 
-TEMPLATES = {"disassembly": disassembly, "random": random_boxes}
+def rounded(workspace: Workspace) -> Workspace:
+    """The disassembly cell's round objects as cylinders (format kgp-workspace/3): the ``container`` an upright
+    bin 0.02 m wider than the box is deep, as tall; the ``screwdriver_box`` a cylinder lying along its long side.
+    Other obstacles are kept; the cylinders stand where the boxes stood, inside the same footprint radius."""
+    out = []
+    for box in workspace.obstacles:
+        if box.name == "container":
+            out.append(Cylinder(box.name, box.center, round(box.size[0] / 2 + 0.02, 4), box.size[2]))
+        elif box.name == "screwdriver_box":  # roll -pi/2 turns the cylinder's z onto the box's y, then the box's yaw
+            out.append(Cylinder(box.name, box.center, round(box.size[2] / 2, 4), box.size[1], (round(-math.pi / 2, 4), 0.0, box.rpy[2])))
+        else:
+            out.append(box)
+    return Workspace(name=workspace.name, obstacles=tuple(out), robot=workspace.robot, base=workspace.base, human=workspace.human)
+
+
+def disassembly_round(seed: int, name: str | None = None) -> Workspace:
+    """:func:`disassembly` with its bin and screwdriver box as cylinders (:func:`rounded`)."""
+    return rounded(disassembly(seed, name=name or f"round-{seed}"))
+
+
+TEMPLATES = {"disassembly": disassembly, "random": random_boxes, "round": disassembly_round}
 
 
 def make_workspace(template: str, seed: int, name: str | None = None) -> Workspace:

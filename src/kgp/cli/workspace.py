@@ -17,7 +17,7 @@ app = typer.Typer(rich_markup_mode=None, help="Write, check and render workspace
 @app.command("new")
 def new(
     path: Annotated[Path, typer.Argument(help="Where to write the workspace YAML.")],
-    template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell) or random.")] = "disassembly",
+    template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell), random, or round (the cell with its bin and screwdriver box as cylinders).")] = "disassembly",
     seed: Seed = 0,
     name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the file's stem).")] = None,
     robot: Annotated[str, typer.Option("--robot", help="ur5e, ur5, or a URDF file (docs/robot.md, \"Robots\").")] = "ur5e",
