@@ -69,9 +69,6 @@ def test_at_interpolates_linearly_and_clamps(rng):
     np.testing.assert_array_equal(motion.at(motion.start - 5.0), motion.joints[0])
     np.testing.assert_array_equal(motion.at(motion.end + 5.0), motion.joints[-1])
     assert motion.at(0.3).shape == (4, 3) and motion.at([0.1, 0.2]).shape == (2, 4, 3)
-    window = motion.window(motion.start, 0.25, step=0.1)
-    assert window.shape == (4, 4, 3)  # 0, 0.1, 0.2 and the horizon itself
-    np.testing.assert_allclose(window[-1], motion.at(motion.start + 0.25))
 
 
 def test_motion_values_are_validated():

@@ -123,7 +123,7 @@ class CollisionChecker:
         self.robot: Robot = get_robot(workspace.robot)
         self.resolution = float(resolution)
         self.checks = 0
-        self._arm: np.ndarray | None = None  # the pose every check sees: None, or read-only (4, 3) [m]
+        self._arm_pose: np.ndarray | None = None  # the arm's pose every check sees: None, or read-only (4, 3) [m]
         self._owner = True  # views share the backend; only the checker that made it closes it
         # plain floats: OMPL asks about one state at a time, and numpy's overhead is most of a fast check
         self._lower, self._upper = [float(v) for v in self.robot.lower], [float(v) for v in self.robot.upper]
@@ -145,9 +145,9 @@ class CollisionChecker:
     @property
     def human_joints(self) -> np.ndarray | None:
         """The worker's arm as this checker sees it: joints (4, 3) [m] (read-only), or None for no arm."""
-        return self._arm
+        return self._arm_pose
 
-    def _pose(self, joints) -> np.ndarray | None:
+    def _as_pose(self, joints) -> np.ndarray | None:
         """``joints`` as a read-only (4, 3) float array of its own (None stays None)."""
         if joints is None:
             return None
@@ -164,11 +164,11 @@ class CollisionChecker:
         no arm (None): a view that shares the backend (valid while this checker is open) and counts its own
         ``checks`` from 0. Nothing of this checker changes. WorkspaceError for a pose in a workspace without
         a ``human`` section."""
-        pose = self._pose(joints)
+        pose = self._as_pose(joints)
         view = object.__new__(CollisionChecker)
         view.__dict__.update(self.__dict__)
         view._owner = False
-        view._arm = pose
+        view._arm_pose = pose
         view.checks = 0
         return view
 
@@ -206,7 +206,7 @@ class CollisionChecker:
         if not self._within(q):
             return False
         self.checks += 1
-        return bool(self._backend.free(q[None], self._arm)[0])
+        return bool(self._backend.free(q[None], self._arm_pose)[0])
 
     def first_invalid_among(self, qs, poses) -> int | None:
         """Index of the first of ``qs`` (M, 6) [rad] that is invalid with the arm at its own pose, ``poses``
@@ -233,12 +233,12 @@ class CollisionChecker:
         inside = np.flatnonzero(ok)
         if len(inside):
             self.checks += len(inside)
-            ok[inside] = self._backend.free(qs[inside], self._arm)
+            ok[inside] = self._backend.free(qs[inside], self._arm_pose)
         return ok
 
     def contacts(self, q) -> list[tuple[str, str, float]]:
         """What ``q`` touches: (robot link, other link or obstacle name, signed distance [m])."""
-        return self._backend.contacts(np.asarray(q, dtype=float), self._arm)
+        return self._backend.contacts(np.asarray(q, dtype=float), self._arm_pose)
 
     # -- motions and paths ---------------------------------------------------------
     def is_motion_valid(self, q0, q1) -> bool:
@@ -256,14 +256,14 @@ class CollisionChecker:
         if not all(lower[i] <= a[i] <= upper[i] and lower[i] <= b[i] <= upper[i] for i in range(6)):
             return False  # NaN fails every comparison
         if self.motion_check == "certified":
-            ok, counts = self._backend.motions_certified(q0[None], q1[None], self._arm)
+            ok, counts = self._backend.motions_certified(q0[None], q1[None], self._arm_pose)
             self.checks += int(counts[0])
             return bool(ok[0])
         # the largest joint change in plain floats: the same IEEE arithmetic as motion_steps, without numpy's overhead
         largest = max(abs(y - x) for x, y in zip(a, b))
         n = max(1, math.ceil(largest / self.resolution - 1e-9))
         self._steps[0] = self._offsets[1] = n
-        ok, counts = self._backend.motions_free(q0[None], q1[None], self._steps, _bisection_order(n), self._offsets, self._arm)
+        ok, counts = self._backend.motions_free(q0[None], q1[None], self._steps, _bisection_order(n), self._offsets, self._arm_pose)
         self.checks += int(counts[0])
         return bool(ok[0])
 
@@ -275,7 +275,7 @@ class CollisionChecker:
               & self.robot.within_limits(q0s) & self.robot.within_limits(q1s))
         chosen = np.flatnonzero(ok)
         if len(chosen) and self.motion_check == "certified":
-            free, counts = self._backend.motions_certified(q0s[chosen], q1s[chosen], self._arm)
+            free, counts = self._backend.motions_certified(q0s[chosen], q1s[chosen], self._arm_pose)
             self.checks += int(counts.sum())
             ok[chosen] = free
         elif len(chosen):
@@ -283,7 +283,7 @@ class CollisionChecker:
             steps = np.maximum(1, np.ceil(np.max(np.abs(b - a), axis=-1) / self.resolution - 1e-9)).astype(np.int64)
             orders = np.concatenate([_bisection_order(int(n)) for n in steps])
             offsets = np.concatenate([[0], np.cumsum(steps)])
-            free, counts = self._backend.motions_free(a, b, steps, orders, offsets, self._arm)
+            free, counts = self._backend.motions_free(a, b, steps, orders, offsets, self._arm_pose)
             self.checks += int(counts.sum())
             ok[chosen] = free
         return ok

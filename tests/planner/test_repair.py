@@ -63,9 +63,9 @@ def near_misses(checker: CollisionChecker, rng: np.random.Generator, count: int,
     return np.array(frontiers), np.array(proposals)
 
 
-def autograd(projector: Projector, q: np.ndarray, arm=None) -> tuple[np.ndarray, np.ndarray]:
+def autograd(projector: Projector, q: np.ndarray, pose=None) -> tuple[np.ndarray, np.ndarray]:
     x = torch.tensor(q, dtype=torch.float64, requires_grad=True)
-    value = projector.penalty(x, arm)
+    value = projector.penalty(x, pose)
     value.sum().backward()
     return value.detach().numpy(), x.grad.numpy()
 
@@ -73,11 +73,11 @@ def autograd(projector: Projector, q: np.ndarray, arm=None) -> tuple[np.ndarray,
 def test_closed_form_gradient_equals_autograd(cell, worker_cell, rng):
     """The compiled penalty and gradient equal torch autograd of the same penalty (boxes, self, the arm)."""
     worker, motion = worker_cell
-    for checker, arm in ((cell, None), (worker, motion.at(motion.start + 3.0))):
+    for checker, pose in ((cell, None), (worker, motion.at(motion.start + 3.0))):
         projector = Projector(checker, RepairOptions())
         q = checker.robot.sample(rng, 200)
-        value, gradient = projector.penalty_and_gradient(q, arm)
-        expected_value, expected_gradient = autograd(projector, q, arm)
+        value, gradient = projector.penalty_and_gradient(q, pose)
+        expected_value, expected_gradient = autograd(projector, q, pose)
         assert (value > 0).sum() > 50  # most uniform configurations collide: the test sees the contact terms
         np.testing.assert_allclose(value, expected_value, rtol=1e-9, atol=1e-15)
         np.testing.assert_allclose(gradient, expected_gradient, rtol=1e-7, atol=1e-12)

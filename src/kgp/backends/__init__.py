@@ -7,7 +7,7 @@
 
 Both answer the same questions on configurations already within the joint
 limits; the checker does the rest (limits, interpolation, the ``checks`` counter).
-The worker's arm is an argument of every question, ``arm``: its joints (4, 3) [m]
+The worker's arm is an argument of every question, ``pose``: its joints (4, 3) [m]
 at that instant, or None for no arm; a backend keeps nothing of it between
 questions that a caller could see (at most the last pose's shapes, to reuse).
 """
@@ -30,14 +30,14 @@ class Backend(Protocol):
 
     name: str
 
-    def free(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
-        """Whether each configuration is collision-free (with the worker's arm at ``arm``); (B,) bool."""
+    def free(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
+        """Whether each configuration is collision-free (with the worker's arm at ``pose``); (B,) bool."""
 
     def motions_free(self, q0s: np.ndarray, q1s: np.ndarray, steps: np.ndarray, orders: np.ndarray,
-                     offsets: np.ndarray, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     offsets: np.ndarray, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Straight motions checked in the given step order up to the first collision: (free (M,), states checked (M,))."""
 
-    def contacts(self, q: np.ndarray, arm: np.ndarray | None = None) -> list[tuple[str, str, float]]:
+    def contacts(self, q: np.ndarray, pose: np.ndarray | None = None) -> list[tuple[str, str, float]]:
         """(robot link, other link or obstacle, signed distance [m]) of every contact (<= 0) at ``q``."""
 
     def base_depths(self) -> list[tuple[str, float]]:

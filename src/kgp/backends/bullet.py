@@ -130,12 +130,12 @@ class PybulletBackend:
                 return False
         return True
 
-    def free(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
-        self._place_arm(arm)
+    def free(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
+        self._place_arm(pose)
         return np.fromiter((self._free(q) for q in qs), dtype=bool, count=len(qs))
 
-    def motions_free(self, q0s, q1s, steps, orders, offsets, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        self._place_arm(arm)
+    def motions_free(self, q0s, q1s, steps, orders, offsets, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        self._place_arm(pose)
         ok = np.ones(len(q0s), dtype=bool)
         counts = np.zeros(len(q0s), dtype=np.int64)
         for m, (q0, q1, n) in enumerate(zip(q0s, q1s, steps)):
@@ -148,8 +148,8 @@ class PybulletBackend:
                     break
         return ok, counts
 
-    def contacts(self, q: np.ndarray, arm: np.ndarray | None = None) -> list[tuple[str, str, float]]:
-        self._place_arm(arm)
+    def contacts(self, q: np.ndarray, pose: np.ndarray | None = None) -> list[tuple[str, str, float]]:
+        self._place_arm(pose)
         self._set(np.asarray(q, dtype=float))
         self._p.performCollisionDetection(physicsClientId=self._client)
         names = {body: box.name for body, box in zip(self._box_ids, self.workspace.obstacles)}

@@ -62,18 +62,18 @@ class FastBackend:
     def base_depths(self) -> list[tuple[str, float]]:
         return [(box.name, box_base_penetration(box, self.workspace.base, self.model)) for box in self.workspace.obstacles]
 
-    def free(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
-        return self.scene.free(qs, None if arm is None else self.arm_capsules(arm))
+    def free(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
+        return self.scene.free(qs, None if pose is None else self.arm_capsules(pose))
 
-    def motions_free(self, q0s, q1s, steps, orders, offsets, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        return self.scene.motions_free(q0s, q1s, steps, orders, offsets, None if arm is None else self.arm_capsules(arm))
+    def motions_free(self, q0s, q1s, steps, orders, offsets, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.motions_free(q0s, q1s, steps, orders, offsets, None if pose is None else self.arm_capsules(pose))
 
-    def motions_certified(self, q0s, q1s, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(arm))
+    def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(pose))
 
-    def contacts(self, q: np.ndarray, arm: np.ndarray | None = None) -> list[tuple[str, str, float]]:
+    def contacts(self, q: np.ndarray, pose: np.ndarray | None = None) -> list[tuple[str, str, float]]:
         segments = ("upper_arm", "forearm", "hand")
         return [
             (c.link, f"human:{segments[int(c.other)]}" if c.kind == "human" else c.other, c.distance)
-            for c in self.scene.contacts(np.asarray(q, dtype=float), human=self.arm_capsules(arm))
+            for c in self.scene.contacts(np.asarray(q, dtype=float), human=self.arm_capsules(pose))
         ]

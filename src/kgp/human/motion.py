@@ -95,19 +95,6 @@ class HumanMotion:
             out = (1.0 - w) * self.joints[i] + w * self.joints[i + 1]
         return out[0] if t_arr.ndim == 0 else out.reshape(t_arr.shape + (4, 3))
 
-    def window(self, t: float, horizon: float, step: float = 1 / 30) -> np.ndarray:
-        """Joints at ``t, t + step, ...`` up to ``t + horizon`` (included) [s]; (K, 4, 3).
-
-        A short look-ahead for collision checks: the arm wherever it will be soon.
-        """
-        if not (horizon >= 0 and step > 0):
-            raise MotionError(f"a look-ahead needs horizon >= 0 and step > 0 [s], got {horizon}, {step}")
-        count = int(math.floor(horizon / step + 1e-9)) + 1
-        times = t + step * np.arange(count)
-        if times[-1] < t + horizon - 1e-12:
-            times = np.append(times, t + horizon)
-        return self.at(times)
-
 
 def read_motion_csv(path: str | os.PathLike) -> HumanMotion:
     """Read a motion CSV (header :data:`kgp.formats.MOTION_COLUMNS`); errors name the file and line."""

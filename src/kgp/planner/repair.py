@@ -77,7 +77,7 @@ class Projector:
     """The differentiable penetration of one checker's scene, and the projection along its gradient.
 
     Built once per workspace (``checker`` gives the workspace, the robot and its limits); the
-    worker's arm is an argument of every call, ``arm`` (joints (4, 3) [m], or None: no arm),
+    worker's arm is an argument of every call, its ``pose`` (joints (4, 3) [m], or None: no arm),
     since the dynamic simulation moves it between queries.
     """
 
@@ -103,7 +103,7 @@ class Projector:
         self.lower = checker.robot.lower_array
         self.upper = checker.robot.upper_array
 
-    def penalty(self, q: torch.Tensor, arm: np.ndarray | None = None) -> torch.Tensor:
+    def penalty(self, q: torch.Tensor, pose: np.ndarray | None = None) -> torch.Tensor:
         """``sum relu(r + margin - d)^2`` [m^2] over spheres x (boxes, the arm's capsules), plus
         the self-penetration with its margin; q (B, 6) [rad] float64 -> (B,)."""
         batch = q.shape[0]
@@ -114,13 +114,13 @@ class Projector:
             distance = obstacle_signed_distance(centres, self._centre.expand(batch, -1, -1), self._rotation.expand(batch, -1, -1, -1),
                                                 self._half.expand(batch, -1, -1), self._kind.expand(batch, -1))
             total = total + ((reach_base - distance).clamp(min=0.0) ** 2).sum(dim=(1, 2))
-        if arm is not None and self._arm_radii is not None:
-            axis = torch.as_tensor(np.asarray(arm), dtype=torch.float64).expand(batch, -1, -1)
+        if pose is not None and self._arm_radii is not None:
+            axis = torch.as_tensor(np.asarray(pose), dtype=torch.float64).expand(batch, -1, -1)
             distance = segment_distance(centres, axis[:, :-1], axis[:, 1:])
             total = total + ((reach_base + self._arm_radii[None, None, :] - distance).clamp(min=0.0) ** 2).sum(dim=(1, 2))
         return total
 
-    def penalty_and_gradient(self, q: np.ndarray, arm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def penalty_and_gradient(self, q: np.ndarray, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`penalty` (B,) [m^2] and its gradient (B, 6) [m^2/rad] in closed form (numba).
 
         The projection runs a few of these per candidate on batches of 1-6 configurations,
@@ -128,8 +128,8 @@ class Projector:
         the compiled loop costs a few microseconds. Tested equal to autograd of :meth:`penalty`.
         """
         q = np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
-        if arm is not None and self._np_arm_radii is not None:
-            joints = np.asarray(arm, dtype=float)
+        if pose is not None and self._np_arm_radii is not None:
+            joints = np.asarray(pose, dtype=float)
             arm_a, arm_axis, arm_radii = joints[:-1].copy(), np.diff(joints, axis=0), self._np_arm_radii
         else:
             arm_a, arm_axis, arm_radii = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
@@ -137,7 +137,7 @@ class Projector:
                                self._np_half, self._np_kind, self.options.margin_m, _PAIR_I, _PAIR_J, self.options.self_margin_m,
                                arm_a, arm_axis, arm_radii)
 
-    def project(self, qs: np.ndarray, arm: np.ndarray | None = None) -> np.ndarray:
+    def project(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
         """Configurations (B, 6) [rad] moved down the penalty's gradient until it is 0 (or ``steps`` ran out).
 
         The rows are first clamped to the joint limits. Each step moves the largest joint by
@@ -148,7 +148,7 @@ class Projector:
         q = np.clip(np.asarray(qs, dtype=float).reshape(-1, 6), self.lower, self.upper)
         active = np.arange(len(q))
         for _ in range(self.options.steps):
-            value, grad = self.penalty_and_gradient(q[active], arm)
+            value, grad = self.penalty_and_gradient(q[active], pose)
             hot = value > 0
             if not hot.any():
                 break
