@@ -130,7 +130,8 @@ DYNAMIC_SUMMARY_FORMAT = "kgp-bench-dynamic-summary/1"
 #: Columns of ``runs.csv`` of ``kgp bench --dynamic``: one row per planner row x episode.
 DYNAMIC_RUN_COLUMNS = (
     "planner", "base_planner", "replan", "workspace", "episode", "t0_s", "success", "status",
-    "time_to_goal_s", "contacts", "first_contact_s", "replans", "replans_solved", "initial_plan_s",
+    "time_to_goal_s", "contacts", "contacts_moving", "contacts_holding", "first_contact_s", "replans", "replans_solved",
+    "initial_plan_s",
     "replan_latency_median_s", "replan_latency_max_s", "path_cost_m", "joint_path_rad", "wall_s", "reason",
 )
 #: Columns of ``replans.csv``: one row per planner call made during execution.

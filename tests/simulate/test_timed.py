@@ -107,3 +107,43 @@ def test_timed_config_is_validated():
         SimulationConfig(timed=True, velocity_scale=0.0)
     with pytest.raises(InputError, match="retreat_rad"):
         SimulationConfig(timed=True, retreat_rad=-1.0)
+
+
+def random_crossing(rng) -> "HumanMotion":
+    """The hand reaching, at a random time and speed, into a random point of the robot's swing (its
+    wrist or its elbow there), staying a while or for good."""
+    from kgp.human import HumanMotion, arm_poses, minimum_jerk
+    from kgp.robot import joint_positions
+
+    from scenario import ARM, REST
+
+    where = START + rng.uniform(0.15, 0.85) * (GOAL - START)
+    target = joint_positions(where, WORKSPACE.base)[int(rng.choice([3, 4]))]
+    t = np.arange(0.0, 8.0, 1 / 30)
+    begin, reach = rng.uniform(0.0, 0.3), rng.uniform(0.3, 0.7)
+    s = minimum_jerk((t - begin) / reach)
+    if rng.random() < 0.7:
+        s = s - minimum_jerk((t - begin - reach - rng.uniform(0.3, 2.0)) / reach)
+    hands = REST + s[:, None] * (target - REST)
+    return HumanMotion(t, arm_poses(ARM, hands, np.radians(25.0), np.array([0.0, -1.0, 0.0])))
+
+
+@pytest.mark.parametrize("name", ["kg-b", "rrtconnect"])
+def test_with_the_braking_rule_no_contact_happens_while_the_robot_moves(checker, name):
+    """Seeded hands reaching into the swing: the re-planning robot touches the arm only while standing
+    still (each contact tick is classified), within the joint limits; the blind robot runs into it."""
+    from kgp.bench.dynamic import contact_classes
+
+    rng = np.random.default_rng(14)
+    moving_blind = 0
+    for _ in range(5):
+        motion = random_crossing(rng)
+        blind, safe = run(checker, motion, name, replan=False), run(checker, motion, name)
+        for result in (blind, safe):
+            classes = contact_classes(result)
+            assert classes["contacts_moving"] + classes["contacts_holding"] == result.contacts
+            assert_within_limits(result)
+        assert contact_classes(safe)["contacts_moving"] == 0
+        assert not np.any(safe.contact_ticks & safe.moving)
+        moving_blind += contact_classes(blind)["contacts_moving"]
+    assert moving_blind > 0

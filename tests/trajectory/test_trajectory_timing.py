@@ -143,3 +143,27 @@ def test_segments_shorter_than_a_period_are_one_step_and_the_ends_stay_exact():
         trajectory = time_parameterise(path)
         check_trajectory(trajectory, path, Limits.ur5e())
         assert np.array_equal(trajectory.positions[-1], path[-1])
+
+
+def test_arrival_times_are_those_of_the_timed_samples(rng):
+    """Where the timed trajectory is at each sample, arrival_times says when (to the rounding of each
+    segment's duration up to a sample period); the times rise along the path."""
+    from kgp.trajectory import arrival_times
+
+    rate = 500.0
+    for scale in (1.0, 0.4):
+        limits = Limits.ur5e(scale, scale)
+        for waypoints in random_polylines(rng, 12):
+            trajectory = time_parameterise(waypoints, limits, rate)
+            w = trajectory.waypoints
+            lengths = np.max(np.abs(np.diff(w, axis=0)), axis=1) if len(w) > 1 else np.zeros(0)
+            # each sample's arc length: its segment's start plus how far along it the sample is
+            segment = np.clip(np.searchsorted(trajectory.waypoint_samples, np.arange(len(trajectory)), side="right") - 1,
+                              0, max(len(w) - 2, 0))
+            along = np.concatenate([[0.0], np.cumsum(lengths)])[segment] + np.max(np.abs(trajectory.positions - w[segment]), axis=1)
+            arrival = arrival_times(w, along, limits)
+            assert np.all(np.diff(arrival) >= -1e-12)
+            # never later than the samples, and at most one period late per segment begun
+            assert np.all(arrival <= trajectory.times + 1e-9)
+            assert np.all(trajectory.times - arrival <= (segment + 1) / rate + 1e-9)
+    assert arrival_times(np.zeros((1, 6)), np.array([0.0, 1.0]), Limits.ur5e()).tolist() == [0.0, 0.0]

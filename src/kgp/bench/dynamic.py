@@ -125,13 +125,22 @@ def make_episodes(checker: CollisionChecker, motion: HumanMotion, count: int, se
     return episodes
 
 
+def contact_classes(result: EpisodeResult) -> dict[str, int]:
+    """Every contact tick of an episode, classified: the robot moved during that tick
+    (``contacts_moving``: it touched the arm while moving) or stood still, holding, and the arm
+    reached it (``contacts_holding``). The two add up to ``result.contacts``."""
+    moving = int(np.count_nonzero(result.contact_ticks & result.moving))
+    return {"contacts_moving": moving, "contacts_holding": result.contacts - moving}
+
+
 def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: EpisodeResult, wall_s: float) -> dict[str, Any]:
     """The runs.csv record of one episode."""
     latencies = result.replan_latencies_s
     return {
         "planner": row.label, "base_planner": row.planner, "replan": row.replan, "workspace": workspace,
         "episode": episode.index, "t0_s": episode.t0, "success": result.success, "status": result.status,
-        "time_to_goal_s": result.time_to_goal_s, "contacts": result.contacts, "first_contact_s": result.first_contact_s,
+        "time_to_goal_s": result.time_to_goal_s, "contacts": result.contacts, **contact_classes(result),
+        "first_contact_s": result.first_contact_s,
         "replans": len(result.replans), "replans_solved": sum(r.success for r in result.replans),
         "initial_plan_s": result.initial_plan_s,
         "replan_latency_median_s": float(np.median(latencies)) if len(latencies) else math.nan,
@@ -184,6 +193,8 @@ def summarize(runs: list[dict[str, Any]], calls: list[dict[str, Any]], rows: Ite
             "collision_episodes": sum(r["contacts"] > 0 for r in mine),
             "collision_rate": sum(r["contacts"] > 0 for r in mine) / len(mine) if mine else None,
             "contact_ticks": _stats([float(r["contacts"]) for r in mine]),
+            "contact_ticks_moving": sum(int(r["contacts_moving"]) for r in mine),
+            "contact_ticks_holding": sum(int(r["contacts_holding"]) for r in mine),
             "replans_per_episode": _stats([float(r["replans"]) for r in mine]),
             "replan_latency_s": _stats(latencies),
             "replan_latency_max_s": max(latencies) if latencies else None,
@@ -196,7 +207,7 @@ def summarize(runs: list[dict[str, Any]], calls: list[dict[str, Any]], rows: Ite
             "paper_success_rate": PAPER_DYNAMIC_SUCCESS, "planners": planners}
 
 
-TABLE_HEADER = ["Planner", "Success rate", "Collisions", "Re-plans / episode", "Re-plan latency median (ms)",
+TABLE_HEADER = ["Planner", "Success rate", "Collisions", "Contact ticks: moving / holding", "Re-plans / episode", "Re-plan latency median (ms)",
                 "Re-plan latency p95 (ms)", "Path cost (m)", "Time to goal (s)", "Statuses"]
 
 
@@ -207,7 +218,8 @@ def table_rows(summary: dict[str, Any]) -> list[list[str]]:
         lat = s["replan_latency_s"]
         ms = (lambda v: "-" if v is None else f"{v * 1000:.1f}")
         cost = s["path_cost_m"]
-        out.append([label, rate, f"{s['collision_episodes']}/{s['episodes']}", _num(s["replans_per_episode"]["mean"], 1),
+        out.append([label, rate, f"{s['collision_episodes']}/{s['episodes']}",
+                    f"{s['contact_ticks_moving']} / {s['contact_ticks_holding']}", _num(s["replans_per_episode"]["mean"], 1),
                     ms(lat["median"]), ms(lat["p95"]),
                     "-" if cost["mean"] is None else f"{cost['mean']:.3f} ± {cost['std']:.3f}",
                     _num(s["time_to_goal_s"]["mean"], 2), ", ".join(f"{k} {v}" for k, v in s["statuses"].items())])
@@ -226,6 +238,7 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
         f"on {meta.get('cpus', '?')} CPU(s).",
         "Success: goal reached, no contact, within the time limit (paper, section V-B: "
         f"{PAPER_DYNAMIC_SUCCESS * 100:.1f}% for KG-Planner). Collisions: episodes with any contact. "
+        "Contact ticks: every tick with a contact, the robot moving during it or standing still (holding, the arm reaching it). "
         "Latency: wall-clock of every re-plan call. Path cost: flange path length of the executed motion, successful episodes.",
         _markdown(TABLE_HEADER, table_rows(summary)),
     ]) + "\n"

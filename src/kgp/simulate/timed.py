@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kgp.trajectory import Limits, time_parameterise
+from kgp.trajectory import Limits, arrival_times, time_parameterise
 
 #: Lowest rate [Hz] at which a timed motion is sampled (and executed states checked):
 #: at pi rad/s one sample is ~0.01 rad, the checker's resolution.
@@ -195,108 +195,256 @@ class TimedScene:
             return "lookahead"
         return "rest" if self.rest_blocked(motion, k, t) else ""
 
+    # -- the braking rule --------------------------------------------------------------------
+    def way_to_stop(self, motion: Motion, k: int, k_next: int, t: float) -> bool:
+        """Whether the robot, after this tick's samples ``k + 1 .. k_next`` of ``motion`` (from time
+        ``t``), can still brake to rest along its segment and stay there for one tick without
+        touching the arm: every sample of that, each against the arm at its own time.
+
+        The loop moves only while this holds, so the braking from where the robot is was
+        itself checked a tick earlier: braking from any moving state is collision-free, and a
+        contact can only reach a robot at rest.
+        """
+        stop = brake(motion, k_next, self.limits, self.rate)
+        states = np.vstack([motion.positions[k + 1:k_next + 1], stop.positions[1:],
+                            np.repeat(stop.positions[-1:], self.per_tick, axis=0)])
+        return self.scene.first_blocked(states, t + np.arange(1, len(states) + 1) / self.rate) is None
+
+    # -- what a re-plan asks (:func:`kgp.simulate.scene.replan` calls it with this scene) -----
+    @property
+    def checker(self):
+        return self.scene.checker
+
+    @property
+    def motion(self):
+        return self.scene.motion
+
+    def at(self, t: float):
+        """The checker with the arm where it is at motion time ``t`` [s]."""
+        return self.scene.at(t)
+
+    def rejoin(self, path: np.ndarray, t: float, config) -> np.ndarray | None:
+        """The rest of ``path`` from the first point past its first blocked stretch, or None; the
+        timed counterpart of :meth:`kgp.simulate.scene.ArmScene.rejoin`.
+
+        The robot starts at rest on ``path[0]`` at ``t``. States every checker resolution along
+        the path are checked against the arm when the timed motion would get there (from rest,
+        stopping at each waypoint) within the look-ahead, in one pass, and against the arm at
+        ``t`` beyond it, in one batch. The rejoin point is the last state of the first
+        ``rejoin_clear_rad`` of clear path after the first blocked state; None when nothing is
+        blocked or the path does not clear before its end.
+        """
+        from kgp.simulate.path import advance, sample_along
+
+        resolution = self.scene.checker.resolution
+        states, distances = sample_along(path, resolution)
+        if not len(states):
+            return None
+        after = arrival_times(path, distances, self.limits)
+        ahead = int(np.searchsorted(after, config.lookahead_s, side="right"))  # times rise along the path
+        valid = np.empty(len(states), dtype=bool)
+        valid[:ahead] = self._valid_each(states[:ahead], t + after[:ahead])
+        valid[ahead:] = self.scene.at(t).is_valid_batch(states[ahead:])
+        blocked = np.flatnonzero(~valid)
+        need = max(1, math.ceil(config.rejoin_clear_rad / resolution - 1e-9))
+        if not len(blocked) or len(states) - blocked[0] - 1 < need:
+            return None
+        # the first state after the first blocked one that ends `need` clear states in a row
+        clear = np.concatenate([[0], np.cumsum(valid[blocked[0] + 1:])])
+        runs = np.flatnonzero(clear[need:] - clear[:-need] == need)
+        if not len(runs):
+            return None
+        rest = advance(path, float(distances[blocked[0] + runs[0] + need]))
+        return rest if len(rest) > 1 else None
+
+    def _valid_each(self, states: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """Validity of each of ``states`` (M, 6) with the arm at its own time (M,); (M,) bool."""
+        valid = np.ones(len(states), dtype=bool)
+        poses = self.scene.motion.at(times)
+        i = 0
+        while i < len(states):
+            bad = self.scene.checker.first_invalid_among(states[i:], poses[i:])
+            if bad is None:
+                break
+            valid[i + bad] = False
+            i += bad + 1
+        return valid
+
 
 def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: float, seed: int):
     """The timed control loop over ``scene`` (a :class:`kgp.simulate.scene.ArmScene`); returns an EpisodeResult."""
-    from kgp.metrics import ee_path_length, joint_path_length
-    from kgp.simulate.result import PLAN_FAILED, EpisodeResult, Replan, verdict
-    from kgp.simulate.scene import initial_plan
-    from kgp.simulate.scene import replan as replan_fn
+    return _TimedRun(scene, start, goal, planner, config, t0, seed).run()
 
-    checker, dt = scene.checker, config.dt
-    timed = TimedScene(scene, config)
-    times, states, plan_ids, moving, contact = [t0], [start], [0], [False], [scene.first_blocked(start[None], np.array([t0])) is not None]
-    replans: list = []
-    retreats: list[float] = []
-    initial_s = math.nan
 
-    def result(status, reason, reached_s=math.nan):
-        executed = np.asarray(states)
+class _TimedRun:
+    """One timed episode: the robot's motion, what it did tick by tick, and the decisions of each tick."""
+
+    def __init__(self, scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: float, seed: int) -> None:
+        self.scene, self.timed = scene, TimedScene(scene, config)
+        self.start, self.goal, self.planner, self.config, self.t0, self.seed = start, goal, planner, config, t0, seed
+        self.motion, self.k, self.hold_at, self.plan_id = Motion.rest(start), 0, None, 0
+        self.trail = [start]  # the executed path's corners: where a retreat can go back to
+        self.times, self.states, self.plan_ids, self.moving = [t0], [start], [0], [False]
+        self.contact = [scene.first_blocked(start[None], np.array([t0])) is not None]
+        self.replans: list = []
+        self.retreats: list[float] = []
+        self.initial_s = math.nan
+
+    def result(self, status: str, reason: str, reached_s: float = math.nan):
+        from kgp.metrics import ee_path_length, joint_path_length
+        from kgp.simulate.result import EpisodeResult
+
+        executed, checker = np.asarray(self.states), self.scene.checker
         return EpisodeResult(
-            planner=getattr(planner, "name", type(planner).__name__), replan=config.replan, status=status,
-            reason=reason, t0=t0, time_to_goal_s=reached_s, times=np.asarray(times), configurations=executed,
-            plan_ids=np.asarray(plan_ids, dtype=int), moving=np.asarray(moving, dtype=bool),
-            contact_ticks=np.asarray(contact, dtype=bool), replans=tuple(replans), initial_plan_s=initial_s,
-            path_cost_m=ee_path_length(executed, checker.workspace.base, robot=checker.robot), joint_path_rad=joint_path_length(executed),
-            retreats=tuple(retreats),
+            planner=getattr(self.planner, "name", type(self.planner).__name__), replan=self.config.replan,
+            status=status, reason=reason, t0=self.t0, time_to_goal_s=reached_s, times=np.asarray(self.times),
+            configurations=executed, plan_ids=np.asarray(self.plan_ids, dtype=int),
+            moving=np.asarray(self.moving, dtype=bool), contact_ticks=np.asarray(self.contact, dtype=bool),
+            replans=tuple(self.replans), initial_plan_s=self.initial_s,
+            path_cost_m=ee_path_length(executed, checker.workspace.base, robot=checker.robot),
+            joint_path_rad=joint_path_length(executed), retreats=tuple(self.retreats),
         )
 
-    motion, k, plan_id = Motion.rest(start), 0, 0
-    trail = [start]  # the executed path's corners: where a retreat can go back to
-    ticks = max(1, math.ceil(config.time_limit_s / dt - 1e-9))
-    for tick in range(1, ticks + 1):
-        t = t0 + (tick - 1) * dt
-        q = motion.positions[k]
-        if math.isnan(initial_s):
-            first, initial_s = initial_plan(scene, planner, start, goal, q, t, config, seed)
-            if first is not None:
-                if not first.success:
-                    return result(PLAN_FAILED, f"initial plan {first.status}: {first.reason}")
-                motion, k = Motion.of_path(np.asarray(first.waypoints, dtype=float), timed.limits, timed.rate), 0
-        hold_at = None if not math.isnan(initial_s) else k
-        at_goal = k == len(motion) - 1 and np.array_equal(motion.positions[-1], goal)
-        if config.replan and not math.isnan(initial_s) and not at_goal:
-            # a motion that ends short of the goal (after a hold) needs a new path as much as a blocked one
-            blocked = timed.blocked(motion, k, t) or ("rest" if k == len(motion) - 1 else "")
-            if blocked:
-                stop = brake(motion, k, timed.limits, timed.rate)
-                q_stop = stop.positions[-1]
-                # the new path starts when the robot has come to rest: plan against the arm then
-                t_rest = t + (len(stop) - 1) / timed.rate
-                at_rest = scene.at(t_rest)
-                if at_rest.is_valid(goal) and at_rest.is_valid(q_stop):
-                    began = time.perf_counter()
-                    old = np.vstack([q_stop, motion.waypoints[motion.segment(k):]]) if k < len(motion) - 1 else q_stop[None]
-                    fresh, scope = replan_fn(scene, planner, q_stop, old, goal, t_rest, config, seed + len(replans) + 1)
-                    replans.append(Replan(time_s=t, latency_s=time.perf_counter() - began, success=fresh is not None, scope=scope))
-                    if fresh is not None:
-                        candidate = stop.then(Motion.of_path(fresh, timed.limits, timed.rate))
-                        motion, k, plan_id = candidate, 0, plan_id + 1
-                        blocked = timed.blocked(motion, 0, t)
-                if blocked == "lookahead":
-                    # brake and hold unless the arm comes at the stop too; then keep going
-                    stop = brake(motion, k, timed.limits, timed.rate)
-                    keep = motion.path_from(k)
-                    held = stop.then(Motion.of_path(np.vstack([stop.positions[-1], keep[1:]]), timed.limits, timed.rate)) \
-                        if len(keep) > 1 else stop
-                    hold = timed.first_contact(held, 0, t, hold_at=len(stop) - 1)
-                    if hold == math.inf:
-                        motion, k, hold_at = held, 0, len(stop) - 1
-                    else:
-                        # The arm comes at the robot wherever it stops. Go back the way it came
-                        # (checked path), brake first, and wait there, if that is clear; else
-                        # take whichever of holding, going back and going on meets the arm latest.
-                        options = [(hold, 2, held, len(stop) - 1, False)]
-                        if config.retreat_rad > 0:
-                            way_back = back_along(trail + [motion.positions[k]], stop.positions[-1], config.retreat_rad)
-                            if len(way_back) > 1:
-                                retreat = stop.then(Motion.of_path(way_back, timed.limits, timed.rate))
-                                options.append((timed.first_contact(retreat, 0, t, hold_at=len(retreat) - 1), 1, retreat,
-                                                len(retreat) - 1, True))
-                        options.append((timed.first_contact(motion, k, t), 0, motion, None, False))
-                        _, _, chosen, chosen_hold, back = max(options, key=lambda option: option[:2])
-                        if chosen is not motion:
-                            motion, k, hold_at = chosen, 0, chosen_hold
-                        if back:
-                            plan_id += 1
-                            retreats.append(t)
-        end = len(motion) - 1 if hold_at is None else hold_at
-        before = k
-        k = min(k + timed.per_tick, end) if k <= end else k
+    def at_goal(self) -> bool:
+        return self.k == len(self.motion) - 1 and np.array_equal(self.motion.positions[-1], self.goal)
+
+    def run(self):
+        from kgp.simulate.result import PLAN_FAILED, verdict
+        from kgp.simulate.scene import initial_plan
+
+        config = self.config
+        ticks = max(1, math.ceil(config.time_limit_s / config.dt - 1e-9))
+        for tick in range(1, ticks + 1):
+            t = self.t0 + (tick - 1) * config.dt
+            if math.isnan(self.initial_s):
+                q = self.motion.positions[self.k]
+                first, self.initial_s = initial_plan(self.scene, self.planner, self.start, self.goal, q, t, config, self.seed)
+                if first is not None:
+                    if not first.success:
+                        return self.result(PLAN_FAILED, f"initial plan {first.status}: {first.reason}")
+                    self.motion, self.k = self._timed(np.asarray(first.waypoints, dtype=float)), 0
+            planned = not math.isnan(self.initial_s)
+            self.hold_at = None if planned else self.k
+            if config.replan and planned:
+                if not self.at_goal():
+                    self._react(t)
+                self._keep_a_way_to_stop(t)
+            self._step(t)
+            if planned and self.at_goal():
+                return verdict(self.result, self.contact, self.initial_s, config, reached_s=tick * config.dt)
+        return verdict(self.result, self.contact, self.initial_s, config)
+
+    def _timed(self, path: np.ndarray) -> Motion:
+        return Motion.of_path(path, self.timed.limits, self.timed.rate)
+
+    def _react(self, t: float) -> None:
+        """Re-plan when the path is blocked (or ends short of the goal), then hold, retreat or go on."""
+        from kgp.simulate.result import Replan
+        from kgp.simulate.scene import replan
+
+        motion, k, timed = self.motion, self.k, self.timed
+        blocked = timed.blocked(motion, k, t) or ("rest" if k == len(motion) - 1 else "")
+        if not blocked:
+            return
+        stop = brake(motion, k, timed.limits, timed.rate)
+        q_stop = stop.positions[-1]
+        # the new path starts when the robot has come to rest: plan against the arm then
+        t_rest = t + (len(stop) - 1) / timed.rate
+        at_rest = self.scene.at(t_rest)
+        if at_rest.is_valid(self.goal) and at_rest.is_valid(q_stop):
+            began = time.perf_counter()
+            old = np.vstack([q_stop, motion.waypoints[motion.segment(k):]]) if k < len(motion) - 1 else q_stop[None]
+            fresh, scope = replan(timed, self.planner, q_stop, old, self.goal, t_rest, self.config,
+                                  self.seed + len(self.replans) + 1)
+            self.replans.append(Replan(time_s=t, latency_s=time.perf_counter() - began, success=fresh is not None,
+                                       scope=scope))
+            if fresh is not None:
+                self.motion, self.k, self.plan_id = stop.then(self._timed(fresh)), 0, self.plan_id + 1
+                blocked = timed.blocked(self.motion, 0, t)
+        if blocked == "lookahead" or self.k == len(self.motion) - 1:
+            # the way ahead is blocked, or the robot waits at the end of its motion: the arm may come at it
+            self._avoid(t)
+
+    def _held(self) -> tuple[Motion, Motion]:
+        """(braking to rest from where the robot is, then the rest of its path from there; the braking alone)."""
+        stop = brake(self.motion, self.k, self.timed.limits, self.timed.rate)
+        keep = self.motion.path_from(self.k)
+        held = stop.then(self._timed(np.vstack([stop.positions[-1], keep[1:]]))) if len(keep) > 1 else stop
+        return held, stop
+
+    def _avoid(self, t: float) -> None:
+        """The look-ahead is blocked: brake and hold, unless the arm comes at the stop too.
+
+        Then go back the way the robot came (checked path), braking first, and wait there if that
+        is clear; else take whichever of holding, going back and going on meets the arm latest
+        (the braking rule still stops the robot before it can touch the arm while moving).
+        """
+        timed = self.timed
+        held, stop = self._held()
+        stop_at = len(stop) - 1
+        hold = timed.first_contact(held, 0, t, hold_at=stop_at)
+        if hold == math.inf:
+            self.motion, self.k, self.hold_at = held, 0, stop_at
+            return
+        options = [(hold, 2, held, stop_at, False)]
+        if self.config.retreat_rad > 0:
+            way_back = back_along(self.trail + [self.motion.positions[self.k]], stop.positions[-1],
+                                  self.config.retreat_rad)
+            if len(way_back) > 1:
+                retreat = stop.then(self._timed(way_back))
+                options.append((timed.first_contact(retreat, 0, t, hold_at=len(retreat) - 1), 1, retreat,
+                                len(retreat) - 1, True))
+            options += [(timed.first_contact(away, 0, t, hold_at=len(away) - 1), 0.5, away, len(away) - 1, True)
+                        for away in self._away(stop)]
+        options.append((timed.first_contact(self.motion, self.k, t), 0, self.motion, None, False))
+        _, _, chosen, chosen_hold, back = max(options, key=lambda option: option[:2])
+        if chosen is not self.motion:
+            self.motion, self.k, self.hold_at = chosen, 0, chosen_hold
+        if back:
+            self.plan_id += 1
+            self.retreats.append(t)
+
+    def _away(self, stop: Motion) -> list[Motion]:
+        """Ways out other than back: after braking, ``retreat_rad`` along each joint, either way (12
+        straight moves), those clear of the boxes all along (the arm is checked by the caller, in time)."""
+        q = stop.positions[-1]
+        static = self.scene.checker.with_human(None)
+        targets = q + self.config.retreat_rad * np.vstack([np.eye(6), -np.eye(6)])
+        clear = static.is_motion_valid_batch(np.repeat(q[None], len(targets), axis=0), targets)
+        return [stop.then(self._timed(np.stack([q, target]))) for target in targets[clear]]
+
+    def _end(self) -> int:
+        return len(self.motion) - 1 if self.hold_at is None else self.hold_at
+
+    def _keep_a_way_to_stop(self, t: float) -> None:
+        """The braking rule: move this tick only if the robot can still stop without contact after it;
+        otherwise brake now (that braking was checked a tick ago) and hold."""
+        k_next = min(self.k + self.timed.per_tick, self._end())
+        if k_next <= self.k or self.timed.way_to_stop(self.motion, self.k, k_next, t):
+            return
+        if not np.any(self.motion.velocities[self.k]):
+            self.hold_at = self.k  # at rest: stay
+            return
+        self.motion, stop = self._held()
+        self.k, self.hold_at = 0, len(stop) - 1
+
+    def _step(self, t: float) -> None:
+        """Advance one tick along the motion; every sample of the tick (the robot at rest for those
+        after it stops) is checked against the arm at its own time."""
+        motion, timed, before = self.motion, self.timed, self.k
+        k = min(before + timed.per_tick, self._end()) if before <= self._end() else before
         passed = [i for i in motion.stops if before < i <= k]
-        if passed or (k > before and before == 0 and trail and np.any(trail[-1] != motion.positions[0])):
+        if passed or (k > before and before == 0 and np.any(self.trail[-1] != motion.positions[0])):
             # corners of the executed path: the start of a new motion, and each waypoint reached
-            if before == 0 and np.any(trail[-1] != motion.positions[0]):
-                trail.append(motion.positions[0])
-            trail.extend(motion.positions[i] for i in passed)
-        executed = motion.positions[before + 1:k + 1] if k > before else motion.positions[k:k + 1]
-        offsets = (np.arange(before + 1, k + 1) - before) / timed.rate if k > before else np.array([dt])
-        touched = scene.first_blocked(executed, t + offsets) is not None
-        times.append(t0 + tick * dt)
-        states.append(motion.positions[k])
-        plan_ids.append(plan_id)
-        moving.append(k > before and bool(np.any(motion.positions[before] != motion.positions[k])))
-        contact.append(touched)
-        if not math.isnan(initial_s) and k == len(motion) - 1 and np.array_equal(motion.positions[-1], goal):
-            return verdict(result, contact, initial_s, config, reached_s=tick * dt)
-    return verdict(result, contact, initial_s, config)
+            if before == 0 and np.any(self.trail[-1] != motion.positions[0]):
+                self.trail.append(motion.positions[0])
+            self.trail.extend(motion.positions[i] for i in passed)
+        executed = np.vstack([motion.positions[before + 1:k + 1],
+                              np.repeat(motion.positions[k:k + 1], timed.per_tick - (k - before), axis=0)])
+        touched = self.scene.first_blocked(executed, t + np.arange(1, timed.per_tick + 1) / timed.rate) is not None
+        self.k = k
+        self.times.append(t + self.config.dt)
+        self.states.append(motion.positions[k])
+        self.plan_ids.append(self.plan_id)
+        self.moving.append(k > before and bool(np.any(motion.positions[before] != motion.positions[k])))
+        self.contact.append(touched)

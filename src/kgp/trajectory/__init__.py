@@ -5,10 +5,10 @@ A later stage than :mod:`kgp.planner`: it reads path files and never the reverse
 """
 
 from kgp.trajectory.export import FORMATS, format_for, write_trajectory
-from kgp.trajectory.limits import Limits, optimal_duration, rest_to_rest_time
+from kgp.trajectory.limits import Limits, arrival_times, optimal_duration, rest_to_rest_time
 from kgp.trajectory.timing import Trajectory, distance_to_polyline, time_parameterise
 
 __all__ = [
-    "FORMATS", "Limits", "Trajectory", "distance_to_polyline", "format_for", "optimal_duration",
+    "FORMATS", "Limits", "Trajectory", "arrival_times", "distance_to_polyline", "format_for", "optimal_duration",
     "rest_to_rest_time", "time_parameterise", "write_trajectory",
 ]

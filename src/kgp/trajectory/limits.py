@@ -107,3 +107,44 @@ def optimal_duration(waypoints: np.ndarray, limits: Limits) -> float:
         return 0.0
     per_joint = rest_to_rest_time(np.diff(q, axis=0), limits.velocity_array, limits.acceleration_array)
     return float(per_joint.max(axis=1).sum())
+
+
+def arrival_times(waypoints: np.ndarray, distances: np.ndarray, limits: Limits) -> np.ndarray:
+    """When [s] a motion that starts at rest on ``waypoints[0]`` and stops at each waypoint,
+    time-optimally within ``limits`` (no jerk limit), gets to each of ``distances`` [rad] of
+    max-norm arc length along the polyline; (M,).
+
+    Each segment's path parameter ``s`` in [0, 1] follows the rest-to-rest profile of its
+    slowest joint (bang-coast-bang, or bang-bang when the top speed is not reached): the
+    profile :func:`kgp.trajectory.time_parameterise` samples, up to rounding each segment's
+    duration up to a sample period. A distance past the end gets the end's time.
+
+    Args:
+        waypoints: (W, 6) [rad].
+        distances: (M,) [rad], max-norm arc length from ``waypoints[0]``.
+    """
+    q = np.asarray(waypoints, dtype=float).reshape(-1, 6)
+    x = np.asarray(distances, dtype=float).reshape(-1)
+    if len(q) < 2 or not len(x):
+        return np.zeros(len(x))
+    step = np.abs(np.diff(q, axis=0))
+    lengths = step.max(axis=1)
+    moving = lengths > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # the path parameter's speed and acceleration bounds: the tightest joint of each segment
+        top = np.where(moving, np.min(np.where(step > 0, limits.velocity_array / step, np.inf), axis=1), 1.0)
+        push = np.where(moving, np.min(np.where(step > 0, limits.acceleration_array / step, np.inf), axis=1), 1.0)
+    ramp = top * top / (2.0 * push)  # s covered while speeding up to the top
+    triangle = 2.0 * ramp >= 1.0
+    duration = np.where(moving, np.where(triangle, 2.0 * np.sqrt(1.0 / push), 1.0 / top + top / push), 0.0)
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    begins = np.concatenate([[0.0], np.cumsum(duration)])
+    i = np.clip(np.searchsorted(cumulative, x, side="right") - 1, 0, len(lengths) - 1)
+    s = np.clip((x - cumulative[i]) / np.where(moving[i], lengths[i], 1.0), 0.0, 1.0)
+    a, v, r, total = push[i], top[i], ramp[i], duration[i]
+    rising = np.sqrt(2.0 * s / a)
+    falling = total - np.sqrt(2.0 * np.clip(1.0 - s, 0.0, None) / a)
+    coasting = v / a + (s - r) / v
+    inside = np.where(triangle[i], np.where(s <= 0.5, rising, falling),
+                      np.where(s <= r, rising, np.where(s <= 1.0 - r, coasting, falling)))
+    return begins[i] + np.where(moving[i], inside, 0.0)
