@@ -136,6 +136,9 @@ def test_refuses_to_clobber_or_resume_with_other_settings(dataset_path, tmp_path
         train(dataset_path, tmp_path / "run", TINY, config)
     with pytest.raises(SettingsMismatchError, match="lr"):
         train(dataset_path, tmp_path / "run", TINY, TrainConfig(epochs=2, batch_size=4, lr=0.5, device="cpu", threads=1), resume=True)
+    with pytest.raises(SettingsMismatchError, match="resampling"):  # other targets: not the same run
+        train(dataset_path, tmp_path / "run", TINY,
+              TrainConfig(epochs=2, batch_size=4, device="cpu", threads=1, resampling="vertices"), resume=True)
     other = make_dataset(tmp_path, per=5, seed=9, names=("small",))
     with pytest.raises(SettingsMismatchError, match="another dataset"):
         train(other, tmp_path / "run", TINY, TrainConfig(epochs=2, batch_size=4, device="cpu", threads=1), resume=True)

@@ -11,10 +11,11 @@ from kgp.train.targets import RESAMPLINGS
 
 #: Learning-rate schedules (``TrainConfig.schedule``).
 SCHEDULES = ("constant", "cosine")
-#: The settings a resumed run must share with the run it continues (only ``epochs``, ``device``,
-#: ``threads`` and ``resampling`` may differ).
+#: The settings a resumed run must share with the run it continues (only ``epochs``, ``device``
+#: and ``threads`` may differ). ``resampling`` changes the targets themselves; a checkpoint
+#: written before the option existed reads as ``arc``, the only resampling there was.
 RESUME_KEYS = ("batch_size", "lr", "val_fraction", "seed", "reverse", "subgoals", "noise", "schedule", "clearance",
-               "clearance_margin", "self_clearance")
+               "clearance_margin", "self_clearance", "resampling")
 
 
 @dataclass(frozen=True)
