@@ -144,7 +144,7 @@ def _aggregate(source: OracleDataset, prior: list[dict], prior_number: np.ndarra
     output.save(None)
     journal = Journal(journal_file, source.settings, None, run=settings.to_attrs())
     payload = WorkerPayload({name: ws.to_yaml() for name, ws in source.workspaces.items()}, str(model_path), settings,
-                            source.settings.resolution_rad)
+                            source.settings.resolution_rad, source.settings.motion_check)
     outcomes, labelled_now = _collect(tasks, jobs, payload, output, journal, on_result, checkpoint_s)
     # a label of an earlier, interrupted run that this run's rollouts no longer choose cannot occur
     # (rollouts are deterministic), but never let one into the file unseen

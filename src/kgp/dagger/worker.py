@@ -57,12 +57,14 @@ class Outcome:
 @dataclass(frozen=True)
 class WorkerPayload:
     """What every worker of a round holds: the input's workspaces (name -> YAML), the model file,
-    the round's settings and the input's joint resolution [rad]."""
+    the round's settings and the input's joint resolution [rad] and motion check (labels are checked
+    as the input's paths were)."""
 
     workspaces: dict[str, str]
     model_path: str
     settings: RoundSettings
     resolution: float
+    motion_check: str = "sampled"
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
@@ -83,7 +85,8 @@ def run_task(task: Task) -> Outcome:
     """Worker task: roll ``task``'s problem out, choose its states, label those not already known."""
     payload: WorkerPayload = _worker["payload"]
     settings = payload.settings
-    checker = worker_checker(_worker["workspaces"][task.workspace], payload.resolution, settings.checker)
+    checker = worker_checker(_worker["workspaces"][task.workspace], payload.resolution, settings.checker,
+                             payload.motion_check)
     if checker.workspace.human is not None:
         checker = checker.with_human(task.human)  # the arm at the problem's pose (None: a static problem)
     rollout = roll_out(_worker["planner"], checker, task.start, task.goal, settings.rollout_time_s)
