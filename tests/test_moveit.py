@@ -235,6 +235,18 @@ def test_a_malformed_request_is_refused_with_one_line(tmp_path, capsys, change, 
     assert err.count("\n") == 1 and needle in err and not (tmp_path / "p.yaml").exists()
 
 
+@pytest.mark.parametrize(("extra", "needle"), [
+    (["--problem", "p.yaml"], "--problem writes the request's start and goal; give --request too"),
+    (["--request", str(REQUEST), "--problem", "w.yaml"], "--out and --problem are the same file"),
+])
+def test_the_import_options_are_checked_before_any_file_is_written(tmp_path, capsys, monkeypatch, extra, needle):
+    from kgp.cli import _run
+
+    monkeypatch.chdir(tmp_path)
+    assert _run(["workspace", "import", str(SCENE), "--robot", "ur5", "--base", BASE, "--out", "w.yaml", *extra]) == 2
+    assert needle in capsys.readouterr().err and not list(tmp_path.iterdir())
+
+
 def test_a_robot_joint_missing_from_both_states_is_named(tmp_path):
     scene = mutated(tmp_path, lambda d: [d["robot_state"]["joint_state"][key].pop(5) for key in ("name", "position")])
     with pytest.raises(SceneError, match="start_state: no position for wrist_3_joint"):

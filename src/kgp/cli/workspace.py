@@ -58,6 +58,8 @@ def import_(
 
     if problem is not None and request is None:
         raise InputError("--problem writes the request's start and goal; give --request too")
+    if problem is not None and problem.absolute() == out.absolute():
+        raise InputError(f"--out and --problem are the same file ({out}); the problem would replace the workspace")
     for target in (out, problem):
         if target is not None:
             refuse_overwrite(target, force)
