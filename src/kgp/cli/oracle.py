@@ -80,18 +80,8 @@ def oracle(
         raise InputError(f"the workspaces are for robots {', '.join(robots)}; one dataset holds one robot's problems")
     settings = dataclasses.replace(settings, robot=robots[0])
     counts = {"solved": 0, "failed": 0}
-    columns = (
-        TextColumn("[bold]oracle[/]"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("[green]{task.fields[solved]} solved[/] [red]{task.fields[failed]} failed[/]"),
-        TextColumn("{task.fields[rate]}"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    )
     # The bar starts once the file is opened and its settings checked, so an error stays one line.
-    progress = Progress(*columns, console=err_console, transient=False)
+    progress = _progress()
     bar = progress.add_task("oracle", total=None, solved=0, failed=0, rate="")
     started = time.perf_counter()
 
@@ -115,6 +105,26 @@ def oracle(
         if progress.live.is_started:  # stopping a bar that never started prints an empty line before the error
             progress.stop()
 
+    console.print(_summary_table(summary, out))
+
+
+def _progress() -> Progress:
+    """The run's progress bar (on stderr: stdout stays for the summary)."""
+    columns = (
+        TextColumn("[bold]oracle[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("[green]{task.fields[solved]} solved[/] [red]{task.fields[failed]} failed[/]"),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    return Progress(*columns, console=err_console, transient=False)
+
+
+def _summary_table(summary, out: Path) -> Table:
+    """What the run did (a :class:`kgp.oracle.run.RunSummary`), as a table."""
     table = Table(title=f"oracle -> {out}")
     table.add_column("")
     table.add_column("value", justify="right")
@@ -125,7 +135,7 @@ def oracle(
         table.add_row("wall time", f"{summary.wall_s:.1f} s")
         table.add_row("throughput", f"{summary.planned / summary.wall_s:.2f} problems/s")
         table.add_row("parallel efficiency", f"{summary.parallel_efficiency:.1%} of {summary.workers} workers")
-    console.print(table)
+    return table
 
 
 def _stats(values: np.ndarray, unit: str) -> str:
