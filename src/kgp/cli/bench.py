@@ -162,15 +162,24 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     model_source: Any = None
     model_name = ""
     robots = sorted({w.robot for w in problems.workspaces.values()})
-    if any(r.neural for r in rows) or (any(r.margin is not None for r in rows) and _model_fits(model, robots)):
+    neural = any(r.neural for r in rows)
+    if neural or (any(r.margin is not None for r in rows) and _model_fits(model, robots)):
+        from kgp.errors import InputError
         from kgp.model import sha256_file
         from kgp.planner.models import model_file, resolve_model
 
         path = model_file(model)
         for robot in robots:  # fail early, in one line, on a missing or broken checkpoint or another robot's
-            resolve_model(model, robot)
-        # the checkpoint's hash, so that a rerun with another model of the same name is refused, not mixed in
-        model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
+            network = resolve_model(model, robot)
+        try:
+            _refuse_unrepairable(rows, problems.workspaces, network)
+        except InputError:
+            if neural:
+                raise
+            path = None  # margin rows alone: kg-b cannot give their reference here; a long RRT* run does
+        if path is not None:
+            # the checkpoint's hash, so that a rerun with another model of the same name is refused, not mixed in
+            model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
                              source=problems.source, model=model_name, checker=checker,
@@ -211,6 +220,32 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     console.print(per_ws)
     console.print(f"wrote {out}/runs.csv, summary.md, summary.json, workspaces.csv, cost.png, time.png, "
                   "success_by_workspace.png, ompl-logs/, ompl.db")
+
+
+def _refuse_unrepairable(rows, workspaces: dict, network) -> None:
+    """Refuse, before any problem runs, a neural row whose repair step cannot take a workspace's robot.
+
+    The margin rows take kg-b's cost as their reference, so kg-b counts as a row where they are.
+    Asking the repair itself (:class:`kgp.planner.repair.Projector`) keeps its rule in one place.
+    """
+    from kgp.collision import CollisionChecker
+    from kgp.errors import InputError
+    from kgp.planner.registry import make_planner
+    from kgp.planner.repair import Projector
+
+    names = {r.planner: r.planner for r in rows if r.neural}
+    if any(r.margin is not None for r in rows):
+        names.setdefault("kg-b", "kg-b (the margin rows' reference)")
+    repairing = [label for name, label in names.items() if make_planner(name, model=network).options.repair]
+    if not repairing:
+        return
+    for workspace in {w.robot: w for w in workspaces.values()}.values():  # one workspace per robot
+        with CollisionChecker(workspace) as checker:
+            try:
+                Projector(checker, make_planner("kg-b", model=network).options.repair_options)
+            except InputError as exc:
+                raise InputError(f"{', '.join(repairing)}: {exc}; choose rows without repair (--planners kg-b-paper "
+                                 "or none, and no margin rows beside a neural row)") from None
 
 
 def _model_fits(model: Optional[Path], robots: list[str]) -> bool:
