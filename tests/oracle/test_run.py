@@ -129,9 +129,12 @@ def test_cli_refuses_other_settings_with_one_line(tmp_path, run_kgp):
 def test_ray_backend_streams_the_same_problems(tmp_path):
     ray = pytest.importorskip("ray")
     workspaces = resolve_workspaces(["1"])
+    other = replace(FAST, seed=FAST.seed + 1)
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         summary = run_oracle(tmp_path / "ray.h5", workspaces, 4, FAST, ray_address="auto")
+        # Ray's worker processes outlive a run: the second one must set them up with its own settings
+        run_oracle(tmp_path / "ray-other.h5", workspaces, 4, other, ray_address="auto")
     finally:
         ray.shutdown()
     local = run_oracle(tmp_path / "local.h5", workspaces, 4, FAST, jobs=1)
@@ -139,6 +142,9 @@ def test_ray_backend_streams_the_same_problems(tmp_path):
     a, b = read_dataset(tmp_path / "ray.h5"), read_dataset(tmp_path / "local.h5")
     assert np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal) and np.array_equal(a.split, b.split)
     assert_valid_dataset(a)
+    run_oracle(tmp_path / "local-other.h5", workspaces, 4, other, jobs=1)
+    c, d = read_dataset(tmp_path / "ray-other.h5"), read_dataset(tmp_path / "local-other.h5")
+    assert np.array_equal(c.start, d.start) and np.array_equal(c.goal, d.goal) and not np.array_equal(c.start, a.start)
 
 
 def test_workspace_selection_past_twelve_and_from_files(shipped):

@@ -1,4 +1,8 @@
-"""Workers: this process, a spawned pool, or Ray; set up once per process, a bounded window of tasks."""
+"""Workers: this process or a spawned pool, set up once per process, a bounded window of tasks.
+
+Ray workers are tested through the oracle (tests/oracle/test_run.py), whose Ray test already pays for
+``ray.init``: two runs in one Ray session, each set up with its own settings.
+"""
 
 from __future__ import annotations
 
@@ -76,20 +80,3 @@ def test_tags_come_back_with_their_results():
     workers.submit(_task, 3, "other")
     assert [workers.next()[0], workers.next()[0]] == ["square", "other"]
     workers.close()
-
-
-@pytest.mark.ray
-def test_ray_sets_each_worker_up_once_per_run():
-    ray = pytest.importorskip("ray")
-    # Ray's workers import this module by name too: give them its folder
-    path = os.pathsep.join(p for p in (os.path.dirname(__file__), os.environ.get("PYTHONPATH", "")) if p)
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}})
-    try:
-        first = open_workers(_setup, "one", ray_address="auto")
-        results = list(run_all(first, _task, range(6)))
-        second = open_workers(_setup, "two", ray_address="auto")
-        again = list(run_all(second, _task, range(6)))
-    finally:
-        ray.shutdown()
-    assert first.workers == 2 and sorted(r[:2] for r in results) == [(i, i * i) for i in range(6)]
-    assert {r[2] for r in results} == {"one"} and {r[2] for r in again} == {"two"}  # a new run, a new setup
