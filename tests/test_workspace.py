@@ -10,7 +10,8 @@ import yaml
 
 from kgp.errors import WorkspaceError
 from kgp.scenes import TEMPLATES, make_workspace
-from kgp.workspace import Box, Workspace, load_workspace, rpy_matrix, save_workspace
+from kgp.rotations import rpy_matrix
+from kgp.workspace import Box, Workspace, load_workspace, save_workspace
 
 GOOD = {
     "format": "kgp-workspace/1",

@@ -117,9 +117,9 @@ def test_contains_matches_the_definition(rng):
 
 @pytest.mark.parametrize("kind", ["bounding", "inscribed"])
 def test_corners_are_the_box_layout_of_the_chosen_points(rng, monkeypatch, kind):
-    import kgp.workspace
+    import kgp.obstacles
 
-    monkeypatch.setattr(kgp.workspace, "ROUND_CORNERS", kind)
+    monkeypatch.setattr(kgp.obstacles, "ROUND_CORNERS", kind)
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     for _ in range(30):
         cylinder = _random_cylinder(rng)

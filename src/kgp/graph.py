@@ -5,7 +5,7 @@ Node layout of one graph, fixed so that node ``m`` always means the same thing::
     [0, 6)              current joint values  q_1 .. q_6
     [6, 12)             goal joint values     g_1 .. g_6
     [12, 12 + 8K)       obstacle corners, obstacle-major (obstacle k's 8 points, Workspace.corners: a box's
-                        corners; a cylinder's or sphere's bounding-box corners, kgp.workspace.ROUND_CORNERS)
+                        corners; a cylinder's or sphere's bounding-box corners, kgp.obstacles.ROUND_CORNERS)
     [12 + 8K, N)        human-arm joints (xyz), H of them; N = 12 + 8K + H
 
 Edges (the paper's directional adjacency). Information flows *into* the current

@@ -42,7 +42,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from kgp.errors import WorkspaceError
-from kgp.workspace import MAX_ANGLE_RAD, MAX_COORDINATE_M, SIZE_RANGE_M, Workspace, load_workspace
+from kgp.obstacles import MAX_ANGLE_RAD, MAX_COORDINATE_M, SIZE_RANGE_M
+from kgp.workspace import Workspace, load_workspace
 
 from conftest import SHIPPED
 from learning_data import make_dataset
