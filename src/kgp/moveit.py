@@ -91,7 +91,7 @@ def _rotation(quaternion: Any, label: str) -> np.ndarray:
     """The rotation (3, 3) of a ``{x, y, z, w}`` mapping; all zeros is the identity (an unset ROS 1 message)."""
     q = _mapping(quaternion, label)
     values = np.array([_number(_field(q, k, label), f"{label}.{k}") for k in ("x", "y", "z", "w")])
-    norm = float(np.linalg.norm(values))
+    norm = math.hypot(*values)  # no overflow warning for a huge component: the norm is then inf, and refused
     if norm == 0.0:
         return np.eye(3)
     if abs(norm - 1.0) > QUATERNION_TOLERANCE:
@@ -237,8 +237,9 @@ def _check_object(raw: dict, label: str) -> None:
     operation = raw.get("operation", 0)
     if isinstance(operation, str):
         operation = {v: k for k, v in OPERATIONS.items()}.get(operation.upper(), operation)
-    if operation not in (0, 2):
-        name = OPERATIONS.get(operation, shown(operation))
+    if isinstance(operation, bool) or not isinstance(operation, int) or operation not in (0, 2):
+        known = isinstance(operation, int) and not isinstance(operation, bool)
+        name = OPERATIONS.get(operation, shown(operation)) if known else shown(operation)
         raise SceneError(f"{label}: operation {name} changes an earlier scene; kgp imports a whole scene (ADD or APPEND)")
     for key, what in (("meshes", "meshes"), ("planes", "planes")):
         if _list(raw.get(key), f"{label}.{key}"):
