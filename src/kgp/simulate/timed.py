@@ -15,6 +15,14 @@ What changes against the constant-speed loop:
 * The look-ahead covers at least the stopping time from the current velocity (plus one
   tick): the stretch it checks against the arm's future always includes the stop.
 * Holding is braking to rest and staying there; moving on from a hold starts from rest.
+* The braking rule (re-planning robots only): the robot takes a tick's step only if from
+  where it gets it could still brake to rest along its segment and stay there a tick
+  without touching the arm, every sample of that checked against the arm at its own
+  time; otherwise it brakes now, along the braking that was checked a tick earlier. So a
+  moving robot never touches the arm (the arm's motion is known exactly here); a contact
+  can only reach a robot at rest.
+* Ways out: when the arm comes at the robot wherever it stops, it may go back the way it
+  came or move ``retreat_rad`` along one joint (either way), whichever meets the arm latest.
 
 The trajectory is sampled at a whole multiple of the control rate, at least
 :data:`SAMPLE_RATE_HZ`; each tick advances that many samples, and every sample
@@ -373,11 +381,14 @@ class _TimedRun:
         return held, stop
 
     def _avoid(self, t: float) -> None:
-        """The look-ahead is blocked: brake and hold, unless the arm comes at the stop too.
+        """The look-ahead is blocked (or the robot waits at the end of its motion): brake and hold,
+        unless the arm comes at the stop too.
 
-        Then go back the way the robot came (checked path), braking first, and wait there if that
-        is clear; else take whichever of holding, going back and going on meets the arm latest
-        (the braking rule still stops the robot before it can touch the arm while moving).
+        Then, braking first, go back the way the robot came (checked path) or ``retreat_rad`` along
+        one joint (:meth:`_away`), and wait there, whichever is clear of the arm over the look-ahead;
+        else take whichever of holding, going back, moving away and going on meets the arm latest
+        (on a tie in that order). The braking rule still stops the robot before it can touch the
+        arm while moving.
         """
         timed = self.timed
         held, stop = self._held()
