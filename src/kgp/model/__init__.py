@@ -8,6 +8,7 @@ if-chain); ``paper`` is the paper's network, the others are measured in docs/mod
 - :mod:`~kgp.model.layers`: :class:`GraphConvolution` (Eq. (2)), its normalisation in closed form, :func:`straight_step`.
 - :mod:`~kgp.model.net`: :class:`KGNet`: the dense reference, the grouped path of training, :meth:`KGNet.predict`.
 - :mod:`~kgp.model.planning`: what ``predict`` keeps between a planner's calls.
+- :mod:`~kgp.model.inference`: ``predict``'s per-step computation without torch (one numba call; torch is the reference).
 - :mod:`~kgp.model.checkpoint`: ``kgp-model/1`` files: :func:`save_checkpoint`, :func:`load_checkpoint`, :func:`load_model`.
 """
 

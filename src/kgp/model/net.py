@@ -11,6 +11,7 @@ from torch import nn
 
 from kgp.errors import InputError
 from kgp.graph import FEATURES, JOINTS, Graph, node_features
+from kgp.model import inference
 from kgp.model.config import ModelConfig
 from kgp.model.layers import GraphConvolution, normalisation, straight_step
 from kgp.model.planning import SharedNodes
@@ -47,12 +48,41 @@ class KGNet(nn.Module):
         readout = config.hidden * (1 + JOINTS if config.spec.joint_readout else 1)
         self.output = nn.Linear(readout, 6)
         self._shared = SharedNodes()  # predict's cache (a plain object: not in the state dict)
+        #: ``predict`` runs :mod:`kgp.model.inference` (numpy) where it covers the network; False: torch.
+        #: Default True unless ``KGP_TORCH_INFERENCE=1`` was set when the network was built.
+        self.fast_inference = not inference.torch_inference_forced()
+        self._parameters_seen: tuple[torch.Tensor, ...] | None = None
+        self._generation = 0  # bumped when .to() / .double() / ... replace the parameters' storage
+        self._coverage: tuple[int, bool] | None = None  # (generation, inference.supported)
         self.reset_parameters()
 
     def reset_parameters(self) -> None:
         for conv in self.convs:
             conv.reset_parameters()
         self.output.reset_parameters()
+
+    def _apply(self, fn, recurse: bool = True):
+        # .to(), .double(), .cuda() give the parameters new storage: the fast path must read them again
+        out = super()._apply(fn, recurse)
+        self._parameters_seen, self._generation = None, self._generation + 1
+        return out
+
+    def weights_version(self) -> tuple:
+        """A key that changes whenever the weights may have: every parameter's version counter
+        (bumped by in-place updates: optimizer steps, ``load_state_dict``) and a generation bumped
+        by ``.to()`` / ``.double()`` / ``.cuda()``. Costs about 2 microseconds (no module traversal).
+        A parameter replaced by assignment (``conv.weight = nn.Parameter(...)``) is not seen: update
+        weights in place."""
+        if self._parameters_seen is None:
+            self._parameters_seen = tuple(self.parameters())
+        return (self._generation, *(p._version for p in self._parameters_seen))
+
+    def _covered(self) -> bool:
+        """:func:`kgp.model.inference.supported`, asked again only after ``.to()`` and the like
+        (dtype and device change only there)."""
+        if self._coverage is None or self._coverage[0] != self._generation:
+            self._coverage = (self._generation, inference.supported(self))
+        return self._coverage[1]
 
     @property
     def human_nodes(self) -> int:
@@ -124,12 +154,15 @@ class KGNet(nn.Module):
         """This arch's node features, (B, N, F)."""
         return node_features(current, goal, corners, human, self.config.spec.features, self.config.stats)
 
-    @torch.inference_mode()
     def predict(self, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
         """Next configurations for a batch, numpy in and out (the planner's entry).
 
         Forward and backward branches of the bi-directional planner go in one call:
-        ``current = [q_a, q_b]``, ``goal = [q_b, q_a]``.
+        ``current = [q_a, q_b]``, ``goal = [q_b, q_a]``. The obstacle / human nodes' part is
+        computed once per workspace (:mod:`kgp.model.planning`); the per-step part runs in float32
+        numpy (:mod:`kgp.model.inference`, about 10x faster than torch for B = 1 or 2, equal to
+        float32 rounding) where :func:`kgp.model.inference.supported` covers the network and
+        :attr:`fast_inference` is on, else in torch (:meth:`predict_torch`).
 
         Args:
             current: (B, 6) or (6,) [rad].
@@ -146,15 +179,37 @@ class KGNet(nn.Module):
                 one without, or has another number of joints than the model's.
         """
         self._check_human(human)
+        version = self.weights_version()
+        if not (self.fast_inference and self._covered()):
+            return self._predict_torch(current, goal, corners, box_mask, human, version)
         current = np.asarray(current, dtype=np.float32)
         single = current.ndim == 1
-        current_t = torch.from_numpy(np.atleast_2d(current))
-        goal_t = torch.from_numpy(np.atleast_2d(np.asarray(goal, dtype=np.float32)))
+        current = np.atleast_2d(current)
+        goal = np.atleast_2d(np.asarray(goal, dtype=np.float32))
+        shared, shared_mask = self._shared.nodes(self, corners, box_mask, human, current.shape[0])
+        plan = self._shared.plan(self, shared, shared_mask, current.shape[0], version)
+        weights, arrays = self._shared.fast(self, plan, version)
+        out = inference.forward(weights, arrays, current, goal).astype(np.float64)
+        return out[0] if single else out
+
+    def predict_torch(self, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
+        """:meth:`predict` through torch, whatever :attr:`fast_inference` says: the reference of the fast path."""
+        self._check_human(human)
+        return self._predict_torch(current, goal, corners, box_mask, human, self.weights_version())
+
+    @torch.inference_mode()
+    def _predict_torch(self, current, goal, corners, box_mask, human, version: tuple) -> np.ndarray:
+        like = self.output.weight  # a network converted with .double() / .to(device) computes there
+        dtype = np.float64 if like.dtype == torch.float64 else np.float32
+        current = np.asarray(current, dtype=dtype)
+        single = current.ndim == 1
+        current_t = torch.from_numpy(np.atleast_2d(current)).to(like)
+        goal_t = torch.from_numpy(np.atleast_2d(np.asarray(goal, dtype=dtype))).to(like)
         batch = current_t.shape[0]
         shared, shared_mask = self._shared.nodes(self, corners, box_mask, human, batch)
-        plan = self._shared.plan(self, shared, shared_mask, batch)
+        plan = self._shared.plan(self, shared, shared_mask, batch, version)
         own = self.features(current_t, goal_t, current_t.new_zeros(batch, 0, 8, 3))
-        out = self._propagate_planned(own, plan, current_t, goal_t).double().numpy()
+        out = self._propagate_planned(own, plan, current_t, goal_t).double().cpu().numpy()
         return out[0] if single else out
 
     def _check_human(self, human) -> None:

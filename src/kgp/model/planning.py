@@ -3,7 +3,8 @@ last workspace seen and what every layer computes from them alone.
 
 A planner asks for one or two predictions per step, always in the same workspace; the obstacle
 and human nodes (and their part of each layer) do not depend on the joints, so they are computed
-once per workspace and set of weights, not once per call.
+once per workspace and set of weights, not once per call. The fast path (:mod:`kgp.model.inference`)
+reads the same plan, converted to numpy once per plan.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 import torch
 
 from kgp.graph import JOINTS, node_mask
+from kgp.model import inference
 from kgp.model.layers import normalisation
 
 
@@ -28,16 +30,22 @@ class SharedNodes:
         self._nodes: tuple[bytes, torch.Tensor, torch.Tensor] | None = None
         self._serial = 0  # bumped whenever the nodes change
         self._plan: dict[str, Any] | None = None
+        self._weights: inference.Weights | None = None  # the fast path's copy of the weights
+        self._fast_plan: inference.Plan | None = None  # the fast path's copy of the plan
 
     def nodes(self, model: torch.nn.Module, corners, box_mask, human, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
         """Obstacle / human node features and mask, (G, M, F) and (G, M), cached for the last
-        workspace seen; G = 1 when the whole batch shares one workspace."""
-        corners = np.asarray(corners, dtype=np.float32)
-        human_np = None if human is None else np.asarray(human, dtype=np.float32)
+        workspace seen; G = 1 when the whole batch shares one workspace. In the dtype and on the
+        device of the network's weights (float32 on the CPU but for a converted network)."""
+        like = model.output.weight
+        dtype = np.float64 if like.dtype == torch.float64 else np.float32
+        corners = np.asarray(corners, dtype=dtype)
+        human_np = None if human is None else np.asarray(human, dtype=dtype)
         mask_np = None if box_mask is None else np.asarray(box_mask, dtype=bool)
         key = b"|".join(
             [corners.tobytes(), str(corners.shape).encode(), b"" if mask_np is None else mask_np.tobytes(),
-             b"" if human_np is None else human_np.tobytes() + str(human_np.shape).encode(), str(batch).encode()]
+             b"" if human_np is None else human_np.tobytes() + str(human_np.shape).encode(), str(batch).encode(),
+             str((like.dtype, like.device)).encode()]
         )
         if self._nodes is not None and self._nodes[0] == key:
             return self._nodes[1], self._nodes[2]
@@ -58,19 +66,41 @@ class SharedNodes:
         own = 2 * JOINTS
         shared = model.features(zeros, zeros, corners_t, human_t)[:, own:].contiguous()
         humans = 0 if human_t is None else human_t.shape[1]
-        self._nodes = (key, shared, node_mask(mask_t, humans)[:, own:].contiguous())
+        self._nodes = (key, shared.to(like), node_mask(mask_t, humans)[:, own:].contiguous().to(like.device))
         self._serial += 1
         return self._nodes[1], self._nodes[2]
 
-    def plan(self, model: torch.nn.Module, shared: torch.Tensor, shared_mask: torch.Tensor, batch: int) -> dict[str, Any]:
+    def plan(self, model: torch.nn.Module, shared: torch.Tensor, shared_mask: torch.Tensor, batch: int,
+             version: tuple | None = None) -> dict[str, Any]:
         """What :meth:`KGNet.propagate_grouped` computes from the shared nodes alone, per layer,
-        cached until the workspace or the weights change."""
-        version = tuple(p._version for p in model.parameters())  # bumped by every in-place update
+        cached until the workspace or the weights change.
+
+        ``version``: the weights' version key (``KGNet.weights_version()``); default: read here.
+        """
+        if version is None:
+            version = model.weights_version()
         key = (self._serial, batch, version)
         if self._plan is not None and self._plan["key"] == key:
             return self._plan
+        with torch.no_grad():  # the fast path calls this outside predict's inference mode
+            self._plan = self._build_plan(model, shared, shared_mask, batch, key)
+        return self._plan
+
+    def fast(self, model: torch.nn.Module, plan: dict[str, Any], version: tuple) -> tuple[inference.Weights, inference.Plan]:
+        """The fast path's weights and plan (:mod:`kgp.model.inference`), read from the module and
+        from ``plan`` again only when the weights' ``version`` or the plan's key changes."""
+        if self._weights is None or self._weights.key != version:
+            self._weights = inference.read_weights(model, version)
+            self._fast_plan = None
+        if self._fast_plan is None or self._fast_plan.key != plan["key"]:
+            self._fast_plan = inference.plan_arrays(self._weights, plan)
+        return self._weights, self._fast_plan
+
+    @staticmethod
+    def _build_plan(model: torch.nn.Module, shared: torch.Tensor, shared_mask: torch.Tensor, batch: int, key: tuple) -> dict[str, Any]:
         groups = shared.shape[0]
         group = torch.zeros(batch, dtype=torch.long) if groups == 1 else torch.arange(batch)
+        group = group.to(shared.device)
         present = shared_mask.to(shared.dtype).unsqueeze(-1)
         chain, inv_sqrt, own_scale = normalisation(model.config.spec.degree, present, group)
         sums, g = [], shared
@@ -78,8 +108,7 @@ class SharedNodes:
             gw = g @ conv.weight.T
             sums.append((present * gw).sum(dim=1, keepdim=True)[group])
             g = torch.relu(own_scale * gw + conv.bias)
-        self._plan = {
+        return {
             "key": key, "chain": chain, "inv_sqrt": inv_sqrt, "own_scale": own_scale, "sums": sums,
             "readout": (present * g).sum(dim=1)[group],
         }
-        return self._plan
