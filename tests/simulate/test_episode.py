@@ -135,7 +135,8 @@ def random_episodes():
 def test_random_episodes_are_deterministic_and_speed_bounded(random_episodes):
     checker, motion, episodes = random_episodes
     assert [e.t0 for e in make_episodes(checker, motion, 3, seed=5)] == [e.t0 for e in episodes]
-    config = SimulationConfig(time_limit_s=6.0, speed_rad_s=1.5)
+    # a re-plan budget no call reaches: whether one finishes in time must not depend on the machine
+    config = SimulationConfig(time_limit_s=6.0, speed_rad_s=1.5, replan_time_s=2.0)
     statuses = []
     for episode in episodes:
         results = [simulate(checker, motion, episode.start, episode.goal, make_planner("kg-b", model=StepToward()), config,
