@@ -192,16 +192,26 @@ def _model(source, workspaces: dict[str, Workspace]):
     return models[(source, robot)]
 
 
-def _warm_up(model, workspace: Workspace) -> None:
-    """One network call and an OMPL import, so no timed query pays for first use."""
+def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
+    """One network call, an OMPL import, and one call of every compiled checker and repair kernel,
+    so no timed query pays for first use (numba compiles a kernel at its first call: seconds, the
+    first time after an install or an upgrade, before its on-disk cache exists)."""
     import_ompl()  # the same quiet import the planners use
+    checker = worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check)
+    q = checker.robot.sample(np.random.default_rng(0), 2)
+    checker.is_valid_batch(q)
+    checker.is_motion_valid(q[0], q[1])
+    checker.is_motion_valid_batch(q, q[::-1])
     if model is not None:
-        q = np.zeros((2, 6))
         humans = getattr(model, "human_nodes", 0)
         if humans:  # a model trained with the worker's arm needs its joints
             model.predict(q, q, workspace.corners(), human=np.zeros((humans, 3)))
         else:
             model.predict(q, q, workspace.corners())
+        if checker.robot.name == "ur5e":  # the repair's kernels (UR5e-only, like the repair)
+            from kgp.planner.repair import Projector, RepairOptions  # noqa: PLC0415
+
+            Projector(checker, RepairOptions()).penalty_and_gradient(q)
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
@@ -213,7 +223,7 @@ def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
     _state["run"] = payload
     _state["model"] = _model(payload.model_source, payload.workspaces)
     seed_ompl(payload.settings.seed)
-    _warm_up(_state["model"], next(iter(payload.workspaces.values())))
+    _warm_up(_state["model"], next(iter(payload.workspaces.values())), payload.settings)
 
 
 def _solve(problem: BenchProblem) -> ProblemOutcome:
