@@ -166,6 +166,8 @@ class CollisionChecker:
         a ``human`` section."""
         pose = self._as_pose(joints)
         view = object.__new__(CollisionChecker)
+        # everything shared, the motion check's scratch arrays too: a checker and its views, like the
+        # pybullet client under them, are used from one thread
         view.__dict__.update(self.__dict__)
         view._owner = False
         view._arm_pose = pose
