@@ -84,6 +84,7 @@ def test_save_and_load_round_trip(folder, tmp_path):
     ({"workspace": None}, "missing key(s) workspace"),
     ({"format": "kgp-problem/2"}, "format must be 'kgp-problem/1'"),
     ({"speed": 3}, "unknown key(s) speed"),
+    ({"two\nlines": 3}, "unknown key(s) 'two\\nlines'"),
     ({"name": "a/b"}, "the problem name must be"),
     ({"joint_names": ["a", "b", "c", "d", "e", "f"]}, "joint_names lacks shoulder_pan_joint"),
     ({"joint_names": ["shoulder_pan_joint"] * 6}, "names a joint twice"),

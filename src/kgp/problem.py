@@ -144,7 +144,8 @@ def problem_from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> P
         raise ProblemError(f"a problem file must be a YAML mapping with keys {', '.join(PROBLEM_KEYS)}")
     if data.get("format") != PROBLEM_FORMAT:
         raise ProblemError(f"format must be {PROBLEM_FORMAT!r}, got {shown(data.get('format'))}")
-    unknown = sorted(str(k)[:40] for k in set(data) - set(PROBLEM_KEYS))
+    # keys may be any YAML scalar: newlines and control characters are shown quoted, keeping one line
+    unknown = sorted(k[:40] if isinstance(k, str) and k.isprintable() else shown(k, 40) for k in set(data) - set(PROBLEM_KEYS))
     if unknown:
         raise ProblemError(f"unknown key(s) {', '.join(unknown[:8])}; allowed: {', '.join(PROBLEM_KEYS)}")
     missing = [k for k in PROBLEM_REQUIRED if k not in data]
