@@ -204,6 +204,150 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
 
 
 @njit(cache=True)
+def _frames(q, base, fixed, frames, rz) -> None:
+    """Forward kinematics of one configuration q (6,) into ``frames`` (8, 4, 4), as :func:`kgp.robot.link_frames`."""
+    current = np.eye(4)
+    current[0, 3], current[1, 3], current[2, 3] = base[0], base[1], base[2]
+    frames[0] = current
+    for i in range(6):
+        c, s = np.cos(q[i]), np.sin(q[i])
+        rz[:, :] = 0.0
+        rz[0, 0], rz[0, 1], rz[1, 0], rz[1, 1], rz[2, 2], rz[3, 3] = c, -s, s, c, 1.0, 1.0
+        current = current @ rz
+        frames[i + 1] = current
+        current = current @ fixed[i]
+    frames[7] = current
+
+
+@njit(cache=True)
+def _distance(lx, kind, half) -> float:
+    """Signed distance [m] of the local point ``lx`` (3,) to one obstacle (``kind``, ``half`` as
+    :func:`kgp.clearance.obstacle_arrays` gives them)."""
+    if kind == SPHERE:
+        return np.sqrt(lx[0] * lx[0] + lx[1] * lx[1] + lx[2] * lx[2]) - half[0]
+    if kind == CYLINDER:
+        radial, axial = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1]) - half[0], abs(lx[2]) - half[2]
+        if radial > 0 or axial > 0:
+            er, ez = max(radial, 0.0), max(axial, 0.0)
+            return np.sqrt(er * er + ez * ez)
+        return max(radial, axial)
+    out_sq, worst = 0.0, -1e300
+    for a in range(3):
+        excess = abs(lx[a]) - half[a]
+        if excess > 0:
+            out_sq += excess * excess
+        if excess > worst:
+            worst = excess
+    return np.sqrt(out_sq) + min(worst, 0.0)
+
+
+@njit(cache=True)
+def _direction(lx, kind, half, d_local) -> None:
+    """The gradient of :func:`_distance` at ``lx`` into ``d_local`` (3,), in the obstacle's frame: the
+    unit vector from the closest surface point (outside) or towards the nearest face (inside)."""
+    d_local[:] = 0.0
+    if kind == SPHERE:
+        norm = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1] + lx[2] * lx[2])
+        if norm > 0:
+            for a in range(3):
+                d_local[a] = lx[a] / norm
+        return
+    if kind == CYLINDER:
+        rho = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1])
+        radial, axial = rho - half[0], abs(lx[2]) - half[2]
+        if radial > 0 or axial > 0:
+            er, ez = max(radial, 0.0), max(axial, 0.0)
+        else:
+            er, ez = (1.0, 0.0) if radial > axial else (0.0, 1.0)
+        scale = max(np.sqrt(er * er + ez * ez), 1e-300)
+        if rho > 0:
+            d_local[0], d_local[1] = er / scale * lx[0] / rho, er / scale * lx[1] / rho
+        d_local[2] = ez / scale if lx[2] >= 0 else -ez / scale
+        return
+    out_sq, worst, axis = 0.0, -1e300, 0
+    excess = np.empty(3)
+    for a in range(3):
+        excess[a] = abs(lx[a]) - half[a]
+        if excess[a] > 0:
+            out_sq += excess[a] * excess[a]
+        if excess[a] > worst:
+            worst, axis = excess[a], a
+    out_norm = np.sqrt(out_sq)
+    if out_norm > 0:
+        for a in range(3):
+            if excess[a] > 0:
+                d_local[a] = excess[a] / out_norm
+    else:
+        d_local[axis] = 1.0
+    for a in range(3):
+        if lx[a] < 0:
+            d_local[a] = -d_local[a]
+
+
+@njit(cache=True)
+def _obstacle_terms(value, p, radii, box_centre, box_rotation, box_half, box_kind, margin, grad_p) -> float:
+    """``value`` plus every sphere's penetration of every obstacle (with ``margin``); adds dL/dp to ``grad_p``."""
+    lx = np.empty(3)
+    d_local = np.empty(3)
+    for k in range(p.shape[0]):
+        for m in range(box_centre.shape[0]):
+            for a in range(3):
+                lx[a] = ((p[k, 0] - box_centre[m, 0]) * box_rotation[m, 0, a] + (p[k, 1] - box_centre[m, 1]) * box_rotation[m, 1, a]
+                         + (p[k, 2] - box_centre[m, 2]) * box_rotation[m, 2, a])
+            reach = radii[k] + margin - _distance(lx, box_kind[m], box_half[m])
+            if reach <= 0:
+                continue
+            value += reach * reach
+            _direction(lx, box_kind[m], box_half[m], d_local)
+            for a in range(3):
+                world = box_rotation[m, a, 0] * d_local[0] + box_rotation[m, a, 1] * d_local[1] + box_rotation[m, a, 2] * d_local[2]
+                grad_p[k, a] += -2.0 * reach * world
+    return value
+
+
+@njit(cache=True)
+def _self_terms(value, p, radii, pair_i, pair_j, self_margin, grad_p) -> float:
+    """``value`` plus the self-penetration of the checked sphere pairs; adds dL/dp to ``grad_p``."""
+    for n in range(pair_i.shape[0]):
+        i, j = pair_i[n], pair_j[n]
+        dx, dy, dz = p[i, 0] - p[j, 0], p[i, 1] - p[j, 1], p[i, 2] - p[j, 2]
+        distance = np.sqrt(dx * dx + dy * dy + dz * dz)
+        reach = radii[i] + radii[j] + self_margin - distance
+        if reach <= 0:
+            continue
+        value += reach * reach
+        scale = -2.0 * reach / max(distance, 1e-12)
+        grad_p[i, 0] += scale * dx
+        grad_p[i, 1] += scale * dy
+        grad_p[i, 2] += scale * dz
+        grad_p[j, 0] -= scale * dx
+        grad_p[j, 1] -= scale * dy
+        grad_p[j, 2] -= scale * dz
+    return value
+
+
+@njit(cache=True)
+def _arm_terms(value, p, radii, arm_a, arm_axis, arm_radii, margin, grad_p) -> float:
+    """``value`` plus every sphere's penetration of the worker's arm capsules; adds dL/dp to ``grad_p``."""
+    for k in range(p.shape[0]):
+        for m in range(arm_a.shape[0]):
+            ox, oy, oz = p[k, 0] - arm_a[m, 0], p[k, 1] - arm_a[m, 1], p[k, 2] - arm_a[m, 2]
+            ax, ay, az = arm_axis[m, 0], arm_axis[m, 1], arm_axis[m, 2]
+            t = min(max((ox * ax + oy * ay + oz * az) / max(ax * ax + ay * ay + az * az, 1e-12), 0.0), 1.0)
+            wx, wy, wz = ox - t * ax, oy - t * ay, oz - t * az
+            distance = np.sqrt(wx * wx + wy * wy + wz * wz)
+            reach = radii[k] + arm_radii[m] + margin - distance
+            if reach <= 0:
+                continue
+            value += reach * reach
+            scale = -2.0 * reach / max(distance, 1e-12)
+            grad_p[k, 0] += scale * wx
+            grad_p[k, 1] += scale * wy
+            grad_p[k, 2] += scale * wz
+    return value
+
+
+@njit(cache=True)
 def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
                     self_margin, arm_a, arm_axis, arm_radii):
     """:meth:`Projector.penalty` and its gradient for configurations q (B, 6) [rad]; ((B,), (B, 6)).
@@ -212,8 +356,7 @@ def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotatio
     and a revolute joint j (axis z_j through o_j) moves it by z_j x (p - o_j), so
     dL/dq_j = z_j . sum (p - o_j) x dL/dp over the spheres on links after joint j.
     ``box_kind`` (M,): each obstacle's shape (kgp.clearance's BOX, CYLINDER, SPHERE; ``box_half`` as
-    :func:`kgp.clearance.obstacle_arrays` gives it); the distance's gradient is the unit vector from
-    the closest surface point (outside) or towards the nearest face (inside).
+    :func:`kgp.clearance.obstacle_arrays` gives it).
     """
     batch, spheres = q.shape[0], links.shape[0]
     total = np.zeros(batch)
@@ -223,116 +366,15 @@ def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotatio
     grad_p = np.empty((spheres, 3))
     rz = np.zeros((4, 4))
     for b in range(batch):
-        current = np.eye(4)
-        current[0, 3], current[1, 3], current[2, 3] = base[0], base[1], base[2]
-        frames[0] = current
-        for i in range(6):
-            c, s = np.cos(q[b, i]), np.sin(q[b, i])
-            rz[:, :] = 0.0
-            rz[0, 0], rz[0, 1], rz[1, 0], rz[1, 1], rz[2, 2], rz[3, 3] = c, -s, s, c, 1.0, 1.0
-            current = current @ rz
-            frames[i + 1] = current
-            current = current @ fixed[i]
-        frames[7] = current
+        _frames(q[b], base, fixed, frames, rz)
         for k in range(spheres):
             f = frames[links[k]]
             for a in range(3):
                 p[k, a] = f[a, 0] * local[k, 0] + f[a, 1] * local[k, 1] + f[a, 2] * local[k, 2] + f[a, 3]
         grad_p[:, :] = 0.0
-        value = 0.0
-        for k in range(spheres):
-            for m in range(box_centre.shape[0]):
-                lx = np.empty(3)
-                for a in range(3):
-                    lx[a] = ((p[k, 0] - box_centre[m, 0]) * box_rotation[m, 0, a] + (p[k, 1] - box_centre[m, 1]) * box_rotation[m, 1, a]
-                             + (p[k, 2] - box_centre[m, 2]) * box_rotation[m, 2, a])
-                if box_kind[m] == SPHERE:
-                    norm = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1] + lx[2] * lx[2])
-                    distance = norm - box_half[m, 0]
-                    reach = radii[k] + margin - distance
-                    if reach <= 0:
-                        continue
-                    value += reach * reach
-                    d_local = np.zeros(3)
-                    if norm > 0:
-                        for a in range(3):
-                            d_local[a] = lx[a] / norm
-                elif box_kind[m] == CYLINDER:
-                    rho = np.sqrt(lx[0] * lx[0] + lx[1] * lx[1])
-                    radial, axial = rho - box_half[m, 0], abs(lx[2]) - box_half[m, 2]
-                    if radial > 0 or axial > 0:
-                        er, ez = max(radial, 0.0), max(axial, 0.0)
-                        distance = np.sqrt(er * er + ez * ez)
-                    else:
-                        er, ez = (1.0, 0.0) if radial > axial else (0.0, 1.0)
-                        distance = max(radial, axial)
-                    reach = radii[k] + margin - distance
-                    if reach <= 0:
-                        continue
-                    value += reach * reach
-                    d_local = np.zeros(3)
-                    scale = max(np.sqrt(er * er + ez * ez), 1e-300)
-                    if rho > 0:
-                        d_local[0], d_local[1] = er / scale * lx[0] / rho, er / scale * lx[1] / rho
-                    d_local[2] = ez / scale if lx[2] >= 0 else -ez / scale
-                else:
-                    out_sq, worst, axis = 0.0, -1e300, 0
-                    excess = np.empty(3)
-                    for a in range(3):
-                        excess[a] = abs(lx[a]) - box_half[m, a]
-                        if excess[a] > 0:
-                            out_sq += excess[a] * excess[a]
-                        if excess[a] > worst:
-                            worst, axis = excess[a], a
-                    out_norm = np.sqrt(out_sq)
-                    distance = out_norm + min(worst, 0.0)
-                    reach = radii[k] + margin - distance
-                    if reach <= 0:
-                        continue
-                    value += reach * reach
-                    d_local = np.zeros(3)
-                    if out_norm > 0:
-                        for a in range(3):
-                            if excess[a] > 0:
-                                d_local[a] = excess[a] / out_norm
-                    else:
-                        d_local[axis] = 1.0
-                    for a in range(3):
-                        if lx[a] < 0:
-                            d_local[a] = -d_local[a]
-                for a in range(3):
-                    world = box_rotation[m, a, 0] * d_local[0] + box_rotation[m, a, 1] * d_local[1] + box_rotation[m, a, 2] * d_local[2]
-                    grad_p[k, a] += -2.0 * reach * world
-        for n in range(pair_i.shape[0]):
-            i, j = pair_i[n], pair_j[n]
-            dx, dy, dz = p[i, 0] - p[j, 0], p[i, 1] - p[j, 1], p[i, 2] - p[j, 2]
-            distance = np.sqrt(dx * dx + dy * dy + dz * dz)
-            reach = radii[i] + radii[j] + self_margin - distance
-            if reach <= 0:
-                continue
-            value += reach * reach
-            scale = -2.0 * reach / max(distance, 1e-12)
-            grad_p[i, 0] += scale * dx
-            grad_p[i, 1] += scale * dy
-            grad_p[i, 2] += scale * dz
-            grad_p[j, 0] -= scale * dx
-            grad_p[j, 1] -= scale * dy
-            grad_p[j, 2] -= scale * dz
-        for k in range(spheres):
-            for m in range(arm_a.shape[0]):
-                ox, oy, oz = p[k, 0] - arm_a[m, 0], p[k, 1] - arm_a[m, 1], p[k, 2] - arm_a[m, 2]
-                ax, ay, az = arm_axis[m, 0], arm_axis[m, 1], arm_axis[m, 2]
-                t = min(max((ox * ax + oy * ay + oz * az) / max(ax * ax + ay * ay + az * az, 1e-12), 0.0), 1.0)
-                wx, wy, wz = ox - t * ax, oy - t * ay, oz - t * az
-                distance = np.sqrt(wx * wx + wy * wy + wz * wz)
-                reach = radii[k] + arm_radii[m] + margin - distance
-                if reach <= 0:
-                    continue
-                value += reach * reach
-                scale = -2.0 * reach / max(distance, 1e-12)
-                grad_p[k, 0] += scale * wx
-                grad_p[k, 1] += scale * wy
-                grad_p[k, 2] += scale * wz
+        value = _obstacle_terms(0.0, p, radii, box_centre, box_rotation, box_half, box_kind, margin, grad_p)
+        value = _self_terms(value, p, radii, pair_i, pair_j, self_margin, grad_p)
+        value = _arm_terms(value, p, radii, arm_a, arm_axis, arm_radii, margin, grad_p)
         total[b] = value
         if value == 0.0:
             continue
