@@ -126,60 +126,20 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                   motion_check: str = "sampled", allow_trivial: bool = False, problems_dir: Path | None = None) -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-    from rich.table import Table
 
     from kgp.bench.ompldb import write_ompl_db
-    from kgp.bench.problems import dataset_problems, file_problems, fresh_problems
     from kgp.bench.protocol import make_rows
-    from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows, write_report
+    from kgp.bench.report import write_report
     from kgp.bench.runner import JOURNAL_NAME, BenchSettings, run_bench
     from kgp.collision import check_motion_check
     from kgp.planner.registry import planner_names
-    from kgp.workspace import load_workspace
 
     # `--planners none`: OMPL rows only (a robot no shipped model was trained for)
     neural = [] if planners == ["none"] else planners if planners else planner_names(neural=True)
     rows = make_rows(neural, against if against is not None else ["rrt", "rrtstar", "bfmt"],
                      margins if margins is not None else [0.1, 0.3])
-    if problems_dir is not None:
-        from kgp.errors import InputError
-
-        if workspace or allow_trivial:
-            raise InputError("--problems takes its workspaces and queries from the problem files; give it without "
-                             "--workspace and --allow-trivial")
-        problems = file_problems(problems_dir, resolution=resolution or 0.01, limit=limit, checker=checker)
-    elif workspace:
-        scenes = [load_workspace(path) for path in workspace]
-        problems = fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker,
-                                  allow_trivial=allow_trivial)
-    elif allow_trivial:
-        from kgp.errors import InputError
-
-        raise InputError("--allow-trivial applies to fresh problems (--workspace); a dataset's pairs were chosen when it "
-                         "was made (kgp oracle --allow-trivial)")
-    else:
-        problems = dataset_problems(data, split=split, limit=limit)
-    model_source: Any = None
-    model_name = ""
-    robots = sorted({w.robot for w in problems.workspaces.values()})
-    neural = any(r.neural for r in rows)
-    if neural or (any(r.margin is not None for r in rows) and _model_fits(model, robots)):
-        from kgp.errors import InputError
-        from kgp.model import sha256_file
-        from kgp.planner.models import model_file, resolve_model
-
-        path = model_file(model)
-        for robot in robots:  # fail early, in one line, on a missing or broken checkpoint or another robot's
-            network = resolve_model(model, robot)
-        try:
-            _refuse_unrepairable(rows, problems.workspaces, network)
-        except InputError:
-            if neural:
-                raise
-            path = None  # margin rows alone: kg-b cannot give their reference here; a long RRT* run does
-        if path is not None:
-            # the checkpoint's hash, so that a rerun with another model of the same name is refused, not mixed in
-            model_source, model_name = str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
+    problems = _static_problems(data, workspace, per, limit, split, resolution, seed, checker, allow_trivial, problems_dir)
+    model_source, model_name = _bench_model(rows, problems, model)
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
                              source=problems.source, model=model_name, checker=checker,
@@ -205,6 +165,62 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     records = run.records
     summary = write_report(out, records, list(settings.rows), meta)
     write_ompl_db(out, records, list(settings.rows), meta)
+    _print_summary(summary, run)
+    console.print(f"wrote {out}/runs.csv, summary.md, summary.json, workspaces.csv, cost.png, time.png, "
+                  "success_by_workspace.png, ompl-logs/, ompl.db")
+
+
+def _static_problems(data, workspace, per, limit, split, resolution, seed, checker: str, allow_trivial: bool,
+                     problems_dir: Path | None):
+    """The problems of a static run: problem files, fresh pairs on --workspace files, or a dataset's split."""
+    from kgp.bench.problems import dataset_problems, file_problems, fresh_problems
+    from kgp.errors import InputError
+    from kgp.workspace import load_workspace
+
+    if problems_dir is not None:
+        if workspace or allow_trivial:
+            raise InputError("--problems takes its workspaces and queries from the problem files; give it without "
+                             "--workspace and --allow-trivial")
+        return file_problems(problems_dir, resolution=resolution or 0.01, limit=limit, checker=checker)
+    if workspace:
+        scenes = [load_workspace(path) for path in workspace]
+        return fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker,
+                              allow_trivial=allow_trivial)
+    if allow_trivial:
+        raise InputError("--allow-trivial applies to fresh problems (--workspace); a dataset's pairs were chosen when it "
+                         "was made (kgp oracle --allow-trivial)")
+    return dataset_problems(data, split=split, limit=limit)
+
+
+def _bench_model(rows, problems, model) -> tuple[Any, str]:
+    """(the checkpoint the workers load or None, its name with hash for the settings) for these rows."""
+    robots = sorted({w.robot for w in problems.workspaces.values()})
+    neural = any(r.neural for r in rows)
+    if not (neural or (any(r.margin is not None for r in rows) and _model_fits(model, robots))):
+        return None, ""
+    from kgp.errors import InputError
+    from kgp.model import sha256_file
+    from kgp.planner.models import model_file, resolve_model
+
+    path = model_file(model)
+    for robot in robots:  # fail early, in one line, on a missing or broken checkpoint or another robot's
+        network = resolve_model(model, robot)
+    try:
+        _refuse_unrepairable(rows, problems.workspaces, network)
+    except InputError:
+        if neural:
+            raise
+        return None, ""  # margin rows alone: kg-b cannot give their reference here; a long RRT* run does
+    # the checkpoint's hash, so that a rerun with another model of the same name is refused, not mixed in
+    return str(path), f"{path} (sha256 {sha256_file(path)[:16]})"
+
+
+def _print_summary(summary: dict[str, Any], run) -> None:
+    """The paper's table and the success per workspace, on stdout."""
+    from rich.table import Table
+
+    from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows
+
     table = Table(title=f"kgp bench: {summary['problems']} problems, {run.planned} run now in {run.wall_s:.1f} s on {run.workers} worker(s)")
     for column in TABLE_HEADER:
         table.add_column(column, justify="left" if column == "Planner" else "right")
@@ -218,8 +234,6 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     for cells in wrows:
         per_ws.add_row(*cells)
     console.print(per_ws)
-    console.print(f"wrote {out}/runs.csv, summary.md, summary.json, workspaces.csv, cost.png, time.png, "
-                  "success_by_workspace.png, ompl-logs/, ompl.db")
 
 
 def _refuse_unrepairable(rows, workspaces: dict, network) -> None:
