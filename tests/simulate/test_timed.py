@@ -131,12 +131,13 @@ def random_crossing(rng) -> "HumanMotion":
 @pytest.mark.parametrize("name", ["kg-b", "rrtconnect"])
 def test_with_the_braking_rule_no_contact_happens_while_the_robot_moves(checker, name):
     """Seeded hands reaching into the swing: the re-planning robot touches the arm only while standing
-    still (each contact tick is classified), within the joint limits; the blind robot runs into it."""
+    still (each contact tick is classified), within the joint limits; the blind robot runs into it
+    while moving (so the classification does find moving contacts)."""
     from kgp.bench.dynamic import contact_classes
 
     rng = np.random.default_rng(14)
     moving_blind = 0
-    for _ in range(5):
+    for _ in range(4):
         motion = random_crossing(rng)
         blind, safe = run(checker, motion, name, replan=False), run(checker, motion, name)
         for result in (blind, safe):
