@@ -13,9 +13,9 @@ whole ``predict``, its ~35 operators at ~1 microsecond each):
   goal offset of ``rich``; ``q`` of ``paper``) and what the fixed channels add (joint index and
   node-type flags are the same for every query), and the output layer arranged so that the sum
   read-out and the joint read-out are one product over the 12 own nodes.
-- **Per workspace** (:class:`Plan`, :func:`plan_arrays`, from the torch cache of
-  :mod:`kgp.model.planning`): the 12 x 12 block of ``A_hat`` among a graph's own nodes, what the
-  obstacle / human nodes add to every layer (with the bias), and their part of the read-out.
+- **Per workspace** (:class:`Plan`, :func:`shared_plan`, cached by :mod:`kgp.model.planning`): the
+  12 x 12 block of ``A_hat`` among a graph's own nodes, what the obstacle / human nodes add to
+  every layer (with the bias), and their part of the read-out.
 - **Per call** (:func:`forward`): the own nodes' per-step features (the only part of
   :func:`kgp.graph.node_features` that changes between steps), K layers of
   ``ReLU(M (H W) + offset)``, the output layer.
@@ -33,7 +33,6 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import torch
@@ -75,6 +74,11 @@ class Weights:
             the sum read-out's weights on every node plus, with the joint read-out, joint i's own.
         readout: the sum read-out's weights, (H, 6) (applied to the shared nodes' sum per workspace).
         head_bias: (6,).
+        shared_first: the first layer's weights on an obstacle / human node's position channels, (3, H).
+        obstacle_flag, human_flag: what the node-type flags add to an obstacle / human node's first
+            layer, (H,) each (zero for ``paper``).
+        mean, std: the position normalisation of ``rich`` [m], (3,) each (0 and 1 for ``paper``).
+        senders: the arch's ``D~`` (:attr:`kgp.archs.Arch.degree` is ``senders``).
         residual, straight_prior: :class:`kgp.archs.Arch` flags; step [rad].
     """
 
@@ -87,6 +91,12 @@ class Weights:
     head: np.ndarray
     readout: np.ndarray
     head_bias: np.ndarray
+    shared_first: np.ndarray
+    obstacle_flag: np.ndarray
+    human_flag: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    senders: bool
     residual: bool
     straight_prior: bool
     step: float
@@ -103,12 +113,17 @@ def read_weights(model: torch.nn.Module, key: tuple | None = None) -> Weights:
     w1 = mats[0]
     hidden = w1.shape[0]
     fixed = np.zeros((2 * JOINTS, hidden), dtype=np.float32)
+    zero = np.zeros(hidden, dtype=np.float32)
     if spec.features == "rich":
         first = np.ascontiguousarray(w1[:, [0, 1, 2, 12]].T)
         fixed[:JOINTS] = w1[:, 3:9].T  # one-hot joint index (graph.node_features' channels 3-8)
         fixed[JOINTS:] = w1[:, 3:9].T + w1[:, 9]  # goal nodes: the same index and the goal flag
+        flags = (w1[:, 10].copy(), w1[:, 11].copy())
+        stats = model.config.stats
+        mean, std = np.asarray(stats.mean, np.float32), np.asarray(stats.std, np.float32)
     else:
         first = np.ascontiguousarray(w1[:, :1].T)
+        flags, mean, std = (zero, zero), np.zeros(3, np.float32), np.ones(3, np.float32)
     readout = np.ascontiguousarray(out_w[:, :hidden].T)  # (H, 6)
     head = np.tile(readout, (2 * JOINTS, 1))  # every own node enters the sum read-out
     if spec.joint_readout:
@@ -117,22 +132,23 @@ def read_weights(model: torch.nn.Module, key: tuple | None = None) -> Weights:
         key=model.weights_version() if key is None else key, features=spec.features, first=first, fixed=fixed,
         layers=np.ascontiguousarray(np.stack([m.T for m in mats[1:]]) if len(mats) > 1 else np.zeros((0, hidden, hidden), np.float32)),
         biases=biases, head=np.ascontiguousarray(head),
-        readout=readout, head_bias=out_b, residual=spec.residual, straight_prior=spec.straight_prior,
-        step=float(model.config.step),
+        readout=readout, head_bias=out_b, shared_first=np.ascontiguousarray(w1[:, :3].T), obstacle_flag=flags[0],
+        human_flag=flags[1], mean=mean, std=std, senders=spec.degree == "senders", residual=spec.residual,
+        straight_prior=spec.straight_prior, step=float(model.config.step),
     )
 
 
 @dataclass(frozen=True)
 class Plan:
-    """What the shared (obstacle / human) nodes contribute, per graph row of the batch, float32.
+    """What the shared (obstacle / human) nodes contribute, per workspace of the batch (G = 1 or B rows), float32.
 
     Attributes:
-        key: the torch plan's key (:meth:`kgp.model.planning.SharedNodes.plan`).
-        mixing: the own nodes' block of ``A_hat``, (B, 12, 12): the chain part among the joints,
+        key: what the plan was computed for (workspace, arm, batch size, weights).
+        mixing: the own nodes' block of ``A_hat``, (G, 12, 12): the chain part among the joints,
             every goal node's weight in a joint row, a goal node's self-loop.
         offsets: per layer, what the shared nodes add to each own node's pre-activation plus the
-            bias, (K, B, 12, H).
-        head_offset: the shared nodes' part of the output layer plus its bias, (B, 6), float64.
+            bias, (K, G, 12, H).
+        head_offset: the shared nodes' part of the output layer plus its bias, (G, 6), float64.
     """
 
     key: tuple
@@ -141,23 +157,62 @@ class Plan:
     head_offset: np.ndarray
 
 
-def plan_arrays(weights: Weights, plan: dict[str, Any]) -> Plan:
-    """The fast path's :class:`Plan` from the torch plan of :meth:`SharedNodes.plan`."""
-    chain = plan["chain"].numpy()  # (B, 6, 6)
-    inv_sqrt = plan["inv_sqrt"].numpy()  # (B, 6, 1)
-    batch = chain.shape[0]
-    mixing = np.zeros((batch, 2 * JOINTS, 2 * JOINTS), dtype=np.float32)
-    mixing[:, :JOINTS, :JOINTS] = chain
-    mixing[:, :JOINTS, JOINTS:] = inv_sqrt  # every goal node feeds every joint alike
-    mixing[:, JOINTS:, JOINTS:] = np.eye(JOINTS, dtype=np.float32) * np.float32(plan["own_scale"])
-    offsets = []
-    for sums, bias in zip(plan["sums"], weights.biases):
-        offset = np.zeros((batch, 2 * JOINTS, bias.shape[0]), dtype=np.float32)
-        offset[:, :JOINTS] = inv_sqrt * sums.numpy()  # (B, 6, 1) * (B, 1, H)
-        offsets.append(offset + bias)
-    # float64, like the kernel's accumulator of the output layer
-    head_offset = plan["readout"].numpy().astype(np.float64) @ weights.readout.astype(np.float64) + weights.head_bias
-    return Plan(plan["key"], mixing, np.ascontiguousarray(np.stack(offsets)), np.ascontiguousarray(head_offset, dtype=np.float64))
+#: The joint chain with self-loops, (6, 6), and each joint's degree within it (kgp.model.layers).
+_CHAIN = np.eye(JOINTS, dtype=np.float32) + np.eye(JOINTS, k=1, dtype=np.float32) + np.eye(JOINTS, k=-1, dtype=np.float32)
+_CHAIN_DEGREE = _CHAIN.sum(axis=1)
+
+
+def shared_plan(weights: Weights, corners, box_mask, human, batch: int, key: tuple) -> Plan:
+    """The fast path's :class:`Plan` for one workspace, in float32 numpy.
+
+    The same quantities as :meth:`kgp.model.planning.SharedNodes.plan` (the obstacle / human nodes'
+    features of :func:`kgp.graph.node_features`, the closed-form normalisation of
+    :func:`kgp.model.layers.normalisation`, each layer's sum over the present shared nodes), without
+    torch: about 0.11 ms instead of 0.3-0.4 ms (ws01, hidden 64), which a planner pays whenever the workspace or the
+    worker's arm changes (every query of a benchmark that cycles through workspaces, every dynamic re-plan).
+
+    Args:
+        corners: (K, 8, 3) or (B, K, 8, 3) [m]; box_mask: None, (K,) or (B, K) bool;
+        human: None, (H, 3) or (B, H, 3) [m]; batch: B; key: stored as :attr:`Plan.key`.
+
+    Returns:
+        a plan with G = 1 rows when the batch shares one workspace, else G = B.
+    """
+    corners = np.asarray(corners, dtype=np.float32)
+    human = None if human is None else np.asarray(human, dtype=np.float32)
+    mask = None if box_mask is None else np.asarray(box_mask, dtype=bool)
+    per_graph = corners.ndim == 4 or (human is not None and human.ndim == 3) or (mask is not None and mask.ndim == 2)
+    groups = batch if per_graph else 1
+    boxes = corners.shape[-3]
+    points = np.broadcast_to(corners, (groups, boxes) + corners.shape[-2:]).reshape(groups, -1, 3)
+    present = np.ones((groups, boxes), dtype=bool) if mask is None else np.broadcast_to(mask, (groups, boxes))
+    present = np.repeat(present, corners.shape[-2], axis=1)
+    first = (points - weights.mean) / weights.std @ weights.shared_first + weights.obstacle_flag
+    if human is not None:
+        arm = np.broadcast_to(human, (groups,) + human.shape[-2:])
+        first = np.concatenate([first, (arm - weights.mean) / weights.std @ weights.shared_first + weights.human_flag], axis=1)
+        present = np.concatenate([present, np.ones(arm.shape[:2], dtype=bool)], axis=1)
+    weight = present.astype(np.float32)[:, :, None]  # (G, M, 1)
+    if weights.senders:  # the paper's D~: a joint sends along the chain only, a shared node to the 6 joints
+        degrees, other = np.broadcast_to(_CHAIN_DEGREE, (groups, JOINTS)), np.float32(1 + JOINTS)
+    else:
+        degrees, other = _CHAIN_DEGREE + (JOINTS + weight.sum(axis=1)), np.float32(1)  # (G, 6)
+    inv_sqrt = (1.0 / np.sqrt(degrees)).astype(np.float32)
+    to_shared = inv_sqrt / np.sqrt(other)  # a shared or goal node's weight in joint row i, (G, 6)
+    mixing = np.zeros((groups, 2 * JOINTS, 2 * JOINTS), dtype=np.float32)
+    mixing[:, :JOINTS, :JOINTS] = _CHAIN * inv_sqrt[:, :, None] * inv_sqrt[:, None, :]
+    mixing[:, :JOINTS, JOINTS:] = to_shared[:, :, None]
+    mixing[:, JOINTS:, JOINTS:] = np.eye(JOINTS, dtype=np.float32) / other
+    offsets = np.empty((len(weights.biases), groups, 2 * JOINTS, weights.fixed.shape[1]), dtype=np.float32)
+    g = first
+    for layer, bias in enumerate(weights.biases):
+        gw = g if layer == 0 else g @ weights.layers[layer - 1]
+        offsets[layer, :, :JOINTS] = to_shared[:, :, None] * (weight * gw).sum(axis=1)[:, None, :] + bias
+        offsets[layer, :, JOINTS:] = bias
+        g = np.maximum(gw / other + bias, 0.0)
+    readout = (weight * g).sum(axis=1).astype(np.float64)  # (G, H)
+    head_offset = readout @ weights.readout.astype(np.float64) + weights.head_bias  # float64 like the kernel's accumulator
+    return Plan(key, mixing, offsets, np.ascontiguousarray(head_offset))
 
 
 def forward(weights: Weights, plan: Plan, current: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -165,7 +220,7 @@ def forward(weights: Weights, plan: Plan, current: np.ndarray, goal: np.ndarray)
 
     Args:
         weights: :func:`read_weights` of the network.
-        plan: :func:`plan_arrays` for this workspace and batch size (B rows, or 1 shared by any B).
+        plan: :func:`shared_plan` for this workspace (B rows, or 1 shared by the batch).
         current: (B, 6) [rad]; goal: (B, 6) [rad] (float32; others are converted).
 
     Returns:
@@ -251,5 +306,5 @@ def _forward(current, goal, rich, first, fixed, layers, mixing, offsets, head, h
     return out
 
 
-__all__ = ["COVERED_FEATURES", "Plan", "TORCH_INFERENCE_ENV", "Weights", "forward", "plan_arrays", "read_weights", "supported",
+__all__ = ["COVERED_FEATURES", "Plan", "TORCH_INFERENCE_ENV", "Weights", "forward", "read_weights", "shared_plan", "supported",
            "torch_inference_forced"]

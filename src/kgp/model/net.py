@@ -186,10 +186,8 @@ class KGNet(nn.Module):
         single = current.ndim == 1
         current = np.atleast_2d(current)
         goal = np.atleast_2d(np.asarray(goal, dtype=np.float32))
-        shared, shared_mask = self._shared.nodes(self, corners, box_mask, human, current.shape[0])
-        plan = self._shared.plan(self, shared, shared_mask, current.shape[0], version)
-        weights, arrays = self._shared.fast(self, plan, version)
-        out = inference.forward(weights, arrays, current, goal).astype(np.float64)
+        weights, plan = self._shared.fast(self, corners, box_mask, human, current.shape[0], version)
+        out = inference.forward(weights, plan, current, goal).astype(np.float64)
         return out[0] if single else out
 
     def predict_torch(self, current, goal, corners, box_mask=None, human=None) -> np.ndarray:

@@ -4,7 +4,7 @@ last workspace seen and what every layer computes from them alone.
 A planner asks for one or two predictions per step, always in the same workspace; the obstacle
 and human nodes (and their part of each layer) do not depend on the joints, so they are computed
 once per workspace and set of weights, not once per call. The fast path (:mod:`kgp.model.inference`)
-reads the same plan, converted to numpy once per plan.
+keeps its own numpy plan of the same quantities, computed without torch.
 """
 
 from __future__ import annotations
@@ -38,15 +38,7 @@ class SharedNodes:
         workspace seen; G = 1 when the whole batch shares one workspace. In the dtype and on the
         device of the network's weights (float32 on the CPU but for a converted network)."""
         like = model.output.weight
-        dtype = np.float64 if like.dtype == torch.float64 else np.float32
-        corners = np.asarray(corners, dtype=dtype)
-        human_np = None if human is None else np.asarray(human, dtype=dtype)
-        mask_np = None if box_mask is None else np.asarray(box_mask, dtype=bool)
-        key = b"|".join(
-            [corners.tobytes(), str(corners.shape).encode(), b"" if mask_np is None else mask_np.tobytes(),
-             b"" if human_np is None else human_np.tobytes() + str(human_np.shape).encode(), str(batch).encode(),
-             str((like.dtype, like.device)).encode()]
-        )
+        key, corners, human_np, mask_np = _workspace_key(corners, box_mask, human, batch, like)
         if self._nodes is not None and self._nodes[0] == key:
             return self._nodes[1], self._nodes[2]
         per_graph = corners.ndim == 4 or (human_np is not None and human_np.ndim == 3) or mask_np is not None and mask_np.ndim == 2
@@ -86,14 +78,15 @@ class SharedNodes:
             self._plan = self._build_plan(model, shared, shared_mask, batch, key)
         return self._plan
 
-    def fast(self, model: torch.nn.Module, plan: dict[str, Any], version: tuple) -> tuple[inference.Weights, inference.Plan]:
-        """The fast path's weights and plan (:mod:`kgp.model.inference`), read from the module and
-        from ``plan`` again only when the weights' ``version`` or the plan's key changes."""
+    def fast(self, model: torch.nn.Module, corners, box_mask, human, batch: int, version: tuple) -> tuple[inference.Weights, inference.Plan]:
+        """The fast path's weights and plan (:mod:`kgp.model.inference`, no torch): the weights read
+        from the module again only when their ``version`` changes, the plan computed again only for
+        another workspace, arm, batch size or weights (arguments as :meth:`nodes`)."""
         if self._weights is None or self._weights.key != version:
             self._weights = inference.read_weights(model, version)
-            self._fast_plan = None
-        if self._fast_plan is None or self._fast_plan.key != plan["key"]:
-            self._fast_plan = inference.plan_arrays(self._weights, plan)
+        key = (_workspace_key(corners, box_mask, human, batch, None)[0], version)
+        if self._fast_plan is None or self._fast_plan.key != key:
+            self._fast_plan = inference.shared_plan(self._weights, corners, box_mask, human, batch, key)
         return self._weights, self._fast_plan
 
     @staticmethod
@@ -112,3 +105,18 @@ class SharedNodes:
             "key": key, "chain": chain, "inv_sqrt": inv_sqrt, "own_scale": own_scale, "sums": sums,
             "readout": (present * g).sum(dim=1)[group],
         }
+
+
+def _workspace_key(corners, box_mask, human, batch: int, like: torch.Tensor | None) -> tuple[bytes, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """(the cache key of a workspace, its corners, arm and mask as arrays in the dtype of ``like``:
+    float64 for a float64 network, else float32)."""
+    dtype = np.float64 if like is not None and like.dtype == torch.float64 else np.float32
+    corners = np.asarray(corners, dtype=dtype)
+    human = None if human is None else np.asarray(human, dtype=dtype)
+    mask = None if box_mask is None else np.asarray(box_mask, dtype=bool)
+    key = b"|".join(
+        [corners.tobytes(), str(corners.shape).encode(), b"" if mask is None else mask.tobytes() + str(mask.shape).encode(),
+         b"" if human is None else human.tobytes() + str(human.shape).encode(), str(batch).encode(),
+         b"" if like is None else str((like.dtype, like.device)).encode()]
+    )
+    return key, corners, human, mask
