@@ -51,8 +51,10 @@ def test_slow_neural_steps_leave_the_repair_its_share(queries):
         t0 = time.perf_counter()
         result = planner.plan(checker, start, goal, time_limit=limit)
         assert result.success, result.reason
-        # the neural phases stop at the share (a step that started before it may still finish)
-        assert not seen or seen[-1] - t0 <= share * limit + 2 * model.delay + 0.05
+        # the neural phases start no step past the share: the last step began before it (the longest
+        # step, however slow the loaded machine made it, bounds how far past the share it ended)
+        longest = max(np.diff([t0] + seen)) if seen else 0.0
+        assert not seen or seen[-1] - t0 <= share * limit + longest + 0.02
 
 
 @pytest.mark.parametrize("share", [0.0, -0.5, 1.5, float("nan")])

@@ -27,12 +27,8 @@ class KGHybrid(_Neural):
 
     name = "kg-hybrid"
 
-    def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        started, checks = time.perf_counter(), checker.checks
-        start, goal = np.asarray(start, float), np.asarray(goal, float)
-        direct = self._direct(checker, start, goal, started, checks)
-        if direct is not None:
-            return direct
+    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
+              seed: int | None, started: float, checks: int) -> PlanResult:
         steps = self.options.max_steps
         neural_limit = self.options.neural_share * time_limit  # the rest is RRTConnect's at the least
         tally = _Tally(self._repairs_left())

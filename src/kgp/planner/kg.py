@@ -157,6 +157,21 @@ class _Neural:
         self._corner_cache: tuple | None = None
         self._projector: Projector | None = None
 
+    def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
+        """One query from ``start`` to ``goal`` ((6,) [rad]) within ``time_limit`` [s]: refused, the
+        straight motion, or the planner's own search (:meth:`_plan`); every path re-validated."""
+        started, checks = time.perf_counter(), checker.checks
+        start, goal = np.asarray(start, float), np.asarray(goal, float)
+        direct = self._direct(checker, start, goal, started, checks)
+        if direct is not None:
+            return direct
+        return self._plan(checker, start, goal, time_limit, seed, started, checks)
+
+    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
+              seed: int | None, started: float, checks: int) -> PlanResult:
+        """The search, once the query is neither refused nor straight; ``started``/``checks`` as ``plan`` took them."""
+        raise NotImplementedError
+
     def _direct(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, started: float,
                 checks: int) -> PlanResult | None:
         """The answer that needs no network: ``refused`` for an endpoint outside the limits or in
@@ -201,12 +216,8 @@ class _Neural:
 class KGPlannerA(_Neural):
     name = "kg-a"
 
-    def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        started, checks = time.perf_counter(), checker.checks
-        start, goal = np.asarray(start, float), np.asarray(goal, float)
-        direct = self._direct(checker, start, goal, started, checks)
-        if direct is not None:
-            return direct
+    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
+              seed: int | None, started: float, checks: int) -> PlanResult:
         path, calls, left, rounds = [start], 0, self._repairs_left(), 0
         for _ in range(self.options.max_steps):
             if time.perf_counter() - started > time_limit:
@@ -295,12 +306,8 @@ def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarra
 class KGPlannerB(_Neural):
     name = "kg-b"
 
-    def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        started, checks = time.perf_counter(), checker.checks
-        start, goal = np.asarray(start, float), np.asarray(goal, float)
-        direct = self._direct(checker, start, goal, started, checks)
-        if direct is not None:
-            return direct
+    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
+              seed: int | None, started: float, checks: int) -> PlanResult:
         tally = _Tally(self._repairs_left())
         forward, backward, connected, reason = _bidirectional(
             self, checker, start, goal, started, time_limit, self.options.targets, strict=not self.options.keep_branch,
