@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from kgp._io import atomic_write_text
-from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml
+from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml, read_yaml_text
 from kgp.errors import ConfigurationError, InputError, ProblemError, shown
 from kgp.formats import PROBLEM_FORMAT, PROBLEM_KEYS, PROBLEM_REQUIRED
 from kgp.workspace import Workspace, check_name, load_workspace
@@ -178,15 +178,7 @@ def problem_from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> P
 def load_problem(path: str | os.PathLike) -> Problem:
     """Read and validate a problem file; every error is one line starting with the file's path."""
     path = Path(path)
-    try:
-        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:
-            raise ProblemError(f"{path}: {path.stat().st_size} bytes; a problem file holds at most {MAX_YAML_BYTES}")
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ProblemError(f"{path}: no such problem file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ProblemError(f"{path}: cannot read: {exc.__class__.__name__}") from None
-    data = load_yaml(text, str(path), ProblemError)
+    data = load_yaml(read_yaml_text(path, "problem", ProblemError), str(path), ProblemError)
     try:
         return problem_from_dict(data, path.absolute().parent)
     except ProblemError as exc:

@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 
 from kgp._io import atomic_write_text
-from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml
+from kgp._yaml import NoAliasDumper, load_yaml, read_yaml_text
 from kgp.errors import KgpError, WorkspaceError, shown
 from kgp.formats import (
     BOX_KEYS,
@@ -276,14 +276,7 @@ def _human_from_dict(raw: Any, base_dir: str | os.PathLike | None) -> HumanArm:
 def load_workspace(path: str | os.PathLike) -> Workspace:
     """Read and validate a workspace YAML file."""
     path = Path(path)
-    try:
-        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:  # not read into memory at all
-            raise WorkspaceError(f"{path}: {path.stat().st_size} bytes; a workspace file holds at most {MAX_YAML_BYTES}")
-        text = path.read_text()
-    except FileNotFoundError:
-        raise WorkspaceError(f"{path}: no such workspace file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise WorkspaceError(f"{path}: cannot read: {exc.__class__.__name__}") from None
+    text = read_yaml_text(path, "workspace", WorkspaceError)
     return Workspace.from_yaml(text, source=str(path), base_dir=path.absolute().parent)
 
 

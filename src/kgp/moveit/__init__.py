@@ -32,12 +32,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kgp._yaml import MAX_YAML_BYTES, load_yaml
+from kgp._yaml import load_yaml, read_yaml_text
 from kgp.errors import InputError, SceneError
 from kgp.moveit.fields import parse_base
 from kgp.moveit.request import request_query
@@ -49,16 +48,7 @@ __all__ = ["Imported", "import_scene", "parse_base", "read_yaml_file", "request_
 
 def read_yaml_file(path: str | os.PathLike, what: str) -> Any:
     """A YAML file through kgp's strict reader; SceneError (one line) if it cannot be read."""
-    path = Path(path)
-    try:
-        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:
-            raise SceneError(f"{path}: {path.stat().st_size} bytes; kgp reads YAML of at most {MAX_YAML_BYTES}")
-        text = path.read_text()
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such {what} file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read: {exc.__class__.__name__}") from None
-    return load_yaml(text, str(path), SceneError)
+    return load_yaml(read_yaml_text(path, what, SceneError), str(path), SceneError)
 
 
 @dataclass(frozen=True)
