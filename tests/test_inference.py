@@ -7,6 +7,9 @@ largest difference seen is printed (``pytest -s``) and quoted in docs/model.md "
 
 from __future__ import annotations
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 import torch
@@ -132,3 +135,19 @@ def test_the_plan_follows_the_workspace_and_the_batch_size(rng):
         q, g = rng.uniform(-np.pi, np.pi, (2, batch, 6))
         box, arm = corners[index % 2], arms[(index // 2) % 2]
         assert np.abs(model.predict(q, g, box, human=arm) - model.predict_torch(q, g, box, human=arm)).max() <= BOUND
+
+
+def test_a_copy_keeps_no_cache_of_the_original(rng):
+    """A copy's version counters start afresh: after as many in-place updates they equal the
+    original's, so a copied cache would serve the original's weights."""
+    model = model_for("residual-goal")
+    q, g = rng.uniform(-np.pi, np.pi, (2, 2, 6))
+    corners = rng.uniform(-1, 1, (3, CORNERS, 3))
+    model.predict(q, g, corners)  # caches the weights under the original's versions
+    for clone in (copy.deepcopy(model), pickle.loads(pickle.dumps(model))):
+        with torch.no_grad():
+            for mine, theirs in zip(clone.parameters(), model.parameters()):
+                while mine._version < theirs._version:  # other weights under the same versions
+                    mine.mul_(1.5)
+        assert clone.weights_version() == model.weights_version()
+        assert np.abs(clone.predict(q, g, corners) - clone.predict_torch(q, g, corners)).max() <= BOUND

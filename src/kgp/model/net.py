@@ -67,6 +67,12 @@ class KGNet(nn.Module):
         self._parameters_seen, self._generation = None, self._generation + 1
         return out
 
+    def __setstate__(self, state) -> None:
+        # a copy (deepcopy, pickle) starts its parameters' version counters afresh: cached work keyed
+        # on the original's counters could match the copy's after as many updates
+        super().__setstate__(state)
+        self._shared, self._parameters_seen, self._coverage = SharedNodes(), None, None
+
     def weights_version(self) -> tuple:
         """A key that changes whenever the weights may have: every parameter's version counter
         (bumped by in-place updates: optimizer steps, ``load_state_dict``) and a generation bumped
