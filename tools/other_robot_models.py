@@ -2,10 +2,11 @@
 
 Each shipped unseen workspace (src/kgp/assets/workspaces/unseen/*.yaml) with its robot replaced by the
 model's; per workspace ``--per`` seeded queries as ``kgp plan`` draws them; every row plans every query.
-The neural rows are ``kg-b-paper`` (the paper's Algorithm 1, no repair) and ``kg-hybrid`` with its repair
-step off (``repair=False``): the repair's collision spheres are the UR5e's (kgp.clearance), so for
-another robot only the unrepaired variants plan. Prints a markdown table: success, wall time per query
-(median and p95), flange path length (median over the solved ones) and the network calls.
+The neural rows are ``kg-b-paper`` (the paper's Algorithm 1, no repair), ``kg-b`` (with the repair step),
+``kg-hybrid`` with its repair step off (``repair=False``) and ``kg-hybrid`` as the registry makes it (with
+repair); the repair uses the model's robot's own collision spheres (kgp.clearance.sphere_model).
+Prints a markdown table: success, wall time per query (median and p95), flange path length (median
+over the solved ones), the network calls and the repaired steps (median).
 
     python tools/other_robot_models.py --model runs/ur5/best.pt --per 10 --time 1.0
 """
@@ -30,7 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from other_robot_baselines import UNSEEN, queries  # noqa: E402 - the same queries as the baselines' table
 
 #: The rows: (label, registry name, options).
-ROWS = (("rrtconnect", "rrtconnect", {}), ("kg-b-paper", "kg-b-paper", {}), ("kg-hybrid (no repair)", "kg-hybrid", {"repair": False}))
+ROWS = (("rrtconnect", "rrtconnect", {}), ("kg-b-paper", "kg-b-paper", {}), ("kg-b", "kg-b", {}),
+        ("kg-hybrid (no repair)", "kg-hybrid", {"repair": False}), ("kg-hybrid", "kg-hybrid", {}))
 
 
 def main() -> int:
@@ -42,8 +44,7 @@ def main() -> int:
     args = parser.parse_args()
     robot = load_checkpoint(model_file(args.model), robot=None)["robot"]
     network = resolve_model(args.model, robot)
-    # the registry's kg-hybrid (with repair) where the repair knows the robot: the UR5e
-    rows = ROWS + ((("kg-hybrid", "kg-hybrid", {}),) if robot == "ur5e" else ())
+    rows = ROWS
     results: dict[str, list] = {label: [] for label, _, _ in rows}
     for index, path in enumerate(sorted(UNSEEN.glob("*.yaml"))):
         workspace = dataclasses.replace(load_workspace(path), robot=robot)
@@ -56,16 +57,18 @@ def main() -> int:
                     elapsed = time.perf_counter() - began
                     if result.success:  # every solved path is re-validated here too, not only by the planner
                         assert checker.is_path_valid(result.waypoints), (label, path.name, number)
-                    results[label].append((result.success, elapsed, result.ee_path_length_m, result.network_calls))
+                    results[label].append((result.success, elapsed, result.ee_path_length_m, result.network_calls,
+                                           result.repair_rounds))
     print(f"robot {robot}, model {args.model}")
-    print("| planner | solved | time median [s] (p95) | flange path median [m] | network calls median |")
-    print("|---|---|---|---|---|")
+    print("| planner | solved | time median [s] (p95) | flange path median [m] | network calls median | repaired steps median |")
+    print("|---|---|---|---|---|---|")
     for label, rows in results.items():
         solved = [r for r in rows if r[0]]
         times = np.array([r[1] for r in rows])
         cost = np.median([r[2] for r in solved]) if solved else float("nan")
-        calls = np.median([r[3] for r in rows])
-        print(f"| {label} | {len(solved)}/{len(rows)} | {np.median(times):.3f} ({np.percentile(times, 95):.3f}) | {cost:.3f} | {calls:.0f} |")
+        calls, repaired = np.median([r[3] for r in rows]), np.median([r[4] for r in rows])
+        print(f"| {label} | {len(solved)}/{len(rows)} | {np.median(times):.3f} ({np.percentile(times, 95):.3f}) | {cost:.3f} "
+              f"| {calls:.0f} | {repaired:.0f} |")
     return 0
 
 

@@ -93,10 +93,9 @@ def test_a_model_for_the_problems_robot_benchmarks_and_another_robots_is_refused
     assert _run([*rows, "--model", "kg-static", "--out", str(tmp_path / "refused")]) == 2
     assert "checkpoint was trained for robot 'ur5e'; this needs 'ur5'" in capsys.readouterr().err
     assert not (tmp_path / "refused" / "runs.jsonl").exists()
-    # kg-b repairs with the UR5e's spheres only: refused before the first problem, for a row or as the margin reference
-    for planners, margins, needle in ((["kg-b"], [], "kg-b: the neural planners' repair knows the UR5e's"),
-                                      (["kg-b-paper"], ["--margins", "0.3"], "kg-b (the margin rows' reference): ")):
-        argv = ["bench", "--problems", str(folder), "--planners", *planners, "--against", "rrtstar" if margins else "rrtconnect",
-                *margins, "--model", str(model), "--out", str(tmp_path / "repair"), "--jobs", "1"]
-        assert _run(argv) == 2
-        assert needle in capsys.readouterr().err and not (tmp_path / "repair" / "runs.jsonl").exists()
+    # kg-b's repair takes the UR5 (its own collision spheres): the row runs
+    capsys.readouterr()
+    argv = ["bench", "--problems", str(folder), "--planners", "kg-b", "--against", "rrtconnect", "--max-time", "2",
+            "--model", str(model), "--out", str(tmp_path / "repair"), "--jobs", "1"]
+    assert _run(argv) == 0, capsys.readouterr().err
+    assert {r["planner"] for r in read_runs_csv(tmp_path / "repair" / "runs.csv")} == {"kg-b", "rrtconnect"}

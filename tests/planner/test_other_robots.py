@@ -1,6 +1,6 @@
 """Planning for the UR5 and for a robot given by URDF path (tests/assets/arm6.urdf): every OMPL
-planner returns a path that the checker re-validates; the neural planners refuse the shipped
-UR5e model (and their repair refuses another robot's scene) with one line."""
+planner, and kg-a, kg-b and kg-hybrid with their repair (the robot's own collision spheres), return
+paths that the checker re-validates; the neural planners refuse the shipped UR5e model in one line."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kgp.collision import CollisionChecker
-from kgp.errors import FormatError, InputError
+from kgp.errors import FormatError
 from kgp.metrics import densify, ee_path_length
 from kgp.planner.registry import make_planner
 from kgp.planner.models import resolve_model
@@ -70,10 +70,29 @@ def test_the_neural_planners_refuse_the_ur5e_model_in_one_line(robot):
     with pytest.raises(FormatError, match="checkpoint was trained for robot 'ur5e'; this needs") as info:
         resolve_model("kg-static", CollisionChecker(cell(robot)).robot.name)
     assert "\n" not in str(info.value)
-    from kgp.planner.repair import Projector, RepairOptions
 
-    with CollisionChecker(cell(robot)) as checker, pytest.raises(InputError, match="repair knows the UR5e's collision spheres only"):
-        Projector(checker, RepairOptions())
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_repairing_neural_planners_plan_for_the_robot_and_their_paths_are_valid(robot):
+    """kg-a, kg-b and kg-hybrid with a stand-in predictor that walks straight into the obstacles: the
+    repair (the robot's spheres) turns many of its steps into progress; every path is re-validated."""
+    from standin import StepToward
+
+    rng = np.random.default_rng(17)
+    with CollisionChecker(cell(robot)) as checker:
+        roadmap = Roadmap(checker, RoadmapConfig(nodes=600, seed=1))
+        queries = [random_query(checker, rng, roadmap=roadmap) for _ in range(6)]
+        for name in ("kg-a", "kg-b", "kg-hybrid"):
+            planner = make_planner(name, model=StepToward())
+            results = [planner.plan(checker, start, goal, time_limit=5.0, seed=3) for start, goal in queries]
+            for (start, goal), result in zip(queries, results):
+                if result.success:
+                    path = np.asarray(result.waypoints)
+                    assert np.array_equal(path[0], start) and np.array_equal(path[-1], goal)
+                    assert checker.first_invalid_segment(path) is None, name
+                    assert checker.is_valid_batch(densify(path, checker.resolution)).all(), name
+            assert sum(r.repair_rounds for r in results) > 0, name  # the repair ran, for this robot
+            assert sum(r.success for r in results) >= (6 if name == "kg-hybrid" else 1), name
 
 
 def test_kgp_plan_follows_the_workspace_robot_and_refuses_the_ur5e_model(tmp_path):
@@ -92,8 +111,9 @@ def test_kgp_plan_follows_the_workspace_robot_and_refuses_the_ur5e_model(tmp_pat
 
 
 def test_oracle_train_plan_for_ur5_record_the_robot_end_to_end(tmp_path):
-    """A tiny ur5 model: the dataset and the checkpoint record ur5, kg-b-paper (no repair) plans with it
-    and the path is re-validated, kg-hybrid refuses (its repair is the UR5e's), the UR5e refuses the model."""
+    """A tiny ur5 model trained with the clearance penalty (the UR5's spheres): the dataset and the checkpoint
+    record ur5, kg-b-paper and kg-hybrid (with repair) plan with it and their paths are re-validated, the
+    UR5e refuses the model."""
     import h5py
     import torch
 
@@ -107,7 +127,8 @@ def test_oracle_train_plan_for_ur5_record_the_robot_end_to_end(tmp_path):
     assert run.returncode == 0, run.stderr
     with h5py.File(tmp_path / "d.h5") as data:
         assert data.attrs["robot"] == "ur5"
-    run = kgp("train", "--data", "d.h5", "--out", "run", "--epochs", "1", "--hidden", "8", "--layers", "1", "--threads", "1")
+    run = kgp("train", "--data", "d.h5", "--out", "run", "--epochs", "1", "--hidden", "8", "--layers", "1", "--threads", "1",
+              "--clearance", "1", "--self-clearance", "1")
     assert run.returncode == 0, run.stderr
     assert torch.load(tmp_path / "run" / "last.pt", weights_only=True)["robot"] == "ur5"
     run = kgp("plan", "-w", "w.yaml", "--planner", "kg-b-paper", "--model", "run/last.pt", "--seed", "3", "--time", "1",
@@ -118,8 +139,11 @@ def test_oracle_train_plan_for_ur5_record_the_robot_end_to_end(tmp_path):
     if document["success"]:
         with CollisionChecker(cell("ur5")) as checker:
             assert checker.is_valid_batch(densify(np.asarray(document["waypoints"]), checker.resolution)).all()
-    run = kgp("plan", "-w", "w.yaml", "--planner", "kg-hybrid", "--model", "run/last.pt", "--seed", "3")
-    assert run.returncode == 2 and "repair knows the UR5e's collision spheres only" in run.stderr
+    run = kgp("plan", "-w", "w.yaml", "--planner", "kg-hybrid", "--model", "run/last.pt", "--seed", "3", "--time", "5",
+              "--out", "h.json")
+    assert run.returncode == 0, run.stderr  # kg-hybrid fills what the network misses with RRTConnect
+    with CollisionChecker(cell("ur5")) as checker:
+        assert checker.is_valid_batch(densify(np.asarray(read_path(tmp_path / "h.json")["waypoints"]), checker.resolution)).all()
     run = kgp("plan", "-w", str(REPO / "src" / "kgp" / "assets" / "workspaces" / "unseen" / "a.yaml"), "--planner", "kg-b-paper",
               "--model", "run/last.pt")
     assert run.returncode == 2 and "checkpoint was trained for robot 'ur5'; this needs 'ur5e'" in run.stderr

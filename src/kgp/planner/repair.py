@@ -6,7 +6,7 @@ or two inside a box, a self-collision, or a motion that clips a corner
 (docs/results.md). :func:`repair` turns many of them into progress:
 
 1. **Projection.** The infeasible state is pushed out of collision along the
-   gradient of a differentiable penetration (:mod:`kgp.clearance`'s spheres:
+   gradient of a differentiable penetration (:mod:`kgp.clearance`'s spheres of the checker's robot:
    ``relu(r + margin - d)^2`` against the obstacles (boxes, cylinders, spheres:
    exact signed distances) and the worker's arm, plus the
    self-penetration of link pairs the checker tests), at most ``steps``
@@ -34,12 +34,11 @@ import torch
 from numba import njit
 
 from kgp.clearance import (
-    _CENTRES, _LINKS, _PAIR_I, _PAIR_J, _RADII, CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance,
-    self_penetration_of, sphere_centres, sphere_radii,
+    CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance, self_penetration_of, sphere_centres,
+    sphere_model, sphere_radii,
 )
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.robot import _FIXED
 
 
 @dataclass(frozen=True)
@@ -79,24 +78,27 @@ class Projector:
     Built once per workspace (``checker`` gives the workspace, the robot and its limits); the
     worker's arm is an argument of every call, its ``pose`` (joints (4, 3) [m], or None: no arm),
     since the dynamic simulation moves it between queries.
+
+    Raises:
+        InputError: the robot has a box or a cylinder on a moving link, which the spheres do not
+            cover (:func:`kgp.clearance.sphere_model`; one line).
     """
 
     def __init__(self, checker: CollisionChecker, options: RepairOptions) -> None:
-        if checker.robot.name != "ur5e":  # kgp.clearance's spheres and DH chain are the UR5e's
-            raise InputError(f"the neural planners' repair knows the UR5e's collision spheres only, not robot "
-                             f"{checker.robot.name!r}; plan with an OMPL planner (rrtconnect, ...)")
         self.workspace = checker.workspace
         self.robot = checker.robot
         self.options = options
+        self.spheres = sphere_model(checker.robot)
+        self._pair_margins = np.ascontiguousarray(self.spheres.pair_margins(options.self_margin_m))
         base, centre, rotation, half, mask, kind = obstacle_arrays([checker.workspace])
         as64 = lambda a: torch.as_tensor(a, dtype=torch.float64)  # noqa: E731
         self._base, self._centre, self._rotation, self._half = as64(base), as64(centre), as64(rotation), as64(half)
         self._mask = torch.as_tensor(mask)
         self._kind = torch.as_tensor(kind)
-        self._radii = sphere_radii(torch.float64)
+        self._radii = sphere_radii(torch.float64, robot=self.robot)
         arm = checker.workspace.human
         self._arm_radii = None if arm is None else as64(arm.radii)
-        self._np_base = np.asarray(checker.workspace.base, dtype=float)
+        self._np_root = np.ascontiguousarray(self.spheres.root_frame(checker.workspace.base))
         self._np_centre, self._np_rotation, self._np_half, self._np_kind = (
             np.ascontiguousarray(a[0][mask[0]]) for a in (centre, rotation, half, kind))
         self._np_arm_radii = None if arm is None else np.asarray(arm.radii, dtype=float)
@@ -107,8 +109,8 @@ class Projector:
         """``sum relu(r + margin - d)^2`` [m^2] over spheres x (boxes, the arm's capsules), plus
         the self-penetration with its margin; q (B, 6) [rad] float64 -> (B,)."""
         batch = q.shape[0]
-        centres = sphere_centres(q, self._base.expand(batch, 3))
-        total = self_penetration_of(centres, self.options.self_margin_m)
+        centres = sphere_centres(q, self._base.expand(batch, 3), self.robot)
+        total = self_penetration_of(centres, self.options.self_margin_m, self.robot)
         reach_base = self._radii[None, :, None] + self.options.margin_m
         if self._mask.any():
             distance = obstacle_signed_distance(centres, self._centre.expand(batch, -1, -1), self._rotation.expand(batch, -1, -1, -1),
@@ -133,9 +135,10 @@ class Projector:
             arm_a, arm_axis, arm_radii = joints[:-1].copy(), np.diff(joints, axis=0), self._np_arm_radii
         else:
             arm_a, arm_axis, arm_radii = np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
-        return _penalty_kernel(q, self._np_base, _FIXED, _LINKS, _CENTRES, _RADII, self._np_centre, self._np_rotation,
-                               self._np_half, self._np_kind, self.options.margin_m, _PAIR_I, _PAIR_J, self.options.self_margin_m,
-                               arm_a, arm_axis, arm_radii)
+        spheres = self.spheres
+        return _penalty_kernel(q, self._np_root, spheres.fixed, spheres.links, spheres.centres, spheres.radii, self._np_centre,
+                               self._np_rotation, self._np_half, self._np_kind, self.options.margin_m, spheres.pair_i,
+                               spheres.pair_j, self._pair_margins, arm_a, arm_axis, arm_radii)
 
     def project(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
         """Configurations (B, 6) [rad] moved down the penalty's gradient until it is 0 (or ``steps`` ran out).
@@ -204,10 +207,11 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
 
 
 @njit(cache=True)
-def _frames(q, base, fixed, frames, rz) -> None:
-    """Forward kinematics of one configuration q (6,) into ``frames`` (8, 4, 4), as :func:`kgp.robot.link_frames`."""
-    current = np.eye(4)
-    current[0, 3], current[1, 3], current[2, 3] = base[0], base[1], base[2]
+def _frames(q, root, fixed, frames, rz) -> None:
+    """Forward kinematics of one configuration q (6,) into ``frames`` (8, 4, 4): the frames of
+    :class:`kgp.clearance.SphereModel` from frame 0, ``root`` (4, 4) (for the UR robots
+    :func:`kgp.robot.link_frames`)."""
+    current = root.copy()
     frames[0] = current
     for i in range(6):
         c, s = np.cos(q[i]), np.sin(q[i])
@@ -307,12 +311,13 @@ def _obstacle_terms(value, p, radii, box_centre, box_rotation, box_half, box_kin
 
 @njit(cache=True)
 def _self_terms(value, p, radii, pair_i, pair_j, self_margin, grad_p) -> float:
-    """``value`` plus the self-penetration of the checked sphere pairs; adds dL/dp to ``grad_p``."""
+    """``value`` plus the self-penetration of the checked sphere pairs, each with its ``self_margin`` (S,)
+    (:meth:`kgp.clearance.SphereModel.pair_margins`); adds dL/dp to ``grad_p``."""
     for n in range(pair_i.shape[0]):
         i, j = pair_i[n], pair_j[n]
         dx, dy, dz = p[i, 0] - p[j, 0], p[i, 1] - p[j, 1], p[i, 2] - p[j, 2]
         distance = np.sqrt(dx * dx + dy * dy + dz * dz)
-        reach = radii[i] + radii[j] + self_margin - distance
+        reach = radii[i] + radii[j] + self_margin[n] - distance
         if reach <= 0:
             continue
         value += reach * reach
@@ -348,15 +353,16 @@ def _arm_terms(value, p, radii, arm_a, arm_axis, arm_radii, margin, grad_p) -> f
 
 
 @njit(cache=True)
-def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
+def _penalty_kernel(q, root, fixed, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
                     self_margin, arm_a, arm_axis, arm_radii):
     """:meth:`Projector.penalty` and its gradient for configurations q (B, 6) [rad]; ((B,), (B, 6)).
 
-    Forward kinematics as :func:`kgp.robot.link_frames`; each sphere centre p gets dL/dp,
+    Forward kinematics by :func:`_frames` from frame 0 ``root`` (4, 4) (:meth:`kgp.clearance.SphereModel.root_frame`);
+    each sphere centre p gets dL/dp,
     and a revolute joint j (axis z_j through o_j) moves it by z_j x (p - o_j), so
     dL/dq_j = z_j . sum (p - o_j) x dL/dp over the spheres on links after joint j.
     ``box_kind`` (M,): each obstacle's shape (kgp.clearance's BOX, CYLINDER, SPHERE; ``box_half`` as
-    :func:`kgp.clearance.obstacle_arrays` gives it).
+    :func:`kgp.clearance.obstacle_arrays` gives it); ``self_margin`` (S,) per sphere pair.
     """
     batch, spheres = q.shape[0], links.shape[0]
     total = np.zeros(batch)
@@ -366,7 +372,7 @@ def _penalty_kernel(q, base, fixed, links, local, radii, box_centre, box_rotatio
     grad_p = np.empty((spheres, 3))
     rz = np.zeros((4, 4))
     for b in range(batch):
-        _frames(q[b], base, fixed, frames, rz)
+        _frames(q[b], root, fixed, frames, rz)
         for k in range(spheres):
             f = frames[links[k]]
             for a in range(3):

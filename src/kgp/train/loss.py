@@ -26,6 +26,7 @@ class MotionTensors:
     def __init__(self, data: MotionSet, model: KGNet, device: torch.device) -> None:
         f32 = torch.float32
         self.model = model
+        self.robot = model.config.robot  # the clearance spheres are this robot's (kgp.clearance.sphere_model)
         self.current = torch.as_tensor(data.current, dtype=f32, device=device)
         self.target = torch.as_tensor(data.target, dtype=f32, device=device)
         self.goal = torch.as_tensor(data.goal, dtype=f32, device=device)
@@ -70,15 +71,16 @@ class MotionTensors:
         if clearance > 0:
             error = error + clearance * self.penalty(pred, idx, margin)
         if self_clearance > 0:
-            error = error + self_clearance * self_penetration(pred)
+            error = error + self_clearance * self_penetration(pred, robot=self.robot)
         return error
 
     def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
         """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`) of predictions (S, 6) of samples ``idx``, (S,)."""
         base, centre, rotation, half, mask, kind = (a[self.workspace[idx]] for a in self.boxes)
-        value = penetration(pred, base, centre, rotation, half, mask, margin, kind=kind)
+        value = penetration(pred, base, centre, rotation, half, mask, margin, kind=kind, robot=self.robot)
         if self.human is not None:
-            value = value + human_penetration(pred, base, self.human[idx], self.human_radii[self.workspace[idx]], margin)
+            value = value + human_penetration(pred, base, self.human[idx], self.human_radii[self.workspace[idx]], margin,
+                                              robot=self.robot)
         return value
 
 
