@@ -28,7 +28,9 @@ class KGNet(nn.Module):
     step toward the goal for ``straight_prior``); see :data:`ARCHS`.
 
     :meth:`forward` is the literal dense product; :meth:`propagate_grouped` (training)
-    and :meth:`predict` (planning) compute the same without N x N matrices.
+    and :meth:`predict` (planning) compute the same without N x N matrices; ``predict``
+    without torch for float32 networks on the CPU (:mod:`kgp.model.inference`), with
+    :meth:`predict_torch` as its reference.
 
     Args:
         config: the :class:`ModelConfig`.
@@ -48,7 +50,7 @@ class KGNet(nn.Module):
         readout = config.hidden * (1 + JOINTS if config.spec.joint_readout else 1)
         self.output = nn.Linear(readout, 6)
         self._shared = SharedNodes()  # predict's cache (a plain object: not in the state dict)
-        #: ``predict`` runs :mod:`kgp.model.inference` (numpy) where it covers the network; False: torch.
+        #: ``predict`` runs :mod:`kgp.model.inference` (numba, no torch) where it covers the network; False: torch.
         #: Default True unless ``KGP_TORCH_INFERENCE=1`` was set when the network was built.
         self.fast_inference = not inference.torch_inference_forced()
         self._parameters_seen: tuple[torch.Tensor, ...] | None = None
@@ -165,10 +167,11 @@ class KGNet(nn.Module):
 
         Forward and backward branches of the bi-directional planner go in one call:
         ``current = [q_a, q_b]``, ``goal = [q_b, q_a]``. The obstacle / human nodes' part is
-        computed once per workspace (:mod:`kgp.model.planning`); the per-step part runs in float32
-        numpy (:mod:`kgp.model.inference`, about 10x faster than torch for B = 1 or 2, equal to
-        float32 rounding) where :func:`kgp.model.inference.supported` covers the network and
-        :attr:`fast_inference` is on, else in torch (:meth:`predict_torch`).
+        computed once per workspace, arm pose and batch size (:mod:`kgp.model.planning`); where
+        :func:`kgp.model.inference.supported` covers the network (float32 on the CPU) and
+        :attr:`fast_inference` is on, everything runs without torch (:mod:`kgp.model.inference`:
+        one float32 numba kernel per call, 11-15x faster than torch for B = 1 or 2, equal to it
+        within 1e-5 rad, tested), else in torch (:meth:`predict_torch`). Any B.
 
         Args:
             current: (B, 6) or (6,) [rad].
