@@ -1,6 +1,7 @@
 """Timed execution before and after the braking rule, side by side on the same episodes.
 
     python tools/dynamic_timed_compare.py --episodes 50 --variants base,new,new20 --out bench/timed-compare
+    python tools/dynamic_timed_compare.py --episodes 50 --variants base20,new20 --lookahead 1.0
 
 The dynamic benchmark's episodes (``kgp bench --dynamic -w workspaces/dynamic/ws01-worker.yaml
 --seed 0 --timed``), every row, run interleaved in one process, episode by episode, through:
@@ -99,10 +100,11 @@ def main() -> int:
     parser.add_argument("--rows", default=",".join(ROWS))
     parser.add_argument("--variants", default="base,new")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--lookahead", type=float, default=0.5, help="lookahead_s [s]")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
     workspace, motion, _ = load_scene_with_arm(args.workspace, None)
-    config = SimulationConfig(timed=True)
+    config = SimulationConfig(timed=True, lookahead_s=args.lookahead)
     base, variants, rows = load_base(), args.variants.split(","), make_rows(args.rows.split(","))
     loops = {v: runner(v, base, config) for v in variants}
     model = resolve_model(None, workspace.robot)
