@@ -21,14 +21,14 @@ a cylinder on a moving link is refused in one line (the fast checker refuses it 
 
 Forward kinematics is :func:`kgp.robot.link_frames` written in torch for the UR robots (tested
 equal to it), and the URDF's joint origins and axes otherwise (:func:`chain_frames`).
-Every function takes ``robot`` (a :class:`~kgp.robot.Robot` or its name; default the UR5e).
+The functions that place spheres take ``robot`` (a :class:`~kgp.robot.Robot`, its name or its
+:class:`SphereModel`; default the UR5e).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -177,7 +177,8 @@ def _urdf_model(robot: Robot, model) -> SphereModel:
         joint = by_child[child]
         _, offset = carrier(joint.parent)
         before.append(offset @ _homogeneous(joint.rotation, joint.translation) @ align[i])
-    fixed = np.stack([align[i].T @ before[i + 1] for i in range(5)] + [align[5].T @ carrier(model.links.index(robot.link_names[7]))[1]])
+    tool = carrier(model.links.index(robot.link_names[7]))[1]
+    fixed = np.stack([align[i].T @ before[i + 1] for i in range(5)] + [align[5].T @ tool])
     frame_of = {child: i + 1 for i, child in enumerate(moving)}
     links, centres, radii, urdf = [], [], [], []
     for capsule in model.capsules:
@@ -191,8 +192,9 @@ def _urdf_model(robot: Robot, model) -> SphereModel:
             centres.append(to_frame[:3, :3] @ centre + to_frame[:3, 3])
             radii.append(capsule.radius)
     pair_i, pair_j = _pairs(np.asarray(urdf, dtype=np.int64), model)
-    return _with_gaps(SphereModel(robot.name, before[0], fixed, np.asarray(links, dtype=np.int64), np.asarray(centres).reshape(-1, 3),
-                                  np.asarray(radii, dtype=float), pair_i, pair_j, np.zeros(0)), robot)
+    spheres = SphereModel(robot.name, before[0], fixed, np.asarray(links, dtype=np.int64), np.asarray(centres).reshape(-1, 3),
+                          np.asarray(radii, dtype=float), pair_i, pair_j, np.zeros(0))
+    return _with_gaps(spheres, robot)
 
 
 def _with_gaps(spheres: SphereModel, robot: Robot) -> SphereModel:
@@ -203,7 +205,7 @@ def _with_gaps(spheres: SphereModel, robot: Robot) -> SphereModel:
     distance = np.linalg.norm(centres[:, spheres.pair_i] - centres[:, spheres.pair_j], axis=-1)
     fixed = distance.max(axis=0) - distance.min(axis=0) < 1e-9
     gap = distance.min(axis=0) - spheres.radii[spheres.pair_i] - spheres.radii[spheres.pair_j]
-    return dataclasses.replace(spheres, pair_gap=np.where(fixed, gap, np.inf))
+    return replace(spheres, pair_gap=np.where(fixed, gap, np.inf))
 
 
 @lru_cache(maxsize=32)
@@ -217,7 +219,8 @@ def _sphere_model(name: str) -> SphereModel:
 
 
 def sphere_model(robot: Robot | SphereModel | str | None = None) -> SphereModel:
-    """The :class:`SphereModel` of ``robot`` (a Robot or its name; None: the UR5e), built once per robot.
+    """The :class:`SphereModel` of ``robot`` (a Robot or its name; None: the UR5e; a SphereModel: itself),
+    built once per robot.
 
     Raises:
         InputError: the robot has a box or a cylinder on a moving link (one line).
@@ -227,7 +230,8 @@ def sphere_model(robot: Robot | SphereModel | str | None = None) -> SphereModel:
     return _sphere_model("ur5e" if robot is None else robot if isinstance(robot, str) else robot.name)
 
 
-def chain_frames(q: torch.Tensor, base: torch.Tensor | None = None, robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def chain_frames(q: torch.Tensor, base: torch.Tensor | None = None,
+                 robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
     """The frames of :class:`SphereModel` (for the UR robots the URDF link frames), (B, 8, 4, 4), for
     configurations (B, 6) [rad]; base (B, 3) or (3,) [m]."""
     spheres = sphere_model(robot)
@@ -262,7 +266,8 @@ def link_frames(q: torch.Tensor, base: torch.Tensor | None = None) -> torch.Tens
     return chain_frames(q, base)
 
 
-def sphere_centres(q: torch.Tensor, base: torch.Tensor | None = None, robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def sphere_centres(q: torch.Tensor, base: torch.Tensor | None = None,
+                   robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
     """World centres [m] of the collision spheres, (B, P, 3)."""
     spheres = sphere_model(robot)
     frames = chain_frames(q, base, robot)[:, torch.as_tensor(spheres.links)]  # (B, P, 4, 4)
