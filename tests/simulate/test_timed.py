@@ -131,10 +131,12 @@ def random_crossing(rng) -> "HumanMotion":
 @pytest.mark.parametrize("name", ["kg-b", "rrtconnect"])
 def test_with_the_braking_rule_no_contact_happens_while_the_robot_moves(checker, name):
     """Seeded hands reaching into the swing: the re-planning robot touches the arm only while standing
-    still (each contact tick is classified), within the joint limits; the blind robot runs into it
-    while moving (so the classification does find moving contacts)."""
+    still (each contact tick is classified), within the joint limits; the blind kg-b robot runs into
+    it while moving (so the classification does find moving contacts)."""
     from kgp.bench.dynamic import contact_classes
+    from kgp.planning.ompl import seed_ompl
 
+    seed_ompl(14)  # RRTConnect's paths then do not depend on the tests that ran before
     rng = np.random.default_rng(14)
     moving_blind = 0
     for _ in range(4):
@@ -147,4 +149,7 @@ def test_with_the_braking_rule_no_contact_happens_while_the_robot_moves(checker,
         assert contact_classes(safe)["contacts_moving"] == 0
         assert not np.any(safe.contact_ticks & safe.moving)
         moving_blind += contact_classes(blind)["contacts_moving"]
-    assert moving_blind > 0
+    if name == "kg-b":
+        # its stand-in plans the straight swing, so the blind robot meets the hand while moving; an
+        # RRTConnect path may go round the hand's way in by chance
+        assert moving_blind > 0
