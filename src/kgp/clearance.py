@@ -15,8 +15,9 @@ Each robot's collision capsules (:class:`SphereModel`: the UR robots' :data:`kgp
 and :data:`kgp.robot.UR5_CAPSULES`, a URDF robot's ``<capsule>`` and ``<sphere>`` shapes) are
 covered by spheres of their radius centred along their axes, at most half a radius apart: their
 union lies inside the capsule and misses at most 3.2% of its radius (1.9 mm on the UR5e's upper
-arm) between two spheres. The root link's shapes never move and the checker tests them against
-the arm only, so they have no spheres (the UR5e's base housing has none); a robot with a box or
+arm) between two spheres. The shapes of the root link (and of links fixed to it, a pedestal) never
+move: they have no spheres (the UR5e's base housing has none), since against an obstacle they would
+add a constant no joint can change; a robot with a box or
 a cylinder on a moving link is refused in one line (the fast checker refuses it too).
 
 Forward kinematics is :func:`kgp.robot.link_frames` written in torch for the UR robots (tested
