@@ -17,7 +17,7 @@ covered by spheres of their radius centred along their axes, at most half a radi
 union lies inside the capsule and misses at most 3.2% of its radius (1.9 mm on the UR5e's upper
 arm) between two spheres. The shapes of the root link (and of links fixed to it, a pedestal) never
 move: they have no spheres (the UR5e's base housing has none), since against an obstacle they would
-add a constant no joint can change; a robot with a box or
+add a constant no joint can change; the arm touching them is left to the checker. A robot with a box or
 a cylinder on a moving link is refused in one line (the fast checker refuses it too).
 
 Forward kinematics is :func:`kgp.robot.link_frames` written in torch for the UR robots (tested
