@@ -70,9 +70,9 @@ def bench(
     episodes: Annotated[int, typer.Option("--episodes", min=1, help="--dynamic: seeded episodes (start, goal, start time in the motion).")] = 100,
     rate: Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="--dynamic: control rate [Hz].")] = 30.0,
     speed: Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="--dynamic: largest joint speed [rad/s].")] = 1.0,
-    lookahead: Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s].")] = 0.5,
+    lookahead: Annotated[Optional[float], typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")] = None,
     time_limit: Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s].")] = 30.0,
-    replan_time: Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s].")] = 0.04,
+    replan_time: Annotated[Optional[float], typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")] = None,
     rejoin: Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="--dynamic: re-plan locally first, to the path past the blocked stretch; then to the goal.")] = True,
     timed: Annotated[bool, typer.Option("--timed", help="--dynamic: follow timed trajectories (UR5e limits; see kgp simulate --timed) instead of --speed.")] = False,
 ) -> None:
@@ -87,7 +87,9 @@ def bench(
 
             raise InputError("--dynamic draws its episodes in one --workspace; --problems is for the static benchmark")
         from kgp.simulate import SimulationConfig
+        from kgp.simulate.config import execution_defaults
 
+        lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
         config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
                                   replan_time_s=replan_time, rejoin=rejoin, timed=timed)
         from kgp.bench.dynamic import make_rows

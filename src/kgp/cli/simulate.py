@@ -14,9 +14,9 @@ from kgp.cli._common import Checker, Force, ModelPath, Seed, console, query, ref
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
 Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Largest joint speed [rad/s].")]
-Lookahead = Annotated[float, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s].")]
+Lookahead = Annotated[Optional[float], typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")]
 TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
-ReplanTime = Annotated[float, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s].")]
+ReplanTime = Annotated[Optional[float], typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")]
 Rejoin = Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="Re-plan locally first, to the path past the blocked stretch; then to the goal.")]
 
 
@@ -31,9 +31,9 @@ def simulate(
     t0: Annotated[float, typer.Option("--t0", help="Motion time [s] at which the episode starts.")] = 0.0,
     rate: Rate = 30.0,
     speed: Speed = 1.0,
-    lookahead: Lookahead = 0.5,
+    lookahead: Lookahead = None,
     time_limit: TimeLimit = 30.0,
-    replan_time: ReplanTime = 0.04,
+    replan_time: ReplanTime = None,
     rejoin: Rejoin = True,
     timed: Annotated[bool, typer.Option("--timed", help="Follow the timed trajectory (UR5e limits pi rad/s, 5 rad/s^2; stops at waypoints; brakes before re-plans) instead of --speed.")] = False,
     out: Annotated[Optional[Path], typer.Option("--out", help="Write the episode JSON (kgp-episode/1) here.")] = None,
@@ -50,6 +50,7 @@ def simulate(
     from kgp.planner.registry import is_neural, make_planner
     from kgp.planner.models import resolve_model
     from kgp.simulate import SimulationConfig
+    from kgp.simulate.config import execution_defaults
     from kgp.simulate import simulate as run_episode
     from kgp.simulate.episodefile import write_episode
 
@@ -57,6 +58,7 @@ def simulate(
     for target in (out, render):
         if target is not None:
             refuse_overwrite(target, force)
+    lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
     config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
                               replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin, timed=timed)
     network = resolve_model(model, scene.robot) if is_neural(planner) else None

@@ -7,6 +7,25 @@ from dataclasses import dataclass
 from kgp.errors import InputError
 
 
+#: Defaults of the look-ahead [s] and the re-plan budget [s] for timed execution (``--timed``),
+#: where the look-ahead must cover the braking distance and a failing re-plan runs to its budget
+#: while the robot holds: on the shipped dynamic cell (50 episodes, kg-hybrid, loaded machine)
+#: 1.0 s / 0.02 s reached the goal in 96-98% of episodes with 11-16 ms median and 20-21 ms p95
+#: re-plan latency, against 92-94% and 32 ms at the constant-speed defaults 0.5 s / 0.04 s
+#: (docs/simulate.md).
+TIMED_LOOKAHEAD_S = 1.0
+TIMED_REPLAN_TIME_S = 0.02
+
+
+def execution_defaults(timed: bool, lookahead_s: float | None, replan_time_s: float | None) -> tuple[float, float]:
+    """(look-ahead, re-plan budget) [s]: the given values, else the defaults of the execution mode."""
+    if lookahead_s is None:
+        lookahead_s = TIMED_LOOKAHEAD_S if timed else SimulationConfig.lookahead_s
+    if replan_time_s is None:
+        replan_time_s = TIMED_REPLAN_TIME_S if timed else SimulationConfig.replan_time_s
+    return lookahead_s, replan_time_s
+
+
 @dataclass(frozen=True)
 class SimulationConfig:
     """The control loop's settings.
