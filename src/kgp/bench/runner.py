@@ -208,10 +208,13 @@ def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
             model.predict(q, q, workspace.corners(), human=np.zeros((humans, 3)))
         else:
             model.predict(q, q, workspace.corners())
-        if checker.robot.name == "ur5e":  # the repair's kernels (UR5e-only, like the repair)
-            from kgp.planner.repair import Projector, RepairOptions  # noqa: PLC0415
+        from kgp.errors import InputError  # noqa: PLC0415
+        from kgp.planner.repair import Projector, RepairOptions  # noqa: PLC0415
 
+        try:  # the repair's kernels; a robot the repair refuses never gets a repairing row
             Projector(checker, RepairOptions()).penalty_and_gradient(q)
+        except InputError:
+            pass
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
