@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import box_arrays, box_signed_distance, link_frames, penetration, sphere_centres, sphere_radii
+from kgp.clearance import link_frames, penetration, sphere_centres, sphere_radii
+from kgp.distances import box_arrays, box_signed_distance
 from kgp.collision import CollisionChecker
 from kgp.robot import CAPSULES, LINK_NAMES
 from kgp.robot import link_frames as numpy_link_frames
@@ -101,7 +102,7 @@ def test_the_penalty_has_a_gradient_that_pushes_out_of_the_boxes(rng):
 
 
 def test_segment_distance_matches_a_dense_sampling_of_the_segment(rng):
-    from kgp.clearance import segment_distance
+    from kgp.distances import segment_distance
 
     points = rng.uniform(-1, 1, (1, 50, 3))
     a, b = rng.uniform(-1, 1, (1, 2, 3)), rng.uniform(-1, 1, (1, 2, 3))

@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import (
-    obstacle_arrays, penetration, self_penetration, sphere_centres, sphere_model, sphere_radii,
-)
+from kgp.clearance import penetration, self_penetration, sphere_centres, sphere_model, sphere_radii
+from kgp.distances import obstacle_arrays
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.geometry.urdf import read_urdf
@@ -84,7 +83,7 @@ def test_the_ur5e_torch_penalty_is_todays_bit_for_bit(dtype, rng):
     arrays = [torch.as_tensor(a) for a in obstacle_arrays([workspace])]
     b, c, r, h, mask, kind = (a.expand(len(q), *a.shape[1:]) for a in arrays)
     b, c, r, h = (a.to(dtype) for a in (b, c, r, h))
-    from kgp.clearance import obstacle_signed_distance
+    from kgp.distances import obstacle_signed_distance
 
     reach = torch.as_tensor(_spheres_before()[2], dtype=dtype)[None, :, None] + 0.02 - obstacle_signed_distance(
         _centres_before(q, b), c, r, h, kind)

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import box_arrays, obstacle_arrays, obstacle_signed_distance, penetration
+from kgp.clearance import penetration
+from kgp.distances import box_arrays, obstacle_arrays, obstacle_signed_distance
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.geometry import kernels

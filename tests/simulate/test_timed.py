@@ -11,7 +11,7 @@ import pytest
 from kgp.collision import CollisionChecker
 from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
-from kgp.simulate.timed import Motion, back_along, brake
+from kgp.simulate.motion import Motion, back_along, brake
 from kgp.trajectory import Limits, distance_to_polyline
 
 from scenario import GOAL, START, WORKSPACE, crossing_motion

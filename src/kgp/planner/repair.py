@@ -33,10 +33,8 @@ import numpy as np
 import torch
 from numba import njit
 
-from kgp.clearance import (
-    CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance, self_penetration_of, sphere_centres,
-    sphere_model, sphere_radii,
-)
+from kgp.clearance import self_penetration_of, sphere_centres, sphere_model, sphere_radii
+from kgp.distances import CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 
@@ -226,7 +224,7 @@ def _frames(q, root, fixed, frames, rz) -> None:
 @njit(cache=True)
 def _distance(lx, kind, half) -> float:
     """Signed distance [m] of the local point ``lx`` (3,) to one obstacle (``kind``, ``half`` as
-    :func:`kgp.clearance.obstacle_arrays` gives them)."""
+    :func:`kgp.distances.obstacle_arrays` gives them)."""
     if kind == SPHERE:
         return np.sqrt(lx[0] * lx[0] + lx[1] * lx[1] + lx[2] * lx[2]) - half[0]
     if kind == CYLINDER:
@@ -361,8 +359,8 @@ def _penalty_kernel(q, root, fixed, links, local, radii, box_centre, box_rotatio
     each sphere centre p gets dL/dp,
     and a revolute joint j (axis z_j through o_j) moves it by z_j x (p - o_j), so
     dL/dq_j = z_j . sum (p - o_j) x dL/dp over the spheres on links after joint j.
-    ``box_kind`` (M,): each obstacle's shape (kgp.clearance's BOX, CYLINDER, SPHERE; ``box_half`` as
-    :func:`kgp.clearance.obstacle_arrays` gives it); ``self_margin`` (S,) per sphere pair.
+    ``box_kind`` (M,): each obstacle's shape (kgp.distances' BOX, CYLINDER, SPHERE; ``box_half`` as
+    :func:`kgp.distances.obstacle_arrays` gives it); ``self_margin`` (S,) per sphere pair.
     """
     batch, spheres = q.shape[0], links.shape[0]
     total = np.zeros(batch)
