@@ -45,7 +45,8 @@ def q(values) -> str:
 
 def test_simulate_writes_the_episode_and_its_gif(files, kgp):
     common = ("simulate", "-w", files / "crossing.yaml", "--human", files / "motion.csv", "--start", q(START),
-              "--goal", q(GOAL), "--model", files / "tiny.pt", "--time-limit", "8")
+              "--goal", q(GOAL), "--model", files / "tiny.pt", "--time-limit", "8",
+              "--replan-time", "2")  # the wiring is under test, not whether a re-plan beats 40 ms on a loaded machine
     done = kgp(*common, "--out", files / "run.json", "--render", files / "run.gif", "--fps", "4")
     assert done.returncode == 0, done.stderr
     episode = json.loads((files / "run.json").read_text())
