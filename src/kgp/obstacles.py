@@ -15,6 +15,7 @@ from typing import Any, ClassVar, Union
 
 import numpy as np
 
+from kgp._numbers import as_number
 from kgp.errors import WorkspaceError, shown
 from kgp.rotations import rpy_matrix
 
@@ -63,13 +64,8 @@ def _check_length(obstacle, label: str) -> None:
     """Validate the positive length ``label`` (a radius or a length [m]) of ``obstacle`` in place."""
     value = getattr(obstacle, label)
     lo, hi = SIZE_RANGE_M
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise WorkspaceError(f"obstacle {obstacle.name!r}: {label} must be a number in [{lo:g}, {hi:g}] m, got {shown(value)}")
-    try:
-        number = float(value)
-    except OverflowError:
-        number = math.inf
-    if not (lo <= number <= hi):  # NaN fails too
+    number = as_number(value)
+    if number is None or not (lo <= number <= hi):  # NaN fails too
         raise WorkspaceError(f"obstacle {obstacle.name!r}: {label} must be a number in [{lo:g}, {hi:g}] m, got {shown(value)}")
     object.__setattr__(obstacle, label, number)
 
@@ -259,12 +255,9 @@ def three_numbers(value: Any, label: str) -> tuple[float, float, float]:
         raise WorkspaceError(f"{label} must be a list of 3 numbers, got {shown(value)}")
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        number = as_number(v)
+        if number is None:
             raise WorkspaceError(f"{label} must be a list of 3 numbers, got {shown(value)}")
-        try:
-            number = float(v)
-        except OverflowError:  # an integer too large for a float
-            number = math.inf
         if not math.isfinite(number):
             raise WorkspaceError(f"{label} must be finite numbers, got {shown(value)}")
         out.append(number)

@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from kgp._io import atomic_write_text
+from kgp._numbers import as_number
 from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml, read_yaml_text
 from kgp.errors import ConfigurationError, InputError, ProblemError, shown
 from kgp.formats import PROBLEM_FORMAT, PROBLEM_KEYS, PROBLEM_REQUIRED
@@ -99,12 +100,9 @@ def _angles(raw: Any, label: str) -> list[float]:
         raise ProblemError(f"{label} must be a list of 6 joint angles [rad], got {shown(raw)}")
     out = []
     for value in raw:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        number = as_number(value)
+        if number is None:
             raise ProblemError(f"{label} must be a list of 6 joint angles [rad], got {shown(raw)}")
-        try:
-            number = float(value)
-        except OverflowError:
-            number = math.inf
         if not math.isfinite(number):
             raise ProblemError(f"{label} must hold finite joint angles [rad], got {shown(raw)}")
         out.append(number)

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from kgp._numbers import as_number
 from kgp.errors import SceneError, shown
 from kgp.rotations import quaternion_matrix
 
@@ -17,12 +18,9 @@ QUATERNION_TOLERANCE = 1e-3
 
 
 def read_number(value: Any, label: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    number = as_number(value)
+    if number is None:
         raise SceneError(f"{label} must be a number, got {shown(value)}")
-    try:
-        number = float(value)
-    except OverflowError:
-        number = math.inf
     if not math.isfinite(number):
         raise SceneError(f"{label} must be finite, got {shown(value)}")
     return number
