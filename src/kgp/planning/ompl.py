@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -42,13 +43,19 @@ STATUSES = (PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanSt
 _ompl_ready = False
 
 
+def _log_level(ou):
+    """OMPL's console logging: none (kgp reports every outcome itself, as a status and a reason; OMPL's
+    own "Error: ... at line 322 in BFMT.cpp" lines only confused), warnings with ``KGP_DEBUG=1``."""
+    return ou.LogLevel.LOG_WARN if os.environ.get("KGP_DEBUG", "") not in ("", "0") else ou.LogLevel.LOG_NONE
+
+
 def import_ompl():
-    """Import OMPL once, with its console logging reduced to errors."""
+    """Import OMPL once, with its console logging off (:func:`_log_level`)."""
     global _ompl_ready
     from ompl import base as ob, geometric as og, util as ou  # noqa: PLC0415 - heavy, optional at import
 
     if not _ompl_ready:
-        ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+        ou.setLogLevel(_log_level(ou))
         _ompl_ready = True
     return ob, og
 
@@ -66,7 +73,7 @@ def seed_ompl(seed: int) -> None:
     import_ompl()
     ou.setLogLevel(ou.LogLevel.LOG_NONE)  # a second seed in one process would log an error; it is harmless
     ou.RNG.setSeed(int(seed) % (2**31) or 1)
-    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
+    ou.setLogLevel(_log_level(ou))
     _seeded = True
 
 
