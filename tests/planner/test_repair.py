@@ -19,6 +19,7 @@ from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.workspace import load_workspace
 
 from conftest import SHIPPED
+from repair_cases import assert_repaired_or_untouched, near_misses
 from standin import StepToward
 
 DATA = SHIPPED.parents[3] / "data" / "oracle-800.h5"
@@ -45,22 +46,6 @@ def worker_cell():
     motion = read_motion_csv(workspace.human.motion)
     yield checker, motion
     checker.close()
-
-
-def near_misses(checker: CollisionChecker, rng: np.random.Generator, count: int, step: float = 0.3):
-    """Valid frontiers (n, 6) and proposals a ``step`` [rad] away from them that the checker refuses."""
-    frontiers, proposals = [], []
-    while len(frontiers) < count:
-        q = checker.robot.sample(rng)
-        if not checker.is_valid(q):
-            continue
-        direction = rng.normal(size=6)
-        p = q + step * direction / np.abs(direction).max()
-        if checker.is_valid(p) and checker.is_motion_valid(q, p):
-            continue
-        frontiers.append(q)
-        proposals.append(p)
-    return np.array(frontiers), np.array(proposals)
 
 
 def autograd(projector: Projector, q: np.ndarray, pose=None) -> tuple[np.ndarray, np.ndarray]:
@@ -111,11 +96,7 @@ def test_repair_never_returns_a_state_pybullet_refuses(cell, worker_cell, arm):
     feasible = np.zeros(len(frontiers), dtype=bool)
     states, ok = repair(checker, projector, frontiers, proposals, feasible)
     assert ok.sum() >= 10  # it repairs a good share of near misses
-    for q0, q1, good, proposal in zip(frontiers, states, ok, proposals):
-        if good:
-            assert checker.is_valid(q1) and checker.is_motion_valid(q0, q1)
-        else:
-            np.testing.assert_array_equal(q1, proposal)  # a failure returns the proposal untouched
+    assert_repaired_or_untouched(checker, frontiers, states, ok, proposals)
 
 
 def test_repair_leaves_feasible_rows_alone(cell, rng):

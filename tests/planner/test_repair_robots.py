@@ -15,6 +15,7 @@ from kgp.human import read_motion_csv
 from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.workspace import load_workspace
 
+from repair_cases import assert_repaired_or_untouched, near_misses
 from conftest import REPO, SHIPPED
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
@@ -54,22 +55,6 @@ def test_compiled_penalty_and_gradient_equal_torch_and_autograd(robot):
             np.testing.assert_allclose((up - down)[smooth] / 2e-6, np.linalg.norm(gradient, axis=1)[smooth], rtol=1e-3, atol=1e-8)
 
 
-def near_misses(checker: CollisionChecker, rng: np.random.Generator, count: int, step: float = 0.3):
-    """Valid frontiers (n, 6) and proposals a ``step`` [rad] away from them that the checker refuses."""
-    frontiers, proposals = [], []
-    while len(frontiers) < count:
-        q = checker.robot.sample(rng)
-        if not checker.is_valid(q):
-            continue
-        direction = rng.normal(size=6)
-        p = np.clip(q + step * direction / np.abs(direction).max(), checker.robot.lower_array, checker.robot.upper_array)
-        if checker.is_valid(p) and checker.is_motion_valid(q, p):
-            continue
-        frontiers.append(q)
-        proposals.append(p)
-    return np.array(frontiers), np.array(proposals)
-
-
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_projection_lowers_the_penalty_and_repair_returns_only_what_pybullet_accepts(robot):
     rng = np.random.default_rng(8)
@@ -77,7 +62,7 @@ def test_projection_lowers_the_penalty_and_repair_returns_only_what_pybullet_acc
     with CollisionChecker(workspace, backend="pybullet") as plain:
         checker = plain.with_human(motion.at(motion.start + 7.5))
         projector = Projector(checker, RepairOptions())
-        frontiers, proposals = near_misses(checker, rng, 50)
+        frontiers, proposals = near_misses(checker, rng, 50, clip=True)
         pose = checker.human_joints
         before, _ = projector.penalty_and_gradient(proposals, pose)
         moved = projector.project(proposals, pose)
@@ -87,8 +72,4 @@ def test_projection_lowers_the_penalty_and_repair_returns_only_what_pybullet_acc
         assert hot.sum() >= 20 and np.all(after[hot] <= before[hot]) and (after[hot] == 0).mean() > 0.5
         states, ok = repair(checker, projector, frontiers, proposals, np.zeros(len(frontiers), dtype=bool))
         assert ok.sum() >= 10
-        for q0, q1, good, proposal in zip(frontiers, states, ok, proposals):
-            if good:
-                assert checker.is_valid(q1) and checker.is_motion_valid(q0, q1)
-            else:
-                np.testing.assert_array_equal(q1, proposal)
+        assert_repaired_or_untouched(checker, frontiers, states, ok, proposals)

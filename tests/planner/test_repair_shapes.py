@@ -10,6 +10,7 @@ import torch
 from kgp.collision import CollisionChecker
 from kgp.planner.repair import Projector, RepairOptions, repair
 
+from repair_cases import assert_repaired_or_untouched, near_misses
 from round_workspace import round_workspace
 
 
@@ -18,21 +19,6 @@ def round_cell():
     checker = CollisionChecker(round_workspace(), backend="pybullet")
     yield checker
     checker.close()
-
-
-def _near_misses(checker, rng, count, step=0.3):
-    frontiers, proposals = [], []
-    while len(frontiers) < count:
-        q = checker.robot.sample(rng)
-        if not checker.is_valid(q):
-            continue
-        direction = rng.normal(size=6)
-        p = q + step * direction / np.abs(direction).max()
-        if checker.is_valid(p) and checker.is_motion_valid(q, p):
-            continue
-        frontiers.append(q)
-        proposals.append(p)
-    return np.array(frontiers), np.array(proposals)
 
 
 def test_closed_form_gradient_equals_autograd_among_round_shapes(round_cell, rng):
@@ -64,11 +50,7 @@ def test_the_penalty_counts_cylinders_and_spheres(round_cell):
 def test_repair_among_round_shapes_returns_only_states_pybullet_accepts(round_cell):
     rng = np.random.default_rng(12)
     projector = Projector(round_cell, RepairOptions())
-    frontiers, proposals = _near_misses(round_cell, rng, 50)
+    frontiers, proposals = near_misses(round_cell, rng, 50)
     states, ok = repair(round_cell, projector, frontiers, proposals, np.zeros(len(frontiers), dtype=bool))
     assert ok.sum() >= 10
-    for q0, q1, good, proposal in zip(frontiers, states, ok, proposals):
-        if good:
-            assert round_cell.is_valid(q1) and round_cell.is_motion_valid(q0, q1)
-        else:
-            np.testing.assert_array_equal(q1, proposal)
+    assert_repaired_or_untouched(round_cell, frontiers, states, ok, proposals)
