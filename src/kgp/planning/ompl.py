@@ -33,6 +33,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
+from kgp.planning.convergence import Convergence, ConvergenceWatch
 from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
 log = logging.getLogger(__name__)
@@ -198,6 +199,21 @@ def _prepared(checker: CollisionChecker, spec: PlannerSpec, start: np.ndarray, g
     return bound
 
 
+def _with_watch(watch: ConvergenceWatch, stop: Callable[[], bool] | None,
+                configure: Callable[[object], None] | None) -> tuple[Callable[[], bool], Callable[[object], None]]:
+    """``stop`` and ``configure`` with ``watch`` added: either condition ends the solve; both hooks see the planner."""
+
+    def either() -> bool:
+        return watch() or (stop is not None and bool(stop()))
+
+    def both(instance) -> None:
+        watch.configure(instance)
+        if configure is not None:
+            configure(instance)
+
+    return (watch if stop is None else either), both
+
+
 def _simplify(setup, budget: float) -> float:
     """Shorten the solution path for at most ``budget`` [s]; the seconds it took."""
     if budget <= 0:  # OMPL reads a duration of 0 as "no limit" (simplifyMax): no time left means none
@@ -232,13 +248,15 @@ def plan_ompl(
     simplify_time: float | None = None,
     within_limit: bool = False,
     validate: bool = True,
+    converge: Convergence | ConvergenceWatch | None = None,
 ) -> PlanResult:
     """Plan from ``start`` to ``goal`` (both (6,) [rad]) with a registered OMPL planner.
 
     Args:
         checker: validity of states and motions (its resolution is used for motions).
         planner: a key of :data:`PLANNERS`.
-        time_limit: wall-clock budget of the solve [s]; anytime planners use all of it.
+        time_limit: wall-clock budget of the solve [s]; anytime planners use all of it
+            unless ``stop`` or ``converge`` ends the solve sooner.
         simplify: run OMPL's path simplification afterwards (as MoveIt does).
         stop: polled during the solve; returning True ends it early (e.g. when
             an anytime planner's best cost reaches a target).
@@ -254,6 +272,11 @@ def plan_ompl(
         validate: re-validate the path (densified) before calling it solved. Only a
             caller that validates the path it builds from this one end to end itself
             (kg-hybrid's repair) may pass False; its endpoints are still checked.
+        converge: end an anytime planner's solve once its best cost has converged
+            (:class:`~kgp.planning.convergence.Convergence`; ``time_limit`` stays the upper
+            bound), beside any ``stop``. A :class:`~kgp.planning.convergence.ConvergenceWatch`
+            instead of a rule is used as it is, so the caller can read how the solve went.
+            InputError for a planner that is not anytime.
 
     Returns:
         A :class:`PlanResult`; its status is ``solved`` only for an exact,
@@ -270,6 +293,11 @@ def plan_ompl(
     if refusal:  # OMPL would spend the whole time limit failing to sample a valid start or goal tree
         return settle(planner, checker, start, goal, None, status=PlanStatus.REFUSED, reason=refusal, planning_time_s=0.0,
                       collision_checks=checker.checks - checks_before)
+    if converge is not None:
+        if not spec.anytime:
+            raise InputError(f"a convergence stop needs an anytime planner "
+                             f"({', '.join(n for n, p in PLANNERS.items() if p.anytime)}); {planner} stops at its first solution")
+        stop, configure = _with_watch(converge if isinstance(converge, ConvergenceWatch) else converge.watch(), stop, configure)
     bound = _prepared(checker, spec, start, goal, configure)
     setup = bound.setup
     solve_time, ompl_status = _solve(bound, time_limit, stop, within_limit)
