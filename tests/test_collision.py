@@ -145,6 +145,49 @@ def test_bisection_order_is_a_permutation():
         assert sorted(_bisection_order(n).tolist()) == list(range(1, n + 1))
 
 
+def test_the_kernels_bisection_order_is_the_tables():
+    from kgp.geometry.motions import bisection_order
+
+    for n in [*range(1, 300), 1257, 4000]:
+        np.testing.assert_array_equal(bisection_order(n), _bisection_order(n))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_one_motion_per_call_answers_and_counts_as_the_batch(make_workspace, rng, threads):
+    """OMPL's path (one motion, limits and step count in one kernel call; the one-task parallel kernel
+    when this process runs one numba thread) against the batch path, motion by motion: the same answers,
+    the same states counted; ends outside the limits or NaN are invalid and count nothing."""
+    import numba
+
+    from kgp.geometry import scene
+
+    checker = CollisionChecker(make_workspace(cube_beside_forearm(-0.01), Box("b", (0.3, 0.3, 0.4), (0.2, 0.3, 0.2))))
+    before = scene._THREADS
+    scene.set_threads(threads)
+    try:
+        free = checker.robot.sample(rng, 4000)
+        free = free[checker.is_valid_batch(free)]
+        a, b = free[:150], free[150:300]
+        b = a + rng.uniform(0.0, 1.0, size=(150, 1)) * (b - a)  # short and long motions
+        b[:5] = a[:5]  # no motion at all
+        b[5, 2] = checker.robot.upper[2] + 1e-9  # an end just outside the limits
+        b[6, 0] = np.nan
+        answers = []
+        for q0, q1 in zip(a, b):
+            checks = checker.checks
+            one = checker.is_motion_valid(q0, q1)
+            answers.append(one)
+            counted = checker.checks - checks
+            assert one == checker.is_motion_valid_batch(q0[None], q1[None])[0]
+            assert counted == checker.checks - checks - counted
+            assert checker.is_motion_valid(list(q0), list(q1)) == one  # as OMPL's validator passes them
+        assert 20 < sum(answers) < 140  # both answers, many times
+    finally:
+        scene.set_threads(numba.config.NUMBA_NUM_THREADS if before is None else before)
+        scene._THREADS = before
+    checker.close()
+
+
 def test_motion_check_counts_every_state(make_checker):
     checker = make_checker(Workspace("empty"), resolution=0.01)
     q0 = UPRIGHT

@@ -94,7 +94,7 @@ def main() -> int:
     capsules = scene._capsules[moving]
     links = [c.link for c, m in zip(model.capsules, moving) if m]
     qs = np.random.default_rng(0).uniform(-np.pi, np.pi, (args.batch, 6))
-    arrays = list(scene._arrays())
+    arrays = list(scene._arrays(None))
     arrays[6] = np.zeros((0, 2), dtype=np.int64)  # no self pairs
     arrays[8] = np.zeros((0, 2), dtype=np.int64)  # no base pairs
     out = np.empty(args.batch, dtype=bool)

@@ -131,6 +131,10 @@ class CollisionChecker:
         self._backend = None
         self._backend = make_backend(backend, workspace, self.robot)
         self.backend = self._backend.name
+        # a backend's whole-motion kernel (limits and step count inside it: OMPL asks one motion per call,
+        # and the checks in Python cost as much as a short motion's states)
+        self._limits = np.stack([self.robot.lower, self.robot.upper]).astype(float)
+        self._one = getattr(self._backend, "motion_one", None) if self.motion_check == "sampled" else None
         try:
             self._check_base()
         except WorkspaceError:
@@ -249,10 +253,14 @@ class CollisionChecker:
         States are checked every ``resolution`` [rad] of the largest joint
         change, coarse to fine; ``q0`` itself is assumed valid (as OMPL does).
         """
-        q0 = np.asarray(q0, dtype=float)
-        q1 = np.asarray(q1, dtype=float)
+        q0 = np.ascontiguousarray(q0, dtype=float)
+        q1 = np.ascontiguousarray(q1, dtype=float)
         if q0.shape != (6,) or q1.shape != (6,):
             return False
+        if self._one is not None:
+            count = self._one(q0, q1, self._limits, self.resolution, self._arm_pose)
+            self.checks += abs(count)
+            return count > 0
         a, b = q0.tolist(), q1.tolist()
         lower, upper = self._lower, self._upper
         if not all(lower[i] <= a[i] <= upper[i] and lower[i] <= b[i] <= upper[i] for i in range(6)):

@@ -68,6 +68,10 @@ class FastBackend:
     def motions_free(self, q0s, q1s, steps, orders, offsets, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.scene.motions_free(q0s, q1s, steps, orders, offsets, None if pose is None else self.arm_capsules(pose))
 
+    def motion_one(self, q0: np.ndarray, q1: np.ndarray, limits: np.ndarray, resolution: float,
+                   pose: np.ndarray | None = None) -> int:
+        return self.scene.motion_one(q0, q1, limits, resolution, None if pose is None else self.arm_capsules(pose))
+
     def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(pose))
 

@@ -7,7 +7,9 @@ cylinders and the workspace's cylinders and spheres); each
 pair first passes a bounding-box test and the first contact ends the check.
 
 Packed arrays (all float64 unless said):
-    joints_int (J, 4) int64: parent link, child link, kind (0 fixed, 1 revolute, 2 prismatic), joint value index.
+    joints_int (J, 5) int64: parent link, child link, kind (0 fixed, 1 revolute, 2 prismatic), joint value index,
+        1 where the origin's rotation is exactly the identity (its product is skipped), else 0. The collision
+        kernels get only the joints that move a capsule (a Scene's ``chain``).
     joints (J, 15): origin rotation (9, row-major), origin translation (3), axis (3).
     base (12): the root link's world rotation (9) and translation (3).
     capsules (C, 8): p0 (3), p1 (3) in the link frame, radius, bounding radius (half length + radius).
@@ -37,6 +39,7 @@ from kgp.geometry.primitives import (
     segment_cylinder_sq,
     segment_point_sq,
     segment_segment_sq,
+    sin_cos,
 )
 
 #: ``cylinders[y, 15]`` of a ball (a sphere obstacle).
@@ -59,13 +62,17 @@ def forward(qs, row, joints_int, joints, base, rotations, translations) -> None:
         p00, p01, p02 = rotations[parent, 0, 0], rotations[parent, 0, 1], rotations[parent, 0, 2]
         p10, p11, p12 = rotations[parent, 1, 0], rotations[parent, 1, 1], rotations[parent, 1, 2]
         p20, p21, p22 = rotations[parent, 2, 0], rotations[parent, 2, 1], rotations[parent, 2, 2]
-        o00, o01, o02, o10, o11, o12, o20, o21, o22 = (joints[k, 0], joints[k, 1], joints[k, 2], joints[k, 3], joints[k, 4],
-                                                       joints[k, 5], joints[k, 6], joints[k, 7], joints[k, 8])
         ox, oy, oz = joints[k, 9], joints[k, 10], joints[k, 11]
-        # the parent's frame composed with the joint's origin
-        r00, r01, r02 = p00 * o00 + p01 * o10 + p02 * o20, p00 * o01 + p01 * o11 + p02 * o21, p00 * o02 + p01 * o12 + p02 * o22
-        r10, r11, r12 = p10 * o00 + p11 * o10 + p12 * o20, p10 * o01 + p11 * o11 + p12 * o21, p10 * o02 + p11 * o12 + p12 * o22
-        r20, r21, r22 = p20 * o00 + p21 * o10 + p22 * o20, p20 * o01 + p21 * o11 + p22 * o21, p20 * o02 + p21 * o12 + p22 * o22
+        # the parent's frame composed with the joint's origin (an identity rotation, as most URDF origins are,
+        # composes to the parent's own: the product would give the same values, 1 x p + 0 x q = p)
+        if joints_int[k, 4] == 1:
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = p00, p01, p02, p10, p11, p12, p20, p21, p22
+        else:
+            o00, o01, o02, o10, o11, o12, o20, o21, o22 = (joints[k, 0], joints[k, 1], joints[k, 2], joints[k, 3],
+                                                           joints[k, 4], joints[k, 5], joints[k, 6], joints[k, 7], joints[k, 8])
+            r00, r01, r02 = p00 * o00 + p01 * o10 + p02 * o20, p00 * o01 + p01 * o11 + p02 * o21, p00 * o02 + p01 * o12 + p02 * o22
+            r10, r11, r12 = p10 * o00 + p11 * o10 + p12 * o20, p10 * o01 + p11 * o11 + p12 * o21, p10 * o02 + p11 * o12 + p12 * o22
+            r20, r21, r22 = p20 * o00 + p21 * o10 + p22 * o20, p20 * o01 + p21 * o11 + p22 * o21, p20 * o02 + p21 * o12 + p22 * o22
         tx = p00 * ox + p01 * oy + p02 * oz + translations[parent, 0]
         ty = p10 * ox + p11 * oy + p12 * oz + translations[parent, 1]
         tz = p20 * ox + p21 * oy + p22 * oz + translations[parent, 2]
@@ -77,7 +84,7 @@ def forward(qs, row, joints_int, joints, base, rotations, translations) -> None:
                 ty += value * (r10 * x + r11 * y + r12 * z)
                 tz += value * (r20 * x + r21 * y + r22 * z)
             else:
-                c, s = math.cos(value), math.sin(value)
+                s, c = sin_cos(value)
                 if x == 0.0 and y == 0.0 and z == 1.0:  # the common case: a turn about the joint frame's z
                     r00, r01 = r00 * c + r01 * s, r01 * c - r00 * s
                     r10, r11 = r10 * c + r11 * s, r11 * c - r10 * s
@@ -107,14 +114,16 @@ def capsule_segments(qs, row, joints_int, joints, base, capsules, capsule_link, 
         r10, r11, r12 = rotations[link, 1, 0], rotations[link, 1, 1], rotations[link, 1, 2]
         r20, r21, r22 = rotations[link, 2, 0], rotations[link, 2, 1], rotations[link, 2, 2]
         tx, ty, tz = translations[link, 0], translations[link, 1], translations[link, 2]
-        for e in range(2):
-            x, y, z = capsules[c, 3 * e], capsules[c, 3 * e + 1], capsules[c, 3 * e + 2]
-            ends[c, e, 0] = r00 * x + r01 * y + r02 * z + tx
-            ends[c, e, 1] = r10 * x + r11 * y + r12 * z + ty
-            ends[c, e, 2] = r20 * x + r21 * y + r22 * z + tz
-        for i in range(3):  # the segment's bounding box, for the broad phase
-            ends[c, 2, i] = min(ends[c, 0, i], ends[c, 1, i])
-            ends[c, 3, i] = max(ends[c, 0, i], ends[c, 1, i])
+        # both ends and their box from local values, stored once: the compiler cannot tell that ``ends`` is
+        # not ``capsules`` or a frame, so anything read back from ``ends`` would wait for the stores
+        x, y, z = capsules[c, 0], capsules[c, 1], capsules[c, 2]
+        a0, a1, a2 = r00 * x + r01 * y + r02 * z + tx, r10 * x + r11 * y + r12 * z + ty, r20 * x + r21 * y + r22 * z + tz
+        x, y, z = capsules[c, 3], capsules[c, 4], capsules[c, 5]
+        b0, b1, b2 = r00 * x + r01 * y + r02 * z + tx, r10 * x + r11 * y + r12 * z + ty, r20 * x + r21 * y + r22 * z + tz
+        ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2] = a0, a1, a2
+        ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2] = b0, b1, b2
+        ends[c, 2, 0], ends[c, 2, 1], ends[c, 2, 2] = min(a0, b0), min(a1, b1), min(a2, b2)  # the segment's box,
+        ends[c, 3, 0], ends[c, 3, 1], ends[c, 3, 2] = max(a0, b0), max(a1, b1), max(a2, b2)  # for the broad phase
 
 
 @njit(cache=True, inline="always")
@@ -151,10 +160,18 @@ def _box_sq(ends, c, boxes, k) -> float:
 
 
 @njit(cache=True)
-def _box_hit(ends, c, boxes, k, radius) -> bool:
-    """Whether capsule ``c``'s segment comes within ``radius`` of box ``k`` (distance <= radius)."""
-    u0, u1, u2 = _to_box(ends, c, 0, boxes, k)
-    v0, v1, v2 = _to_box(ends, c, 1, boxes, k)
+def _point_to_box(x, y, z, boxes, k):
+    """The world point (x, y, z) in the frame of box ``k``."""
+    x, y, z = x - boxes[k, 0], y - boxes[k, 1], z - boxes[k, 2]
+    return (boxes[k, 3] * x + boxes[k, 6] * y + boxes[k, 9] * z, boxes[k, 4] * x + boxes[k, 7] * y + boxes[k, 10] * z,
+            boxes[k, 5] * x + boxes[k, 8] * y + boxes[k, 11] * z)
+
+
+@njit(cache=True)
+def _box_hit_at(a0, a1, a2, b0, b1, b2, boxes, k, radius) -> bool:
+    """Whether the world segment ``a``-``b`` comes within ``radius`` of box ``k`` (distance <= radius)."""
+    u0, u1, u2 = _point_to_box(a0, a1, a2, boxes, k)
+    v0, v1, v2 = _point_to_box(b0, b1, b2, boxes, k)
     h0, h1, h2 = boxes[k, 12], boxes[k, 13], boxes[k, 14]
     # both ends beyond the same face plane by more than the radius: apart
     if (u0 > h0 + radius and v0 > h0 + radius) or (u0 < -h0 - radius and v0 < -h0 - radius):
@@ -173,13 +190,14 @@ def _segments_sq(ends, c, d) -> float:
 
 
 @njit(cache=True)
-def round_sq(ends, c, cylinders, y, enough) -> float:
+def round_sq(ends, c, cylinders, y, enough, apart=math.inf) -> float:
     """Squared distance [m^2] from capsule ``c``'s segment to the solid round shape ``y`` (0 if it enters it);
-    a cylinder's search may stop once a value <= ``enough`` is seen (-1: the exact minimum)."""
+    a cylinder's search may stop once a value <= ``enough`` is seen (-1: the exact minimum) or a lower bound
+    > ``apart`` is proved (inf: the exact minimum)."""
     if cylinders[y, 15] == BALL:
         gap = math.sqrt(segment_point_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3])) - cylinders[y, 7]
         return gap * gap if gap > 0.0 else 0.0
-    return segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7], enough)
+    return segment_cylinder_sq(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7], enough, apart)
 
 
 @njit(cache=True)
@@ -204,8 +222,13 @@ def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, hum
         if not moving[c]:
             continue
         radius = capsules[c, 6] + pad
+        # the capsule in local values for all the boxes (see capsule_segments)
+        lo0, lo1, lo2 = ends[c, 2, 0] - radius, ends[c, 2, 1] - radius, ends[c, 2, 2] - radius
+        hi0, hi1, hi2 = ends[c, 3, 0] + radius, ends[c, 3, 1] + radius, ends[c, 3, 2] + radius
+        a0, a1, a2, b0, b1, b2 = ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2]
         for k in range(boxes.shape[0]):
-            if _overlap(ends, c, radius, boxes, k, 16) and _box_hit(ends, c, boxes, k, radius):
+            if (lo0 <= boxes[k, 19] and hi0 >= boxes[k, 16] and lo1 <= boxes[k, 20] and hi1 >= boxes[k, 17]
+                    and lo2 <= boxes[k, 21] and hi2 >= boxes[k, 18]) and _box_hit_at(a0, a1, a2, b0, b1, b2, boxes, k, radius):
                 return False
     for c in range(count):
         if not moving[c]:
@@ -226,7 +249,7 @@ def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, hum
         y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
         radius = capsules[c, 6] + pad
         if _overlap(ends, c, radius, cylinders, y, 9):  # only near the shape are its rows sliced
-            if round_sq(ends, c, cylinders, y, radius * radius) <= radius * radius:
+            if round_sq(ends, c, cylinders, y, radius * radius, radius * radius) <= radius * radius:
                 return False
     return True
 
@@ -253,7 +276,8 @@ def valid_serial(qs, joints_int, joints, base, capsules, capsule_link, moving, p
 @njit(cache=True, parallel=True)
 def valid_parallel(qs, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
                    boxes, human, pad, links, out, chunks) -> None:
-    """:func:`valid_serial` with the batch split into ``chunks`` parts over numba's threads."""
+    """:func:`valid_serial` with the batch split into ``chunks`` parts over numba's threads; with one thread
+    (:func:`kgp.geometry.scene._alone`) the serial work, faster per state than :func:`valid_serial`."""
     count = qs.shape[0]
     size = (count + chunks - 1) // chunks
     for k in prange(chunks):
@@ -262,54 +286,6 @@ def valid_parallel(qs, joints_int, joints, base, capsules, capsule_link, moving,
         if first < last:
             _valid_range(qs, first, last, joints_int, joints, base, capsules, capsule_link, moving, pairs,
                          cylinders, cylinder_pairs, boxes, human, pad, links, out)
-
-
-@njit(cache=True)
-def _motion_range(q0s, q1s, steps, orders, offsets, first, last, joints_int, joints, base, capsules, capsule_link,
-                  moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, links, ok, counts) -> None:
-    rotations = np.empty((links, 3, 3))
-    translations = np.empty((links, 3))
-    ends = np.empty((capsules.shape[0], 4, 3))
-    dof = q0s.shape[1]
-    q = np.empty((1, dof))
-    for m in range(first, last):
-        n = steps[m]
-        step = 1.0 / n  # as numpy.linspace(0, 1, n + 1) computes its samples
-        ok[m] = True
-        counts[m] = 0
-        for position in range(offsets[m], offsets[m + 1]):
-            index = orders[position]
-            if index == n:
-                for j in range(dof):
-                    q[0, j] = q1s[m, j]
-            else:
-                t = index * step
-                for j in range(dof):
-                    q[0, j] = q0s[m, j] + t * (q1s[m, j] - q0s[m, j])
-            counts[m] += 1
-            capsule_segments(q, 0, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
-            if not free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad):
-                ok[m] = False
-                break
-
-
-@njit(cache=True)
-def motions_serial(q0s, q1s, steps, orders, offsets, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                   cylinders, cylinder_pairs, boxes, human, pad, links, ok, counts) -> None:
-    """Straight motions ``q0s[m] -> q1s[m]`` in ``steps[m]`` steps; the states of motion ``m`` are checked in
-    the order ``orders[offsets[m]:offsets[m + 1]]`` (step indices, coarse to fine) up to the first
-    collision. ``ok[m]``: all checked states are free; ``counts[m]``: states checked."""
-    _motion_range(q0s, q1s, steps, orders, offsets, 0, q0s.shape[0], joints_int, joints, base, capsules, capsule_link,
-                  moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, links, ok, counts)
-
-
-@njit(cache=True, parallel=True)
-def motions_parallel(q0s, q1s, steps, orders, offsets, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                     cylinders, cylinder_pairs, boxes, human, pad, links, ok, counts) -> None:
-    """:func:`motions_serial` with the motions split over numba's threads (one motion per task)."""
-    for m in prange(q0s.shape[0]):
-        _motion_range(q0s, q1s, steps, orders, offsets, m, m + 1, joints_int, joints, base, capsules, capsule_link,
-                      moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, links, ok, counts)
 
 
 @njit(cache=True)

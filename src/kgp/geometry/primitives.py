@@ -23,6 +23,41 @@ import numpy as np
 from numba import njit
 
 
+# sin and cos of one angle at once (:func:`sin_cos`): pi/2 in three parts of 33, 33 and 53 bits (Cody and
+# Waite's reduction: k * part is exact for |k| < 2^20), and the Taylor coefficients of sin (x^3 .. x^17) and
+# cos (x^4 .. x^18), whose first omitted terms are below 1e-19 on [-pi/4, pi/4].
+_PI_2_PARTS = (1.5707963267341256, 6.077100506303966e-11, 2.0222662487959506e-21)
+_TWO_OVER_PI = 0.6366197723675814
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = (-1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
+                                              1.0 / 6227020800, -1.0 / 1307674368000, 1.0 / 355687428096000)
+_C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = (1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800, 1.0 / 479001600,
+                                               -1.0 / 87178291200, 1.0 / 20922789888000, -1.0 / 6402373705728000)
+
+
+@njit(cache=True, inline="always")
+def sin_cos(x: float) -> tuple[float, float]:
+    """(sin x, cos x) within 1.5 ulp of the exact values (libm: 0.5 ulp), without libm's two calls and its
+    branches: one range reduction to [-pi/4, pi/4], two polynomials, the quadrant chosen by selects. It is
+    what a joint turn costs in forward kinematics (6 of them per configuration: 125 ns with libm, 70 ns
+    with this on this machine). Beyond |x| >= 1e5 (never a joint angle) and for NaN: libm."""
+    if not abs(x) < 1e5:
+        return math.sin(x), math.cos(x)
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PI_2_PARTS[0]) - k * _PI_2_PARTS[1]) - k * _PI_2_PARTS[2]
+    z = r * r
+    s = r + r * z * (_S3 + z * (_S5 + z * (_S7 + z * (_S9 + z * (_S11 + z * (_S13 + z * (_S15 + z * _S17)))))))
+    c = 1.0 - 0.5 * z + z * z * (_C4 + z * (_C6 + z * (_C8 + z * (_C10 + z * (_C12 + z * (_C14 + z * (_C16 + z * _C18)))))))
+    quadrant = int(k)
+    swap = (quadrant & 1) == 1
+    sin_x = c if swap else s
+    cos_x = s if swap else c
+    if quadrant & 2:
+        sin_x = -sin_x
+    if (quadrant + 1) & 2:
+        cos_x = -cos_x
+    return sin_x, cos_x
+
+
 @njit(cache=True, inline="always")
 def _excess(x: float, h: float) -> float:
     """Signed amount by which coordinate ``x`` lies outside the slab [-h, h] (0 inside)."""
@@ -181,18 +216,29 @@ def _cylinder_terms(h0, hd, w0, wd, half, radius, t):
 
 
 @njit(cache=True)
-def segment_cylinder_sq(a, b, center, axis, half, radius, enough) -> float:
+def segment_cylinder_sq(a, b, center, axis, half, radius, enough, apart=math.inf) -> float:
     """Squared distance [m^2] from the segment ``a``-``b`` (3,) to a solid cylinder (centre, unit axis, half length, radius).
 
-    The squared distance to a convex set is convex and differentiable along
-    the segment, so bisection on the sign of its derivative finds the minimum
-    (to 2^-60 of the segment). It returns early once a value <= ``enough`` is
-    seen (a collision is certain; pass -1 for the exact minimum).
+    The squared distance to a convex set is convex and continuously
+    differentiable along the segment, so bisection on the sign of its
+    derivative finds the minimum (to 2^-60 of the segment). Two early answers,
+    both exact decisions: a value <= ``enough`` seen (a collision is certain;
+    pass -1 for the exact minimum) returns it; a proved lower bound > ``apart``
+    (the two apart by more than the caller asks; inf for the exact minimum)
+    returns that bound. The bound is where the tangents at the bracket's ends
+    cross (a convex function lies above its tangents): it closes in on the
+    minimum as the bracket shrinks, so a segment well clear stops in a few
+    steps instead of sixty.
     """
     ux, uy, uz = a[0] - center[0], a[1] - center[1], a[2] - center[2]
     dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     h0 = ux * axis[0] + uy * axis[1] + uz * axis[2]
     hd = dx * axis[0] + dy * axis[1] + dz * axis[2]
+    if apart < math.inf:
+        # the whole segment beyond one end face by more than sqrt(apart): no point of it is closer
+        beyond = min(h0, h0 + hd) - half if h0 > 0.0 else -max(h0, h0 + hd) - half
+        if beyond > 0.0 and beyond * beyond > apart:
+            return beyond * beyond
     w0 = (ux - h0 * axis[0], uy - h0 * axis[1], uz - h0 * axis[2])
     wd = (dx - hd * axis[0], dy - hd * axis[1], dz - hd * axis[2])
     v0, g0 = _cylinder_terms(h0, hd, w0, wd, half, radius, 0.0)
@@ -202,17 +248,25 @@ def segment_cylinder_sq(a, b, center, axis, half, radius, enough) -> float:
     if g1 <= 0.0 or v1 <= enough:
         return v1
     lo, hi = 0.0, 1.0
+    v_lo, g_lo, v_hi, g_hi = v0, g0, v1, g1
     best = min(v0, v1)
     for _ in range(60):
+        if apart < math.inf:
+            # tangents v_lo + 2 g_lo (t - lo) and v_hi + 2 g_hi (t - hi) (g: half the slope) cross at t*;
+            # g_lo < 0 < g_hi, so the lower of the two lines' maximum over [lo, hi] is their value there
+            cross = (v_hi - v_lo + 2.0 * (g_lo * lo - g_hi * hi)) / (2.0 * (g_lo - g_hi))
+            bound = v_lo + 2.0 * g_lo * (cross - lo)
+            if bound > apart:
+                return bound
         mid = 0.5 * (lo + hi)
         value, slope = _cylinder_terms(h0, hd, w0, wd, half, radius, mid)
         best = min(best, value)
         if best <= enough:
             return best
         if slope > 0.0:
-            hi = mid
+            hi, v_hi, g_hi = mid, value, slope
         elif slope < 0.0:
-            lo = mid
+            lo, v_lo, g_lo = mid, value, slope
         else:
             return best
     return best

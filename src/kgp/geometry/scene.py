@@ -15,7 +15,7 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from kgp.geometry import advancement, kernels
+from kgp.geometry import advancement, kernels, motions
 from kgp.geometry.urdf import RobotModel
 
 #: Batches at least this large run on every numba thread, smaller ones on one: waking the other threads costs
@@ -23,7 +23,32 @@ from kgp.geometry.urdf import RobotModel
 PARALLEL_BATCH = 1024
 #: Configurations per task of the parallel kernel.
 CHUNK = 64
+#: Calls with fewer states than this run the plain loops (:func:`kgp.geometry.kernels.valid_serial`,
+#: :func:`kgp.geometry.motions.motions_serial`); larger ones the parallel kernels, in the calling thread
+#: alone below :data:`PARALLEL_BATCH` (see :func:`_alone`).
+SMALL = 4
 _JOINT_KINDS = {"fixed": 0, "revolute": 1, "continuous": 1, "prismatic": 2}
+
+
+def _alone(threads: int, kernel, *args) -> None:
+    """Run the parallel ``kernel`` on ``args`` in the calling thread alone; ``threads``: numba's thread count now.
+
+    Why a parallel kernel for serial work: numba compiles the body of a parallel
+    loop (and what it calls) as a function whose array arguments it marks as not
+    aliasing each other, and the same states cost ~15% less than through the
+    plain loop (measured: 535 vs 648 ns per free state on ws01, and 2x on the
+    capsule segments alone; docs/collision.md). With other threads allowed, the
+    launch would wake them for nothing (~5 µs), so the count is set to 1 around
+    the call (~2 µs) unless it is 1 already (a pool worker's).
+    """
+    if threads == 1:
+        kernel(*args)
+        return
+    numba.set_num_threads(1)
+    try:
+        kernel(*args)
+    finally:
+        numba.set_num_threads(threads)
 
 
 @dataclass(frozen=True)
@@ -128,11 +153,22 @@ class Scene:
             index = -1
             if joint.kind != "fixed":
                 index, dof = dof, dof + 1
-            joints_int.append([joint.parent, joint.child, _JOINT_KINDS[joint.kind], index])
+            identity = int(np.array_equal(joint.rotation, np.eye(3)))
+            joints_int.append([joint.parent, joint.child, _JOINT_KINDS[joint.kind], index, identity])
             joints.append(np.concatenate([joint.rotation.reshape(9), joint.translation, joint.axis]))
         self.dof = dof
-        self._joints_int = np.asarray(joints_int, dtype=np.int64).reshape(-1, 4)
+        self._joints_int = np.asarray(joints_int, dtype=np.int64).reshape(-1, 5)
         self._joints = np.asarray(joints, dtype=float).reshape(-1, 15)
+        # the collision kernels' chain: only the joints on the way to a link that carries a capsule (a
+        # tool flange frame without shapes costs nothing); the order, parents first, is kept
+        carried = {c.link for c in model.capsules}
+        parent_of = {joint.child: joint.parent for joint in model.joints}
+        for link in list(carried):
+            while link in parent_of:
+                link = parent_of[link]
+                carried.add(link)
+        kept = [k for k, joint in enumerate(model.joints) if joint.child in carried]
+        self._chain_int, self._chain = self._joints_int[kept].copy(), self._joints[kept].copy()
         self._base = np.concatenate([np.eye(3).reshape(9), np.asarray(base, dtype=float)])
         caps = model.capsules
         self._capsules = np.array(
@@ -187,7 +223,7 @@ class Scene:
 
     # -- checks ------------------------------------------------------------------------
     def _arrays(self, human: np.ndarray | None) -> tuple:
-        return (self._joints_int, self._joints, self._base, self._capsules, self._capsule_link, self._moving, self._pairs,
+        return (self._chain_int, self._chain, self._base, self._capsules, self._capsule_link, self._moving, self._pairs,
                 self._cylinders, self._cylinder_pairs, self._boxes, NO_HUMAN if human is None else human, self.margin,
                 self._links)
 
@@ -196,13 +232,17 @@ class Scene:
         if not (qs.dtype == np.float64 and qs.flags.c_contiguous and qs.ndim == 2):
             qs = np.ascontiguousarray(qs, dtype=float).reshape(-1, self.dof)
         out = np.empty(len(qs), dtype=np.bool_)
-        if len(qs) >= PARALLEL_BATCH and numba.get_num_threads() > 1:
+        if len(qs) < SMALL:
+            kernels.valid_serial(qs, *self._arrays(human), out)
+            return out
+        threads = numba.get_num_threads()
+        if len(qs) >= PARALLEL_BATCH and threads > 1:
             # small chunks handed out one at a time: a thread the OS puts aside (other processes on the
             # cores) holds up one chunk, not its static half of the batch
             with numba.parallel_chunksize(1):
-                kernels.valid_parallel(qs, *self._arrays(human), out, max(numba.get_num_threads(), len(qs) // CHUNK))
+                kernels.valid_parallel(qs, *self._arrays(human), out, max(threads, len(qs) // CHUNK))
         else:
-            kernels.valid_serial(qs, *self._arrays(human), out)
+            _alone(threads, kernels.valid_parallel, qs, *self._arrays(human), out, 1)
         return out
 
     def motions_free(self, q0s: np.ndarray, q1s: np.ndarray, steps: np.ndarray, orders: np.ndarray,
@@ -216,12 +256,24 @@ class Scene:
             q1s = np.ascontiguousarray(q1s, dtype=float).reshape(-1, self.dof)
         ok = np.empty(len(q0s), dtype=np.bool_)
         counts = np.empty(len(q0s), dtype=np.int64)
-        if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH and numba.get_num_threads() > 1:
+        if offsets[-1] < SMALL:
+            motions.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
+            return ok, counts
+        threads = numba.get_num_threads()
+        if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH and threads > 1:
             with numba.parallel_chunksize(1):
-                kernels.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
+                motions.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
         else:
-            kernels.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
+            _alone(threads, motions.motions_parallel, q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
         return ok, counts
+
+    def motion_one(self, q0: np.ndarray, q1: np.ndarray, limits: np.ndarray, resolution: float,
+                   human: np.ndarray | None = None) -> int:
+        """One straight motion, ends (dof,) float64 contiguous [rad], as :func:`kgp.geometry.motions.motion_one`
+        checks it (``limits`` (2, dof): lower, upper [rad]; ``resolution`` [rad]): 0 outside the limits, else the
+        states checked, negative for a collision."""
+        kernel = motions.motion_one_alone if _THREADS == 1 else motions.motion_one
+        return kernel(q0, q1, limits, resolution, *self._arrays(human))
 
     def motions_certified(self, q0s: np.ndarray, q1s: np.ndarray, floor: float = 1e-5,
                           max_states: int = 100_000, human: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -233,7 +285,7 @@ class Scene:
         counts = np.empty(len(q0s), dtype=np.int64)
         if self._lever_table is None:
             self._lever_table = self._levers()
-        advancement.certified_motions(q0s, q1s, self._lever_table, float(floor), int(max_states), self._joints_int, self._joints,
+        advancement.certified_motions(q0s, q1s, self._lever_table, float(floor), int(max_states), self._chain_int, self._chain,
                                   self._base, self._capsules, self._capsule_link, self._moving, self._pairs, self._cylinders,
                                   self._cylinder_pairs, self._boxes, NO_HUMAN if human is None else human, self._links,
                                   ok, counts)
@@ -242,7 +294,7 @@ class Scene:
     def segments(self, q: np.ndarray) -> np.ndarray:
         """World segment ends of every capsule at ``q`` (dof,), (C, 2, 3) [m]."""
         ends = np.empty((len(self._capsules), 4, 3))
-        kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, self._capsules,
+        kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._chain_int, self._chain, self._base, self._capsules,
                                  self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
         return ends[:, :2]
 
@@ -256,7 +308,7 @@ class Scene:
         """Every tested pair at ``q`` (dof,) (with the arm ``human``) whose signed distance [m] is <= ``within``, closest first."""
         human = NO_HUMAN if human is None else human
         ends = np.empty((len(self._capsules), 4, 3))
-        kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, self._capsules,
+        kernels.capsule_segments(np.asarray(q, dtype=float).reshape(1, -1), 0, self._chain_int, self._chain, self._base, self._capsules,
                                  self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
         caps, names = self.model.capsules, self.model.links
         to_boxes = np.empty((len(caps), len(self._boxes)))
@@ -291,5 +343,16 @@ class Scene:
 
 def set_threads(count: int) -> None:
     """Threads of the batched kernels in this process: 1 in each worker of a process pool, whose
-    workers already fill the cores (more would only make them wait for each other)."""
-    numba.set_num_threads(max(1, min(int(count), numba.config.NUMBA_NUM_THREADS)))
+    workers already fill the cores (more would only make them wait for each other).
+
+    The count is also kept here, so that :meth:`Scene.motion_one` (OMPL's one motion per call, where
+    asking numba costs a tenth of a short motion) knows it may run the faster one-task parallel kernel
+    without waking other threads. Set numba's count behind this function's back and that choice may be
+    stale: the answers stay the same, only slower (other threads woken for one task)."""
+    global _THREADS
+    _THREADS = max(1, min(int(count), numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(_THREADS)
+
+
+#: The thread count :func:`set_threads` last set in this process (None: never called, numba's own).
+_THREADS: int | None = None
