@@ -93,3 +93,37 @@ def test_segment_cylinder_distance():
         dense = _cylinder_sq_dense(a, b, center, axis, half, radius)
         assert exact <= dense + 1e-12
         assert math.sqrt(dense) - math.sqrt(exact) <= np.linalg.norm(b - a) / (len(SAMPLES) - 1) + 1e-9
+
+
+def test_segment_cylinder_early_answers_decide_as_the_exact_minimum():
+    """With ``enough`` and ``apart`` both the squared radius of a capsule (as the collision kernel asks),
+    the answer is <= r^2 exactly when the exact minimum is; an early 'apart' is a true lower bound."""
+    rng = np.random.default_rng(11)
+    decided = {True: 0, False: 0}
+    for _ in range(4000):
+        center = rng.uniform(-0.1, 0.1, 3)
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        half, radius = rng.uniform(0.02, 0.2), rng.uniform(0.02, 0.2)
+        a, b = rng.uniform(-0.5, 0.5, (2, 3))
+        r = rng.uniform(0.01, 0.1)
+        exact = segment_cylinder_sq(a, b, center, axis, half, radius, -1.0)
+        early = segment_cylinder_sq(a, b, center, axis, half, radius, r * r, r * r)
+        assert (early <= r * r) == (exact <= r * r)
+        if early > r * r:
+            assert early <= exact * (1 + 1e-12) + 1e-300
+        decided[bool(exact <= r * r)] += 1
+    assert min(decided.values()) > 500  # both answers, many times
+
+
+def test_sin_cos_within_two_ulp_of_libm():
+    from kgp.geometry.primitives import sin_cos
+
+    rng = np.random.default_rng(5)
+    xs = np.concatenate([rng.uniform(-7.0, 7.0, 20000), rng.uniform(-1e-6, 1e-6, 1000), np.arange(-16, 17) * np.pi / 8,
+                         rng.uniform(-9e4, 9e4, 2000), [0.0, 1e-300, 2e5, -3e7]])
+    for x in xs:
+        s, c = sin_cos(float(x))
+        assert abs(s - math.sin(x)) <= 2 * np.spacing(abs(math.sin(x))) + 1e-300
+        assert abs(c - math.cos(x)) <= 2 * np.spacing(abs(math.cos(x))) + 1e-300
+    assert all(math.isnan(v) for v in sin_cos(float("nan")))
