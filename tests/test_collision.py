@@ -115,6 +115,20 @@ def test_joint_limits(make_checker):
     assert not checker.is_valid([np.nan] * 6)
 
 
+def test_rows_outside_the_limits_or_not_finite_are_invalid_and_not_counted(make_checker, rng):
+    checker = make_checker(Workspace("empty"))
+    qs = checker.robot.sample(rng, 40)
+    qs[1, 0], qs[2, 3], qs[3, 5], qs[4, 2] = np.nan, np.inf, -np.inf, checker.robot.upper[2] + 1e-12
+    qs[5] = UPRIGHT
+    qs[5, 0] = checker.robot.lower[0]  # on the limit: inside
+    before = checker.checks
+    ok = checker.is_valid_batch(qs)
+    assert not ok[1:5].any() and ok[5]
+    assert checker.checks - before == 36
+    singles = [checker.is_valid(q) for q in qs]
+    assert singles == ok.tolist() and checker.checks - before == 72
+
+
 def test_motion_through_a_box_is_invalid_though_its_ends_are_valid(make_workspace, make_checker):
     start = UPRIGHT.copy()
     start[0] = -0.6

@@ -135,6 +135,8 @@ class CollisionChecker:
         # and the checks in Python cost as much as a short motion's states)
         self._limits = np.stack([self.robot.lower, self.robot.upper]).astype(float)
         self._one = getattr(self._backend, "motion_one", None) if self.motion_check == "sampled" else None
+        self._within_kernel = getattr(self._backend, "free_within", None)  # limits checked with the states
+        self._state_kernel = getattr(self._backend, "free_one", None)
         try:
             self._check_base()
         except WorkspaceError:
@@ -208,6 +210,13 @@ class CollisionChecker:
 
     def is_valid(self, q) -> bool:
         """Whether ``q`` [rad] (6,) is within the joint limits and collision-free."""
+        if self._state_kernel is not None:
+            q = np.ascontiguousarray(q, dtype=float)
+            if q.shape != (6,):
+                return False
+            answer = self._state_kernel(q, self._limits, self._arm_pose)
+            self.checks += answer != 0
+            return answer > 0
         q = np.asarray(q, dtype=float)
         if not self._within(q):
             return False
@@ -235,6 +244,10 @@ class CollisionChecker:
     def is_valid_batch(self, qs) -> np.ndarray:
         """:meth:`is_valid` for each row of ``qs`` (B, 6); returns (B,) bool."""
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
+        if self._within_kernel is not None and qs.ndim == 2 and qs.shape[1] == self.robot.dof:
+            ok, checked = self._within_kernel(qs, self._limits, self._arm_pose)
+            self.checks += checked
+            return ok
         ok = np.all(np.isfinite(qs), axis=-1) & self.robot.within_limits(qs)
         inside = np.flatnonzero(ok)
         if len(inside):

@@ -65,6 +65,12 @@ class FastBackend:
     def free(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
         return self.scene.free(qs, None if pose is None else self.arm_capsules(pose))
 
+    def free_one(self, q: np.ndarray, limits: np.ndarray, pose: np.ndarray | None = None) -> int:
+        return self.scene.free_one(q, limits, None if pose is None else self.arm_capsules(pose))
+
+    def free_within(self, qs: np.ndarray, limits: np.ndarray, pose: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        return self.scene.free_within(qs, limits, None if pose is None else self.arm_capsules(pose))
+
     def motions_free(self, q0s, q1s, steps, orders, offsets, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.scene.motions_free(q0s, q1s, steps, orders, offsets, None if pose is None else self.arm_capsules(pose))
 

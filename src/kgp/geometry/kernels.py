@@ -254,38 +254,69 @@ def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, hum
     return True
 
 
+@njit(cache=True, inline="always")
+def _within(qs, b, limits) -> bool:
+    """Whether configuration ``qs[b]`` is finite and within ``limits`` (2, dof) (lower, upper; NaN fails)."""
+    for j in range(qs.shape[1]):
+        v = qs[b, j]
+        if not (limits[0, j] <= v <= limits[1, j] and v - v == 0.0):
+            return False
+    return True
+
+
 @njit(cache=True)
-def _valid_range(qs, first, last, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                 cylinders, cylinder_pairs, boxes, human, pad, links, out) -> None:
+def _valid_range(qs, first, last, limits, joints_int, joints, base, capsules, capsule_link, moving, pairs,
+                 cylinders, cylinder_pairs, boxes, human, pad, links, out) -> int:
     rotations = np.empty((links, 3, 3))
     translations = np.empty((links, 3))
     ends = np.empty((capsules.shape[0], 4, 3))
+    checked = 0
     for b in range(first, last):
+        if not _within(qs, b, limits):
+            out[b] = False
+            continue
+        checked += 1
         capsule_segments(qs, b, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
         out[b] = free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad)
+    return checked
 
 
 @njit(cache=True)
-def valid_serial(qs, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
-                 boxes, human, pad, links, out) -> None:
-    """``out[b]`` = configuration ``qs[b]`` (B, dof) is collision-free; one thread."""
-    _valid_range(qs, 0, qs.shape[0], joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                 cylinders, cylinder_pairs, boxes, human, pad, links, out)
+def valid_serial(qs, limits, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
+                 boxes, human, pad, links, out) -> int:
+    """``out[b]`` = configuration ``qs[b]`` (B, dof) is finite, within ``limits`` (2, dof) (lower, upper) and
+    collision-free; one thread. Returns how many were within the limits (and so checked)."""
+    return _valid_range(qs, 0, qs.shape[0], limits, joints_int, joints, base, capsules, capsule_link, moving, pairs,
+                        cylinders, cylinder_pairs, boxes, human, pad, links, out)
+
+
+@njit(cache=True)
+def valid_one(q, limits, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
+              boxes, human, pad, links) -> int:
+    """One configuration ``q`` (dof,) as :meth:`kgp.collision.CollisionChecker.is_valid` asks (OMPL's state
+    validity: one state per call): 0 if it is not finite or outside ``limits``, 1 if free, -1 if not."""
+    out = np.empty(1, dtype=np.bool_)
+    if valid_serial(q.reshape(1, q.shape[0]), limits, joints_int, joints, base, capsules, capsule_link, moving, pairs,
+                    cylinders, cylinder_pairs, boxes, human, pad, links, out) == 0:
+        return 0
+    return 1 if out[0] else -1
 
 
 @njit(cache=True, parallel=True)
-def valid_parallel(qs, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
-                   boxes, human, pad, links, out, chunks) -> None:
+def valid_parallel(qs, limits, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
+                   boxes, human, pad, links, out, chunks) -> int:
     """:func:`valid_serial` with the batch split into ``chunks`` parts over numba's threads; with one thread
     (:func:`kgp.geometry.scene._alone`) the serial work, faster per state than :func:`valid_serial`."""
     count = qs.shape[0]
     size = (count + chunks - 1) // chunks
+    checked = 0
     for k in prange(chunks):
         first = k * size
         last = min(count, first + size)
         if first < last:
-            _valid_range(qs, first, last, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                         cylinders, cylinder_pairs, boxes, human, pad, links, out)
+            checked += _valid_range(qs, first, last, limits, joints_int, joints, base, capsules, capsule_link, moving,
+                                    pairs, cylinders, cylinder_pairs, boxes, human, pad, links, out)
+    return checked
 
 
 @njit(cache=True)

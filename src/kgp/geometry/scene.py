@@ -30,8 +30,8 @@ SMALL = 4
 _JOINT_KINDS = {"fixed": 0, "revolute": 1, "continuous": 1, "prismatic": 2}
 
 
-def _alone(threads: int, kernel, *args) -> None:
-    """Run the parallel ``kernel`` on ``args`` in the calling thread alone; ``threads``: numba's thread count now.
+def _alone(threads: int, kernel, *args):
+    """Run the parallel ``kernel`` on ``args`` in the calling thread alone (its result); ``threads``: numba's thread count now.
 
     Why a parallel kernel for serial work: numba compiles the body of a parallel
     loop (and what it calls) as a function whose array arguments it marks as not
@@ -42,11 +42,10 @@ def _alone(threads: int, kernel, *args) -> None:
     the call (~2 µs) unless it is 1 already (a pool worker's).
     """
     if threads == 1:
-        kernel(*args)
-        return
+        return kernel(*args)
     numba.set_num_threads(1)
     try:
-        kernel(*args)
+        return kernel(*args)
     finally:
         numba.set_num_threads(threads)
 
@@ -169,6 +168,7 @@ class Scene:
                 carried.add(link)
         kept = [k for k, joint in enumerate(model.joints) if joint.child in carried]
         self._chain_int, self._chain = self._joints_int[kept].copy(), self._joints[kept].copy()
+        self._unbounded = np.array([[-np.inf] * dof, [np.inf] * dof])  # the limits of :meth:`free`: none
         self._base = np.concatenate([np.eye(3).reshape(9), np.asarray(base, dtype=float)])
         caps = model.capsules
         self._capsules = np.array(
@@ -228,22 +228,30 @@ class Scene:
                 self._links)
 
     def free(self, qs: np.ndarray, human: np.ndarray | None = None) -> np.ndarray:
-        """Whether each configuration of ``qs`` (B, dof) [rad] is collision-free (with the arm ``human``); (B,) bool."""
+        """Whether each configuration of ``qs`` (B, dof) [rad] is collision-free (with the arm ``human``); (B,) bool.
+        A configuration that is not finite is not free; limits are the caller's (see :meth:`free_within`)."""
+        return self.free_within(qs, self._unbounded, human)[0]
+
+    def free_within(self, qs: np.ndarray, limits: np.ndarray, human: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        """Whether each configuration of ``qs`` (B, dof) [rad] is finite, within ``limits`` (2, dof) (lower, upper
+        [rad], float64) and collision-free: ((B,) bool, how many were within the limits and so checked)."""
         if not (qs.dtype == np.float64 and qs.flags.c_contiguous and qs.ndim == 2):
             qs = np.ascontiguousarray(qs, dtype=float).reshape(-1, self.dof)
         out = np.empty(len(qs), dtype=np.bool_)
         if len(qs) < SMALL:
-            kernels.valid_serial(qs, *self._arrays(human), out)
-            return out
+            return out, kernels.valid_serial(qs, limits, *self._arrays(human), out)
         threads = numba.get_num_threads()
         if len(qs) >= PARALLEL_BATCH and threads > 1:
             # small chunks handed out one at a time: a thread the OS puts aside (other processes on the
             # cores) holds up one chunk, not its static half of the batch
             with numba.parallel_chunksize(1):
-                kernels.valid_parallel(qs, *self._arrays(human), out, max(threads, len(qs) // CHUNK))
-        else:
-            _alone(threads, kernels.valid_parallel, qs, *self._arrays(human), out, 1)
-        return out
+                return out, kernels.valid_parallel(qs, limits, *self._arrays(human), out, max(threads, len(qs) // CHUNK))
+        return out, _alone(threads, kernels.valid_parallel, qs, limits, *self._arrays(human), out, 1)
+
+    def free_one(self, q: np.ndarray, limits: np.ndarray, human: np.ndarray | None = None) -> int:
+        """One configuration (dof,) float64 contiguous [rad]: 0 if not finite or outside ``limits`` (2, dof), 1 if
+        collision-free, -1 if not (:func:`kgp.geometry.kernels.valid_one`)."""
+        return kernels.valid_one(q, limits, *self._arrays(human))
 
     def motions_free(self, q0s: np.ndarray, q1s: np.ndarray, steps: np.ndarray, orders: np.ndarray,
                      offsets: np.ndarray, human: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
