@@ -108,6 +108,21 @@ def test_unknown_backend_names_the_allowed_ones():
         CollisionChecker(Workspace("empty"), backend="fcl")
 
 
+@pytest.mark.parametrize("motion_check", ["sampled", "certified"])
+def test_warm_up_counts_nothing_and_changes_no_answer(make_workspace, make_checker, motion_check, rng):
+    if motion_check == "certified" and make_checker.backend != "fast":
+        pytest.skip("certified motions are the fast backend's")
+    checker = make_checker(make_workspace(cube_beside_forearm(0.0)), motion_check=motion_check)
+    qs = checker.robot.sample(rng, 50)
+    before = checker.is_valid_batch(qs), [checker.is_motion_valid(a, b) for a, b in zip(qs[:-1], qs[1:])]
+    checks = checker.checks
+    assert checker.warm_up() is checker
+    assert checker.checks == checks
+    after = checker.is_valid_batch(qs), [checker.is_motion_valid(a, b) for a, b in zip(qs[:-1], qs[1:])]
+    np.testing.assert_array_equal(before[0], after[0])
+    assert before[1] == after[1]
+
+
 def test_joint_limits(make_checker):
     checker = make_checker(Workspace("empty"))
     assert not checker.is_valid([0.0, -np.pi / 2, 0.0, 0.0, 0.0, 3.2])

@@ -203,6 +203,15 @@ class CollisionChecker:
                     f"at most {BASE_PENETRATION_TOLERANCE * 1000:.0f} mm (the base resting on it) is allowed"
                 )
 
+    def warm_up(self) -> "CollisionChecker":
+        """Load every compiled kernel this checker's backend may call (seconds the first time after an
+        install, while numba compiles them; ~0.1 s from its disk cache), so that the first timed query
+        does not pay for it. Counts no checks; returns this checker."""
+        warm = getattr(self._backend, "warm_up", None)
+        if warm is not None:
+            warm(self._limits, self.resolution, self.motion_check == "certified")
+        return self
+
     # -- single configurations ---------------------------------------------------
     def _within(self, q: np.ndarray) -> bool:
         """Within the (finite) joint limits; NaN fails every comparison, so it is outside."""

@@ -65,6 +65,9 @@ class FastBackend:
     def free(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
         return self.scene.free(qs, None if pose is None else self.arm_capsules(pose))
 
+    def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
+        self.scene.warm_up(limits, resolution, certified)
+
     def free_one(self, q: np.ndarray, limits: np.ndarray, pose: np.ndarray | None = None) -> int:
         return self.scene.free_one(q, limits, None if pose is None else self.arm_capsules(pose))
 

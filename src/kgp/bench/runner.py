@@ -197,7 +197,7 @@ def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
     so no timed query pays for first use (numba compiles a kernel at its first call: seconds, the
     first time after an install or an upgrade, before its on-disk cache exists)."""
     import_ompl()  # the same quiet import the planners use
-    checker = worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check)
+    checker = worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check).warm_up()
     q = checker.robot.sample(np.random.default_rng(0), 2)
     checker.is_valid_batch(q)
     checker.is_motion_valid(q[0], q[1])

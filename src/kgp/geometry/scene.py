@@ -283,6 +283,25 @@ class Scene:
         kernel = motions.motion_one_alone if _THREADS == 1 else motions.motion_one
         return kernel(q0, q1, limits, resolution, *self._arrays(human))
 
+    def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
+        """Call every kernel of the checks once (and the certified motions' with ``certified``) (numba loads each from its disk cache at its first call, or
+        compiles it, seconds, the first time after an install), so that no timed query pays for that."""
+        mid = np.ascontiguousarray((np.clip(limits[0], -np.pi, np.pi) + np.clip(limits[1], -np.pi, np.pi)) / 2)
+        qs = np.repeat(mid[None], 2 * SMALL, axis=0)
+        qs[SMALL:] += resolution * 3  # motions of a few states
+        self.free_within(qs[:1], limits)
+        self.free_within(qs, limits)
+        self.free_one(mid, limits)
+        for kernel in (motions.motion_one, motions.motion_one_alone):
+            kernel(qs[0], qs[-1], limits, resolution, *self._arrays(None))
+        steps = np.full(SMALL, 3, dtype=np.int64)
+        orders = np.tile(motions.bisection_order(3), SMALL)
+        offsets = np.arange(SMALL + 1, dtype=np.int64) * 3
+        self.motions_free(qs[:1], qs[-1:], steps[:1], orders[:3], offsets[:2])
+        self.motions_free(qs[:SMALL], qs[SMALL:], steps, orders, offsets)
+        if certified:
+            self.motions_certified(qs[:1], qs[-1:])
+
     def motions_certified(self, q0s: np.ndarray, q1s: np.ndarray, floor: float = 1e-5,
                           max_states: int = 100_000, human: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Straight motions proved collision-free by conservative advancement (:func:`kgp.geometry.advancement.certified_motions`):
