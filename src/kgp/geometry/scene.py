@@ -284,8 +284,9 @@ class Scene:
         return kernel(q0, q1, limits, resolution, *self._arrays(human))
 
     def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
-        """Call every kernel of the checks once (and the certified motions' with ``certified``) (numba loads each from its disk cache at its first call, or
-        compiles it, seconds, the first time after an install), so that no timed query pays for that."""
+        """Call every kernel of the checks once, and the certified motions' with ``certified``: numba loads
+        each from its disk cache at its first call, or compiles it (seconds, the first time after an
+        install), and no timed query should pay for that."""
         mid = np.ascontiguousarray((np.clip(limits[0], -np.pi, np.pi) + np.clip(limits[1], -np.pi, np.pi)) / 2)
         qs = np.repeat(mid[None], 2 * SMALL, axis=0)
         qs[SMALL:] += resolution * 3  # motions of a few states
