@@ -27,6 +27,9 @@ CHUNK = 64
 #: :func:`kgp.geometry.motions.motions_serial`); larger ones the parallel kernels, in the calling thread
 #: alone below :data:`PARALLEL_BATCH` (see :func:`_alone`).
 SMALL = 4
+#: With more than one numba thread allowed, calls with fewer states than this run the plain loops too:
+#: setting the count to 1 and back (~2.5 µs) costs more than the parallel kernel saves on them.
+ALONE = 32
 _JOINT_KINDS = {"fixed": 0, "revolute": 1, "continuous": 1, "prismatic": 2}
 
 
@@ -246,6 +249,8 @@ class Scene:
             # cores) holds up one chunk, not its static half of the batch
             with numba.parallel_chunksize(1):
                 return out, kernels.valid_parallel(qs, limits, *self._arrays(human), out, max(threads, len(qs) // CHUNK))
+        if threads > 1 and len(qs) < ALONE:
+            return out, kernels.valid_serial(qs, limits, *self._arrays(human), out)
         return out, _alone(threads, kernels.valid_parallel, qs, limits, *self._arrays(human), out, 1)
 
     def free_one(self, q: np.ndarray, limits: np.ndarray, human: np.ndarray | None = None) -> int:
@@ -271,6 +276,8 @@ class Scene:
         if len(q0s) >= 8 and offsets[-1] >= PARALLEL_BATCH and threads > 1:
             with numba.parallel_chunksize(1):
                 motions.motions_parallel(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
+        elif threads > 1 and offsets[-1] < ALONE:
+            motions.motions_serial(q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
         else:
             _alone(threads, motions.motions_parallel, q0s, q1s, steps, orders, offsets, *self._arrays(human), ok, counts)
         return ok, counts
@@ -290,16 +297,19 @@ class Scene:
         mid = np.ascontiguousarray((np.clip(limits[0], -np.pi, np.pi) + np.clip(limits[1], -np.pi, np.pi)) / 2)
         qs = np.repeat(mid[None], 2 * SMALL, axis=0)
         qs[SMALL:] += resolution * 3  # motions of a few states
-        self.free_within(qs[:1], limits)
-        self.free_within(qs, limits)
-        self.free_one(mid, limits)
+        arrays = self._arrays(None)
+        out = np.empty(len(qs), dtype=np.bool_)
+        kernels.valid_serial(qs, limits, *arrays, out)
+        kernels.valid_parallel(qs, limits, *arrays, out, 1)
+        kernels.valid_one(mid, limits, *arrays)
         for kernel in (motions.motion_one, motions.motion_one_alone):
-            kernel(qs[0], qs[-1], limits, resolution, *self._arrays(None))
+            kernel(qs[0], qs[-1], limits, resolution, *arrays)
         steps = np.full(SMALL, 3, dtype=np.int64)
         orders = np.tile(motions.bisection_order(3), SMALL)
         offsets = np.arange(SMALL + 1, dtype=np.int64) * 3
-        self.motions_free(qs[:1], qs[-1:], steps[:1], orders[:3], offsets[:2])
-        self.motions_free(qs[:SMALL], qs[SMALL:], steps, orders, offsets)
+        ok, counts = np.empty(SMALL, dtype=np.bool_), np.empty(SMALL, dtype=np.int64)
+        for kernel in (motions.motions_serial, motions.motions_parallel):
+            kernel(qs[:SMALL], qs[SMALL:], steps, orders, offsets, *arrays, ok, counts)
         if certified:
             self.motions_certified(qs[:1], qs[-1:])
 
