@@ -10,7 +10,7 @@ import os
 
 import pytest
 
-from kgp.parallel.pool import LocalWorkers, open_workers, run_all, window
+from kgp.parallel.pool import LocalWorkers, WorkerLostError, open_workers, run_all, window
 
 # -- tasks: module-level, so a spawned worker finds them by name -------------------------
 _state: dict = {}
@@ -26,6 +26,15 @@ def _task(item: int) -> tuple[int, int, object, bool, int]:
 
 def _fails(item: int) -> int:
     raise ValueError(f"task {item} failed")
+
+
+def _pid_then_sleep(item: int) -> int:
+    import time
+
+    if item == 0:
+        return os.getpid()
+    time.sleep(30)
+    return item
 
 
 @pytest.fixture(autouse=True)
@@ -80,3 +89,25 @@ def test_tags_come_back_with_their_results():
     workers.submit(_task, 3, "other")
     assert [workers.next()[0], workers.next()[0]] == ["square", "other"]
     workers.close()
+
+
+def test_a_worker_killed_mid_run_ends_the_wait_with_one_line():
+    """kill -9 of a pool worker (as the out-of-memory killer does) used to leave the writer waiting forever
+    for the task that died with it."""
+    import signal
+    import time
+
+    workers = open_workers(_setup, {"seed": 1}, jobs=2, tasks=10)
+    try:
+        workers.submit(_pid_then_sleep, 0)
+        _, pid = workers.next()
+        workers.submit(_pid_then_sleep, 1)
+        workers.submit(_pid_then_sleep, 2)
+        time.sleep(0.5)
+        os.kill(pid, signal.SIGKILL)
+        started = time.perf_counter()
+        with pytest.raises(WorkerLostError, match="worker process died"):
+            workers.next()
+        assert time.perf_counter() - started < 10
+    finally:
+        workers.close()

@@ -25,7 +25,7 @@ import signal
 import uuid
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
-from kgp.errors import InputError
+from kgp.errors import InputError, KgpError
 
 log = logging.getLogger(__name__)
 
@@ -100,8 +100,19 @@ def _start_pool_worker(setup: Setup, payload: Any) -> None:
     setup(payload, True)
 
 
+class WorkerLostError(KgpError):
+    """A pool worker process ended during a run (killed, e.g. by the out-of-memory killer, or crashed)."""
+
+
 class LocalWorkers:
-    """``workers`` spawned processes, or this process for ``workers == 1``."""
+    """``workers`` spawned processes, or this process for ``workers == 1``.
+
+    A worker that dies (kill -9, the out-of-memory killer, a crash in native code) takes its task
+    with it, and ``multiprocessing.Pool`` would start a new worker and wait for that task forever.
+    Pool workers never end on their own during a run, so :meth:`next` watches them while it waits:
+    a worker that ended, or a new one in its place, raises :class:`WorkerLostError` (one line;
+    what the run wrote so far stays, and the same command resumes it).
+    """
 
     def __init__(self, setup: Setup, payload: Any, workers: int) -> None:
         self.workers = workers
@@ -113,6 +124,7 @@ class LocalWorkers:
             # spawn, not fork: the writer may already run threads (the progress bar), torch and OMPL.
             context = multiprocessing.get_context("spawn")
             self._pool = context.Pool(workers, initializer=_start_pool_worker, initargs=(setup, payload))
+            self._pids = self._worker_pids()
 
     def submit(self, function: Callable[[Any], Any], item: Any, tag: str = "") -> None:
         if self._pool is None:
@@ -128,10 +140,28 @@ class LocalWorkers:
             try:
                 tag, result, error = self._done.get(timeout=0.5)  # a timeout keeps Ctrl-C responsive
             except queue.Empty:
+                self._check_workers()
                 continue
             if error is not None:
                 raise error
             return tag, result
+
+    def _processes(self) -> list:
+        return list(getattr(self._pool, "_pool", ()))  # the pool's worker processes (CPython's Pool keeps them there)
+
+    def _worker_pids(self) -> set[int]:
+        return {process.pid for process in self._processes()}
+
+    def _check_workers(self) -> None:
+        """WorkerLostError if a worker ended or was replaced since the pool started."""
+        if self._pool is None:
+            return
+        ended = [process.exitcode for process in self._processes() if process.exitcode is not None]
+        if ended or self._worker_pids() != self._pids:
+            code = ended[0] if ended else None  # None: the pool replaced it before its exit code was seen
+            how = f" (killed by signal {-code})" if code is not None and code < 0 else f" (exit code {code})" if code else ""
+            raise WorkerLostError(f"a worker process died{how}: killed (the out-of-memory killer sends signal 9) or "
+                                  "crashed; what the run wrote so far is kept: run the same command again to resume")
 
     def close(self) -> None:
         if self._pool is not None:
