@@ -548,10 +548,13 @@ def test_11_ctrl_c_on_train_says_interrupted(dataset, tmp_path):
     assert "Traceback" not in result.stderr
 
 
-def test_11_ctrl_c_on_bench_says_interrupted_and_leaks_no_semaphore(dataset, tiny_model, tmp_path):
+def test_11_ctrl_c_on_bench_says_interrupted_and_leaks_no_semaphore(dataset, tmp_path):
     out = tmp_path / "b"
-    result = interrupt(["bench", "--data", dataset, "--model", tiny_model, "--split", "all", "--planners", "kg-b",
-                        "--against", "rrt", "--max-time", "1", "--out", out, "--jobs", "2"],
+    # RRT* rows without a neural row to match run out their 3 s on every problem (~25 s in all): the run
+    # cannot end before the Ctrl-C (with kg-b and RRT it sometimes did, now that checks are fast, and
+    # killpg found no process)
+    result = interrupt(["bench", "--data", dataset, "--split", "all", "--planners", "none",
+                        "--against", "rrtstar", "--max-time", "3", "--out", out, "--jobs", "2"],
                        ready=lambda: (out / "runs.jsonl").exists() and len((out / "runs.jsonl").read_text().splitlines()) >= 2)
     assert result.returncode == 130, result.stderr
     assert result.stderr.strip().splitlines()[-1] == "kgp: interrupted", result.stderr
