@@ -14,8 +14,13 @@ from rich.table import Table
 
 from kgp.cli._common import Checker, Jobs, MotionCheck, Seed, console, err_console
 
-#: Default RRT* budget per problem [s]; docs/oracle.md has the measurement behind it.
+#: Default budget per problem [s] of a fixed-budget run (``--converge off``, or a planner that is not anytime);
+#: docs/oracle.md ("Choosing --time") has the measurement behind it.
 DEFAULT_TIME_S = 1.0
+#: Default convergence stop of an anytime planner (REL:WINDOW) and the budget [s] that bounds it; docs/oracle.md
+#: ("Stopping at convergence"): the 12 x 800 run in about 18 minutes on 2 cores instead of 88, paths 3.7% longer.
+DEFAULT_CONVERGE = "0.01:0.09"
+DEFAULT_CONVERGE_TIME_S = 0.5
 
 app = typer.Typer(
     rich_markup_mode=None,
@@ -38,7 +43,24 @@ def oracle(
     per: Annotated[int, typer.Option("--per", min=0, help="Problems per workspace.")] = 800,
     out: Annotated[Path, typer.Option("--out", help="HDF5 dataset to write or resume.")] = Path("data/oracle.h5"),
     planner: Annotated[str, typer.Option("--planner", help="rrtstar, rrt, rrtconnect, bfmt, bitstar or informed-rrtstar.")] = "rrtstar",
-    time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Planning time per problem [s].")] = DEFAULT_TIME_S,
+    time_limit: Annotated[
+        Optional[float],
+        typer.Option(
+            "--time",
+            min=0.001,
+            help=f"Planning time per problem [s]; the upper bound with --converge. Default: {DEFAULT_CONVERGE_TIME_S:g} with "
+            f"a convergence stop, {DEFAULT_TIME_S:g} without.",
+        ),
+    ] = None,
+    converge: Annotated[
+        Optional[str],
+        typer.Option(
+            "--converge",
+            help=f"REL:WINDOW: stop an anytime planner once its best cost fell by at most REL (a fraction) in the last "
+            f"WINDOW seconds, --time the upper bound; 'off': always the whole --time (the behaviour before the option). "
+            f"Default: {DEFAULT_CONVERGE} for rrtstar, bitstar and informed-rrtstar, off for the others.",
+        ),
+    ] = None,
     no_simplify: Annotated[bool, typer.Option("--no-simplify", help="Skip OMPL's path simplification.")] = False,
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="Keep pairs whose straight motion is already valid.")] = False,
     jobs: Jobs = 0,
@@ -60,10 +82,15 @@ def oracle(
     from kgp.collision import check_motion_check
     from kgp.errors import InputError
     from kgp.oracle.dataset import OracleSettings
+    from kgp.planning.convergence import parse_convergence
     from kgp.planning.ompl import get_planner
     from kgp.oracle.run import resolve_workspaces, run_oracle
 
-    get_planner(planner)
+    spec = get_planner(planner)
+    if converge is None:
+        converge = DEFAULT_CONVERGE if spec.anytime else "off"
+    if time_limit is None:
+        time_limit = DEFAULT_TIME_S if parse_convergence(converge) is None else DEFAULT_CONVERGE_TIME_S
     motion = None
     if human is not None:
         from kgp.human import read_motion_csv
@@ -72,7 +99,7 @@ def oracle(
         motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
     settings = OracleSettings(
         planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
-        checker=checker, motion_check=check_motion_check(motion_check, checker),
+        checker=checker, motion_check=check_motion_check(motion_check, checker), converge=converge,
     )
     chosen = resolve_workspaces(workspaces)
     robots = sorted({w.robot for w in chosen})
@@ -155,6 +182,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
     s = data.settings
     console.print(
         f"{path}: {data.attrs.get('format')}, planner {s.planner}, {s.time_limit_s:g} s, "
+        f"{'fixed budget (converge off)' if s.convergence is None else f'converge {s.converge}'}, "
         f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, checker {s.checker}, "
         f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, created {data.attrs.get('created_utc')}"
     )

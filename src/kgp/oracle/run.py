@@ -34,7 +34,7 @@ from kgp.oracle.human import OracleMotion, with_arm
 from kgp.oracle.journal import Journal, journal_motion, journal_path, read_journal
 from kgp.oracle.tasks import Outcome, WorkerPayload, schedule, setup_worker
 from kgp.parallel.pool import open_workers
-from kgp.planning.ompl import get_planner
+from kgp.planning.ompl import PLANNERS, get_planner
 from kgp.planning.result import PlanStatus
 from kgp.scenes import disassembly
 from kgp.workspace import Workspace, load_workspace
@@ -201,7 +201,10 @@ def run_oracle(
         raise InputError(f"the time limit must be a number of seconds in (0, 3600], got {settings.time_limit_s}")
     if not 0 <= settings.seed < 2**63:
         raise InputError(f"the seed must be a non-negative int64, got {settings.seed}")
-    get_planner(settings.planner)
+    if settings.convergence is not None and not get_planner(settings.planner).anytime:
+        anytime = ", ".join(name for name, spec in PLANNERS.items() if spec.anytime)
+        raise InputError(f"--converge {settings.converge} needs an anytime planner ({anytime}); "
+                         f"{settings.planner} stops at its first solution: pass --converge off")
     with output_lock(out):  # one writer per file: a second run is refused, not interleaved
         created = not out.exists()
         try:

@@ -80,7 +80,8 @@ def solve_problem(problem: Problem) -> Outcome:
     if checker.workspace.human is not None:
         checker = checker.with_human(problem.human)  # None: a static problem in a workspace with an arm
     checks_before = checker.checks
-    result = plan_ompl(checker, problem.start, problem.goal, settings.planner, settings.time_limit_s, simplify=settings.simplify)
+    result = plan_ompl(checker, problem.start, problem.goal, settings.planner, settings.time_limit_s, simplify=settings.simplify,
+                       converge=settings.convergence)
     record = OracleRecord(
         workspace=problem.workspace,
         index=problem.index,

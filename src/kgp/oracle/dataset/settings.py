@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from kgp.errors import FormatError, SettingsMismatchError
+from kgp.planning.convergence import OFF, Convergence, ConvergenceError, convergence_spec, parse_convergence
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,15 @@ class OracleSettings:
             attribute was made before there was a choice, with pybullet.
         motion_check: ``sampled`` or ``certified`` (see :class:`kgp.collision.CollisionChecker`);
             a file without it was sampled.
+        converge: the convergence stop of the anytime planner, ``REL:WINDOW``
+            (:class:`kgp.planning.convergence.Convergence`: stop once the best cost fell by at
+            most REL over the last WINDOW seconds, ``time_limit_s`` the upper bound), stored
+            in its canonical spelling; ``off`` (the default here, and what a file without the
+            attribute was made with): every solve runs for the whole ``time_limit_s``.
+            ``kgp oracle``'s own default is :data:`kgp.cli.oracle.DEFAULT_CONVERGE`.
+
+    Raises:
+        ConvergenceError: ``converge`` is neither ``off`` nor a valid ``REL:WINDOW``.
     """
 
     planner: str = "rrtstar"
@@ -38,6 +48,15 @@ class OracleSettings:
     robot: str = "ur5e"
     checker: str = "fast"
     motion_check: str = "sampled"
+    converge: str = OFF
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "converge", convergence_spec(parse_convergence(self.converge)))  # one spelling per rule
+
+    @property
+    def convergence(self) -> Convergence | None:
+        """The convergence stop (None: a fixed budget)."""
+        return parse_convergence(self.converge)
 
     def to_attrs(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -52,11 +71,17 @@ class OracleSettings:
             if f.name == "motion_check" and f.name not in attrs:
                 values[f.name] = "sampled"  # made before certified motion checks existed
                 continue
+            if f.name == "converge" and f.name not in attrs:
+                values[f.name] = OFF  # made before the convergence stop existed: the whole budget
+                continue
             if f.name not in attrs:
                 raise FormatError(f"{source}: missing root attribute {f.name!r}")
             raw = attrs[f.name]
             values[f.name] = plain(raw, f.type)
-        return cls(**values)
+        try:
+            return cls(**values)
+        except ConvergenceError as error:
+            raise FormatError(f"{source}: root attribute 'converge': {error}") from None
 
     def check_same(self, other: "OracleSettings", source: str) -> None:
         """Raise SettingsMismatchError naming every setting where ``other`` (now) differs from self (file)."""
