@@ -9,7 +9,7 @@ import h5py
 import pytest
 
 from kgp.cli import _run
-from kgp.cli.oracle import DEFAULT_CONVERGE
+from kgp.cli.oracle import DEFAULT_CONVERGE, DEFAULT_CONVERGE_TIME_S, DEFAULT_TIME_S
 from kgp.errors import FormatError, SettingsMismatchError
 from kgp.oracle.dataset import read_dataset
 from kgp.oracle.run import resolve_workspaces, run_oracle
@@ -100,9 +100,12 @@ def test_a_first_solution_planner_takes_no_rule_and_defaults_to_off(capsys, tmp_
                        "--converge", "0.01:0.1")
     assert code == 2 and "needs an anytime planner" in err and len(err.splitlines()) == 1, err
     assert list(tmp_path.iterdir()) == []
-    for planner, shown in (("rrt", "converge off"), ("rrtstar", f"converge {DEFAULT_CONVERGE}")):
-        out = tmp_path / f"{planner}.h5"
-        assert kgp(capsys, "oracle", "--workspaces", "1", "--per", "0", "--planner", planner, "--out", out)[0] == 0
-        assert read_dataset(out).settings.converge == ("off" if planner == "rrt" else DEFAULT_CONVERGE)
+    cases = (("rrt", [], "off", DEFAULT_TIME_S), ("rrtstar", [], DEFAULT_CONVERGE, DEFAULT_CONVERGE_TIME_S),
+             ("rrtstar", ["--converge", "off"], "off", DEFAULT_TIME_S))  # off: exactly the defaults before the option
+    for k, (planner, extra, rule, budget) in enumerate(cases):
+        out = tmp_path / f"{k}.h5"
+        assert kgp(capsys, "oracle", "--workspaces", "1", "--per", "0", "--planner", planner, "--out", out, *extra)[0] == 0
+        settings = read_dataset(out).settings
+        assert settings.converge == rule and settings.time_limit_s == budget
         code, info, _ = kgp(capsys, "oracle", "info", out)
-        assert code == 0 and shown in info, info
+        assert code == 0 and f"{budget:g} s" in info and f"converge {rule}" in info, info

@@ -18,8 +18,8 @@ from kgp.cli._common import Checker, Jobs, MotionCheck, Seed, console, err_conso
 #: docs/oracle.md ("Choosing --time") has the measurement behind it.
 DEFAULT_TIME_S = 1.0
 #: Default convergence stop of an anytime planner (REL:WINDOW) and the budget [s] that bounds it; docs/oracle.md
-#: ("Stopping at convergence"): the 12 x 800 run in about 18 minutes on 2 cores instead of 88, paths 3.7% longer.
-DEFAULT_CONVERGE = "0.01:0.09"
+#: ("Stopping at convergence"): the 12 x 800 run in about 19 minutes on 2 cores instead of 88, paths 1-2% longer.
+DEFAULT_CONVERGE = "0.01:0.1"
 DEFAULT_CONVERGE_TIME_S = 0.5
 
 app = typer.Typer(
