@@ -10,7 +10,8 @@ Rows (median and min - max over ``--repeats`` interleaved runs):
   per call) for motions of about 1, 19, 91 and 250 states, with numba's thread
   count at 1 (a pool worker) and at all threads (a main process), and per
   ``is_valid`` call (OMPL's state validity).
-Used for docs/collision.md ("Per call").
+Used for docs/collision.md. ``--calls-only`` runs against an older checkout too
+(``PYTHONPATH=OLD/src python tools/bench_kernel_paths.py --calls-only``), for a before/after.
 """
 
 from __future__ import annotations
@@ -88,6 +89,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workspace", default="train/ws01.yaml", help="a shipped workspace (folder/name)")
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--calls-only", action="store_true",
+                        help="only the per-call rows (public API only: also runs against an older checkout on PYTHONPATH)")
     args = parser.parse_args()
     workspace = load_workspace(str(resources.files("kgp") / "assets" / "workspaces" / args.workspace))
     checker = CollisionChecker(workspace)
@@ -98,7 +101,8 @@ def main() -> int:
     print(f"workspace {workspace.name}; {os.cpu_count()} cores, numba {numba.__version__}, "
           f"load average {os.getloadavg()[0]:.1f}; median (min - max) of {args.repeats} interleaved runs\n")
     scene.set_threads(1)
-    _per_state(checker, pool, free, args.repeats)
+    if not args.calls_only:
+        _per_state(checker, pool, free, args.repeats)
     _per_call(checker, free, args.repeats)
     scene.set_threads(numba.config.NUMBA_NUM_THREADS)
     checker.close()
