@@ -9,7 +9,10 @@ Rows (median and min - max over ``--repeats`` interleaved runs):
 - microseconds per ``is_motion_valid`` call (OMPL's motion validator: one motion
   per call) for motions of about 1, 19, 91 and 250 states, with numba's thread
   count at 1 (a pool worker) and at all threads (a main process), and per
-  ``is_valid`` call (OMPL's state validity).
+  ``is_valid`` call (OMPL's state validity);
+- batches of 1,024 uniform states back to back (40 per pass), with one thread and
+  with all numba threads: the steady state, which tools/bench_checker.py's short bursts
+  between pybullet runs do not reach on a virtual machine whose idle vCPU wakes slowly.
 Used for docs/collision.md. ``--calls-only`` runs against an older checkout too
 (``PYTHONPATH=OLD/src python tools/bench_kernel_paths.py --calls-only``), for a before/after.
 """
@@ -85,6 +88,23 @@ def _per_call(checker: CollisionChecker, free: np.ndarray, repeats: int) -> None
         print(f"| is_valid (one state per call) | {threads} | 1 | {_cell(calls, 2)} | |")
 
 
+def _back_to_back(checker: CollisionChecker, pool: np.ndarray, repeats: int) -> None:
+    rng = np.random.default_rng(1)
+    batches = pool[rng.integers(len(pool), size=(40, 1024))]
+    print("\n| 40 batches of 1,024 uniform states back to back | numba threads | M states/s |\n|---|---|---|")
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        scene.set_threads(threads)
+        for batch in batches[:3]:
+            checker.is_valid_batch(batch)
+        rates = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for batch in batches:
+                checker.is_valid_batch(batch)
+            rates.append(batches.shape[0] * batches.shape[1] / (time.perf_counter() - t0) / 1e6)
+        print(f"| is_valid_batch | {threads} | {_cell(rates, 2)} |")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workspace", default="train/ws01.yaml", help="a shipped workspace (folder/name)")
@@ -104,6 +124,8 @@ def main() -> int:
     if not args.calls_only:
         _per_state(checker, pool, free, args.repeats)
     _per_call(checker, free, args.repeats)
+    if not args.calls_only:
+        _back_to_back(checker, pool, args.repeats)
     scene.set_threads(numba.config.NUMBA_NUM_THREADS)
     checker.close()
     return 0
