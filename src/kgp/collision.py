@@ -134,8 +134,8 @@ class CollisionChecker:
         # a backend's whole-motion kernel (limits and step count inside it: OMPL asks one motion per call,
         # and the checks in Python cost as much as a short motion's states)
         self._limits = np.stack([self.robot.lower, self.robot.upper]).astype(float)
-        self._one = getattr(self._backend, "motion_one", None) if self.motion_check == "sampled" else None
-        self._within_kernel = getattr(self._backend, "free_within", None)  # limits checked with the states
+        self._motion_kernel = getattr(self._backend, "motion_one", None) if self.motion_check == "sampled" else None
+        self._batch_kernel = getattr(self._backend, "free_within", None)  # limits checked with the states
         self._state_kernel = getattr(self._backend, "free_one", None)
         try:
             self._check_base()
@@ -253,8 +253,8 @@ class CollisionChecker:
     def is_valid_batch(self, qs) -> np.ndarray:
         """:meth:`is_valid` for each row of ``qs`` (B, 6); returns (B,) bool."""
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
-        if self._within_kernel is not None and qs.ndim == 2 and qs.shape[1] == self.robot.dof:
-            ok, checked = self._within_kernel(qs, self._limits, self._arm_pose)
+        if self._batch_kernel is not None and qs.ndim == 2 and qs.shape[1] == self.robot.dof:
+            ok, checked = self._batch_kernel(qs, self._limits, self._arm_pose)
             self.checks += checked
             return ok
         ok = np.all(np.isfinite(qs), axis=-1) & self.robot.within_limits(qs)
@@ -279,8 +279,8 @@ class CollisionChecker:
         q1 = np.ascontiguousarray(q1, dtype=float)
         if q0.shape != (6,) or q1.shape != (6,):
             return False
-        if self._one is not None:
-            count = self._one(q0, q1, self._limits, self.resolution, self._arm_pose)
+        if self._motion_kernel is not None:
+            count = self._motion_kernel(q0, q1, self._limits, self.resolution, self._arm_pose)
             self.checks += abs(count)
             return count > 0
         a, b = q0.tolist(), q1.tolist()

@@ -81,14 +81,21 @@ def test_segment_segment_distance(seed):
         assert math.sqrt(dense) - math.sqrt(exact) <= (np.linalg.norm(q - p) + np.linalg.norm(s - r)) / 800 + 1e-9
 
 
+def _random_cylinder_case(rng, spread: float, reach: float):
+    """A segment (ends within ``reach`` [m] of the origin) and a solid cylinder (centre within ``spread``):
+    (a, b, centre, unit axis, half length, radius)."""
+    center = rng.uniform(-spread, spread, 3)
+    axis = rng.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    half, radius = rng.uniform(0.02, 0.2), rng.uniform(0.02, 0.2)
+    a, b = rng.uniform(-reach, reach, (2, 3))
+    return a, b, center, axis, half, radius
+
+
 def test_segment_cylinder_distance():
     rng = np.random.default_rng(3)
     for _ in range(300):
-        center = rng.uniform(-0.2, 0.2, 3)
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        half, radius = rng.uniform(0.02, 0.2), rng.uniform(0.02, 0.2)
-        a, b = rng.uniform(-0.6, 0.6, (2, 3))
+        a, b, center, axis, half, radius = _random_cylinder_case(rng, 0.2, 0.6)
         exact = segment_cylinder_sq(a, b, center, axis, half, radius, -1.0)
         dense = _cylinder_sq_dense(a, b, center, axis, half, radius)
         assert exact <= dense + 1e-12
@@ -101,11 +108,7 @@ def test_segment_cylinder_early_answers_decide_as_the_exact_minimum():
     rng = np.random.default_rng(11)
     decided = {True: 0, False: 0}
     for _ in range(4000):
-        center = rng.uniform(-0.1, 0.1, 3)
-        axis = rng.normal(size=3)
-        axis /= np.linalg.norm(axis)
-        half, radius = rng.uniform(0.02, 0.2), rng.uniform(0.02, 0.2)
-        a, b = rng.uniform(-0.5, 0.5, (2, 3))
+        a, b, center, axis, half, radius = _random_cylinder_case(rng, 0.1, 0.5)
         r = rng.uniform(0.01, 0.1)
         exact = segment_cylinder_sq(a, b, center, axis, half, radius, -1.0)
         early = segment_cylinder_sq(a, b, center, axis, half, radius, r * r, r * r)

@@ -63,23 +63,23 @@ class FastBackend:
         return [(box.name, box_base_penetration(box, self.workspace.base, self.model)) for box in self.workspace.obstacles]
 
     def free(self, qs: np.ndarray, pose: np.ndarray | None = None) -> np.ndarray:
-        return self.scene.free(qs, None if pose is None else self.arm_capsules(pose))
+        return self.scene.free(qs, self.arm_capsules(pose))
 
     def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
         self.scene.warm_up(limits, resolution, certified)
 
     def free_one(self, q: np.ndarray, limits: np.ndarray, pose: np.ndarray | None = None) -> int:
-        return self.scene.free_one(q, limits, None if pose is None else self.arm_capsules(pose))
+        return self.scene.free_one(q, limits, self.arm_capsules(pose))
 
     def free_within(self, qs: np.ndarray, limits: np.ndarray, pose: np.ndarray | None = None) -> tuple[np.ndarray, int]:
-        return self.scene.free_within(qs, limits, None if pose is None else self.arm_capsules(pose))
+        return self.scene.free_within(qs, limits, self.arm_capsules(pose))
 
     def motions_free(self, q0s, q1s, steps, orders, offsets, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        return self.scene.motions_free(q0s, q1s, steps, orders, offsets, None if pose is None else self.arm_capsules(pose))
+        return self.scene.motions_free(q0s, q1s, steps, orders, offsets, self.arm_capsules(pose))
 
     def motion_one(self, q0: np.ndarray, q1: np.ndarray, limits: np.ndarray, resolution: float,
                    pose: np.ndarray | None = None) -> int:
-        return self.scene.motion_one(q0, q1, limits, resolution, None if pose is None else self.arm_capsules(pose))
+        return self.scene.motion_one(q0, q1, limits, resolution, self.arm_capsules(pose))
 
     def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(pose))
