@@ -79,8 +79,12 @@ def bisection_order(n):
 
 
 @njit(cache=True)
-def _motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                cylinders, cylinder_pairs, boxes, human, pad, links) -> int:
+def motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving, pairs,
+               cylinders, cylinder_pairs, boxes, human, pad, links) -> int:
+    """One straight motion ``q0 -> q1`` (dof,) as :meth:`kgp.collision.CollisionChecker.is_motion_valid` checks
+    it, limits (``limits`` (2, dof): lower, upper) and step count included, in one call (OMPL's motion
+    validator asks for one motion at a time): 0 if an end is outside the limits, else the number of
+    states checked, negative if the motion is in collision."""
     dof = q0.shape[0]
     largest = 0.0
     for j in range(dof):
@@ -99,17 +103,6 @@ def _motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, 
     return counts[0] if ok[0] else -counts[0]
 
 
-@njit(cache=True)
-def motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-               cylinders, cylinder_pairs, boxes, human, pad, links) -> int:
-    """One straight motion ``q0 -> q1`` (dof,) as :meth:`kgp.collision.CollisionChecker.is_motion_valid` checks
-    it, limits (``limits`` (2, dof): lower, upper) and step count included, in one call (OMPL's motion
-    validator asks for one motion at a time): 0 if an end is outside the limits, else the number of
-    states checked, negative if the motion is in collision."""
-    return _motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving, pairs,
-                       cylinders, cylinder_pairs, boxes, human, pad, links)
-
-
 @njit(cache=True, parallel=True)
 def motion_one_alone(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving, pairs,
                      cylinders, cylinder_pairs, boxes, human, pad, links) -> int:
@@ -117,8 +110,8 @@ def motion_one_alone(q0, q1, limits, resolution, joints_int, joints, base, capsu
     answer, faster per state (see :func:`kgp.geometry.scene._alone`)."""
     total = 0
     for _ in prange(1):
-        total += _motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving,
-                             pairs, cylinders, cylinder_pairs, boxes, human, pad, links)
+        total += motion_one(q0, q1, limits, resolution, joints_int, joints, base, capsules, capsule_link, moving,
+                            pairs, cylinders, cylinder_pairs, boxes, human, pad, links)
     return total
 
 
