@@ -205,20 +205,28 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
 
 
 @njit(cache=True)
-def _frames(q, root, fixed, frames, rz) -> None:
+def _frames(q, root, fixed, frames, current) -> None:
     """Forward kinematics of one configuration q (6,) into ``frames`` (8, 4, 4): the frames of
     :class:`kgp.clearance.SphereModel` from frame 0, ``root`` (4, 4) (for the UR robots
-    :func:`kgp.robot.link_frames`)."""
-    current = root.copy()
-    frames[0] = current
+    :func:`kgp.robot.link_frames`); ``current`` (4, 4) is scratch.
+
+    The products are written out: numba lowers ``@`` on arrays to BLAS, which needs scipy at
+    run time (not a dependency of kgp), and a 4x4 product by hand is no slower."""
+    frames[0, :, :] = root
+    current[:, :] = root
     for i in range(6):
         c, s = np.cos(q[i]), np.sin(q[i])
-        rz[:, :] = 0.0
-        rz[0, 0], rz[0, 1], rz[1, 0], rz[1, 1], rz[2, 2], rz[3, 3] = c, -s, s, c, 1.0, 1.0
-        current = current @ rz
-        frames[i + 1] = current
-        current = current @ fixed[i]
-    frames[7] = current
+        turned = frames[i + 1]
+        for r in range(4):  # current @ Rz(q_i): only the first two columns mix
+            turned[r, 0] = current[r, 0] * c + current[r, 1] * s
+            turned[r, 1] = current[r, 1] * c - current[r, 0] * s
+            turned[r, 2] = current[r, 2]
+            turned[r, 3] = current[r, 3]
+        for r in range(4):  # current = turned @ fixed[i]
+            for k in range(4):
+                current[r, k] = (turned[r, 0] * fixed[i, 0, k] + turned[r, 1] * fixed[i, 1, k]
+                                 + turned[r, 2] * fixed[i, 2, k] + turned[r, 3] * fixed[i, 3, k])
+    frames[7, :, :] = current
 
 
 @njit(cache=True)
@@ -368,9 +376,9 @@ def _penalty_kernel(q, root, fixed, links, local, radii, box_centre, box_rotatio
     frames = np.empty((8, 4, 4))
     p = np.empty((spheres, 3))
     grad_p = np.empty((spheres, 3))
-    rz = np.zeros((4, 4))
+    scratch = np.empty((4, 4))
     for b in range(batch):
-        _frames(q[b], root, fixed, frames, rz)
+        _frames(q[b], root, fixed, frames, scratch)
         for k in range(spheres):
             f = frames[links[k]]
             for a in range(3):
