@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import os
-from pathlib import Path
 
 import numpy as np
 
 from kgp._io import atomic_write_text
+from kgp._read import MAX_PATH_JSON_BYTES, read_bounded_text
 from kgp._json import json_number
 from kgp.errors import FormatError
 from kgp.formats import PATH_FORMAT
@@ -43,10 +43,8 @@ def write_path(path: str | os.PathLike, result: PlanResult, workspace: str, star
 def read_path(path: str | os.PathLike) -> dict:
     """Load a path file; waypoints come back as an (N, 6) array."""
     try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise FormatError(f"{path}: no such path file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError):
+        data = json.loads(read_bounded_text(path, MAX_PATH_JSON_BYTES, "path", FormatError))
+    except (json.JSONDecodeError, RecursionError):
         raise FormatError(f"{path}: not a JSON file") from None
     if not isinstance(data, dict) or data.get("format") != PATH_FORMAT:
         raise FormatError(f"{path}: not a kgp path file (format must be {PATH_FORMAT!r})")
