@@ -193,28 +193,10 @@ def _model(source, workspaces: dict[str, Workspace]):
 
 
 def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
-    """One network call, an OMPL import, and one call of every compiled checker and repair kernel,
-    so no timed query pays for first use (numba compiles a kernel at its first call: seconds, the
-    first time after an install or an upgrade, before its on-disk cache exists)."""
-    import_ompl()  # the same quiet import the planners use
-    checker = worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check).warm_up()
-    q = checker.robot.sample(np.random.default_rng(0), 2)
-    checker.is_valid_batch(q)
-    checker.is_motion_valid(q[0], q[1])
-    checker.is_motion_valid_batch(q, q[::-1])
-    if model is not None:
-        humans = getattr(model, "human_nodes", 0)
-        if humans:  # a model trained with the worker's arm needs its joints
-            model.predict(q, q, workspace.corners(), human=np.zeros((humans, 3)))
-        else:
-            model.predict(q, q, workspace.corners())
-        from kgp.errors import InputError  # noqa: PLC0415
-        from kgp.planner.repair import Projector, RepairOptions  # noqa: PLC0415
+    """Every kernel, the network and OMPL loaded before the first timed query (:func:`kgp.planner.warm.warm_up`)."""
+    from kgp.planner.warm import warm_up  # noqa: PLC0415
 
-        try:  # the repair's kernels; a robot the repair refuses never gets a repairing row
-            Projector(checker, RepairOptions()).penalty_and_gradient(q)
-        except InputError:
-            pass
+    warm_up(worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check), model)
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:

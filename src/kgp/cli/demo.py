@@ -29,6 +29,7 @@ def demo(
     from kgp.planner.models import resolve_model
     from kgp.planner.pathfile import write_path
     from kgp.planner.queries import random_query
+    from kgp.planner.warm import warm_up
     from kgp.reachability import Roadmap, RoadmapConfig
     from kgp.render import render_path
     from kgp.workspace import load_workspace
@@ -47,6 +48,7 @@ def demo(
     for path in files:
         scene = load_workspace(path)
         with CollisionChecker(scene) as checker:
+            warm_up(checker, network)  # no query's limit spent compiling kernels (a fresh install's first run)
             roadmap = Roadmap(checker, RoadmapConfig(nodes=600, seed=seed))
             for _ in range(queries):
                 start, goal = random_query(checker, rng, roadmap=roadmap)

@@ -56,7 +56,9 @@ def plan(
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
-        checker.warm_up()  # the first query's time limit is not spent loading kernels
+        from kgp.planner.warm import warm_up
+
+        warm_up(checker, network)  # the first query's time limit is not spent loading kernels
         if posed is not None:
             posed.check_free(checker, str(problem))  # in collision: one line that says which end touches what
             pairs = [(posed.start.copy(), posed.goal.copy())]

@@ -210,8 +210,7 @@ def _frames(q, root, fixed, frames, current) -> None:
     :class:`kgp.clearance.SphereModel` from frame 0, ``root`` (4, 4) (for the UR robots
     :func:`kgp.robot.link_frames`); ``current`` (4, 4) is scratch.
 
-    The products are written out: numba lowers ``@`` on arrays to BLAS, which needs scipy at
-    run time (not a dependency of kgp), and a 4x4 product by hand is no slower."""
+    Products by hand: numba lowers ``@`` to BLAS, which needs scipy (not a kgp dependency)."""
     frames[0, :, :] = root
     current[:, :] = root
     for i in range(6):
