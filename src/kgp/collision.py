@@ -212,6 +212,14 @@ class CollisionChecker:
             warm(self._limits, self.resolution, self.motion_check == "certified")
         return self
 
+    def kernel_scene(self) -> tuple | None:
+        """The fast backend's packed scene with the arm at this view's pose (the arguments its kernels take after
+        the configurations, :mod:`kgp.geometry.kernels`), for compiled code that checks states and motions as
+        this checker does (:mod:`kgp.planner.rrtconnect`); None for a backend without kernels (pybullet) or
+        ``certified`` motion checks. Checks made with it are not counted in ``checks`` unless the caller adds them."""
+        packed = getattr(self._backend, "packed", None)
+        return None if packed is None or self.motion_check != "sampled" else packed(self._arm_pose)
+
     # -- single configurations ---------------------------------------------------
     def _within(self, q: np.ndarray) -> bool:
         """Within the (finite) joint limits; NaN fails every comparison, so it is outside."""

@@ -81,6 +81,11 @@ class FastBackend:
                    pose: np.ndarray | None = None) -> int:
         return self.scene.motion_one(q0, q1, limits, resolution, self.arm_capsules(pose))
 
+    def packed(self, pose: np.ndarray | None = None) -> tuple:
+        """The scene's packed arrays with the arm at ``pose`` (4, 3) [m] or none: what the compiled kernels take
+        after the configurations (:mod:`kgp.geometry.kernels`), for a kernel that checks states itself."""
+        return self.scene._arrays(self.arm_capsules(pose))
+
     def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(pose))
 

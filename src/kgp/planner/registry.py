@@ -13,7 +13,8 @@ from typing import Callable
 
 from kgp.errors import InputError
 from kgp.planner import hybrid, kg
-from kgp.planner.ompl_planners import make_ompl_planner
+from kgp.planner.ompl_planners import make_moveit_pipeline, make_ompl_planner
+from kgp.planner.rrtconnect import make_fast_rrtconnect
 from kgp.planning.ompl import PLANNERS
 from kgp.planning.result import Planner
 
@@ -100,3 +101,7 @@ register("kg-b-paper", _neural(kg.KGPlannerBPaper, repair=False, max_steps=50, s
          "KG-Planner B, the paper's Algorithm 1 as written (no repair)")
 for _name, _spec in PLANNERS.items():
     register(_name, lambda n=_name, **options: make_ompl_planner(n, **options), False, f"OMPL {_spec.description}")
+register("rrtconnect-simplify", lambda **options: make_moveit_pipeline("rrtconnect-simplify", "rrtconnect", **options),
+         False, "OMPL RRTConnect, then OMPL's path simplification in the time left: MoveIt's default pipeline")
+register("rrtconnect-fast", make_fast_rrtconnect, False,
+         "RRTConnect compiled (numba, the fast checker's kernels): OMPL's algorithm, one call per query")

@@ -27,6 +27,10 @@ def warm_up(checker: CollisionChecker, model=None) -> CollisionChecker:
     checker.is_valid_batch(q)
     checker.is_motion_valid(q[0], q[1])
     checker.is_motion_valid_batch(q, q[::-1])
+    if checker.kernel_scene() is not None:  # rrtconnect-fast's search kernel
+        from kgp.planner.rrtconnect import search  # noqa: PLC0415
+
+        search(checker, q[0], q[1], 1.0, iterations=1)
     if model is not None:
         corners = checker.workspace.corners()
         humans = getattr(model, "human_nodes", 0)

@@ -1,0 +1,212 @@
+"""RRTConnect (Kuffner & LaValle 2000) compiled (numba), on the packed arrays of a :class:`~kgp.geometry.scene.Scene`.
+
+OMPL's ``RRTConnect::solve`` step for step: the trees alternate, each grows one step of at most
+``range`` toward a uniform sample, the other tree then grows toward the new state until it reaches it
+or is stopped; the start tree checks a motion from its node to the new state, the goal tree the new
+state and then the motion from it to its node (both in the direction the path runs). States and
+motions are the checker's: :func:`kgp.geometry.kernels.free_at` on each state of a motion in the
+coarse-to-fine order and at the resolution of :meth:`kgp.collision.CollisionChecker.is_motion_valid`
+(:func:`kgp.geometry.motions.motion_one`), so the kernel and the checker give the same answers and
+counts. Nearest neighbours: brute force over the tree (joint-space Euclidean distance, as OMPL's).
+
+The search is resumable: every array it keeps lives in the caller's ``nodes`` / ``parents`` /
+``sizes`` / ``rng`` / ``state``, and one call stops after about ``budget`` checked states (the
+caller looks at the clock between calls), when a tree is full (the caller grows the arrays) or after
+``iterations`` samples in all.
+
+``state`` (int64): [0] what the last call ended with (:data:`RUNNING`, :data:`SOLVED`, :data:`FULL`,
+:data:`CAPPED`), [1] the tree that grows next (0 start, 1 goal), [2] / [3] the start / goal tree
+node of the connection (the path runs start root .. [2], then [3] .. goal root), [4] samples drawn.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kgp.geometry.kernels import capsule_segments, free_at
+
+RUNNING, SOLVED, FULL, CAPPED = 0, 1, 2, 3
+TRAPPED, ADVANCED, REACHED = 0, 1, 2
+
+
+@njit(cache=True)
+def uniform(rng) -> float:
+    """A double in [0, 1) from the splitmix64 generator whose state is ``rng[0]`` (uint64)."""
+    rng[0] += np.uint64(0x9E3779B97F4A7C15)
+    z = rng[0]
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def order_into(n, order, lows, highs) -> None:
+    """Step indices 1..n of an n-step motion, coarse to fine, into ``order[:n]``; ``lows`` / ``highs``: a
+    FIFO of (2 n + 1,) at least. The order of :func:`kgp.geometry.motions.bisection_order`, without allocating."""
+    order[0] = n
+    count = 1
+    lows[0], highs[0] = 0, n
+    head, tail = 0, 1
+    while head < tail:
+        lo, hi = lows[head], highs[head]
+        head += 1
+        if hi - lo < 2:
+            continue
+        mid = (lo + hi) // 2
+        order[count] = mid
+        count += 1
+        lows[tail], highs[tail] = lo, mid
+        lows[tail + 1], highs[tail + 1] = mid, hi
+        tail += 2
+
+
+@njit(cache=True)
+def free(q, work, scene) -> bool:
+    """Whether the state ``q`` (1, dof) is collision-free; ``work``: (rotations, translations, ends) scratch,
+    ``scene``: a Scene's packed arrays (:meth:`kgp.collision.CollisionChecker.kernel_scene`)."""
+    joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
+    rotations, translations, ends = work
+    capsule_segments(q, 0, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
+    return free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad)
+
+
+@njit(cache=True)
+def motion(a, b, resolution, q, work, fifo, scene) -> int:
+    """The straight motion ``a -> b`` (dof,) checked as :func:`kgp.geometry.motions.motion_one` checks it (the
+    ends are inside the limits here), its states written into ``q`` (1, dof); ``fifo``: (order, lows, highs)
+    scratch of :func:`order_into`. The states checked, negative if one collides."""
+    dof = a.shape[0]
+    largest = 0.0
+    for j in range(dof):
+        largest = max(largest, abs(b[j] - a[j]))
+    n = max(1, math.ceil(largest / resolution - 1e-9))  # kgp.collision.motion_steps, in the same arithmetic
+    step = 1.0 / n
+    order = fifo[0]
+    order_into(n, order, fifo[1], fifo[2])
+    for position in range(n):
+        index = order[position]
+        if index == n:
+            for j in range(dof):
+                q[0, j] = b[j]
+        else:
+            t = index * step
+            for j in range(dof):
+                q[0, j] = a[j] + t * (b[j] - a[j])
+        if not free(q, work, scene):
+            return -(position + 1)
+    return n
+
+
+@njit(cache=True)
+def nearest(nodes, tree, size, target) -> int:
+    """Index of the node of ``nodes[tree, :size]`` nearest ``target`` (dof,) (Euclidean; the first of equals)."""
+    best, chosen = math.inf, 0
+    for i in range(size):
+        d = 0.0
+        for j in range(target.shape[0]):
+            e = nodes[tree, i, j] - target[j]
+            d += e * e
+        if d < best:
+            best, chosen = d, i
+    return chosen
+
+
+@njit(cache=True)
+def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, scene, counted):
+    """OMPL's ``growTree``: one step of tree ``tree`` (0 start, 1 goal) from its node nearest ``target`` toward
+    it, at most ``reach`` [rad] long; the new node (if the step is valid) at ``sizes[tree]`` (incremented).
+    Returns :data:`TRAPPED`, :data:`ADVANCED` or :data:`REACHED`; the states checked are added to ``counted[0]``."""
+    size = sizes[tree]
+    near = nearest(nodes, tree, size, target)
+    dof = target.shape[0]
+    new = nodes[tree, size]
+    d = 0.0
+    for j in range(dof):
+        e = target[j] - nodes[tree, near, j]
+        d += e * e
+    d = math.sqrt(d)
+    reached = d <= reach
+    if reached:
+        for j in range(dof):
+            new[j] = target[j]
+    else:
+        t = reach / d
+        moved = 0.0
+        for j in range(dof):
+            new[j] = nodes[tree, near, j] + (target[j] - nodes[tree, near, j]) * t  # OMPL's interpolate
+            moved += (new[j] - nodes[tree, near, j]) ** 2
+        if math.sqrt(moved) < 2.220446049250313e-16:
+            return TRAPPED
+    if tree == 0:
+        checked = motion(nodes[tree, near], new, resolution, q, work, fifo, scene)
+    else:
+        for j in range(dof):
+            q[0, j] = new[j]
+        counted[0] += 1
+        if not free(q, work, scene):
+            return TRAPPED
+        checked = motion(new, nodes[tree, near], resolution, q, work, fifo, scene)
+    counted[0] += abs(checked)
+    if checked < 0:
+        return TRAPPED
+    parents[tree, size] = near
+    sizes[tree] = size + 1
+    return REACHED if reached else ADVANCED
+
+
+@njit(cache=True)
+def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolution, budget, iterations, reserve,
+               scene) -> int:
+    """Run the search (module docstring) until it connects the trees, about ``budget`` states were checked,
+    ``iterations`` samples were drawn in all (0: no cap) or a tree has fewer than ``reserve`` free rows
+    (a connection adds at most ``ceil(extent / reach)`` nodes); ``state[0]`` says which. Returns the states
+    checked in this call."""
+    dof = lower.shape[0]
+    capacity = nodes.shape[1]
+    links = scene[12]
+    q = np.empty((1, dof))
+    work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((scene[3].shape[0], 4, 3)))
+    longest = 1
+    for j in range(dof):  # the most steps a motion inside the limits can have
+        longest = max(longest, math.ceil((upper[j] - lower[j]) / resolution) + 1)
+    fifo = (np.empty(longest + 1, dtype=np.int64), np.empty(2 * longest + 3, dtype=np.int64),
+            np.empty(2 * longest + 3, dtype=np.int64))
+    sample = np.empty(dof)
+    counted = np.zeros(1, dtype=np.int64)
+    state[0] = RUNNING
+    while counted[0] < budget:
+        if iterations > 0 and state[4] >= iterations:
+            state[0] = CAPPED
+            break
+        if sizes[0] + reserve > capacity or sizes[1] + reserve > capacity:
+            state[0] = FULL
+            break
+        tree = state[1]
+        state[1] = 1 - tree
+        state[4] += 1
+        for j in range(dof):
+            sample[j] = lower[j] + (upper[j] - lower[j]) * uniform(rng)
+        if grow(nodes, parents, sizes, tree, sample, reach, resolution, q, work, fifo, scene, counted) == TRAPPED:
+            continue
+        added = sizes[tree] - 1
+        target = nodes[tree, added]
+        other = 1 - tree
+        code = ADVANCED
+        while code == ADVANCED:
+            code = grow(nodes, parents, sizes, other, target, reach, resolution, q, work, fifo, scene, counted)
+        if code == REACHED:
+            joined = sizes[other] - 1  # the same state as ``added``: the path keeps one of the two
+            start_node, goal_node = (added, joined) if tree == 0 else (joined, added)
+            if parents[0, start_node] >= 0:
+                start_node = parents[0, start_node]
+            else:
+                goal_node = parents[1, goal_node]
+            state[0], state[2], state[3] = SOLVED, start_node, goal_node
+            break
+    return counted[0]
+
+

@@ -1,0 +1,154 @@
+"""rrtconnect-fast: the compiled RRTConnect answers as the checker does (seeded properties on real scenes)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kgp.bench.protocol import make_rows
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.geometry.motions import bisection_order
+from kgp.human import read_motion_csv
+from kgp.planner import rrtconnect_kernel as kernel
+from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner
+from kgp.planner.rrtconnect import FastRRTConnect, search
+from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.workspace import load_workspace
+
+from conftest import SHIPPED
+
+
+@pytest.fixture(scope="module")
+def cell():
+    checker = CollisionChecker(load_workspace(SHIPPED / "train" / "ws04.yaml"))
+    roadmap = Roadmap(checker, RoadmapConfig(nodes=400, seed=4))
+    rng = np.random.default_rng(25)
+    yield checker, [random_query(checker, rng, roadmap=roadmap) for _ in range(5)]
+    checker.close()
+
+
+@pytest.fixture(scope="module")
+def worker():
+    checker = CollisionChecker(load_workspace(SHIPPED / "dynamic" / "ws01-worker.yaml"))
+    yield checker, read_motion_csv(checker.workspace.human.motion)
+    checker.close()
+
+
+def test_order_is_the_checkers():
+    longest = 700
+    order, lows, highs = (np.empty(2 * longest + 3, dtype=np.int64) for _ in range(3))
+    for n in range(1, longest):
+        kernel.order_into(n, order, lows, highs)
+        np.testing.assert_array_equal(order[:n], bisection_order(n))
+
+
+def test_motions_answer_and_count_as_the_checker(cell):
+    """Property (seeded): the kernel's motion test and ``is_motion_valid`` agree on every motion, counts included."""
+    checker, _ = cell
+    rng = np.random.default_rng(3)
+    states = checker.robot.sample(rng, 400)
+    states = states[checker.is_valid_batch(states)]
+    a, b = states[:-1], states[:-1] + rng.uniform(0.05, 1.0, (len(states) - 1, 1)) * (states[1:] - states[:-1])
+    scene = checker.kernel_scene()
+    dof = checker.robot.dof
+    q = np.empty((1, dof))
+    work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((scene[3].shape[0], 4, 3)))
+    fifo = tuple(np.empty(1400, dtype=np.int64) for _ in range(3))
+    answers = set()
+    for x, y in zip(a, b):
+        before = checker.checks
+        valid = checker.is_motion_valid(x, y)
+        count = kernel.motion(x, y, checker.resolution, q, work, fifo, scene)
+        assert (count > 0) == valid and abs(count) == checker.checks - before
+        answers.add(valid)
+    assert answers == {True, False}
+
+
+def test_solved_paths_are_valid_and_deterministic(cell):
+    checker, queries = cell
+    planner = make_planner("rrtconnect-fast")
+    for k, (start, goal) in enumerate(queries):
+        result = planner.plan(checker, start, goal, time_limit=5.0, seed=k)
+        assert result.success, result.reason
+        assert np.array_equal(result.waypoints[0], start) and np.array_equal(result.waypoints[-1], goal)
+        assert checker.is_path_valid(result.waypoints)
+        assert result.collision_checks > 0 and result.validation_checks > 0
+        again = planner.plan(checker, start, goal, time_limit=5.0, seed=k)
+        np.testing.assert_array_equal(again.waypoints, result.waypoints)
+        assert again.collision_checks == result.collision_checks
+
+
+def test_simplified_paths_are_valid_and_no_longer(cell):
+    checker, queries = cell
+    raw, short = FastRRTConnect(), make_planner("rrtconnect-fast", simplify=True)
+    for k, (start, goal) in enumerate(queries[:3]):
+        a, b = raw.plan(checker, start, goal, 5.0, seed=k), short.plan(checker, start, goal, 5.0, seed=k)
+        assert a.success and b.success
+        assert checker.is_path_valid(b.waypoints)
+        assert b.joint_path_length_rad <= a.joint_path_length_rad + 1e-9
+
+
+def test_paths_are_valid_for_pybullet(cell):
+    checker, queries = cell
+    reference = CollisionChecker(checker.workspace, backend="pybullet")
+    try:
+        for k, (start, goal) in enumerate(queries[:2]):
+            result = FastRRTConnect().plan(checker, start, goal, time_limit=5.0, seed=k)
+            assert result.success and reference.is_path_valid(result.waypoints)
+        with pytest.raises(InputError, match="rrtconnect"):
+            FastRRTConnect().plan(reference, *queries[0], time_limit=1.0)
+    finally:
+        reference.close()
+
+
+def test_refuses_colliding_ends(cell):
+    checker, queries = cell
+    states = checker.robot.sample(np.random.default_rng(8), 200)
+    colliding = states[~checker.is_valid_batch(states)][0]
+    start, goal = queries[0]
+    for a, b in ((colliding, goal), (start, colliding)):
+        result = FastRRTConnect().plan(checker, a, b, time_limit=1.0, seed=0)
+        assert result.status == "refused" and "collision" in result.reason
+
+
+def test_sample_cap_and_time_limit_end_the_search(cell):
+    checker, queries = cell
+    start, goal = queries[0]
+    capped = [search(checker, a, b, time_limit=60.0, seed=seed, iterations=1) for a, b in queries for seed in range(4)]
+    assert all(found.samples == 1 for found in capped)
+    assert {found.status for found in capped} == {"solved", "failed"}  # some queries need more than one sample
+    assert all((found.waypoints is None) == (found.status == "failed") for found in capped)
+    result = FastRRTConnect(iterations=1).plan(checker, start, goal, time_limit=60.0, seed=0)
+    assert result.status in ("failed", "solved") and result.collision_checks > 0
+    # a spent time limit still gives one slice of the search, then stops (no timing asserted)
+    quick = FastRRTConnect().plan(checker, start, goal, time_limit=1e-9, seed=0)
+    assert quick.status in ("timeout", "solved")
+
+
+def test_plans_around_the_workers_arm(worker):
+    """With the arm at a pose, paths are valid for that view; a state only the arm blocks is refused."""
+    checker, motion = worker
+    rng = np.random.default_rng(5)
+    for t in (motion.start + 2.0, motion.start + 7.5):
+        view = checker.with_human(motion.at(t))
+        static = checker.with_human(None)
+        states = checker.robot.sample(rng, 3000)
+        free = states[view.is_valid_batch(states)]
+        blocked = states[static.is_valid_batch(states) & ~view.is_valid_batch(states)]
+        result = FastRRTConnect().plan(view, free[0], free[1], time_limit=5.0, seed=1)
+        assert result.success and view.is_path_valid(result.waypoints)
+        if len(blocked):
+            assert FastRRTConnect().plan(view, free[0], blocked[0], time_limit=1.0).status == "refused"
+            assert FastRRTConnect().plan(static, free[0], blocked[0], time_limit=5.0, seed=1).success
+
+
+def test_options_and_bench_rows():
+    assert make_planner("rrtconnect-fast", simplify=True).simplify
+    with pytest.raises(InputError, match="does not take"):
+        make_planner("rrtconnect-fast", simplfy=True)
+    with pytest.raises(InputError, match="iterations"):
+        make_planner("rrtconnect-fast", iterations=-1)
+    rows = make_rows([], ["rrtconnect", "rrtconnect-fast"], [])
+    assert [row.label for row in rows] == ["rrtconnect", "rrtconnect-fast"]
