@@ -27,6 +27,8 @@ log = logging.getLogger(__name__)
 
 #: ``progress(phase, done, total, loss)``: called after every batch (phase ``"epoch N/M"``).
 Progress = Callable[[str, int, int, float], None]
+#: ``stop(record)``: called after every epoch's checkpoints; True ends the run there (``kgp adapt``'s budget).
+Stop = Callable[[EpochRecord], bool]
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,7 @@ def train(
     progress: Progress | None = None,
     command: str = "",
     init: str | os.PathLike | None = None,
+    stop: Stop | None = None,
 ) -> TrainResult:
     """Train (or resume) a run.
 
@@ -86,6 +89,8 @@ def train(
             checkpoint as ``init`` (path and sha256). Not with ``resume`` (the run's own last.pt).
         progress: called as ``progress(phase, done, total, loss)`` for every batch
             (phase ``"epoch N/M"``) so a CLI can draw a bar.
+        stop: called with every epoch's record once its checkpoints are written; True ends the
+            run after that epoch (a later ``resume`` continues it, up to ``config.epochs``).
 
     Raises:
         FormatError: bad dataset or checkpoint. SettingsMismatchError: resuming with
@@ -124,6 +129,8 @@ def train(
         write_log(run_dir, history)
         log.info("epoch %d/%d train %.5g val %.5g (%.1f s)", epoch, config.epochs, record.train_loss, record.val_loss,
                  record.seconds)
+        if stop is not None and stop(record):
+            break
     return TrainResult(run_dir, tuple(history), best, trained_motions / busy if busy > 0 else 0.0)
 
 
