@@ -64,8 +64,11 @@ CHECKPOINT_KEYS = (
     "rng",           # {"torch": ByteTensor, "numpy": {...} as str/int}
     "command",       # the command line that trained it ("" from the library)
     "init",          # {"path": str, "sha256": str} of the --init checkpoint, or None
+    "adapted",       # kgp adapt: {"from", "cell", "problems", "epochs", ...}; absent unless adapted
 )
 CHECKPOINT_REQUIRED = ("format", "robot", "config", "state_dict")
+#: ``kgp adapt``'s state file (``<out>.adapt/adapt.json``, kgp.adapt.work).
+ADAPT_FORMAT = "kgp-adapt/1"
 
 # --- oracle HDF5 (kgp.oracle.dataset) --------------------------------------------
 ORACLE_FORMAT = "kgp-oracle/1"

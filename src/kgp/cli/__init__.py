@@ -13,6 +13,7 @@ import typer
 import typer.main
 
 from kgp import __version__
+from kgp.cli import adapt as adapt_cli
 from kgp.cli import aggregate as aggregate_cli
 from kgp.cli import bench as bench_cli
 from kgp.cli import demo as demo_cli
@@ -37,6 +38,7 @@ app.add_typer(human_cli.app, name="human")
 app.add_typer(oracle_cli.app, name="oracle")
 app.command("train")(train_cli.train)
 app.command("aggregate")(aggregate_cli.aggregate)
+app.command("adapt")(adapt_cli.adapt)
 app.command("plan")(plan_cli.plan)
 app.command("trajectory")(trajectory_cli.trajectory)
 app.command("simulate")(simulate_cli.simulate)
