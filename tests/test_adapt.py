@@ -3,6 +3,7 @@ problems and one epoch; the model it writes plans with ``kgp plan --model``; an 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -62,8 +63,10 @@ def test_an_interrupted_adaptation_resumes_without_planning_again(tmp_path):
     state = json.loads((work / STATE_FILE).read_text())
     assert state["phase"] == "train" and state["problems"] == 6 and not out.exists()
     oracle = sha256_file(work / ORACLE_FILE)
+    # the budget counts every run: say the oracle spent all of it; the rerun still trains one epoch of the 3 allowed
+    (work / STATE_FILE).write_text(json.dumps({**state, "oracle_s": settings.budget_s}))
     phases = []
-    result = adapt(CELL, out, settings, progress=lambda event: phases.append(event.phase))
+    result = adapt(CELL, out, dataclasses.replace(settings, epochs=3), progress=lambda event: phases.append(event.phase))
     assert set(phases) == {"train"}  # the oracle did not run again
     assert sha256_file(work / ORACLE_FILE) == oracle
     assert result.problems == 6 and result.epochs == 1 and load_checkpoint(out)["adapted"]["problems"] == 6
