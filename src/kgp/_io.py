@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -14,26 +15,83 @@ def _umask() -> int:
     return mask
 
 
+def check_destination(path: str | os.PathLike, what: str = "") -> None:
+    """Refuse (:class:`kgp.errors.OutputError`, one line) an output ``path`` that exists and is not a regular
+    file (a device, a FIFO, a socket, a directory): kgp writes only regular files or new paths, so that a
+    rename never replaces ``/dev/null`` or a folder. ``what`` names the option ("--out") in the message."""
+    from kgp._read import kind_of  # noqa: PLC0415
+    from kgp.errors import OutputError  # noqa: PLC0415
+
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as exc:  # a file where a folder of the path should be, a loop of links
+        raise OutputError(f"cannot write {(what + ' ') if what else ''}{path}: {exc.strerror or exc.__class__.__name__}") from None
+    if not stat.S_ISREG(mode):
+        raise OutputError(f"{(what + ' ') if what else ''}{path} is {kind_of(mode)}; kgp writes its outputs only to "
+                          "regular files or new paths")
+
+
+def _temporary(path: Path) -> Path:
+    """A new, empty temporary file beside ``path`` (hidden, same suffix, so writers that read it see the format)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem[:64]}.", suffix=f".tmp{path.suffix[:16]}", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
+
+
+def _commit(tmp: Path, path: Path) -> None:
+    with open(tmp, "rb+") as handle:
+        os.fsync(handle.fileno())
+    os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
+    check_destination(path)  # still nothing but a regular file there, just before the rename
+    os.replace(tmp, path)
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike):
     """Yield a temporary path beside ``path``; on success rename it over ``path``.
 
     The caller writes the whole file to the yielded path (with any library);
     if the block raises, the temporary file is removed and ``path`` is untouched.
+    ``path`` must be a regular file or a new path (:func:`check_destination`); an
+    operating-system error (an unwritable folder, a full disk) is an
+    :class:`kgp.errors.OutputError` naming ``path``, never the temporary file.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
+    with staged_outputs([path]) as (tmp,):
+        yield tmp
+
+
+@contextlib.contextmanager
+def staged_outputs(paths):
+    """Every output of one command written together: yields one temporary path per entry of ``paths``
+    (beside it, same suffix); when the block ends without an error each is renamed over its output, in order;
+    on an error none is, and every temporary file is removed, so a command never leaves half its outputs.
+
+    Raises:
+        OutputError: an output is not a regular file or a new path, or cannot be written (names the output).
+    """
+    from kgp.errors import OutputError  # noqa: PLC0415
+
+    paths = [Path(p) for p in paths]
+    temporaries: list[Path] = []
+    current = ", ".join(map(str, paths))  # while the block writes: any of them
     try:
-        yield Path(tmp)
-        with open(tmp, "rb+") as handle:
-            os.fsync(handle.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        for path in paths:
+            current = path
+            check_destination(path)
+            temporaries.append(_temporary(path))
+        current = ", ".join(map(str, paths))
+        yield tuple(temporaries)
+        for tmp, path in zip(temporaries, paths):
+            current = path
+            _commit(tmp, path)
+    except OSError as exc:
+        raise OutputError(f"cannot write {current}: {exc.strerror or exc.__class__.__name__}") from None
+    finally:
+        for tmp in temporaries:
+            tmp.unlink(missing_ok=True)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:

@@ -22,11 +22,11 @@ against 16 s in pure Python) before anything is composed or constructed.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any
 
 import yaml
 
+from kgp._read import read_bounded_text
 from kgp.errors import InputError
 
 #: Longest YAML text read [characters]; a workspace of 256 boxes with long names and
@@ -134,14 +134,7 @@ def load_yaml(text: Any, source: str, error: type[InputError] = InputError) -> A
 
 
 def read_yaml_text(path: str | os.PathLike, what: str, error: type[InputError] = InputError) -> str:
-    """The text of the YAML file ``path``, refused unread past :data:`MAX_YAML_BYTES`; ``error`` with one
-    line (``what`` names the kind of file: "workspace", "problem") when it is missing or unreadable."""
-    path = Path(path)
-    try:
-        if path.is_file() and path.stat().st_size > MAX_YAML_BYTES:  # not read into memory at all
-            raise error(f"{path}: {path.stat().st_size} bytes; a {what} file holds at most {MAX_YAML_BYTES}")
-        return path.read_text()
-    except FileNotFoundError:
-        raise error(f"{path}: no such {what} file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise error(f"{path}: cannot read: {exc.__class__.__name__}") from None
+    """The text of the YAML file ``path`` through kgp's bounded reader (:func:`kgp._read.read_bounded_text`):
+    a regular file of at most :data:`MAX_YAML_BYTES` bytes, else ``error`` with one line (``what`` names the
+    kind of file: "workspace", "problem"); FIFOs, devices and directories are refused unread."""
+    return read_bounded_text(path, MAX_YAML_BYTES, what, error)

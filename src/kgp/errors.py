@@ -38,6 +38,11 @@ class FileExistsKgpError(InputError):
         super().__init__(f"{path} exists; pass --force to overwrite it")
 
 
+class OutputError(InputError):
+    """An output cannot be written where it was asked for: not a regular file or a new path, an unwritable
+    folder, two outputs of one command on the same file; the message names the user's path."""
+
+
 class SettingsMismatchError(InputError):
     """An existing output was made with other settings than the ones given now."""
 

@@ -4,6 +4,8 @@ rotations about a joint's axis (the forward kinematics of a robot read from its 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from kgp.errors import ConfigurationError
@@ -11,6 +13,9 @@ from kgp.errors import ConfigurationError
 #: What a robot read from a URDF may be; every refusal of :func:`kgp.robot.load_urdf_robot` says it.
 SUPPORTED = ("6 revolute joints with limits from the root link to the tool frame (no other moving joint), "
              "collision shapes sphere, capsule (pybullet's tag), cylinder or box")
+#: Largest magnitude of a joint limit [rad]: two turns each way (the UR arms have one, +-2 pi). Wider
+#: limits describe no real arm, and every joint-space step count (sampling, densifying) grows with them.
+MAX_JOINT_LIMIT_RAD = 4 * math.pi
 
 
 def axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
@@ -42,3 +47,23 @@ def chain_of(model, tool: str) -> tuple[list[tuple[np.ndarray, np.ndarray | None
         origin[:3, :3], origin[:3, 3] = joint.rotation, joint.translation
         chain.append((origin, None if joint.kind == "fixed" else joint.axis))
     return chain, path
+
+
+def check_chain(model, moving: list, path: str) -> None:
+    """Refuse what no checker can represent: a joint limit that is not finite, not ``lower < upper``, or
+    past :data:`MAX_JOINT_LIMIT_RAD`; a robot whose moving links have no collision shape (every
+    configuration would be free). ``moving``: the chain's revolute joints; ``path`` names the URDF."""
+    for joint in moving:
+        if not (math.isfinite(joint.lower) and math.isfinite(joint.upper) and joint.lower < joint.upper):
+            raise ConfigurationError(f"{path}: joint {joint.name!r} needs finite <limit lower upper> with lower < upper")
+        if max(abs(joint.lower), abs(joint.upper)) > MAX_JOINT_LIMIT_RAD:
+            raise ConfigurationError(f"{path}: joint {joint.name!r} has limits [{joint.lower:.6g}, {joint.upper:.6g}] rad; "
+                                     f"each limit must lie in [-4 pi, 4 pi] (two turns each way)")
+    moved: set = set()
+    for joint in model.joints:  # parents come before their children
+        if joint.kind != "fixed" or joint.parent in moved:
+            moved.add(joint.child)
+    shaped = {c.link for c in model.capsules} | {model.links.index(name) for name, _ in model.others}
+    if not shaped & moved:
+        raise ConfigurationError(f"{path}: the moving links have no <collision> shapes, so no configuration could "
+                                 f"ever collide; give each link its collision geometry (supported: {SUPPORTED})")

@@ -24,7 +24,7 @@ import yaml
 
 from kgp._io import atomic_write_text
 from kgp._numbers import as_number
-from kgp._yaml import MAX_YAML_BYTES, NoAliasDumper, load_yaml, read_yaml_text
+from kgp._yaml import NoAliasDumper, load_yaml, read_yaml_text
 from kgp.errors import ConfigurationError, InputError, ProblemError, shown
 from kgp.formats import PROBLEM_FORMAT, PROBLEM_KEYS, PROBLEM_REQUIRED
 from kgp.workspace import Workspace, check_name, load_workspace
@@ -201,7 +201,7 @@ def problem_files(folder: str | os.PathLike) -> list[Path]:
     files = []
     for path in sorted(p for p in folder.glob("*.yaml") if p.is_file()):
         try:
-            data = load_yaml(path.read_text(), str(path), ProblemError) if path.stat().st_size <= MAX_YAML_BYTES else None
+            data = load_yaml(read_yaml_text(path, "problem", ProblemError), str(path), ProblemError)
         except (OSError, UnicodeDecodeError, ProblemError):
             data = None  # load_problem says what is wrong with it
         if isinstance(data, dict) and isinstance(data.get("format"), str) and data["format"].startswith("kgp-workspace/"):

@@ -16,7 +16,6 @@ robots, the URDF's joint origins and axes otherwise).
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 import os
 from functools import cached_property, lru_cache
 from importlib import resources
@@ -25,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from kgp.errors import ConfigurationError
-from kgp.kinematic_chain import SUPPORTED, axis_rotations, chain_of
+from kgp.kinematic_chain import SUPPORTED, axis_rotations, chain_of, check_chain
 
 #: Joint names as in Universal Robots' own description.
 JOINT_NAMES: tuple[str, ...] = (
@@ -362,9 +361,7 @@ def load_urdf_robot(path: str, tool: str = "tool0") -> Robot:
     if others:
         raise ConfigurationError(f"{path}: joint(s) {', '.join(others)} move but are not on the chain to {tool!r}; "
                                  f"supported: {SUPPORTED}")
-    for joint in moving:
-        if not (math.isfinite(joint.lower) and math.isfinite(joint.upper) and joint.lower < joint.upper):
-            raise ConfigurationError(f"{path}: joint {joint.name!r} needs finite <limit lower upper> with lower < upper")
+    check_chain(model, moving, path)
     links = (model.links[0], *(model.links[j.child] for j in moving), tool)
     return Robot(name=path, lower=tuple(j.lower for j in moving), upper=tuple(j.upper for j in moving), urdf=path,
                  joint_names=tuple(j.name for j in moving), link_names=links, dh=None, base_shape=None)

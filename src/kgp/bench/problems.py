@@ -16,11 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
+from kgp._read import MAX_URDF_BYTES, read_bounded
 from kgp.collision import CollisionChecker
-from kgp.errors import InputError
+from kgp.errors import FormatError, InputError
 from kgp.oracle.dataset import read_dataset
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.robot import get_robot
 from kgp.workspace import Workspace
 
 #: Tag that keeps the fresh problems' random stream apart from others seeded alike.
@@ -133,6 +135,12 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
     return ProblemSet(source, {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)
 
 
+def robot_content(name: str) -> bytes:
+    """What decides the arm a workspace's ``robot`` names: a shipped robot's name, a URDF's bytes."""
+    robot = get_robot(name)
+    return robot.name.encode() if robot.shipped else read_bounded(robot.urdf_path, MAX_URDF_BYTES, "robot URDF", FormatError)
+
+
 def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: int | None = None,
                   checker: str = "fast") -> ProblemSet:
     """The problem files (``kgp-problem/1``) of ``folder``, each in its own workspace.
@@ -166,6 +174,7 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
             problems.append(BenchProblem(workspace.name, index, problem.start.copy(), problem.goal.copy()))
             for text in (path.name, problem.to_yaml(), workspace.to_yaml()):
                 digest.update(text.encode() + b"\0")
+            digest.update(robot_content(workspace.robot) + b"\0")  # an edited URDF of the same path is another arm
     finally:
         for checking in checkers.values():
             checking.close()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import typing
 from pathlib import Path
 from typing import Annotated, Optional
@@ -11,7 +12,8 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from kgp.errors import ConfigurationError, FileExistsKgpError
+from kgp._io import check_destination
+from kgp.errors import ConfigurationError, FileExistsKgpError, OutputError
 
 #: Tables and progress go to stderr? No: results go to stdout, diagnostics to stderr.
 console = Console()
@@ -86,9 +88,36 @@ def guard_numbers(command):
     return command
 
 
-def refuse_overwrite(path: Path, force: bool) -> None:
+def refuse_overwrite(path: Path, force: bool, what: str = "") -> None:
+    """Refuse an output ``path`` that is not a regular file or a new path (whatever ``force`` says: a device,
+    a FIFO, a folder), an existing one without ``--force``, or one whose folder cannot be written."""
+    check_destination(path, what)
     if path.exists() and not force:
         raise FileExistsKgpError(path)
+    folder = Path(os.path.abspath(path)).parent
+    while not folder.exists() and folder != folder.parent:  # atomic writes create missing folders
+        folder = folder.parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {(what + ' ') if what else ''}{path}: {folder} is not a writable folder")
+
+
+def check_outputs(outputs: dict[str, Path | None], force: bool) -> None:
+    """Every output of one command, before any work: each as :func:`refuse_overwrite` wants it, and no two
+    the same file once resolved (``out/sub/../a.yaml`` is ``out/a.yaml``; a link or hard link is its target).
+
+    Args:
+        outputs: option name ("--out") -> the path given, or None when not given.
+    """
+    given = [(option, Path(path)) for option, path in outputs.items() if path is not None]
+    for option, path in given:
+        refuse_overwrite(path, force, option)
+    for i, (first, a) in enumerate(given):
+        for second, b in given[i + 1:]:
+            same = a.resolve() == b.resolve()
+            if not same and a.exists() and b.exists():
+                same = os.path.samefile(a, b)
+            if same:
+                raise OutputError(f"{first} and {second} are the same file ({a}); give each output its own path")
 
 
 def parse_configuration(text: str, degrees: bool = False, what: str = "configuration") -> np.ndarray:

@@ -176,6 +176,7 @@ def _stats(values: np.ndarray, unit: str) -> str:
 def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) -> None:
     """Counts per workspace and split, success rate, cost and time statistics."""
     from kgp.oracle.dataset import read_dataset
+    from kgp.oracle.dataset.reader import round_entries
     from kgp.oracle.journal import journal_path, read_journal
 
     data = read_dataset(path)
@@ -218,6 +219,13 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
     console.print(f"cost joint: {_stats(data.cost_joint_rad[data.solved], 'rad')}")
     console.print(f"planning time: {_stats(data.planning_time_s, 's')}")
     console.print(f"waypoints: {len(data.waypoints)} stored")
+    for entry in round_entries(data, str(path)):
+        if entry.get("complete"):
+            console.print(f"round {entry['round']}: complete ({entry.get('planner', '?')} rolled out, "
+                          f"{entry.get('labelled', '?')} states labelled, {entry.get('labels_solved', '?')} solved)")
+        else:
+            console.print(f"[yellow]round {entry['round']}: unfinished (kgp aggregate was stopped); "
+                          "rerun the same kgp aggregate command to finish it[/]")
     _, pending = read_journal(journal_path(path))
     if pending:
         console.print(f"[yellow]{len(pending)} more problem(s) wait in {journal_path(path)}: the run is unfinished; rerun it to resume[/]")

@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Seed, console, query, refuse_overwrite
+from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Seed, check_outputs, console, query
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
 def plan(
@@ -37,22 +37,15 @@ def plan(
     from kgp.collision import CollisionChecker
     from kgp.planner.registry import is_neural, make_planner
     from kgp.planner.models import resolve_model
-    from kgp.planner.pathfile import write_path
     from kgp.workspace import load_workspace
 
     posed = _problem(problem, workspace, start, goal, start_pose, goal_pose)
     scene = posed.workspace if posed is not None else load_workspace(workspace)
-    for target in (out, render, trajectory):
-        if target is not None:
-            refuse_overwrite(target, force)
+    check_outputs({"--out": out, "--render": render, "--trajectory": trajectory}, force)  # before any work
     if trajectory is not None:
         from kgp.trajectory import format_for
 
-        format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
-    if out is not None and render is not None and out.resolve() == render.resolve():
-        from kgp.errors import InputError
-
-        raise InputError(f"--out and --render are the same file ({out}); the GIF would replace the path JSON")
+        trajectory_format = format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
     network = resolve_model(model, scene.robot) if is_neural(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
@@ -85,29 +78,43 @@ def plan(
     if result.repaired:
         table.add_row("repaired stretches", ", ".join(f"{i}-{j}" for i, j in result.repaired))
     console.print(table)
-    if out is not None:
-        write_path(out, result, scene.name, q_start, q_goal)
-        console.print(f"wrote {out}")
-    if trajectory is not None:
-        if not result.success:
-            console.print("no trajectory to write (the plan failed)")
-        else:
-            from kgp.cli.trajectory import summary_table, timed
-
-            source = {"workspace": scene.name, "planner": planner}
-            timing, written = timed(result.waypoints, trajectory, trajectory_format, source=source)
-            console.print(summary_table(timing, f"trajectory ({written})"))
-            console.print(f"wrote {trajectory}")
-    if render is not None:
-        if not result.success:
-            console.print("no motion to render (the plan failed)")
-        else:
-            from kgp.render import render_path
-
-            render_path(scene, result.waypoints, render)
-            console.print(f"wrote {render}")
+    _write_outputs(result, scene, planner, (q_start, q_goal), out, trajectory, trajectory_format, render)
     if not result.success:
         raise typer.Exit(1)
+
+
+def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, trajectory: Path | None,
+                   trajectory_format: str | None, render: Path | None) -> None:
+    """The path JSON (always), the trajectory and the GIF (of a solved plan), all or none: each is written
+    to a temporary file first and renamed over its output only once every one is written."""
+    from kgp._io import staged_outputs
+    from kgp.planner.pathfile import write_path
+
+    wanted = {"out": out, **({"trajectory": trajectory, "render": render} if result.success else {})}
+    wanted = {key: path for key, path in wanted.items() if path is not None}
+    timing = None
+    with staged_outputs(list(wanted.values())) as temporaries:
+        staged = dict(zip(wanted, temporaries))
+        if "out" in staged:
+            write_path(staged["out"], result, scene.name, *query)
+        if "trajectory" in staged:
+            from kgp.cli.trajectory import timed
+
+            timing, _ = timed(result.waypoints, staged["trajectory"], trajectory_format,
+                              source={"workspace": scene.name, "planner": planner})
+        if "render" in staged:
+            from kgp.render import render_path
+
+            render_path(scene, result.waypoints, staged["render"])
+    for key, path in wanted.items():
+        if key == "trajectory":
+            from kgp.cli.trajectory import summary_table
+
+            console.print(summary_table(timing, f"trajectory ({trajectory_format})"))
+        console.print(f"wrote {path}")
+    for key, path, what in (("trajectory", trajectory, "trajectory to write"), ("render", render, "motion to render")):
+        if path is not None and key not in wanted:
+            console.print(f"no {what} (the plan failed)")
 
 
 def _problem(path: Path | None, workspace: Path | None, start: str, goal: str, start_pose: str | None,

@@ -9,7 +9,8 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Checker, Force, ModelPath, Seed, console, query, refuse_overwrite
+from kgp._io import staged_outputs
+from kgp.cli._common import Checker, Force, ModelPath, Seed, check_outputs, console, query
 
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
@@ -55,9 +56,7 @@ def simulate(
     from kgp.simulate.episodefile import write_episode
 
     scene, motion, motion_path = load_scene_with_arm(workspace, human)
-    for target in (out, render):
-        if target is not None:
-            refuse_overwrite(target, force)
+    check_outputs({"--out": out, "--render": render}, force)  # before any work
     lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
     config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
                               replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin, timed=timed)
@@ -81,13 +80,15 @@ def simulate(
                       f"max {latencies.max() * 1000:.1f} ms")
     table.add_row("executed flange path", f"{result.path_cost_m:.3f} m")
     console.print(table)
-    if out is not None:
-        write_episode(out, result, scene.name, q_start, q_goal, config, motion=str(motion_path), seed=seed)
-        console.print(f"wrote {out}")
-    if render is not None:
-        from kgp.simulate.render import render_episode
+    wanted = [path for path in (out, render) if path is not None]
+    with staged_outputs(wanted) as staged:  # both or neither
+        if out is not None:
+            write_episode(staged[0], result, scene.name, q_start, q_goal, config, motion=str(motion_path), seed=seed)
+        if render is not None:
+            from kgp.simulate.render import render_episode
 
-        render_episode(scene, motion, result, render, fps=fps)
-        console.print(f"wrote {render}")
+            render_episode(scene, motion, result, staged[-1], fps=fps)
+    for path in wanted:
+        console.print(f"wrote {path}")
     if not result.success:
         raise typer.Exit(1)

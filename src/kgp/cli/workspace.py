@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Force, Seed, console, parse_configuration, refuse_overwrite
+from kgp.cli._common import Force, Seed, check_outputs, console, parse_configuration, refuse_overwrite
 
 app = typer.Typer(rich_markup_mode=None, help="Write, check and render workspace YAML files.", no_args_is_help=True)
 
@@ -50,19 +50,19 @@ def import_(
     force: Force = False,
 ) -> None:
     """Import a MoveIt planning scene's boxes, cylinders and spheres into the robot's base frame."""
+    from kgp._io import staged_outputs
     from kgp.collision import CollisionChecker
     from kgp.errors import InputError
     from kgp.moveit import import_scene, sanitized
+    from kgp.obstacles import check_name
     from kgp.problem import Problem, save_problem
     from kgp.workspace import save_workspace
 
     if problem is not None and request is None:
         raise InputError("--problem writes the request's start and goal; give --request too")
-    if problem is not None and problem.absolute() == out.absolute():
-        raise InputError(f"--out and --problem are the same file ({out}); the problem would replace the workspace")
-    for target in (out, problem):
-        if target is not None:
-            refuse_overwrite(target, force)
+    check_outputs({"--out": out, "--problem": problem}, force)  # both, before either is written
+    if name is not None:
+        check_name(name, "--name")
     imported = import_scene(scene, robot, base, name or sanitized(out.stem, set()), request)
     workspace = imported.workspace
     with CollisionChecker(workspace) as checker:  # refuses an obstacle cutting into the base
@@ -73,11 +73,13 @@ def import_(
     if problem is not None:
         posed = Problem(sanitized(problem.stem, set()), workspace, imported.start, imported.goal,
                         workspace_path=str(out.absolute()))  # refuses a start or goal outside the limits
-    save_workspace(workspace, out)
+    with staged_outputs([out] + ([problem] if posed is not None else [])) as staged:  # both or neither
+        save_workspace(workspace, staged[0])  # beside --out: relative paths come out the same
+        if posed is not None:
+            save_problem(posed, staged[1])
     kinds = ", ".join(f"{sum(o.shape == k for o in workspace.obstacles)} {k}" for k in ("box", "cylinder", "sphere"))
     console.print(f"wrote {out} ({len(workspace.obstacles)} obstacles: {kinds})")
     if posed is not None:
-        save_problem(posed, problem)
         console.print(f"wrote {problem}")
     for note in notes:
         console.print(f"note: {note}; kgp plan will refuse it")

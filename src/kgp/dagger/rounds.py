@@ -12,6 +12,7 @@ from kgp._io import atomic_path
 from kgp.errors import FormatError
 from kgp.formats import ORACLE_PROBLEMS, ORACLE_ROUND, ORACLE_ROUNDS
 from kgp.oracle.dataset import OracleDataset, read_dataset, write_dataset
+from kgp.oracle.dataset.reader import round_entries
 
 
 def read_rounds(path: str | os.PathLike, dataset: OracleDataset | None = None) -> tuple[list[dict], np.ndarray]:
@@ -22,15 +23,7 @@ def read_rounds(path: str | os.PathLike, dataset: OracleDataset | None = None) -
     import h5py  # noqa: PLC0415
 
     dataset = dataset if dataset is not None else read_dataset(path)
-    text = dataset.attrs.get(ORACLE_ROUNDS)
-    rounds: list = []
-    if text is not None:
-        try:
-            rounds = json.loads(text)
-        except (TypeError, ValueError):
-            raise FormatError(f"{path}: the {ORACLE_ROUNDS!r} attribute is not JSON; the file is damaged") from None
-        if not isinstance(rounds, list) or not all(isinstance(r, dict) and isinstance(r.get("round"), int) for r in rounds):
-            raise FormatError(f"{path}: the {ORACLE_ROUNDS!r} attribute must be a list of rounds; the file is damaged")
+    rounds = round_entries(dataset, str(path))
     with h5py.File(path, "r") as f:
         node = f[ORACLE_PROBLEMS].get(ORACLE_ROUND)
         if node is None:

@@ -17,6 +17,7 @@ pybullet checks but the exact checker does not), recording them in
 from __future__ import annotations
 
 import math
+from collections import Counter
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
@@ -24,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp.errors import FormatError
+from kgp._read import MAX_URDF_BYTES, read_bounded_text
+from kgp.errors import FormatError, shown
 from kgp.rotations import rpy_matrix
 
 #: Joint types that move; ``fixed`` joints are kept as rigid links (pybullet does the same).
@@ -159,6 +161,19 @@ def _limits(element, name: str, source: str) -> tuple[float, float]:
     return values[0], values[1]
 
 
+def _link_names(root, source: str) -> list[str]:
+    """The ``<link>`` names, in file order; refused unless every link has one and no link or joint name repeats
+    (a repeated name would merge two links, or spread one joint's value over several)."""
+    links = [link.get("name") for link in root.findall("link")]
+    if not links or any(not name for name in links):
+        raise FormatError(f"{source}: every <link> needs a name")
+    for kind, names in (("link", links), ("joint", [j.get("name", "?") for j in root.findall("joint")])):
+        twice = next((name for name, count in Counter(names).items() if count > 1), None)
+        if twice is not None:
+            raise FormatError(f"{source}: {kind} name {shown(twice)} is given twice; every link and joint needs its own name")
+    return links
+
+
 def parse_urdf(text: str, source: str = "<urdf>", strict: bool = True) -> RobotModel:
     """Build a :class:`RobotModel` from URDF text; errors name ``source`` and the element.
 
@@ -169,9 +184,7 @@ def parse_urdf(text: str, source: str = "<urdf>", strict: bool = True) -> RobotM
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise FormatError(f"{source}: not valid XML: {exc}") from None
-    links = [link.get("name") for link in root.findall("link")]
-    if not links or any(not name for name in links):
-        raise FormatError(f"{source}: every <link> needs a name")
+    links = _link_names(root, source)
     index = {name: i for i, name in enumerate(links)}
     raw_joints = []
     for element in root.findall("joint"):
@@ -244,8 +257,5 @@ def parse_urdf(text: str, source: str = "<urdf>", strict: bool = True) -> RobotM
 def read_urdf(path: str | Path, strict: bool = True) -> RobotModel:
     """:func:`parse_urdf` of a file (cached per path: the model is read-only)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FormatError(f"{path}: cannot read the robot model: {exc.__class__.__name__}") from None
+    text = read_bounded_text(path, MAX_URDF_BYTES, "robot URDF", FormatError)
     return parse_urdf(text, source=str(path), strict=strict)

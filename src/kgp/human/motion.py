@@ -11,6 +11,7 @@ system records them (CSV, see docs/formats.md, "Human motion (CSV)").
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from kgp._io import atomic_path
+from kgp._read import MAX_MOTION_CSV_BYTES, read_bounded_text
 from kgp.errors import MotionError
 from kgp.formats import MOTION_COLUMNS
 
@@ -99,12 +101,7 @@ class HumanMotion:
 def read_motion_csv(path: str | os.PathLike) -> HumanMotion:
     """Read a motion CSV (header :data:`kgp.formats.MOTION_COLUMNS`); errors name the file and line."""
     path = Path(path)
-    try:
-        handle = path.open(newline="")
-    except FileNotFoundError:
-        raise MotionError(f"{path}: no such motion file") from None
-    except (IsADirectoryError, PermissionError) as exc:
-        raise MotionError(f"{path}: cannot read: {exc.__class__.__name__}") from None
+    handle = io.StringIO(read_bounded_text(path, MAX_MOTION_CSV_BYTES, "motion", MotionError), newline="")
     rows: list[list[float]] = []
     with handle:
         try:
@@ -135,8 +132,6 @@ def read_motion_csv(path: str | os.PathLike) -> HumanMotion:
                         f"{path}: line {line}: t={row[0].strip()} does not come after t={rows[-1][0]!r}; times must strictly increase"
                     )
                 rows.append(values)
-        except UnicodeDecodeError:
-            raise MotionError(f"{path}: not a text (CSV) file") from None
         except csv.Error as exc:
             raise MotionError(f"{path}: not valid CSV: {exc}") from None
     if not rows:

@@ -15,6 +15,7 @@ from typing import Any
 import torch
 
 from kgp._io import atomic_path
+from kgp._read import require_regular
 from kgp.errors import FormatError, InputError
 from kgp.formats import CHECKPOINT_REQUIRED, MODEL_FORMAT
 from kgp.model.config import ModelConfig
@@ -60,8 +61,7 @@ def load_checkpoint(path: str | os.PathLike, robot: str | None = "ur5e") -> dict
             another robot than ``robot`` (None skips that check).
     """
     path = Path(path)
-    if not path.is_file():
-        raise FormatError(f"{path}: no such checkpoint file")
+    require_regular(path, "checkpoint", FormatError)
     try:
         with warnings.catch_warnings():  # torch warns about a pickle protocol before refusing it; the line below says it
             warnings.simplefilter("ignore")

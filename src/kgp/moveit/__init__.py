@@ -101,6 +101,8 @@ def import_scene(scene_path: str | os.PathLike, robot: str, base: str, name: str
     request = read_yaml_file(request_path, "motion plan request")
     try:
         start, goal = request_query(request, scene, model.joint_names)
-    except SceneError as exc:
+        model.validate(start, "the start state")
+        model.validate(goal, "the joint goal")
+    except InputError as exc:  # a missing joint, or a start or goal outside the robot's joint limits
         raise SceneError(f"{request_path}: {exc}") from None
     return Imported(workspace, start, goal)

@@ -123,8 +123,9 @@ def _obstacle(kind: str, name: str, dimensions: list, pose: np.ndarray, label: s
         raise SceneError(f"{label}: {exc}") from None
 
 
-def _check_object(raw: dict, label: str) -> None:
-    """Refuse what a collision object may hold that kgp cannot represent."""
+def _check_object(raw: dict, label: str) -> int:
+    """Refuse what a collision object may hold that kgp cannot represent; its operation, 0 (ADD) or 2 (APPEND)
+    (MoveIt's constants; a name in any case, ``add`` or ``ADD``, means the same)."""
     operation = raw.get("operation", 0)
     if isinstance(operation, str):
         operation = {v: k for k, v in OPERATIONS.items()}.get(operation.upper(), operation)
@@ -137,6 +138,17 @@ def _check_object(raw: dict, label: str) -> None:
             raise SceneError(f"{label}: has {what}, which kgp does not import; allowed: primitives box, sphere, cylinder")
     if not read_list(raw.get("primitives"), f"{label}.primitives"):
         raise SceneError(f"{label}: has no primitives (box, sphere or cylinder)")
+    return operation
+
+
+def _refuse_octomap(raw: Any) -> None:
+    """An empty ``world.octomap`` (``octomap_msgs/OctomapWithPose``, as echoed for a scene without one) passes;
+    one that holds data, or that is not such a message (a string, a list), is refused."""
+    if raw is None:
+        return
+    inner = read_mapping(raw, "world.octomap").get("octomap")
+    if inner is not None and read_list(read_mapping(inner, "world.octomap.octomap").get("data"), "world.octomap.octomap.data"):
+        raise SceneError("world.octomap holds an octomap, which kgp does not import; allowed: primitives box, sphere, cylinder")
 
 
 def scene_obstacles(scene: Any, base: np.ndarray) -> list[Obstacle]:
@@ -153,9 +165,7 @@ def scene_obstacles(scene: Any, base: np.ndarray) -> list[Obstacle]:
     if scene.get("is_diff") is True:
         raise SceneError("the scene is a diff (is_diff: true) of an earlier one; export the whole planning scene")
     world = read_mapping(read_field(scene, "world", "the planning scene"), "world")
-    octomap = ((world.get("octomap") or {}).get("octomap") or {}) if isinstance(world.get("octomap"), dict) else {}
-    if isinstance(octomap, dict) and read_list(octomap.get("data"), "world.octomap.octomap.data"):
-        raise SceneError("world.octomap holds an octomap, which kgp does not import; allowed: primitives box, sphere, cylinder")
+    _refuse_octomap(world.get("octomap"))
     state = read_mapping(scene.get("robot_state") or {}, "robot_state")
     attached = read_list(state.get("attached_collision_objects"), "robot_state.attached_collision_objects")
     if attached:
@@ -173,10 +183,9 @@ def scene_obstacles(scene: Any, base: np.ndarray) -> list[Obstacle]:
         if not isinstance(ident, str) or not ident:
             raise SceneError(f"world.collision_objects[{index}] has no id")
         label = f"object {ident!r}"
-        if ident in ids and raw.get("operation", 0) in (0, "ADD"):
+        if _check_object(raw, label) == 0 and ident in ids:
             raise SceneError(f"{label} is given twice (in MoveIt the second ADD replaces the first); give each object once")
         ids.add(ident)
-        _check_object(raw, label)
         header = frames.resolve(_frame(raw.get("header"), f"{label}: header"), label)
         own = pose_matrix(raw["pose"], f"{label}: pose") if raw.get("pose") is not None else np.eye(4)
         primitives = read_list(raw.get("primitives"), f"{label}.primitives")

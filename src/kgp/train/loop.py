@@ -17,6 +17,7 @@ from kgp.errors import FormatError, InputError
 from kgp.graph import FeatureStats
 from kgp.model import KGNet, ModelConfig, sha256_file
 from kgp.oracle.dataset import read_dataset
+from kgp.oracle.dataset.reader import refuse_unfinished_round
 from kgp.train.checkpoint import Provenance, Start, restore, save_epoch, starting_point
 from kgp.train.config import TrainConfig
 from kgp.train.loss import MotionTensors, evaluate
@@ -98,6 +99,7 @@ def train(
     """
     data_path, run_dir = Path(data_path), Path(run_dir)
     dataset = read_dataset(data_path)
+    refuse_unfinished_round(dataset, str(data_path))  # a killed aggregate's output holds only part of its labels
     robot = dataset.settings.robot
     digest = sha256_file(data_path)
     device = resolve_device(config.device)

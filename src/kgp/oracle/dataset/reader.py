@@ -6,15 +6,17 @@ here; what it holds must then pass :func:`kgp.oracle.dataset.invariants.check_da
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import numpy as np
 
+from kgp._read import require_regular
 from kgp.errors import FormatError, shown
 from kgp.formats import (ORACLE_FORMAT, ORACLE_HUMAN_ARRAYS, ORACLE_MOTION, ORACLE_MOTION_JOINTS, ORACLE_MOTION_SHA256,
                          ORACLE_MOTION_SOURCE, ORACLE_MOTION_TIMES, ORACLE_PATH_KEYS, ORACLE_PATHS,
-                         ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS, ORACLE_WORKSPACE_INDEX, ORACLE_WORKSPACE_YAML,
+                         ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS, ORACLE_ROUNDS, ORACLE_WORKSPACE_INDEX, ORACLE_WORKSPACE_YAML,
                          ORACLE_WORKSPACES)
 from kgp.human import HumanMotion
 from kgp.oracle.dataset.invariants import check_dataset
@@ -30,6 +32,7 @@ def read_dataset(path: str | os.PathLike) -> OracleDataset:
     path = Path(path)
     if not path.exists():
         raise FormatError(f"{path}: no such file")
+    require_regular(path, "dataset", FormatError)  # a FIFO would hang the HDF5 library, a device feed it forever
     probe(path, _read_dataset)
     return _read_dataset(path)
 
@@ -141,3 +144,31 @@ def _read_motion(group, path: Path) -> OracleMotion:
     if stored and stored != out.sha256:
         raise FormatError(f"{path}: /{ORACLE_MOTION} does not match its own sha256 attribute; the file is damaged")
     return out
+
+
+def round_entries(dataset: OracleDataset, source: str) -> list[dict]:
+    """The ``rounds`` attribute of a DAgger round's output (docs/formats.md), oldest round first; [] for an
+    oracle file. Each entry is a dict with an int ``round`` and ``complete`` (False while the round is unfinished).
+
+    Raises:
+        FormatError: the attribute is not such a list (the file is damaged); ``source`` names the file.
+    """
+    text = dataset.attrs.get(ORACLE_ROUNDS)
+    if text is None:
+        return []
+    try:
+        rounds = json.loads(text)
+    except (TypeError, ValueError, RecursionError):
+        raise FormatError(f"{source}: the {ORACLE_ROUNDS!r} attribute is not JSON; the file is damaged") from None
+    if not isinstance(rounds, list) or not all(isinstance(r, dict) and isinstance(r.get("round"), int) for r in rounds):
+        raise FormatError(f"{source}: the {ORACLE_ROUNDS!r} attribute must be a list of rounds; the file is damaged")
+    return rounds
+
+
+def refuse_unfinished_round(dataset: OracleDataset, source: str) -> None:
+    """Refuse (FormatError, one line) a DAgger round's output whose last round is unfinished (a killed
+    ``kgp aggregate``: its labels wait in the journal, the file holds only part of them)."""
+    unfinished = [r["round"] for r in round_entries(dataset, source) if not r.get("complete")]
+    if unfinished:
+        raise FormatError(f"{source}: DAgger round {unfinished[-1]} is unfinished (kgp aggregate was stopped); "
+                          "rerun the same kgp aggregate command to finish it, then use its output")
