@@ -220,6 +220,11 @@ class CollisionChecker:
         packed = getattr(self._backend, "packed", None)
         return None if packed is None or self.motion_check != "sampled" else packed(self._arm_pose)
 
+    def kernel_levers(self) -> np.ndarray:
+        """With :meth:`kernel_scene`: how far [m] any point of each of its capsules can move per radian of each joint,
+        (C, dof) (a bound along the kinematic chain), to prove stretches of a motion free."""
+        return self._backend.levers()
+
     # -- single configurations ---------------------------------------------------
     def _within(self, q: np.ndarray) -> bool:
         """Within the (finite) joint limits; NaN fails every comparison, so it is outside."""

@@ -13,7 +13,7 @@ from kgp.human import read_motion_csv
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.planner.rrtconnect import FastRRTConnect, search
+from kgp.planner.rrtconnect import FastRRTConnect, _levers, search
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
 
@@ -56,19 +56,55 @@ def test_motions_answer_and_count_as_the_checker(cell):
     q = np.empty((1, dof))
     work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((scene[3].shape[0], 4, 3)))
     fifo = tuple(np.empty(1400, dtype=np.int64) for _ in range(3))
-    answers = set()
+    levers, relative = _levers(checker, scene)
+    grown = np.empty((len(scene[3]), 9))
+    grown[:, :8] = scene[3]
+    spread = np.empty(len(relative))
+    answers, evaluated, states = set(), 0, 0
     for x, y in zip(a, b):
         before = checker.checks
         valid = checker.is_motion_valid(x, y)
         count = kernel.motion(x, y, checker.resolution, q, work, fifo, scene)
         assert (count > 0) == valid and abs(count) == checker.checks - before
+        fewer = kernel.swept(x, y, checker.resolution, q, work, fifo, scene, levers, grown, relative, spread)
+        assert (fewer > 0) == valid
+        if valid:
+            evaluated, states = evaluated + fewer, states + count
         answers.add(valid)
+    assert answers == {True, False}
+    assert evaluated < states / 2  # the proved stretches spare most states of free motions
+
+
+def test_swept_motions_answer_as_the_checker_near_contact(cell):
+    """Property (seeded): motions that graze obstacles (ends just outside a colliding state) get the checker's answer."""
+    checker, _ = cell
+    rng = np.random.default_rng(9)
+    scene = checker.kernel_scene()
+    levers, relative = _levers(checker, scene)
+    q, fifo = np.empty((1, 6)), tuple(np.empty(1400, dtype=np.int64) for _ in range(3))
+    work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((scene[3].shape[0], 4, 3)))
+    grown = np.empty((len(scene[3]), 9))
+    grown[:, :8] = scene[3]
+    spread = np.empty(len(relative))
+    states = checker.robot.sample(rng, 3000)
+    free = states[checker.is_valid_batch(states)]
+    hit = states[~checker.is_valid_batch(states)]
+    answers = set()
+    for x, h in zip(free[:300], hit[:300]):
+        for share in (0.02, 0.1, 0.3):  # toward the colliding state: ends near the contact
+            y = x + share * (h - x)
+            if not checker.is_valid(y):
+                continue
+            valid = checker.is_motion_valid(x, y)
+            assert (kernel.swept(x, y, checker.resolution, q, work, fifo, scene, levers, grown, relative, spread) > 0) == valid
+            answers.add(valid)
     assert answers == {True, False}
 
 
-def test_solved_paths_are_valid_and_deterministic(cell):
+@pytest.mark.parametrize("swept", [True, False])
+def test_solved_paths_are_valid_and_deterministic(cell, swept):
     checker, queries = cell
-    planner = make_planner("rrtconnect-fast")
+    planner = make_planner("rrtconnect-fast", swept=swept)
     for k, (start, goal) in enumerate(queries):
         result = planner.plan(checker, start, goal, time_limit=5.0, seed=k)
         assert result.success, result.reason
@@ -78,6 +114,9 @@ def test_solved_paths_are_valid_and_deterministic(cell):
         again = planner.plan(checker, start, goal, time_limit=5.0, seed=k)
         np.testing.assert_array_equal(again.waypoints, result.waypoints)
         assert again.collision_checks == result.collision_checks
+        if swept:  # the same answers to every motion: the same search
+            exact = FastRRTConnect(swept=False).plan(checker, start, goal, time_limit=5.0, seed=k)
+            np.testing.assert_array_equal(exact.waypoints, result.waypoints)
 
 
 def test_simplified_paths_are_valid_and_no_longer(cell):

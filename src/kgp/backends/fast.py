@@ -86,6 +86,12 @@ class FastBackend:
         after the configurations (:mod:`kgp.geometry.kernels`), for a kernel that checks states itself."""
         return self.scene._arrays(self.arm_capsules(pose))
 
+    def levers(self) -> np.ndarray:
+        """How far [m] any point of each capsule can move per unit of each joint value, (C, dof) (:meth:`Scene._levers`)."""
+        if self.scene._lever_table is None:
+            self.scene._lever_table = self.scene._levers()
+        return self.scene._lever_table
+
     def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         return self.scene.motions_certified(q0s, q1s, human=self.arm_capsules(pose))
 

@@ -1,8 +1,9 @@
 """``rrtconnect-fast``: OMPL's RRTConnect compiled, about one kernel call per query.
 
 The search is :func:`kgp.planner.rrtconnect_kernel.rrtconnect` on the fast backend's packed scene (the
-checker's own states, motions, resolution and coarse-to-fine order, the worker's arm at the view's
-pose included: :meth:`kgp.collision.CollisionChecker.kernel_scene`), seeded, with OMPL's default range
+checker's own states, motions and resolution, the worker's arm at the view's pose included:
+:meth:`kgp.collision.CollisionChecker.kernel_scene`; a motion's answer is the checker's, with stretches
+proved free instead of checked state by state, :func:`kgp.planner.rrtconnect_kernel.swept`), seeded, with OMPL's default range
 (a fifth of the joint space's diagonal) and brute-force nearest neighbours. numba has no clock, so a
 kernel call returns after about :data:`SLICE` checked states and Python looks at the time limit between
 calls; a query that needs fewer (most) is one call. The path then goes, like every planner's, through
@@ -66,9 +67,11 @@ def needs_kernels(checker: CollisionChecker) -> tuple:
 
 
 def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, seed: int = 0,
-           reach: float | None = None, iterations: int = 0) -> Search:
+           reach: float | None = None, iterations: int = 0, swept: bool = True) -> Search:
     """RRTConnect from ``start`` to ``goal`` ((6,) [rad], both valid) within ``time_limit`` [s] (checked between
-    kernel calls) and ``iterations`` samples (0: no cap), steps at most ``reach`` [rad] (None: OMPL's default)."""
+    kernel calls) and ``iterations`` samples (0: no cap), steps at most ``reach`` [rad] (None: OMPL's default).
+    ``swept``: motions answered by :func:`~kgp.planner.rrtconnect_kernel.swept` (the checker's answers, fewer
+    states evaluated; ``checks`` then counts the states evaluated), else state by state in the checker's order."""
     began = time.perf_counter()
     scene = needs_kernels(checker)
     lower, upper = (np.ascontiguousarray(v, dtype=float) for v in (checker.robot.lower, checker.robot.upper))
@@ -83,11 +86,12 @@ def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_
     sizes = np.ones(2, dtype=np.int64)
     rng = np.array([int(seed) % 2**64], dtype=np.uint64)
     state = np.zeros(5, dtype=np.int64)
+    levers, relative = _levers(checker, scene) if swept else (np.zeros((0, len(lower))), np.zeros((0, len(lower))))
     checks = 0
     try:
         while True:
             checks += int(kernel.rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, checker.resolution,
-                                            SLICE, int(iterations), reserve, scene))
+                                            SLICE, int(iterations), reserve, levers, relative, *scene))
             if state[0] == kernel.SOLVED:
                 break
             if state[0] == kernel.CAPPED:
@@ -99,6 +103,25 @@ def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_
     finally:
         checker.checks += checks
     return Search(_path(nodes, parents, int(state[2]), int(state[3])), PlanStatus.SOLVED, "", checks, int(state[4]))
+
+
+_LEVERS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _levers(checker: CollisionChecker, scene: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """The capsules' levers (C, dof) [m/rad] and each self pair's (P, dof): the lever of the capsule a joint moves
+    where it moves one capsule of the pair and not the other, 0 where it moves both or neither (the pair's
+    distance does not change then). Kept per lever table (a scene's, built once)."""
+    levers = checker.kernel_levers()
+    kept = _LEVERS.get(id(levers))
+    if kept is None or kept[0] is not levers:
+        pairs = scene[6]
+        moves = levers > 0
+        first, second = pairs[:, 0], pairs[:, 1]
+        relative = np.where(moves[first] & ~moves[second], levers[first], 0.0) + np.where(
+            moves[second] & ~moves[first], levers[second], 0.0)
+        kept = _LEVERS[id(levers)] = (levers, np.ascontiguousarray(relative))
+    return kept
 
 
 def _grown(nodes: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -140,12 +163,15 @@ class FastRRTConnect:
         simplify: shorten the path (:func:`shorten`) within what the search left of the time limit.
         reach: the longest step [rad] (None: OMPL's default, a fifth of the joint space's diagonal).
         iterations: the most samples a query draws (0: only the time limit stops it).
+        swept: motions answered with proved-free stretches (:func:`~kgp.planner.rrtconnect_kernel.swept`: the
+            checker's answers, fewer states evaluated), else every state in the checker's order.
     """
 
     name: str = "rrtconnect-fast"
     simplify: bool = False
     reach: float | None = None
     iterations: int = 0
+    swept: bool = True
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
         """Plan within ``time_limit`` [s], shortening included; refused endpoints as every planner refuses them."""
@@ -164,7 +190,8 @@ class FastRRTConnect:
         refusal = query_problem(checker, start, goal)
         if refusal:
             return result(None, PlanStatus.REFUSED, refusal)
-        found = search(checker, start, goal, time_limit - (time.perf_counter() - started), seed, self.reach, self.iterations)
+        found = search(checker, start, goal, time_limit - (time.perf_counter() - started), seed, self.reach, self.iterations,
+                       self.swept)
         if found.waypoints is None:
             return result(None, found.status, found.reason)
         if not self.simplify:
@@ -174,11 +201,13 @@ class FastRRTConnect:
         return result(path, simplified=time.perf_counter() - t0)
 
 
-def make_fast_rrtconnect(simplify: bool = False, reach: float | None = None, iterations: int = 0, **unknown) -> FastRRTConnect:
+def make_fast_rrtconnect(simplify: bool = False, reach: float | None = None, iterations: int = 0, swept: bool = True,
+                         **unknown) -> FastRRTConnect:
     """``rrtconnect-fast`` with its options; InputError for any other option (a typo must not silently do nothing)."""
     if unknown:
         raise InputError(f"planner 'rrtconnect-fast' does not take {', '.join(sorted(unknown))}; "
-                         "allowed: iterations, reach, simplify")
+                         "allowed: iterations, reach, simplify, swept")
     if int(iterations) < 0:
         raise InputError(f"iterations must be >= 0 (0: no cap), got {iterations}")
-    return FastRRTConnect(simplify=bool(simplify), reach=None if reach is None else float(reach), iterations=int(iterations))
+    return FastRRTConnect(simplify=bool(simplify), reach=None if reach is None else float(reach), iterations=int(iterations),
+                          swept=bool(swept))

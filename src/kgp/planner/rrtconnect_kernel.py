@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from kgp.geometry.kernels import capsule_segments, free_at
+from kgp.geometry.primitives import segment_segment_sq
 
 RUNNING, SOLVED, FULL, CAPPED = 0, 1, 2, 3
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
@@ -102,6 +103,97 @@ def motion(a, b, resolution, q, work, fifo, scene) -> int:
 
 
 @njit(cache=True)
+def _apart_grown(ends, half, scene, grown, spread) -> bool:
+    """Whether every state within ``half`` step indices of the one at ``ends`` is free: boxes, round shapes and
+    the arm against each capsule grown by ``half`` times its reach per step (``grown[:, 8]``); each self pair by
+    ``half`` times its relative reach (``spread``), from the joints that move one capsule of it and not the other."""
+    capsules = scene[3]
+    for c in range(capsules.shape[0]):
+        grown[c, 6] = capsules[c, 6] + half * grown[c, 8] + 1e-9
+    _, _, _, _, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
+    if not free_at(ends, grown, moving, pairs[:0], cylinders, cylinder_pairs, boxes, human, pad):
+        return False
+    for p in range(pairs.shape[0]):
+        c, d = pairs[p, 0], pairs[p, 1]
+        reach = capsules[c, 6] + capsules[d, 6] + half * spread[p] + 1e-9
+        if (ends[c, 2, 0] - reach <= ends[d, 3, 0] and ends[c, 3, 0] + reach >= ends[d, 2, 0]
+                and ends[c, 2, 1] - reach <= ends[d, 3, 1] and ends[c, 3, 1] + reach >= ends[d, 2, 1]
+                and ends[c, 2, 2] - reach <= ends[d, 3, 2] and ends[c, 3, 2] + reach >= ends[d, 2, 2]):
+            sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1],
+                                    ends[c, 1, 2], ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0],
+                                    ends[d, 1, 1], ends[d, 1, 2])
+            if sq <= reach * reach:
+                return False
+    return True
+
+
+@njit(cache=True)
+def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread) -> int:
+    """The answer of :func:`motion` for ``a -> b``, with fewer states evaluated: the states of the step indices
+    ``lo..hi`` are all free when, at the middle one, every pair is farther apart than its two ends can move
+    toward each other over the others (:func:`_apart_grown`; ``levers`` (C, dof) [m/rad]: how far a capsule's
+    points move per radian of each joint; ``relative`` (P, dof): the same for a self pair, 0 for the joints that
+    move both; 1e-9 m more for rounding): a signed distance changes by at most the motion of its ends. The
+    intervals are split coarse to fine; where that fails the middle state is checked as it is (a collision
+    ends the test), and intervals of fewer than 3 states are checked state by state.
+    ``grown`` (C, 9) and ``spread`` (P,): scratch. The states evaluated, negative if one collides."""
+    capsules = scene[3]
+    dof = a.shape[0]
+    largest = 0.0
+    for j in range(dof):
+        largest = max(largest, abs(b[j] - a[j]))
+    n = max(1, math.ceil(largest / resolution - 1e-9))
+    step = 1.0 / n
+    for c in range(capsules.shape[0]):  # column 8: how far any point of capsule c moves per step index [m]
+        total = 0.0
+        for j in range(dof):
+            total += levers[c, j] * abs(b[j] - a[j])
+        grown[c, 8] = total * step
+    for p in range(relative.shape[0]):
+        total = 0.0
+        for j in range(dof):
+            total += relative[p, j] * abs(b[j] - a[j])
+        spread[p] = total * step
+    lows, highs = fifo[1], fifo[2]
+    lows[0], highs[0] = 1, n
+    head, tail, evaluated = 0, 1, 0
+    while head < tail:
+        lo, hi = lows[head], highs[head]
+        head += 1
+        mid = (lo + hi) // 2
+        t = mid * step
+        for j in range(dof):
+            q[0, j] = b[j] if mid == n else a[j] + t * (b[j] - a[j])
+        evaluated += 1
+        if hi - lo >= 2:  # the interval proved free (the middle state with it) or the middle state checked
+            rotations, translations, ends = work
+            capsule_segments(q, 0, scene[0], scene[1], scene[2], capsules, scene[4], rotations, translations, ends)
+            if _apart_grown(ends, max(mid - lo, hi - mid), scene, grown, spread):
+                continue
+            if not free_at(ends, capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11]):
+                return -evaluated
+        elif not free(q, work, scene):
+            return -evaluated
+        if lo == hi:
+            continue
+        if lo < mid:
+            lows[tail], highs[tail] = lo, mid - 1
+            tail += 1
+        if mid < hi:
+            lows[tail], highs[tail] = mid + 1, hi
+            tail += 1
+    return evaluated
+
+
+@njit(cache=True)
+def _motion(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread) -> int:
+    """:func:`swept` with ``levers`` (C, dof), :func:`motion` (the checker's order) with none (0, dof)."""
+    if levers.shape[0] == 0:
+        return motion(a, b, resolution, q, work, fifo, scene)
+    return swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread)
+
+
+@njit(cache=True)
 def nearest(nodes, tree, size, target) -> int:
     """Index of the node of ``nodes[tree, :size]`` nearest ``target`` (dof,) (Euclidean; the first of equals)."""
     best, chosen = math.inf, 0
@@ -116,7 +208,8 @@ def nearest(nodes, tree, size, target) -> int:
 
 
 @njit(cache=True)
-def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, scene, counted):
+def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, scene, levers, grown, relative, spread,
+         counted):
     """OMPL's ``growTree``: one step of tree ``tree`` (0 start, 1 goal) from its node nearest ``target`` toward
     it, at most ``reach`` [rad] long; the new node (if the step is valid) at ``sizes[tree]`` (incremented).
     Returns :data:`TRAPPED`, :data:`ADVANCED` or :data:`REACHED`; the states checked are added to ``counted[0]``."""
@@ -142,14 +235,14 @@ def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, 
         if math.sqrt(moved) < 2.220446049250313e-16:
             return TRAPPED
     if tree == 0:
-        checked = motion(nodes[tree, near], new, resolution, q, work, fifo, scene)
+        checked = _motion(nodes[tree, near], new, resolution, q, work, fifo, scene, levers, grown, relative, spread)
     else:
         for j in range(dof):
             q[0, j] = new[j]
         counted[0] += 1
         if not free(q, work, scene):
             return TRAPPED
-        checked = motion(new, nodes[tree, near], resolution, q, work, fifo, scene)
+        checked = _motion(new, nodes[tree, near], resolution, q, work, fifo, scene, levers, grown, relative, spread)
     counted[0] += abs(checked)
     if checked < 0:
         return TRAPPED
@@ -160,14 +253,18 @@ def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, 
 
 @njit(cache=True)
 def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolution, budget, iterations, reserve,
-               scene) -> int:
+               levers, relative, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders,
+               cylinder_pairs, boxes, human, pad, links) -> int:
     """Run the search (module docstring) until it connects the trees, about ``budget`` states were checked,
     ``iterations`` samples were drawn in all (0: no cap) or a tree has fewer than ``reserve`` free rows
     (a connection adds at most ``ceil(extent / reach)`` nodes); ``state[0]`` says which. Returns the states
     checked in this call."""
+    # the scene's arrays come one by one (numba types a tuple argument in Python at every call: ~100 us) and
+    # travel as one tuple from here on
+    scene = (joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human,
+             pad, links)
     dof = lower.shape[0]
     capacity = nodes.shape[1]
-    links = scene[12]
     q = np.empty((1, dof))
     work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((scene[3].shape[0], 4, 3)))
     longest = 1
@@ -177,6 +274,9 @@ def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolutio
             np.empty(2 * longest + 3, dtype=np.int64))
     sample = np.empty(dof)
     counted = np.zeros(1, dtype=np.int64)
+    grown = np.empty((scene[3].shape[0], 9))
+    grown[:, :8] = scene[3]
+    spread = np.empty(relative.shape[0])
     state[0] = RUNNING
     while counted[0] < budget:
         if iterations > 0 and state[4] >= iterations:
@@ -190,14 +290,16 @@ def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolutio
         state[4] += 1
         for j in range(dof):
             sample[j] = lower[j] + (upper[j] - lower[j]) * uniform(rng)
-        if grow(nodes, parents, sizes, tree, sample, reach, resolution, q, work, fifo, scene, counted) == TRAPPED:
+        if grow(nodes, parents, sizes, tree, sample, reach, resolution, q, work, fifo, scene, levers, grown, relative, spread,
+                    counted) == TRAPPED:
             continue
         added = sizes[tree] - 1
         target = nodes[tree, added]
         other = 1 - tree
         code = ADVANCED
         while code == ADVANCED:
-            code = grow(nodes, parents, sizes, other, target, reach, resolution, q, work, fifo, scene, counted)
+            code = grow(nodes, parents, sizes, other, target, reach, resolution, q, work, fifo, scene, levers, grown,
+                        relative, spread, counted)
         if code == REACHED:
             joined = sizes[other] - 1  # the same state as ``added``: the path keeps one of the two
             start_node, goal_node = (added, joined) if tree == 0 else (joined, added)

@@ -149,10 +149,11 @@ def query_problem(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray
     """
     for what, q in (("start", start), ("goal", goal)):
         q = np.asarray(q, dtype=float)
+        if q.shape == (checker.robot.dof,) and checker.is_valid(q):  # the common case first: one kernel call
+            continue
         if q.shape != (checker.robot.dof,) or not np.all(np.isfinite(q)) or not checker.robot.within_limits(q[None])[0]:
             return f"the {what} is outside the joint limits"
-        if not checker.is_valid(q):
-            return f"the {what} is in collision"
+        return f"the {what} is in collision"
     return ""
 
 

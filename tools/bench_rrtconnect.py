@@ -1,0 +1,109 @@
+"""OMPL's RRTConnect against rrtconnect-fast on the same problems, interleaved in one process.
+
+Run:  python tools/bench_rrtconnect.py [--data data/oracle-800.h5] [--limit 960] [--time 1.0] [--simplify]
+      python tools/bench_rrtconnect.py --fresh workspaces/unseen/*.yaml [--per 40] [--seed 0]
+      [--planners rrtconnect rrtconnect-fast ...] [--option rrtconnect-fast:simplify=true]
+
+Problems: the dataset's test split (``--limit`` spread over its workspaces, as tools/eval_planners.py
+picks them), or the seeded reachable pairs ``kgp bench -w`` plans (``--fresh``). On every problem each
+planner runs once with the same seed, the order alternating from problem to problem, so both see
+the same machine load. ``--simplify``: every planner shortens its path (OMPL's simplifier; kgp's
+contraction and shortcuts for rrtconnect-fast). Every solved path was re-validated end to end
+(``settle``). Prints success, planning time median / p95, the ratio of the medians and the median of
+the per-problem time ratios, joint-space and flange path lengths, checks per query and the load average.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from kgp.collision import CollisionChecker
+from kgp.planner.registry import make_planner
+
+sys.path.insert(0, os.path.dirname(__file__))
+from eval_planners import _value, dataset_queries, fresh_queries  # noqa: E402 - the same problems as that tool
+
+
+def _options(items: list[str]) -> dict[str, dict]:
+    out: dict[str, dict] = {}
+    for item in items:
+        name, pair = item.split(":", 1)
+        key, value = pair.split("=", 1)
+        out.setdefault(name, {})[key] = _value(value)
+    return out
+
+
+def _summary(name: str, rows: list, base: list | None) -> str:
+    runs = [r for r in rows if r.status != "refused"]
+    ok = [r for r in runs if r.success]
+    times = np.array([r.planning_time_s for r in runs]) * 1000
+    joint = np.array([r.joint_path_length_rad for r in ok])
+    flange = np.array([r.ee_path_length_m for r in ok])
+    text = (f"| {name} | {len(ok)}/{len(runs)} ({len(ok) / max(1, len(runs)):.1%}) | {np.median(times):.3f} | "
+            f"{np.percentile(times, 95):.3f} | {np.median(joint):.2f} / {np.mean(joint):.2f} | "
+            f"{np.median(flange):.2f} / {np.mean(flange):.2f} | {np.median([r.collision_checks for r in runs]):.0f} |")
+    if base is not None:
+        pairs = [(b.planning_time_s, r.planning_time_s) for b, r in zip(base, rows) if b.status != "refused"]
+        ratio = np.median([b / r for b, r in pairs if r > 0])
+        reference = np.median([b.planning_time_s for b in base if b.status != "refused"]) * 1000
+        text += f" {reference / np.median(times):.1f}x | {ratio:.1f}x |"
+    else:
+        text += " | |"
+    return text
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", default="data/oracle-800.h5")
+    parser.add_argument("--limit", type=int, default=960)
+    parser.add_argument("--fresh", nargs="+", help="workspace YAML files: fresh seeded problems instead of --data")
+    parser.add_argument("--per", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--time", type=float, default=1.0, help="time limit per query [s]")
+    parser.add_argument("--simplify", action="store_true")
+    parser.add_argument("--planners", nargs="+", default=["rrtconnect", "rrtconnect-fast"])
+    parser.add_argument("--option", action="append", default=[], help="PLANNER:KEY=VALUE")
+    args = parser.parse_args()
+    if args.fresh:
+        workspaces, queries = fresh_queries(args.fresh, args.per, args.seed, False, None)
+    else:
+        workspaces, queries = dataset_queries(args.data, args.limit)
+    checkers = {name: CollisionChecker(w).warm_up() for name, w in workspaces.items()}
+    options = _options(args.option)
+    planners = {n: make_planner(n, simplify=args.simplify, **options.get(n, {})) for n in args.planners}
+    w, a, b, _ = queries[0]
+    for planner in planners.values():  # warm: OMPL, compiled kernels
+        planner.plan(checkers[w], a, b, time_limit=args.time, seed=0)
+    load = os.getloadavg()
+    began = time.perf_counter()
+    results: dict[str, list] = {n: [] for n in planners}
+    for k, (w, a, b, _) in enumerate(queries):
+        names = list(planners) if k % 2 == 0 else list(planners)[::-1]
+        for name in names:
+            results[name].append(planners[name].plan(checkers[w], a, b, time_limit=args.time, seed=args.seed + k))
+    wall = time.perf_counter() - began
+    source = f"--fresh {' '.join(args.fresh)} --per {args.per}" if args.fresh else f"{args.data} test split"
+    print(f"{len(queries)} problems ({source}), time limit {args.time} s, simplify {args.simplify}, {wall:.0f} s; "
+          f"load average {load[0]:.2f} before, {os.getloadavg()[0]:.2f} after ({os.cpu_count()} cores)")
+    print("| planner | success | median [ms] | p95 [ms] | joint length median / mean [rad] | flange length median / mean [m] "
+          "| checks (median) | ratio of medians | median per-problem ratio |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    base = results[args.planners[0]]
+    for name, rows in results.items():
+        print(_summary(name, rows, None if rows is base else base))
+    both = [(x, y) for x, y in zip(base, results[args.planners[-1]]) if x.success and y.success]
+    if both:
+        ratio = np.median([y.joint_path_length_rad / x.joint_path_length_rad for x, y in both])
+        print(f"joint length {args.planners[-1]} / {args.planners[0]} on the {len(both)} problems both solved: median {ratio:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    from kgp._quiet import exit_quietly
+
+    exit_quietly(main())
