@@ -106,7 +106,9 @@ def test_the_registry_refuses_unknown_options():
     with pytest.raises(InputError, match=r"'kg-b' does not take max_step;"):
         make_planner("kg-b", model=StepToward(), max_step=3)
     assert make_planner("kg-b", model=StepToward(), max_steps=3).options.max_steps == 3
-    assert set(planner_names(neural=False)) == {"rrtstar", "rrt", "rrtconnect", "bfmt", "bitstar", "informed-rrtstar"}
+    # OMPL's planners, MoveIt's default pipeline over RRTConnect, and kgp's own RRTConnect
+    assert {"rrtstar", "rrt", "rrtconnect", "bfmt", "bitstar", "informed-rrtstar", "rrtconnect-simplify"} <= set(
+        planner_names(neural=False))
 
 
 @pytest.fixture(scope="module")

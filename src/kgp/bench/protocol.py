@@ -252,7 +252,9 @@ def run_row(row: Row, checker: CollisionChecker, start: np.ndarray, goal: np.nda
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     target = (1.0 + row.margin) * reference_cost if row.margin is not None else math.nan
     rule = row.margin is not None and math.isfinite(target)
-    planner = make_planner(row.planner, model=model) if row.neural else make_planner(row.planner, simplify=False)
+    # OMPL rows plan without simplification (every OMPL factory's default); rrtconnect-simplify's
+    # simplification is what that planner is, so it keeps it here
+    planner = make_planner(row.planner, model=model) if row.neural else make_planner(row.planner)
     attempts = 1
     if row.neural or row.margin is None:
         result = planner.plan(checker, start, goal, time_limit=max_time, seed=seed)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable
 
@@ -35,9 +36,10 @@ class OmplPlanner:
              stop: Callable[[], bool] | None = None, configure: Callable[[object], None] | None = None) -> PlanResult:
         """Plan within ``time_limit`` [s], simplification included; the result is settled by
         :func:`kgp.planning.result.settle` inside :func:`kgp.planning.ompl.plan_ompl`."""
-        return ompl.plan_ompl(checker, np.asarray(start, float), np.asarray(goal, float), planner=self.ompl_name,
-                              time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure,
-                              within_limit=True)
+        result = ompl.plan_ompl(checker, np.asarray(start, float), np.asarray(goal, float), planner=self.ompl_name,
+                                time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure,
+                                within_limit=True)
+        return result if self.name == self.ompl_name else dataclasses.replace(result, planner=self.name)
 
 
 def make_ompl_planner(name: str, simplify: bool = False, **unknown) -> OmplPlanner:
@@ -51,3 +53,19 @@ def make_ompl_planner(name: str, simplify: bool = False, **unknown) -> OmplPlann
     if unknown:
         raise InputError(f"planner {name!r} does not take {', '.join(sorted(unknown))}; allowed: {', '.join(OPTIONS)}")
     return OmplPlanner(name=spec.name, ompl_name=spec.name, simplify=bool(simplify))
+
+
+def make_moveit_pipeline(name: str, ompl_name: str, simplify: bool = True, **unknown) -> OmplPlanner:
+    """MoveIt's default pipeline as the planner ``name``: OMPL's ``ompl_name``, then OMPL's path simplification
+    (``SimpleSetup::simplifySolution``) in what the solve left of the time limit, as MoveIt's planning context
+    runs it (``simplify_solutions``, on by default); its planning time includes the simplification.
+
+    Raises:
+        InputError: ``simplify=False`` (the simplification is what this planner is; the raw path is
+            ``ompl_name``'s) or another option.
+    """
+    if unknown:
+        raise InputError(f"planner {name!r} does not take {', '.join(sorted(unknown))}; allowed: {', '.join(OPTIONS)}")
+    if not simplify:
+        raise InputError(f"planner {name!r} always simplifies its path; plan with {ompl_name!r} for the raw path")
+    return OmplPlanner(name=name, ompl_name=ompl.get_planner(ompl_name).name, simplify=True)
