@@ -19,7 +19,8 @@ HUMAN_REQUIRED = ("shoulder",)
 #: Version 3 adds cylinder and sphere obstacles: an entry of ``obstacles`` may carry ``shape``
 #: (absent = box). A workspace holding only boxes is still written as /1 or /2.
 WORKSPACE_FORMAT_V3 = "kgp-workspace/3"
-WORKSPACE_KEYS_V3 = WORKSPACE_KEYS_V2
+#: ... and the optional ``tasks`` list (kgp.regions.TaskRegion: where task-like queries put the flange).
+WORKSPACE_KEYS_V3 = WORKSPACE_KEYS_V2 + ("tasks",)
 OBSTACLE_SHAPES = ("box", "cylinder", "sphere")
 #: Keys of each shape's entry in a /3 file (``shape`` may be left out of a box's only).
 SHAPE_KEYS = {

@@ -45,6 +45,7 @@ from kgp.obstacles import (  # noqa: F401 - Box, Cylinder, Sphere, Obstacle, che
     check_name,
     three_numbers,
 )
+from kgp.regions import TaskRegion
 from kgp.robot import get_robot
 
 #: Most obstacles a workspace may hold (docs/formats.md, "Limits"), so that checks and time
@@ -64,6 +65,8 @@ class Workspace:
         obstacles: the boxes, cylinders and spheres, names unique.
         human: the worker's arm, or None (written as format /1 without a human and without round
             obstacles, /2 with a human and only boxes, /3 with any cylinder or sphere).
+        tasks: the scene's task regions (:class:`kgp.regions.TaskRegion`, names unique), where
+            task-like queries put the flange; a template's workspace has them (format /3).
     """
 
     name: str
@@ -71,6 +74,7 @@ class Workspace:
     robot: str = "ur5e"
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
     human: HumanArm | None = None
+    tasks: tuple[TaskRegion, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
         check_name(self.name, "the workspace name")
@@ -97,6 +101,11 @@ class Workspace:
             if box.name in seen:
                 raise WorkspaceError(f"obstacle name {box.name!r} is used twice; names must be unique")
             seen.add(box.name)
+        object.__setattr__(self, "tasks", tuple(self.tasks))
+        if not all(isinstance(task, TaskRegion) for task in self.tasks):
+            raise WorkspaceError("tasks must be TaskRegion values")
+        if len({task.name for task in self.tasks}) != len(self.tasks):
+            raise WorkspaceError("task region names must be unique")
         shape = robot.base_shape
         # a robot read from a URDF has no named base cylinder: its base link's origin stands for it
         heights = [0.0] if shape is None else np.linspace(shape.z0 + 0.005, shape.z1, 10)
@@ -111,8 +120,9 @@ class Workspace:
 
     @property
     def format(self) -> str:
-        """The oldest format that holds this workspace: /3 with a cylinder or sphere, else /2 with a human, else /1."""
-        if any(obstacle.shape != "box" for obstacle in self.obstacles):
+        """The oldest format that holds this workspace: /3 with a cylinder, a sphere or task regions, else /2 with
+        a human, else /1."""
+        if self.tasks or any(obstacle.shape != "box" for obstacle in self.obstacles):
             return WORKSPACE_FORMAT_V3
         return WORKSPACE_FORMAT if self.human is None else WORKSPACE_FORMAT_V2
 
@@ -138,6 +148,8 @@ class Workspace:
             if relative_to is not None and "motion" in human and os.path.isabs(human["motion"]):
                 human["motion"] = Path(os.path.relpath(human["motion"], relative_to)).as_posix()
             out["human"] = human
+        if self.tasks:
+            out["tasks"] = [task.to_dict() for task in self.tasks]
         return out
 
     def to_yaml(self, relative_to: str | os.PathLike | None = None) -> str:
@@ -194,6 +206,12 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
     boxes = [_obstacle_from_dict(raw, f"obstacles[{index}]", version == WORKSPACE_FORMAT_V3)
              for index, raw in enumerate(obstacles_raw)]
     human = _human_from_dict(data["human"], base_dir) if data.get("human") is not None else None
+    tasks_raw = data.get("tasks") or []
+    if not isinstance(tasks_raw, list):
+        raise WorkspaceError("tasks must be a list of task regions (docs/formats.md, \"Task regions\")")
+    tasks = tuple(TaskRegion.from_dict(raw, f"tasks[{index}]") for index, raw in enumerate(tasks_raw[:MAX_OBSTACLES + 1]))
+    if len(tasks) > MAX_OBSTACLES:
+        raise WorkspaceError(f"a workspace holds at most {MAX_OBSTACLES} task regions")
     name = data["name"]
     if isinstance(name, (int, float)) and not isinstance(name, bool):
         name = str(name)  # `name: 7` means the name "7"; a list or mapping is refused by the name rule
@@ -203,6 +221,7 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         base=data.get("base", (0.0, 0.0, 0.0)),
         obstacles=tuple(boxes),
         human=human,
+        tasks=tasks,
     )
 
 

@@ -21,6 +21,7 @@ from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError
 from kgp.oracle.dataset import read_dataset
 from kgp.planner.queries import random_query
+from kgp.task_queries import check_queries, is_task_query, task_pair
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.robot import get_robot
 from kgp.workspace import Workspace
@@ -105,8 +106,13 @@ def dataset_problems(path: str | os.PathLike, split: str = "test", limit: int | 
 
 
 def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolution: float = 0.01,
-                   limit: int | None = None, checker: str = "fast", allow_trivial: bool = False) -> ProblemSet:
+                   limit: int | None = None, checker: str = "fast", allow_trivial: bool = False,
+                   queries: str = "uniform") -> ProblemSet:
     """``per`` seeded, reachable, non-trivial queries in each workspace.
+
+    ``queries`` (:mod:`kgp.task_queries`): ``uniform`` (reachable pairs uniform in the joint limits), ``task``
+    (stow start to a tool pose in the workspace's task regions) or ``mixed`` (odd indices task-like); the
+    source is then ``fresh:task`` or ``fresh:mixed``.
 
     With ``allow_trivial`` a pair joined by a valid straight motion is kept too: uniform
     reachable pairs, the paper's protocol as far as it is described (about 70% of such
@@ -122,16 +128,21 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
     names = [w.name for w in workspaces]
     if len(set(names)) != len(names):
         raise InputError("every workspace of a benchmark needs its own name")
+    check_queries(queries, workspaces)
     problems: list[BenchProblem] = []
     for w, workspace in enumerate(workspaces):
         rng = np.random.default_rng(np.random.SeedSequence([seed, w, _FRESH_STREAM]))
         with CollisionChecker(workspace, resolution=resolution, backend=checker) as checking:
             roadmap = Roadmap(checking, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
             for i in range(per):
-                start, goal = random_query(checking, rng, allow_trivial=allow_trivial, roadmap=roadmap)
+                if is_task_query(queries, i):
+                    start, goal = task_pair(checking, rng, allow_trivial, roadmap)
+                else:
+                    start, goal = random_query(checking, rng, allow_trivial=allow_trivial, roadmap=roadmap)
                 problems.append(BenchProblem(workspace.name, i, start, goal))
     ordered = interleave(problems, names)
-    source = "fresh+trivial" if allow_trivial else "fresh"  # a resumed run must not mix the two protocols
+    source = ("fresh" if queries == "uniform" else f"fresh:{queries}") + ("+trivial" if allow_trivial else "")
+    # a resumed run must not mix protocols: the source is part of its settings
     return ProblemSet(source, {w.name: w for w in workspaces}, tuple(_limited(ordered, limit)), resolution)
 
 

@@ -50,6 +50,15 @@ def _motion_check(name: str) -> str:
 MotionCheck = Annotated[str, typer.Option("--motion-check", callback=_motion_check, help="sampled (states every --resolution) or certified (proved free by conservative advancement; fast checker only).")]
 
 
+def _queries(mode: str) -> str:
+    from kgp.task_queries import check_queries
+
+    return check_queries(mode)
+
+
+Queries = Annotated[str, typer.Option("--queries", callback=_queries, help="uniform (both ends uniform in the joint limits), task (stow start -> a pose in the scene's task region, by IK) or mixed (every second problem task-like).")]
+
+
 def _kinds(annotation) -> set:
     """The scalar types an option annotation holds: ``Optional[List[float]]`` -> {float, NoneType}."""
     args = typing.get_args(annotation)

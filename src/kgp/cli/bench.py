@@ -10,7 +10,7 @@ import typer
 from typer.core import TyperCommand
 
 from kgp._io import output_lock
-from kgp.cli._common import Checker, Jobs, MotionCheck, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
 
 #: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
 GREEDY = ("--planners", "--against", "--margins", "--workspace", "-w")
@@ -47,6 +47,7 @@ def bench(
     problems_dir: Annotated[Optional[Path], typer.Option("--problems", help="A folder of problem files (kgp-problem/1, *.yaml; workspace files there are skipped) instead of --data.")] = None,
     per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="With --workspace: keep pairs joined by a valid straight motion (uniform reachable pairs, the paper-comparable protocol).")] = False,
+    queries: Queries = "uniform",
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
     planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them; none: OMPL rows only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
     against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar.")] = None,
@@ -105,7 +106,7 @@ def bench(
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
         _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
                       split, resolution, seed, jobs, ray, ray_address, fresh, force, checker, motion_check,
-                      allow_trivial=allow_trivial, problems_dir=problems_dir)
+                      allow_trivial=allow_trivial, problems_dir=problems_dir, queries=queries)
 
 
 #: What a static run writes in --out (besides its journal) and what --dynamic writes.
@@ -125,7 +126,8 @@ def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
 
 def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
                   split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast",
-                  motion_check: str = "sampled", allow_trivial: bool = False, problems_dir: Path | None = None) -> None:
+                  motion_check: str = "sampled", allow_trivial: bool = False, problems_dir: Path | None = None,
+                  queries: str = "uniform") -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
@@ -140,7 +142,8 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     neural = [] if planners == ["none"] else planners if planners else planner_names(neural=True)
     rows = make_rows(neural, against if against is not None else ["rrt", "rrtstar", "bfmt"],
                      margins if margins is not None else [0.1, 0.3])
-    problems = _static_problems(data, workspace, per, limit, split, resolution, seed, checker, allow_trivial, problems_dir)
+    problems = _static_problems(data, workspace, per, limit, split, resolution, seed, checker, allow_trivial, problems_dir,
+                                queries)
     model_source, model_name = _bench_model(rows, problems, model)
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
@@ -173,21 +176,24 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
 
 
 def _static_problems(data, workspace, per, limit, split, resolution, seed, checker: str, allow_trivial: bool,
-                     problems_dir: Path | None):
+                     problems_dir: Path | None, queries: str = "uniform"):
     """The problems of a static run: problem files, fresh pairs on --workspace files, or a dataset's split."""
     from kgp.bench.problems import dataset_problems, file_problems, fresh_problems
     from kgp.errors import InputError
     from kgp.workspace import load_workspace
 
     if problems_dir is not None:
-        if workspace or allow_trivial:
+        if workspace or allow_trivial or queries != "uniform":
             raise InputError("--problems takes its workspaces and queries from the problem files; give it without "
-                             "--workspace and --allow-trivial")
+                             "--workspace, --allow-trivial and --queries")
         return file_problems(problems_dir, resolution=resolution or 0.01, limit=limit, checker=checker)
     if workspace:
         scenes = [load_workspace(path) for path in workspace]
         return fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker,
-                              allow_trivial=allow_trivial)
+                              allow_trivial=allow_trivial, queries=queries)
+    if queries != "uniform":
+        raise InputError("--queries applies to fresh problems (--workspace); a dataset's queries were drawn when it was "
+                         "made (kgp oracle --queries)")
     if allow_trivial:
         raise InputError("--allow-trivial applies to fresh problems (--workspace); a dataset's pairs were chosen when it "
                          "was made (kgp oracle --allow-trivial)")

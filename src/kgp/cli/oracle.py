@@ -12,7 +12,7 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
-from kgp.cli._common import Checker, Jobs, MotionCheck, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
 
 #: Default budget per problem [s] of a fixed-budget run (``--converge off``, or a planner that is not anytime);
 #: docs/oracle.md ("Choosing --time") has the measurement behind it.
@@ -75,6 +75,7 @@ def oracle(
     seed: Seed = 0,
     checker: Checker = "fast",
     motion_check: MotionCheck = "sampled",
+    queries: Queries = "uniform",
 ) -> None:
     """Plan PER problems in each workspace into OUT; rerunning the same command resumes it."""
     if ctx.invoked_subcommand is not None:
@@ -99,7 +100,7 @@ def oracle(
         motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
     settings = OracleSettings(
         planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
-        checker=checker, motion_check=check_motion_check(motion_check, checker), converge=converge,
+        checker=checker, motion_check=check_motion_check(motion_check, checker), converge=converge, queries=queries,
     )
     chosen = resolve_workspaces(workspaces)
     robots = sorted({w.robot for w in chosen})
@@ -185,7 +186,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
         f"{path}: {data.attrs.get('format')}, planner {s.planner}, {s.time_limit_s:g} s, "
         f"{'fixed budget (converge off)' if s.convergence is None else f'converge {s.converge}'}, "
         f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, checker {s.checker}, "
-        f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, created {data.attrs.get('created_utc')}"
+        f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, queries {s.queries}, created {data.attrs.get('created_utc')}"
     )
     table = Table(title="problems")
     for column in ("workspace", "train", "test", "solved", "success", "cost ee [m]", "time [s]"):

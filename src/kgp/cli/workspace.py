@@ -17,10 +17,11 @@ app = typer.Typer(rich_markup_mode=None, help="Write, check and render workspace
 @app.command("new")
 def new(
     path: Annotated[Path, typer.Argument(help="Where to write the workspace YAML.")],
-    template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell), random, or round (the cell with its bin and screwdriver box as cylinders).")] = "disassembly",
+    template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell), random, round (the cell with its bin and screwdriver box as cylinders), or a scene family: shelf, bin, cage, table, table-under (docs/workspaces.md).")] = "disassembly",
     seed: Seed = 0,
     name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the file's stem).")] = None,
     robot: Annotated[str, typer.Option("--robot", help="ur5e, ur5, or a URDF file (docs/robot.md, \"Robots\").")] = "ur5e",
+    mount: Annotated[Optional[str], typer.Option("--mount", help="A scene family's mount: table or pedestal, optionally :HEIGHT of the base above the floor [m] (default: drawn by the seed).")] = None,
     force: Force = False,
 ) -> None:
     """Write a new workspace from a template."""
@@ -32,10 +33,11 @@ def new(
 
     refuse_overwrite(path, force)
     # the templates place their boxes for the UR5e's reach; another robot stands in the same cell
-    workspace = dataclasses.replace(make_workspace(template, seed, name=name or path.stem), robot=robot)
+    workspace = dataclasses.replace(make_workspace(template, seed, name=name or path.stem, mount=mount), robot=robot)
     CollisionChecker(workspace).close()  # rejects a box cutting into the base
     save_workspace(workspace, path)
-    console.print(f"wrote {path} ({template}, seed {seed}, {len(workspace.obstacles)} obstacles)")
+    tasks = f", {len(workspace.tasks)} task regions" if workspace.tasks else ""
+    console.print(f"wrote {path} ({template}, seed {seed}, {len(workspace.obstacles)} obstacles{tasks})")
 
 
 @app.command("import")

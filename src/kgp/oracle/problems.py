@@ -30,6 +30,7 @@ from kgp.errors import InputError
 from kgp.human import HumanMotion
 from kgp.oracle.human import human_time
 from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.task_queries import is_task_query, task_pair
 
 #: Share of each workspace's problems held out for testing (the paper's 90/10).
 TEST_FRACTION = 0.1
@@ -136,13 +137,15 @@ def make_problem(
     allow_trivial: bool = False,
     roadmap: Roadmap | None = None,
     motion: HumanMotion | None = None,
+    queries: str = "uniform",
 ) -> Problem:
     """Problem ``index`` of the workspace at ``workspace_index`` (the checker's) for run ``seed``.
 
     The oracle passes ``problem_roadmap(checker, seed)``; without a roadmap the
     pair may straddle unreachable islands. With a ``motion`` (the checker's
     workspace must have a human arm) the pair is drawn against the arm at the
-    problem's time (``checker`` itself is not changed).
+    problem's time (``checker`` itself is not changed). ``queries`` (``uniform``, ``task``, ``mixed``;
+    :mod:`kgp.task_queries`) says whether the pair is uniform or task-like (the workspace's task regions).
     """
     own_seed = problem_seed(seed, workspace_index, index)
     pose, time_s = None, math.nan
@@ -150,7 +153,8 @@ def make_problem(
         time_s = human_time(own_seed, motion)
         pose = motion.at(time_s)
         checker = checker.with_human(pose)
-    start, goal = sample_pair(checker, np.random.default_rng(own_seed), allow_trivial, roadmap)
+    draw = task_pair if is_task_query(queries, index) else sample_pair
+    start, goal = draw(checker, np.random.default_rng(own_seed), allow_trivial, roadmap)
     return Problem(
         workspace=checker.workspace.name,
         workspace_index=workspace_index,

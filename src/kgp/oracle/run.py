@@ -37,6 +37,7 @@ from kgp.parallel.pool import open_workers
 from kgp.planning.ompl import PLANNERS, get_planner
 from kgp.planning.result import PlanStatus
 from kgp.scenes import disassembly
+from kgp.task_queries import check_queries
 from kgp.workspace import Workspace, load_workspace
 
 log = logging.getLogger(__name__)
@@ -201,6 +202,7 @@ def run_oracle(
         raise InputError(f"the time limit must be a number of seconds in (0, 3600], got {settings.time_limit_s}")
     if not 0 <= settings.seed < 2**63:
         raise InputError(f"the seed must be a non-negative int64, got {settings.seed}")
+    check_queries(settings.queries, workspaces)
     if settings.convergence is not None and not get_planner(settings.planner).anytime:
         anytime = ", ".join(name for name, spec in PLANNERS.items() if spec.anytime)
         raise InputError(f"--converge {settings.converge} needs an anytime planner ({anytime}); "

@@ -67,7 +67,8 @@ def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
     checker = worker_checker(run.workspaces[workspace_index], settings.resolution_rad, settings.checker)
     roadmap = problem_roadmap(checker, settings.seed)
     motion = None if run.motion is None else run.motion.motion
-    return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap, motion) for i in indices]
+    return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap, motion, settings.queries)
+            for i in indices]
 
 
 def solve_problem(problem: Problem) -> Outcome:

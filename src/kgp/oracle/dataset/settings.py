@@ -34,6 +34,8 @@ class OracleSettings:
             in its canonical spelling; ``off`` (the default here, and what a file without the
             attribute was made with): every solve runs for the whole ``time_limit_s``.
             ``kgp oracle``'s own default is :data:`kgp.cli.oracle.DEFAULT_CONVERGE`.
+        queries: how problems are drawn (:data:`kgp.task_queries.QUERY_MODES`): ``uniform`` (what a file
+            without the attribute was made with), ``task`` or ``mixed``.
 
     Raises:
         ConvergenceError: ``converge`` is neither ``off`` nor a valid ``REL:WINDOW``.
@@ -49,6 +51,7 @@ class OracleSettings:
     checker: str = "fast"
     motion_check: str = "sampled"
     converge: str = OFF
+    queries: str = "uniform"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "converge", convergence_spec(parse_convergence(self.converge)))  # one spelling per rule
@@ -70,6 +73,9 @@ class OracleSettings:
                 continue
             if f.name == "motion_check" and f.name not in attrs:
                 values[f.name] = "sampled"  # made before certified motion checks existed
+                continue
+            if f.name == "queries" and f.name not in attrs:
+                values[f.name] = "uniform"  # made before task-like queries existed
                 continue
             if f.name == "converge" and f.name not in attrs:
                 values[f.name] = OFF  # made before the convergence stop existed: the whole budget

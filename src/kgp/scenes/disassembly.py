@@ -1,4 +1,4 @@
-"""Workspace templates: the paper's disassembly cell and random box scenes.
+"""The paper's disassembly cell and random box scenes (templates ``disassembly``, ``round``, ``random``).
 
 Every template is a pure function of its seed, so a scene can be regenerated.
 """
@@ -118,21 +118,10 @@ def rounded(workspace: Workspace) -> Workspace:
             out.append(Cylinder(box.name, box.center, round(box.size[2] / 2, 4), box.size[1], (round(-math.pi / 2, 4), 0.0, box.rpy[2])))
         else:
             out.append(box)
-    return Workspace(name=workspace.name, obstacles=tuple(out), robot=workspace.robot, base=workspace.base, human=workspace.human)
+    return Workspace(name=workspace.name, obstacles=tuple(out), robot=workspace.robot, base=workspace.base, human=workspace.human,
+                     tasks=workspace.tasks)
 
 
 def disassembly_round(seed: int, name: str | None = None) -> Workspace:
     """:func:`disassembly` with its bin and screwdriver box as cylinders (:func:`rounded`)."""
     return rounded(disassembly(seed, name=name or f"round-{seed}"))
-
-
-TEMPLATES = {"disassembly": disassembly, "random": random_boxes, "round": disassembly_round}
-
-
-def make_workspace(template: str, seed: int, name: str | None = None) -> Workspace:
-    """A workspace from the template called ``template`` (see :data:`TEMPLATES`)."""
-    try:
-        factory = TEMPLATES[template]
-    except KeyError:
-        raise InputError(f"unknown template {template!r}; allowed: {', '.join(TEMPLATES)}") from None
-    return factory(seed, name=name)
