@@ -262,6 +262,15 @@ def test_12_datasets_checkpoints_motions_and_paths_refuse_a_fifo(tmp_path, capsy
         read_path("/dev/zero")
 
 
+def test_12_a_fifo_in_place_of_the_bench_journal_is_refused(tmp_path, capsys):
+    (tmp_path / "bench").mkdir()
+    fifo(tmp_path / "bench", "runs.jsonl")
+    code, _, err = kgp(capsys, "bench", "-w", WS01, "--per", "1", "--planners", "none", "--against", "rrtconnect",
+                       "--max-time", "0.2", "--jobs", "1", "--out", tmp_path / "bench")
+    lines = err.strip().splitlines()  # bench's transient progress bar leaves an empty line before it
+    assert code == 2 and len(lines) == 1 and "runs.jsonl: a FIFO" in lines[0], err
+
+
 def test_12_the_reader_reads_at_most_cap_plus_one_bytes(tmp_path):
     from kgp._read import read_bounded
 

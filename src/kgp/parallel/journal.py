@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import IO, Any, Callable, TypeVar
 
 from kgp._io import atomic_write_text
+from kgp._read import require_regular
 from kgp.errors import FormatError
 
 log = logging.getLogger(__name__)
@@ -38,6 +39,7 @@ def read_header(path: Path, journal_format: str) -> dict[str, Any] | None:
     """
     if not path.exists():
         return None
+    require_regular(path, "journal", FormatError)  # a FIFO in its place would hang the run
     with open(path, encoding="utf-8") as handle:
         first = handle.readline()
     return _header(path, first, journal_format) if first.strip() else None
@@ -68,6 +70,7 @@ def read_lines(path: Path, journal_format: str, parse: Callable[[dict], T],
     """
     if not path.exists():
         return None, []
+    require_regular(path, "journal", FormatError)
     lines = [line for line in path.read_text(encoding="utf-8").split("\n") if line.strip()]
     if not lines:
         return None, []
