@@ -1,5 +1,10 @@
 """Reading the fields of MoveIt message YAML: numbers, lists, mappings, quaternions, poses, ``--base``;
-every refusal is one :class:`kgp.errors.SceneError` line naming the field."""
+every refusal is one :class:`kgp.errors.SceneError` line naming the field.
+
+Vectors and quaternions come in either of two forms: the message's mappings (``{x: 1, y: 2, z: 3}``,
+as ``rostopic echo`` prints them) or the lists of the compact YAML that robowflex's serializer
+writes and MotionBenchMaker's problem sets use (``[1, 2, 3]``; a quaternion ``[x, y, z, w]``).
+Both are read by the same rules (their count, finite numbers, a unit quaternion)."""
 
 from __future__ import annotations
 
@@ -46,10 +51,23 @@ def read_field(data: dict, key: str, label: str) -> Any:
     return data[key]
 
 
+def read_components(value: Any, keys: str, label: str) -> np.ndarray:
+    """The numbers ``keys`` (``"xyz"``, ``"xyzw"``) of a message mapping, or of a list in that order (the compact
+    YAML); each number is named ``<label>.<key>`` in either form."""
+    if isinstance(value, list):
+        if len(value) != len(keys):
+            raise SceneError(f"{label} must be a list of {len(keys)} numbers [{', '.join(keys)}], "
+                             f"got {len(value)}: {shown(value)}")
+        return np.array([read_number(v, f"{label}.{k}") for k, v in zip(keys, value)])
+    if not isinstance(value, dict):
+        raise SceneError(f"{label} must be a mapping with {', '.join(keys)} or a list [{', '.join(keys)}], got {shown(value)}")
+    return np.array([read_number(read_field(value, k, label), f"{label}.{k}") for k in keys])
+
+
 def read_rotation(quaternion: Any, label: str) -> np.ndarray:
-    """The rotation (3, 3) of a ``{x, y, z, w}`` mapping; all zeros is the identity (an unset ROS 1 message)."""
-    q = read_mapping(quaternion, label)
-    values = np.array([read_number(read_field(q, k, label), f"{label}.{k}") for k in ("x", "y", "z", "w")])
+    """The rotation (3, 3) of a quaternion (``{x, y, z, w}`` or ``[x, y, z, w]``); all zeros is the identity
+    (an unset ROS 1 message)."""
+    values = read_components(quaternion, "xyzw", label)
     norm = math.hypot(*values)  # no overflow warning for a huge component: the norm is then inf, and refused
     if norm == 0.0:
         return np.eye(3)
@@ -59,8 +77,8 @@ def read_rotation(quaternion: Any, label: str) -> np.ndarray:
 
 
 def read_vector(point: Any, label: str) -> np.ndarray:
-    p = read_mapping(point, label)
-    return np.array([read_number(read_field(p, k, label), f"{label}.{k}") for k in ("x", "y", "z")])
+    """A point or vector (3,) of ``{x, y, z}`` or ``[x, y, z]``."""
+    return read_components(point, "xyz", label)
 
 
 def transform_matrix(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:

@@ -21,13 +21,18 @@ DIMENSIONS = {"box": ("x", "y", "z"), "sphere": ("radius",), "cylinder": ("heigh
 OPERATIONS = {0: "ADD", 1: "REMOVE", 2: "APPEND", 3: "MOVE"}
 
 
-def _frame(header: Any, label: str) -> str:
-    """``header.frame_id`` without a leading ``/`` (MoveIt strips it); ``""`` when absent."""
+#: The frame of a header that is left out: robowflex's compact YAML writes a header only for another frame.
+DEFAULT_FRAME = "world"
+
+
+def _frame(header: Any, label: str) -> str | None:
+    """``header.frame_id`` without a leading ``/`` (MoveIt strips it); None when the header or its frame_id is
+    absent (:data:`DEFAULT_FRAME` where the scene knows that frame)."""
     if header is None:
-        return ""
-    frame = read_mapping(header, label).get("frame_id", "")
+        return None
+    frame = read_mapping(header, label).get("frame_id")
     if frame is None:
-        return ""
+        return None
     if not isinstance(frame, str):
         raise SceneError(f"{label}.frame_id must be a frame name, got {shown(frame)}")
     return frame[1:] if frame.startswith("/") else frame
@@ -40,7 +45,9 @@ class Frames:
     planning: str
     fixed: dict[str, np.ndarray]
 
-    def resolve(self, frame: str, label: str) -> np.ndarray:
+    def resolve(self, frame: str | None, label: str) -> np.ndarray:
+        if frame is None:  # no header: robowflex's world where the scene has it, else the planning frame
+            frame = DEFAULT_FRAME if DEFAULT_FRAME in self.fixed else ""
         if frame in ("", self.planning):
             return np.eye(4)
         if frame in self.fixed:
@@ -52,16 +59,17 @@ class Frames:
 
 def scene_frames(scene: dict) -> Frames:
     """The planning frame (the frame of ``fixed_frame_transforms``, else of the robot state, else of the first
-    object) and every fixed frame's pose in it."""
+    object; a header left out is :data:`DEFAULT_FRAME`'s) and every fixed frame's pose in it."""
     transforms = read_list(scene.get("fixed_frame_transforms"), "fixed_frame_transforms")
     labels = [f"fixed_frame_transforms[{i}]" for i in range(len(transforms))]
     heads = [_frame(read_mapping(t, label).get("header"), f"{label}.header") for t, label in zip(transforms, labels)]
     state = scene.get("robot_state") or {}
     joint_state = read_mapping(state, "robot_state").get("joint_state") or {}
     objects = read_list(read_mapping(scene.get("world") or {}, "world").get("collision_objects"), "world.collision_objects")
-    candidates = [h for h in heads if h] or [_frame(read_mapping(joint_state, "robot_state.joint_state").get("header"),
-                                                    "robot_state.joint_state.header")]
-    candidates += [_frame(o.get("header"), "object header") for o in objects if isinstance(o, dict)]
+    candidates = [h for h in heads if h] or [DEFAULT_FRAME for h in heads if h is None][:1] or [
+        _frame(read_mapping(joint_state, "robot_state.joint_state").get("header"), "robot_state.joint_state.header") or ""]
+    frames = [_frame(o.get("header"), "object header") for o in objects if isinstance(o, dict)]
+    candidates += [DEFAULT_FRAME if f is None else f for f in frames]
     planning = next((c for c in candidates if c), "")
     fixed: dict[str, np.ndarray] = {}
     for t, label, head in zip(transforms, labels, heads):
@@ -69,6 +77,7 @@ def scene_frames(scene: dict) -> Frames:
         if not isinstance(child, str) or not child:
             raise SceneError(f"{label}.child_frame_id must be a frame name, got {shown(child)}")
         child = child.lstrip("/")
+        head = DEFAULT_FRAME if head is None else head
         if head not in ("", planning):
             raise SceneError(f"{label} (child {child!r}) is given in frame {head!r}, not the planning frame {planning!r}; "
                              "MoveIt reads fixed frames only from the planning frame")
@@ -162,7 +171,7 @@ def scene_obstacles(scene: Any, base: np.ndarray) -> list[Obstacle]:
         one obstacle per primitive, named ``<id>`` (one primitive) or ``<id>.<k>`` (k from 0), sanitised and unique.
     """
     scene = read_mapping(scene, "the planning scene")
-    if scene.get("is_diff") is True:
+    if scene.get("is_diff") is True or str(scene.get("is_diff")).lower() == "true":  # robowflex may write 'true'
         raise SceneError("the scene is a diff (is_diff: true) of an earlier one; export the whole planning scene")
     world = read_mapping(read_field(scene, "world", "the planning scene"), "world")
     _refuse_octomap(world.get("octomap"))
