@@ -39,6 +39,11 @@ FK_TOLERANCE = 1e-7
 SINGULAR = 1e-10
 #: Solutions closer than this [rad] in every joint are the same solution.
 DUPLICATE = 1e-9
+#: Largest |x|, |y|, |z| of a pose [m]: a workspace's coordinate bound (kgp.obstacles); an arm reaches ~1 m.
+MAX_POSE_COORDINATE_M = 100.0
+#: Longest rotation vector [rad]: the pendant shows angles in [0, pi]; a full turn is allowed, not more
+#: (sin and cos of a huge angle are noise, and 1e300 overflowed the rotation matrix).
+MAX_ROTATION_ANGLE = 2.0 * math.pi
 
 
 def rotation_matrix(rotation_vector) -> np.ndarray:
@@ -92,6 +97,12 @@ class Pose:
             if len(value) != 3 or not all(math.isfinite(v) for v in value):
                 raise PoseError(f"a pose's {name} must be 3 finite numbers, got {value}")
             object.__setattr__(self, name, value)
+        if max(abs(v) for v in self.position) > MAX_POSE_COORDINATE_M:
+            raise PoseError(f"a pose's position must be within {MAX_POSE_COORDINATE_M:g} m of the base on each axis, "
+                            f"got {', '.join(f'{v:.6g}' for v in self.position)}")
+        if math.hypot(*self.rotation_vector) > MAX_ROTATION_ANGLE:
+            raise PoseError(f"a pose's rotation vector (axis times angle [rad]) may turn at most 2 pi, got a length of "
+                            f"{math.hypot(*self.rotation_vector):.6g}")
 
     @classmethod
     def from_text(cls, text: str, what: str = "pose") -> "Pose":
@@ -105,7 +116,10 @@ class Pose:
             raise PoseError(f"{what} must be 6 numbers x,y,z [m],rx,ry,rz [rad], got {len(values)}")
         if not all(math.isfinite(v) for v in values):
             raise PoseError(f"{what} has a NaN or infinite number")
-        return cls(tuple(values[:3]), tuple(values[3:]))
+        try:
+            return cls(tuple(values[:3]), tuple(values[3:]))
+        except PoseError as exc:
+            raise PoseError(f"{what}: {exc}") from None
 
     @classmethod
     def from_matrix(cls, matrix) -> "Pose":

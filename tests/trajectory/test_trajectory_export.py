@@ -17,7 +17,7 @@ from kgp.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT
 from kgp.planning.result import PlanResult
 from kgp.planner.pathfile import read_path, write_path
 from kgp.robot import JOINT_NAMES, UR5E
-from kgp.trajectory import Limits, time_parameterise, write_trajectory
+from kgp.trajectory import Checked, Limits, time_parameterise, write_trajectory
 from kgp.trajectory.export import read_trajectory_csv, urscript_text
 from kgp.workspace import load_workspace
 
@@ -46,7 +46,7 @@ def check_samples(t, q, dq, ddq, waypoints, limits: Limits) -> None:
 def test_csv_round_trips_every_number(tmp_path):
     path = planned_paths()[0]
     trajectory = time_parameterise(path)
-    write_trajectory(tmp_path / "t.csv", trajectory)
+    write_trajectory(tmp_path / "t.csv", trajectory, checked=Checked("ur5e", "ws01"))  # planned and validated in ws01
     header = (tmp_path / "t.csv").read_text().splitlines()[0]
     assert header == "t," + ",".join(f"q{i}" for i in range(1, 7)) + "," + ",".join(f"dq{i}" for i in range(1, 7)) \
         + "," + ",".join(f"ddq{i}" for i in range(1, 7))

@@ -77,10 +77,10 @@ def demo(
         _, scene, result, start, goal = best
         gif = out / "kgp-demo.gif"
         render_path(scene, result.waypoints, gif)
-        write_path(out / "kgp-demo.json", result, scene.name, start, goal)
-        from kgp.trajectory import time_parameterise, write_trajectory
+        write_path(out / "kgp-demo.json", result, scene.name, start, goal, robot=scene.robot)  # shipped: found by name
+        from kgp.trajectory import Checked, time_parameterise, write_trajectory
 
         timed = time_parameterise(result.waypoints)  # UR5e limits, 500 Hz: what a controller would run
-        write_trajectory(out / "kgp-demo-trajectory.csv", timed, "csv")
+        write_trajectory(out / "kgp-demo-trajectory.csv", timed, "csv", checked=Checked(scene.robot, scene.name))
         console.print(f"wrote {gif} ({result.planner} on {scene.name}), {out / 'kgp-demo.json'} and "
                       f"{out / 'kgp-demo-trajectory.csv'} ({timed.duration_s:.2f} s at 500 Hz)")

@@ -78,15 +78,17 @@ def plan(
     if result.repaired:
         table.add_row("repaired stretches", ", ".join(f"{i}-{j}" for i, j in result.repaired))
     console.print(table)
-    _write_outputs(result, scene, planner, (q_start, q_goal), out, trajectory, trajectory_format, render)
+    _write_outputs(result, scene, planner, (q_start, q_goal), out, trajectory, trajectory_format, render,
+                   posed.workspace_path if posed is not None else workspace)
     if not result.success:
         raise typer.Exit(1)
 
 
 def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, trajectory: Path | None,
-                   trajectory_format: str | None, render: Path | None) -> None:
+                   trajectory_format: str | None, render: Path | None, workspace_file=None) -> None:
     """The path JSON (always), the trajectory and the GIF (of a solved plan), all or none: each is written
-    to a temporary file first and renamed over its output only once every one is written."""
+    to a temporary file first and renamed over its output only once every one is written. The path JSON
+    names ``workspace_file`` (the workspace YAML), so ``kgp trajectory`` re-checks it there."""
     from kgp._io import staged_outputs
     from kgp.planner.pathfile import write_path
 
@@ -96,12 +98,13 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
     with staged_outputs(list(wanted.values())) as temporaries:
         staged = dict(zip(wanted, temporaries))
         if "out" in staged:
-            write_path(staged["out"], result, scene.name, *query)
+            write_path(staged["out"], result, scene.name, *query, robot=scene.robot, workspace_file=workspace_file)
         if "trajectory" in staged:
             from kgp.cli.trajectory import timed
+            from kgp.trajectory import Checked
 
-            timing, _ = timed(result.waypoints, staged["trajectory"], trajectory_format,
-                              source={"workspace": scene.name, "planner": planner})
+            timing, _ = timed(result.waypoints, staged["trajectory"], trajectory_format,  # settle() checked the path
+                              source={"workspace": scene.name, "planner": planner}, checked=Checked(scene.robot, scene.name))
         if "render" in staged:
             from kgp.render import render_path
 

@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from kgp._io import atomic_write_text
-from kgp.errors import TrajectoryError
+from kgp.errors import TrajectoryError, shown
 from kgp.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT, TRAJECTORY_SUFFIXES
 from kgp.robot import JOINT_NAMES, LINK_NAMES
 from kgp.trajectory.timing import Trajectory
@@ -32,6 +33,30 @@ SERVOJ_GAIN = 2000
 URSCRIPT_START_TOLERANCE = 0.01
 
 
+@dataclass(frozen=True)
+class Checked:
+    """What the path was checked against before it was timed; the files say it.
+
+    Attributes:
+        robot: the robot whose joint limits every waypoint keeps (its name), or None.
+        workspace: the workspace every segment was collision-checked in (its name), or None:
+            not collision-checked (``kgp trajectory --unchecked``); the files then say so.
+    """
+
+    robot: str | None = None
+    workspace: str | None = None
+
+    def to_dict(self) -> dict:
+        return {"joint_limits": self.robot, "collisions": self.workspace}
+
+    def sentence(self) -> str:
+        """One line for a file's header."""
+        if self.workspace is not None:
+            return f"every sample lies on the path collision-checked in workspace {self.workspace!r}"
+        limits = f"; its waypoints keep the joint limits of {shown(self.robot)}" if self.robot else ""
+        return f"NOT collision-checked: the path was timed without a collision check (kgp trajectory --unchecked){limits}"
+
+
 def format_for(path: str | os.PathLike, given: str | None = None) -> str:
     """The format to write: ``given`` if set, else from the file's suffix."""
     if given is not None:
@@ -45,10 +70,12 @@ def format_for(path: str | os.PathLike, given: str | None = None) -> str:
     return TRAJECTORY_SUFFIXES[suffix]
 
 
-def csv_text(trajectory: Trajectory) -> str:
-    """The CSV: header :data:`kgp.formats.TRAJECTORY_COLUMNS`, one row per sample, SI units."""
+def csv_text(trajectory: Trajectory, checked: Checked = Checked()) -> str:
+    """The CSV: header :data:`kgp.formats.TRAJECTORY_COLUMNS`, one row per sample, SI units; a path
+    that was not collision-checked gets one comment line before the header that says so."""
     table = np.column_stack([trajectory.times, trajectory.positions, trajectory.velocities, trajectory.accelerations])
-    lines = [",".join(TRAJECTORY_COLUMNS)]
+    lines = [] if checked.workspace is not None else [f"# kgp: {checked.sentence()}"]
+    lines.append(",".join(TRAJECTORY_COLUMNS))
     lines.extend(",".join(repr(float(x)) for x in row) for row in table)
     return "\n".join(lines) + "\n"
 
@@ -59,10 +86,11 @@ def _duration(seconds: float) -> dict:
     return {"sec": int(sec), "nanosec": int(nanosec)}
 
 
-def json_document(trajectory: Trajectory, source: dict | None = None) -> dict:
+def json_document(trajectory: Trajectory, source: dict | None = None, checked: Checked = Checked()) -> dict:
     """The fields of trajectory_msgs/JointTrajectory, plus kgp's ``format`` tag and a ``kgp`` block.
 
-    ``source`` (optional) is recorded under ``kgp.source`` (e.g. the path file and planner).
+    ``source`` (optional) is recorded under ``kgp.source`` (e.g. the path file and planner),
+    ``checked`` under ``kgp.checked``.
     """
     points = [
         {
@@ -86,6 +114,7 @@ def json_document(trajectory: Trajectory, source: dict | None = None) -> dict:
             "limits": trajectory.limits.to_dict(),
             "waypoint_samples": trajectory.waypoint_samples.tolist(),
             "source": source or {},
+            "checked": checked.to_dict(),
         },
     }
 
@@ -94,7 +123,7 @@ def _list(values: np.ndarray) -> str:
     return "[" + ", ".join(f"{float(x):.12f}" for x in values) + "]"
 
 
-def urscript_text(trajectory: Trajectory, name: str = "kgp_trajectory") -> str:
+def urscript_text(trajectory: Trajectory, name: str = "kgp_trajectory", checked: Checked = Checked()) -> str:
     """A URScript program that streams the samples with ``servoj``, one per sample.
 
     Why servoj and not movej. ``servoj`` plays the stream at our timing, so the robot
@@ -117,7 +146,7 @@ def urscript_text(trajectory: Trajectory, name: str = "kgp_trajectory") -> str:
     lines = [
         f"def {name}():",
         f"  # kgp: {len(trajectory)} samples at {trajectory.rate_hz:g} Hz, {trajectory.duration_s:.3f} s;",
-        "  # every sample lies on the collision-checked path.",
+        f"  # {checked.sentence()}.",
         f"  textmsg(\"kgp: {len(trajectory)} samples, {trajectory.duration_s:.3f} s\")",
         f"  kgp_start = {_list(trajectory.positions[0])}",
         "  kgp_actual = get_actual_joint_positions()",
@@ -130,6 +159,8 @@ def urscript_text(trajectory: Trajectory, name: str = "kgp_trajectory") -> str:
         "    kgp_joint = kgp_joint + 1",
         "  end",
     ]
+    if checked.workspace is None:
+        lines.insert(3, "  textmsg(\"kgp: NOT collision-checked (kgp trajectory --unchecked)\")")
     lines.extend(f"  servoj({_list(q)}, {servo})" for q in trajectory.positions)
     # A lone ``def ... end`` block is what the controller runs when sent to its
     # primary/secondary interface (or loaded as a script file): no call after it.
@@ -138,23 +169,30 @@ def urscript_text(trajectory: Trajectory, name: str = "kgp_trajectory") -> str:
 
 
 def write_trajectory(path: str | os.PathLike, trajectory: Trajectory, fmt: str | None = None,
-                     source: dict | None = None) -> str:
-    """Write ``trajectory`` to ``path`` atomically in ``fmt`` (default: from the suffix); return the format."""
+                     source: dict | None = None, checked: Checked = Checked()) -> str:
+    """Write ``trajectory`` to ``path`` atomically in ``fmt`` (default: from the suffix); return the format.
+
+    ``checked``: what the path was checked against; the default, nothing, makes every file say
+    that it was not collision-checked (a file never claims a check nobody made).
+    """
     fmt = format_for(path, fmt)
     if fmt == "csv":
-        text = csv_text(trajectory)
+        text = csv_text(trajectory, checked)
     elif fmt == "json":
-        document = json_document(trajectory, source)
+        document = json_document(trajectory, source, checked)
         text = json.dumps(document, allow_nan=False) + "\n"
     else:
-        text = urscript_text(trajectory)
+        text = urscript_text(trajectory, checked=checked)
     atomic_write_text(path, text)
     return fmt
 
 
 def read_trajectory_csv(path: str | os.PathLike) -> np.ndarray:
-    """Load a trajectory CSV as an (N, 19) array [s, rad, rad/s, rad/s^2]; checks the header."""
+    """Load a trajectory CSV as an (N, 19) array [s, rad, rad/s, rad/s^2]; checks the header
+    (after the comment line of a path that was not collision-checked)."""
     lines = Path(path).read_text().splitlines()
+    if lines and lines[0].startswith("# kgp: "):
+        lines = lines[1:]
     if not lines or lines[0] != ",".join(TRAJECTORY_COLUMNS):
         raise TrajectoryError(f"{path}: not a kgp trajectory CSV (header must be {','.join(TRAJECTORY_COLUMNS)})")
     table = np.array([[float(x) for x in line.split(",")] for line in lines[1:]], dtype=float).reshape(-1, 19)

@@ -18,19 +18,24 @@ Why discrete durations. Each segment's duration is rounded up to a whole number 
 sample periods (Ruckig's ``DurationDiscretization.Discrete``), so samples are evenly
 spaced over the whole motion and every waypoint is itself a sample, at rest. The cost
 is under one period per segment. A segment too short to fill one period even at full
-acceleration (a few microradians; Ruckig fails on them) is a single sample step.
+acceleration (a few microradians; Ruckig fails on them) is a single sample step, unless
+a jerk limit forbids the step; where Ruckig fails, a closed-form S-curve times the
+segment (:mod:`kgp.trajectory.segments`).
+
+How long. At most :data:`MAX_SAMPLES` samples: a cheap lower bound on the count is
+checked before any segment is timed, each segment's exact count before it is sampled.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from ruckig import DurationDiscretization, InputParameter, Result, Ruckig, RuckigError
-from ruckig import Trajectory as RuckigTrajectory
+from ruckig import Ruckig
 
 from kgp.errors import KgpError, TrajectoryError
-from kgp.trajectory.limits import Limits, optimal_duration, rest_to_rest_time
+from kgp.trajectory.limits import Limits, optimal_duration
+from kgp.trajectory.segments import JERK_SLACK, OverBudget, lower_bound_steps, time_segment
 
 #: Largest sample rate accepted [Hz]; 10 kHz is 20x the e-Series control rate.
 MAX_RATE_HZ = 10_000.0
@@ -38,6 +43,10 @@ MAX_RATE_HZ = 10_000.0
 ON_PATH_TOLERANCE = 1e-9
 #: Slack on the limit checks, relative to the limit: floating-point rounding only.
 LIMIT_SLACK = 1e-9
+#: Most samples of one trajectory: 200 s at the UR e-Series' 500 Hz (planned paths take 2-20 s),
+#: 10 s at the highest rate. Bounds the memory (the JSON export, the largest, takes ~0.5 kB a
+#: sample) and the time of every write; checked before a sample is computed.
+MAX_SAMPLES = 100_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,10 +55,10 @@ class Trajectory:
 
     Attributes:
         times: sample times [s], (N,); ``times[k] = k / rate_hz``.
-        positions: (N, 6) [rad]; the first and last rows are the path's ends exactly.
-        velocities: (N, 6) [rad/s]; zero at every waypoint.
-        accelerations: (N, 6) [rad/s^2].
-        waypoints: the path that was timed, (W, 6) [rad], zero-length segments dropped.
+        positions: (N, J) [rad], J joints; the first and last rows are the path's ends exactly.
+        velocities: (N, J) [rad/s]; zero at every waypoint.
+        accelerations: (N, J) [rad/s^2].
+        waypoints: the path that was timed, (W, J) [rad], zero-length segments dropped.
         waypoint_samples: index of the sample at each waypoint, (W,); the robot is at
             rest there.
         limits: the limits every sample keeps.
@@ -88,10 +97,11 @@ def _check_rate(rate_hz: float) -> float:
     return rate
 
 
-def _check_waypoints(waypoints) -> np.ndarray:
+def _check_waypoints(waypoints, joints: int) -> np.ndarray:
     q = np.asarray(waypoints, dtype=float)
-    if q.ndim != 2 or q.shape[1] != 6 or len(q) == 0:
-        raise TrajectoryError(f"a path to time needs (W >= 1, 6) waypoints [rad], got shape {q.shape}")
+    if q.ndim != 2 or q.shape[1] != joints or len(q) == 0:
+        raise TrajectoryError(f"a path to time needs (W >= 1, {joints}) waypoints [rad], one column per joint of the limits, "
+                              f"got shape {q.shape}")
     if not np.all(np.isfinite(q)):
         raise TrajectoryError("the path has a NaN or infinite waypoint")
     # A repeated waypoint is a zero-length segment: nothing to time.
@@ -100,24 +110,9 @@ def _check_waypoints(waypoints) -> np.ndarray:
     return q[keep]
 
 
-def _segment_input(q0: np.ndarray, q1: np.ndarray, limits: Limits) -> InputParameter:
-    """Ruckig's input for the path parameter ``s`` of the segment ``q0 -> q1``, 0 to 1, rest to rest."""
-    moving = np.abs(q1 - q0)
-    moving = np.where(moving > 0.0, moving, np.nan)  # a joint that does not move imposes nothing
-    inp = InputParameter(1)
-    inp.current_position, inp.target_position = [0.0], [1.0]
-    inp.current_velocity = inp.current_acceleration = [0.0]
-    inp.target_velocity = inp.target_acceleration = [0.0]
-    inp.max_velocity = [float(np.nanmin(limits.velocity_array / moving))]
-    inp.max_acceleration = [float(np.nanmin(limits.acceleration_array / moving))]
-    inp.max_jerk = [float("inf") if limits.jerk is None else float(np.nanmin(np.asarray(limits.jerk) / moving))]
-    inp.duration_discretization = DurationDiscretization.Discrete
-    return inp
-
-
 def distance_to_polyline(points: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
-    """Joint-space distance [rad] of each point (N, 6) to the nearest segment of the
-    polyline ``waypoints`` (W, 6); shape (N,)."""
+    """Joint-space distance [rad] of each point (N, J) to the nearest segment of the
+    polyline ``waypoints`` (W, J); shape (N,)."""
     points = np.asarray(points, dtype=float)
     w = np.asarray(waypoints, dtype=float)
     if len(w) == 1:
@@ -135,7 +130,8 @@ def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 
     """Time a path so that it stops at each waypoint, within ``limits``, sampled at ``rate_hz``.
 
     Args:
-        waypoints: the path [rad], (W, 6), straight joint-space segments between rows.
+        waypoints: the path [rad], (W, J), straight joint-space segments between rows; J the
+            joints of ``limits``.
         limits: joint limits (default: the UR5e's, unscaled, no jerk limit).
         rate_hz: sample rate [Hz], 1 to 10,000 (500: the UR e-Series control rate).
 
@@ -148,54 +144,53 @@ def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 
     """
     limits = limits or Limits.ur5e()
     rate = _check_rate(rate_hz)
-    q = _check_waypoints(waypoints)
-    period = 1.0 / rate
-    otg = Ruckig(1, period)
-    positions, velocities, accelerations = [], [], []
-    waypoint_samples = [0]
-    profile = RuckigTrajectory(1)
+    q = _check_waypoints(waypoints, len(limits.velocity))
+    bound = lower_bound_steps(q, limits, rate) + 1
+    if not bound <= MAX_SAMPLES:
+        raise TrajectoryError(_too_many(bound, rate, "at least "))
+    otg = Ruckig(1, 1.0 / rate)
+    timing = _binding(limits, rate)
+    segments, total = [], 1
     for q0, q1 in zip(q[:-1], q[1:]):
-        if rest_to_rest_time(q1 - q0, limits.velocity_array, limits.acceleration_array).max() <= period:
-            # shorter than one period even at full acceleration (a few microradians): one
-            # sample step, the bang-bang seen at its ends. Ruckig fails on such segments.
-            positions.append(q0[None].copy())
-            velocities.append(np.zeros((1, 6)))
-            accelerations.append((4.0 * (q1 - q0) / period**2)[None])
-            waypoint_samples.append(waypoint_samples[-1] + 1)
-            continue
         try:
-            result = otg.calculate(_segment_input(q0, q1, limits), profile)
-        except RuckigError as exc:
-            raise KgpError(f"Ruckig could not time the segment {q0.tolist()} -> {q1.tolist()}: {exc}") from None
-        if result not in (Result.Working, Result.Finished):
-            raise KgpError(f"Ruckig could not time the segment {q0.tolist()} -> {q1.tolist()}: {result}")
-        steps = int(round(profile.duration * rate))
-        s = np.array([profile.at_time(k / rate) for k in range(steps)]).reshape(steps, 3)
-        d = q1 - q0
-        positions.append(q0 + s[:, :1] * d)
-        velocities.append(s[:, 1:2] * d)
-        accelerations.append(s[:, 2:3] * d)
-        # The segment's first sample is its waypoint, exactly and at rest.
-        positions[-1][0] = q0
-        velocities[-1][0] = 0.0
-        waypoint_samples.append(waypoint_samples[-1] + steps)
-    positions.append(q[-1:])
-    velocities.append(np.zeros((1, 6)))
-    accelerations.append(np.zeros((1, 6)))
-    positions = np.concatenate(positions)
+            segments.append(time_segment(q0, q1, timing, rate, otg, MAX_SAMPLES - total))
+        except OverBudget as exc:
+            raise TrajectoryError(_too_many(total + exc.steps, rate, "at least ")) from None
+        total += segments[-1].steps
+    joints = q.shape[1]
+    parts = [segment.samples() for segment in segments] + [(q[-1:], np.zeros((1, joints)), np.zeros((1, joints)))]
+    positions = np.concatenate([p for p, _, _ in parts])
     trajectory = Trajectory(
         times=np.arange(len(positions)) / rate,
         positions=positions,
-        velocities=np.concatenate(velocities),
-        accelerations=np.concatenate(accelerations),
+        velocities=np.concatenate([v for _, v, _ in parts]),
+        accelerations=np.concatenate([a for _, _, a in parts]),
         waypoints=q,
-        waypoint_samples=np.asarray(waypoint_samples, dtype=int),
+        waypoint_samples=np.concatenate([[0], np.cumsum([segment.steps for segment in segments], dtype=int)]).astype(int),
         limits=limits,
         rate_hz=rate,
         optimal_duration_s=optimal_duration(q, limits),
     )
     _verify(trajectory)
     return trajectory
+
+
+def _binding(limits: Limits, rate: float) -> Limits:
+    """``limits``, less a jerk limit the samples cannot tell from none: one that allows the
+    acceleration to swing from -a to +a within one period (Ruckig fails on such extreme ratios)."""
+    if limits.jerk is not None and np.all(np.asarray(limits.jerk) >= 2.0 * limits.acceleration_array * rate):
+        return replace(limits, jerk=None)
+    return limits
+
+
+def _too_many(samples: float, rate: float, prefix: str = "") -> str:
+    return (f"the trajectory would take {prefix}{_count(samples)} samples ({_count(samples / rate)} s at {rate:g} Hz); "
+            f"at most {MAX_SAMPLES:,} are allowed: lower --rate, raise --velocity-scale, --acceleration-scale "
+            f"or --jerk, or time a shorter path")
+
+
+def _count(value: float) -> str:
+    return f"{value:,.0f}" if value < 1e15 else f"{value:.3g}"
 
 
 def _verify(trajectory: Trajectory) -> None:
@@ -209,3 +204,9 @@ def _verify(trajectory: Trajectory) -> None:
         excess = float((np.abs(values) - bound * (1.0 + LIMIT_SLACK)).max())
         if excess > 0.0:
             raise KgpError(f"the timed trajectory exceeds the {name} limit by {excess:.3g}")
+    if limits.jerk is not None and len(trajectory) > 1:
+        # the jerk between consecutive samples, across the waypoints too (each starts a new profile)
+        jerk = np.abs(np.diff(trajectory.accelerations, axis=0)) * trajectory.rate_hz
+        excess = float((jerk - np.asarray(limits.jerk) * (1.0 + JERK_SLACK)).max())
+        if excess > 0.0:
+            raise KgpError(f"the timed trajectory exceeds the jerk limit by {excess:.3g} rad/s^3")
