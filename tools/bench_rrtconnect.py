@@ -2,12 +2,12 @@
 
 Run:  python tools/bench_rrtconnect.py [--data data/oracle-800.h5] [--limit 960] [--time 1.0] [--simplify]
       python tools/bench_rrtconnect.py --fresh workspaces/unseen/*.yaml [--per 40] [--seed 0]
-      [--planners rrtconnect rrtconnect-fast ...] [--option rrtconnect-fast:simplify=true]
+      [--planners rrtconnect rrtconnect-fast ...]   (NAME[:KEY=VALUE,...], e.g. kg-hybrid kg-hybrid:gap=fast)
 
 Problems: the dataset's test split (``--limit`` spread over its workspaces, as tools/eval_planners.py
 picks them), or the seeded reachable pairs ``kgp bench -w`` plans (``--fresh``). On every problem each
 planner runs once with the same seed, the order alternating from problem to problem, so both see
-the same machine load. ``--simplify``: every planner shortens its path (OMPL's simplifier; kgp's
+the same machine load (the first planner is the reference of the ratios). ``--simplify``: every planner shortens its path (OMPL's simplifier; kgp's
 contraction and shortcuts for rrtconnect-fast). Every solved path was re-validated end to end
 (``settle``). Prints success, planning time median / p95, the ratio of the medians and the median of
 the per-problem time ratios, joint-space and flange path lengths, checks per query and the load average.
@@ -23,19 +23,20 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner
+from kgp.planner.models import resolve_model
+from kgp.planner.registry import is_neural, make_planner
 
 sys.path.insert(0, os.path.dirname(__file__))
 from eval_planners import _value, dataset_queries, fresh_queries  # noqa: E402 - the same problems as that tool
 
 
-def _options(items: list[str]) -> dict[str, dict]:
-    out: dict[str, dict] = {}
-    for item in items:
-        name, pair = item.split(":", 1)
-        key, value = pair.split("=", 1)
-        out.setdefault(name, {})[key] = _value(value)
-    return out
+def _planner(spec: str, simplify: bool, model):
+    """``NAME[:KEY=VALUE,...]`` -> the planner (a neural one with ``model``, an OMPL-like one with ``simplify``)."""
+    name, _, rest = spec.partition(":")
+    options = {key: _value(value) for key, value in (pair.split("=", 1) for pair in rest.split(",") if pair)}
+    if is_neural(name):
+        return make_planner(name, model=model, **options)
+    return make_planner(name, simplify=simplify, **options)
 
 
 def _summary(name: str, rows: list, base: list | None) -> str:
@@ -66,16 +67,17 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--time", type=float, default=1.0, help="time limit per query [s]")
     parser.add_argument("--simplify", action="store_true")
-    parser.add_argument("--planners", nargs="+", default=["rrtconnect", "rrtconnect-fast"])
-    parser.add_argument("--option", action="append", default=[], help="PLANNER:KEY=VALUE")
+    parser.add_argument("--planners", nargs="+", default=["rrtconnect", "rrtconnect-fast"],
+                        help="NAME[:KEY=VALUE,...] each, e.g. kg-hybrid:gap=fast; the first is the reference")
+    parser.add_argument("--model", default=None, help="checkpoint of the neural planners (default: the shipped one)")
     args = parser.parse_args()
     if args.fresh:
         workspaces, queries = fresh_queries(args.fresh, args.per, args.seed, False, None)
     else:
         workspaces, queries = dataset_queries(args.data, args.limit)
     checkers = {name: CollisionChecker(w).warm_up() for name, w in workspaces.items()}
-    options = _options(args.option)
-    planners = {n: make_planner(n, simplify=args.simplify, **options.get(n, {})) for n in args.planners}
+    model = resolve_model(args.model) if any(is_neural(spec.partition(":")[0]) for spec in args.planners) else None
+    planners = {spec: _planner(spec, args.simplify, model) for spec in args.planners}
     w, a, b, _ = queries[0]
     for planner in planners.values():  # warm: OMPL, compiled kernels
         planner.plan(checkers[w], a, b, time_limit=args.time, seed=0)

@@ -191,3 +191,34 @@ def test_options_and_bench_rows():
         make_planner("rrtconnect-fast", iterations=-1)
     rows = make_rows([], ["rrtconnect", "rrtconnect-fast"], [])
     assert [row.label for row in rows] == ["rrtconnect", "rrtconnect-fast"]
+
+
+def test_kg_hybrid_closes_its_gap_with_it(cell):
+    """kg-hybrid with ``gap="fast"``: stalled neural branches (a stand-in that walks into boxes) are joined by
+    rrtconnect-fast; the stitched path is settled; a pybullet checker falls back to OMPL's RRTConnect."""
+    from standin import StepToward
+
+    checker, queries = cell
+    planner = make_planner("kg-hybrid", model=StepToward(0.3), gap="fast", max_steps=3)
+    repaired = 0
+    for k, (start, goal) in enumerate(queries):
+        result = planner.plan(checker, start, goal, time_limit=5.0, seed=k)
+        assert result.success, result.reason
+        assert checker.is_path_valid(result.waypoints)
+        repaired += bool(result.repaired)
+    assert repaired  # the gap was closed by the compiled search at least once
+    reference = CollisionChecker(checker.workspace, backend="pybullet")
+    try:
+        assert planner.plan(reference, *queries[0], time_limit=5.0, seed=0).success
+    finally:
+        reference.close()
+    with pytest.raises(InputError, match="gap"):
+        make_planner("kg-hybrid", model=StepToward(0.3), gap="rrt")
+
+
+def test_dynamic_row_is_there_when_named():
+    from kgp.bench.dynamic import make_rows as dynamic_rows
+
+    assert "rrtconnect-fast-replan" not in [row.label for row in dynamic_rows()]
+    (row,) = dynamic_rows(["rrtconnect-fast-replan"])
+    assert row.planner == "rrtconnect-fast" and row.replan and not row.neural

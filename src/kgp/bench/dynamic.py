@@ -8,7 +8,9 @@ motion) through :func:`kgp.simulate.simulate`:
 - ``never-replan``: kg-b's first plan, followed blindly (the paper's
   baseline that "blindly pushes the human arm");
 - ``rrtconnect-replan``: RRTConnect (with OMPL's simplification) for the
-  plan and every re-plan.
+  plan and every re-plan;
+- ``rrtconnect-fast-replan`` (only when named): the same with rrtconnect-fast
+  (:mod:`kgp.planner.rrtconnect`, kgp's shortcuts).
 
 Episodes run one after another in this process, so re-planning latencies
 are measured without other workers competing for the cores. Outputs:
@@ -67,13 +69,16 @@ ROWS = {
     "kg-hybrid": DynamicRow("kg-hybrid", "kg-hybrid", True),
     "never-replan": DynamicRow("never-replan", "kg-b", False),
     "rrtconnect-replan": DynamicRow("rrtconnect-replan", "rrtconnect", True),
+    "rrtconnect-fast-replan": DynamicRow("rrtconnect-fast-replan", "rrtconnect-fast", True),
 }
+#: The rows of a run that names none (rrtconnect-fast-replan only when asked for).
+DEFAULT_ROWS = ("kg-b", "kg-hybrid", "never-replan", "rrtconnect-replan")
 
 
 def make_rows(labels: Iterable[str] | None = None) -> list[DynamicRow]:
-    """The rows named ``labels`` (default: all four), in that order."""
+    """The rows named ``labels`` (default: :data:`DEFAULT_ROWS`), in that order."""
     out = []
-    for label in labels or ROWS:
+    for label in labels or DEFAULT_ROWS:
         if label not in ROWS:
             raise InputError(f"unknown dynamic benchmark row {label!r}; allowed: {', '.join(ROWS)}")
         out.append(ROWS[label])

@@ -3,7 +3,8 @@
 The neural phases (the fixed-target expansion, then the other targeting mode from the
 two frontiers) use at most ``KGOptions.neural_share`` of the time limit; if the branches
 have not met, OMPL's RRTConnect closes the gap between the frontiers with the rest, and
-the stitched path is contracted. The only neural planner that calls OMPL.
+the stitched path is contracted. The only neural planner that calls OMPL; with ``gap="fast"``
+(:attr:`kgp.planner.kg.KGOptions.gap`) rrtconnect-fast closes the gap instead, where the checker has kernels.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.planner import rrtconnect
 from kgp.planner.kg import FAILED, SOLVED, TIMEOUT, _bidirectional, _Neural, _Tally, finish
 from kgp.planner.shorten import contract
 from kgp.planning import ompl
@@ -53,15 +55,11 @@ class KGHybrid(_Neural):
             if remaining <= 0:
                 return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=TIMEOUT,
                               reason="time limit", repair_rounds=tally.rounds)
-            # RRTConnect's raw path zigzags: OMPL's simplification shortens the
-            # stretch, with a budget that keeps the query inside its time limit
-            raw = ompl.plan_ompl(checker, forward[-1], backward[-1], planner="rrtconnect", time_limit=remaining,
-                            simplify=True, simplify_time=min(REPAIR_SIMPLIFY_S, 0.25 * remaining), within_limit=True,
-                            validate=False)  # settle() validates the stitched path end to end
-            if not raw.success:
+            gap, failure, gap_shortened = self._gap(checker, forward[-1], backward[-1], remaining, seed)
+            if gap is None:
                 return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=FAILED,
-                              reason=f"repair failed: {raw.reason or raw.status}", repair_rounds=tally.rounds)
-            middle = list(raw.waypoints[1:-1])
+                              reason=f"repair failed: {failure}", repair_rounds=tally.rounds)
+            middle = list(gap[1:-1])
             repaired_from = len(forward) - 1
         path = np.stack(forward + middle + backward[::-1])
         flags = np.zeros(len(path), dtype=bool)
@@ -69,10 +67,28 @@ class KGHybrid(_Neural):
             flags[repaired_from + 1: repaired_from + 1 + len(middle)] = True
         t0 = time.perf_counter()
         contracted = contract(checker, path, deadline=started + time_limit)
-        shortened = time.perf_counter() - t0 + (raw.simplification_time_s if repaired_from is not None else 0.0)
+        shortened = time.perf_counter() - t0 + (gap_shortened if repaired_from is not None else 0.0)
         repaired = _repaired_ranges(path, flags, contracted)
         return finish(self.name, checker, start, goal, contracted, started, checks, tally.calls, repaired=repaired,
                       status=SOLVED, repair_rounds=tally.rounds, simplification_time_s=shortened)
+
+    def _gap(self, checker: CollisionChecker, a: np.ndarray, b: np.ndarray, remaining: float,
+             seed: int | None) -> tuple[np.ndarray | None, str, float]:
+        """RRTConnect from frontier ``a`` to frontier ``b`` in ``remaining`` [s], shortened (RRTConnect's raw path
+        zigzags) within a budget that keeps the query inside its limit: (the path or None, why not, the
+        shortening's time [s]). Not validated here: settle() validates the stitched path end to end."""
+        budget = min(REPAIR_SIMPLIFY_S, 0.25 * remaining)
+        if self.options.gap == "fast" and checker.kernel_scene() is not None:
+            began = time.perf_counter()
+            found = rrtconnect.search(checker, a, b, remaining, seed=seed or 0)
+            if found.waypoints is None:
+                return None, found.reason, 0.0
+            t0 = time.perf_counter()
+            gap = rrtconnect.shorten(checker, found.waypoints, seed or 0, min(began + remaining, t0 + budget))
+            return gap, "", time.perf_counter() - t0
+        raw = ompl.plan_ompl(checker, a, b, planner="rrtconnect", time_limit=remaining, simplify=True,
+                             simplify_time=budget, within_limit=True, validate=False)
+        return (raw.waypoints, "", raw.simplification_time_s) if raw.success else (None, raw.reason or str(raw.status), 0.0)
 
 
 def _repaired_ranges(path: np.ndarray, flags: np.ndarray, contracted: np.ndarray) -> list[tuple[int, int]]:

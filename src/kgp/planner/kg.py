@@ -51,6 +51,8 @@ TARGET_MODES = ("frontier", "fixed")
 #: How ``kg-b`` shortens its path: not at all (Algorithm 1), contraction, or contraction plus
 #: shortcuts after a repaired step (see :mod:`kgp.planner.shorten`).
 SHORTEN_MODES = ("none", "contract", "shortcut")
+#: Who closes ``kg-hybrid``'s gap: OMPL's RRTConnect, or rrtconnect-fast (:mod:`kgp.planner.rrtconnect`).
+GAP_PLANNERS = ("ompl", "fast")
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,8 @@ class KGOptions:
             10 shortcuts after a repaired step bring the flange cost of repaired paths from
             1.06x to 1.015x the oracle's for 0.45 ms median (docs/results.md).
         shortcut_attempts: shortcuts ``shortcut`` tries after a repaired step.
+        gap: ``kg-hybrid`` only: who closes the gap between the frontiers, ``ompl`` (OMPL's RRTConnect and its
+            simplifier) or ``fast`` (rrtconnect-fast and kgp's shortcuts; OMPL's where the checker has no kernels).
         neural_share: ``kg-hybrid`` only: the share of the time limit, in (0, 1], its neural
             phases may use, so that RRTConnect always gets at least the rest for the gap (on a
             loaded machine the network's steps slow down, and a query whose neural phases ran
@@ -94,10 +98,13 @@ class KGOptions:
     neural_share: float = 0.5
     shorten: str = "shortcut"
     shortcut_attempts: int = 10
+    gap: str = "ompl"
 
     def __post_init__(self) -> None:
         if self.shorten not in SHORTEN_MODES:
             raise InputError(f"shorten must be one of {', '.join(SHORTEN_MODES)}, got {self.shorten!r}")
+        if self.gap not in GAP_PLANNERS:
+            raise InputError(f"gap must be one of {', '.join(GAP_PLANNERS)}, got {self.gap!r}")
         if self.shortcut_attempts < 0:
             raise InputError(f"shortcut_attempts must be >= 0, got {self.shortcut_attempts}")
         if not 0.0 < self.neural_share <= 1.0:
