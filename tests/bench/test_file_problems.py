@@ -44,15 +44,47 @@ def test_problems_are_numbered_per_workspace_and_interleaved(folder):
     assert list(problems.problems[2].start) == AROUND[0]
 
 
-def test_a_problem_in_collision_or_two_layouts_of_one_name_are_refused(folder, tmp_path):
+def test_a_problem_in_collision_is_kept_and_named_and_a_malformed_file_or_two_layouts_of_one_name_are_refused(folder, tmp_path):
     problem(folder, "d", "pcell.yaml", IN_THE_PILLAR, TURNED)
-    with pytest.raises(InputError, match="d.yaml: the start of problem 'd' is in collision"):
+    problems = file_problems(folder)
+    assert [(p.workspace, p.index) for p in problems.problems] == [("pcell", 0), ("open", 0), ("pcell", 1), ("pcell", 2)]
+    assert len(problems.refused) == 1 and problems.refused[0].startswith("d.yaml (pcell #2): the start is in collision (")
+    assert "pillar" in problems.refused[0]
+    assert file_problems(folder, limit=3).refused == ()  # a problem --limit leaves out is not named
+    problem(folder, "e", "pcell.yaml", [7.0, -1.57, 0.0, -1.57, 0.0, 0.0], TURNED)  # the format holds ends within the limits
+    with pytest.raises(InputError, match="e.yaml: .*start"):
         file_problems(folder)
-    (folder / "d.yaml").unlink()
+    (folder / "e.yaml").unlink()
     save_workspace(dataclasses.replace(cell(), obstacles=cell().obstacles[:1]), tmp_path / "same-name.yaml")
-    problem(folder, "e", "../same-name.yaml", UPRIGHT, TURNED)
+    problem(folder, "f", "../same-name.yaml", UPRIGHT, TURNED)
     with pytest.raises(InputError, match="workspace 'pcell' differs from the one of that name"):
         file_problems(folder)
+
+
+def test_cli_counts_a_problem_with_an_end_in_collision_as_refused_names_it_and_runs_the_rest(folder, tmp_path, capsys):
+    """Beside the raw rrtconnect row, rrtconnect-simplify (MoveIt's default pipeline) keeps its simplification."""
+    from kgp.cli import _run
+
+    problem(folder, "d", "pcell.yaml", TURNED, IN_THE_PILLAR)
+    out = tmp_path / "bench"
+    argv = ["bench", "--problems", str(folder), "--planners", "none", "--against", "rrtconnect", "rrtconnect-simplify",
+            "--max-time", "3", "--out", str(out), "--jobs", "1"]
+    assert _run(argv) == 0, capsys.readouterr().err
+    err = capsys.readouterr().err
+    note = next(line for line in err.splitlines() if line.startswith("note: d.yaml"))  # one line, unwrapped
+    assert note.startswith("note: d.yaml (pcell #2): the goal is in collision (") and note.endswith("); counted as refused")
+    assert "pillar" in note
+    records = read_runs_csv(out / "runs.csv")
+    refused = {(r["workspace"], r["problem"], r["planner"]) for r in records if r["status"] == "refused"}
+    assert refused == {("pcell", 2, "rrtconnect"), ("pcell", 2, "rrtconnect-simplify")}
+    assert all(r["success"] for r in records if r["problem"] != 2 or r["workspace"] != "pcell")
+    summary = json.loads((out / "summary.json").read_text())
+    for row in ("rrtconnect", "rrtconnect-simplify"):
+        assert summary["planners"][row]["refused"] == 1 and summary["planners"][row]["runs"] == 3
+        assert summary["planners"][row]["success_rate"] == 1.0
+    text = (out / "summary.md").read_text()
+    assert "## Refused problems" in text and "- d.yaml (pcell #2): the goal is in collision (" in text
+    assert summary["run"]["refused_problems"][0].startswith("d.yaml (pcell #2)")
 
 
 def test_cli_benchmarks_the_folder_and_resumes(folder, tmp_path, capsys):

@@ -20,6 +20,7 @@ from kgp._read import MAX_URDF_BYTES, read_bounded
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError
 from kgp.oracle.dataset import read_dataset
+from kgp.planning.result import query_problem
 from kgp.planner.queries import random_query
 from kgp.task_queries import check_queries, is_task_query, task_pair
 from kgp.reachability import Roadmap, RoadmapConfig
@@ -61,12 +62,15 @@ class ProblemSet:
     Attributes:
         source: ``dataset:<path>``, ``fresh`` or ``fresh+trivial``.
         resolution_rad: the motion-check resolution the problems were made with [rad].
+        refused: one line per problem file with an end in collision or outside the joint limits,
+            naming the file (its runs are ``refused``, counted apart); empty for other sources.
     """
 
     source: str
     workspaces: dict[str, Workspace]
     problems: tuple[BenchProblem, ...]
     resolution_rad: float = 0.01
+    refused: tuple[str, ...] = ()
 
 
 #: Most fresh problems per workspace of one benchmark (docs/formats.md, "Limits"); the paper uses 400.
@@ -157,8 +161,11 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
     """The problem files (``kgp-problem/1``) of ``folder``, each in its own workspace.
 
     Problems that share a workspace (by name; the same name must mean the same layout)
-    are numbered in file-name order within it. Every start and goal must be free in
-    ``checker``'s backend (refused in one line otherwise: no planner could solve it). The
+    are numbered in file-name order within it. A problem with a start or goal in collision
+    in ``checker``'s backend is kept: every planner refuses it (status ``refused``, counted
+    apart, as for a dataset), and :attr:`ProblemSet.refused` names its file. A malformed file
+    (an end outside the joint limits included: the format holds them within) is refused in
+    one line before anything runs. The
     source names the folder and a hash of every problem and workspace, so that a resumed
     run refuses a folder whose problems changed instead of mixing old rows with new ones.
     """
@@ -170,6 +177,7 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
     workspaces: dict[str, Workspace] = {}
     checkers: dict[str, CollisionChecker] = {}
     problems: list[BenchProblem] = []
+    refused: dict[tuple[str, int], str] = {}
     try:
         for path in problem_files(folder):
             problem = load_problem(path)
@@ -180,8 +188,10 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
                                  "problem file uses; give each layout its own name")
             if workspace.name not in checkers:
                 checkers[workspace.name] = CollisionChecker(workspace, resolution=resolution, backend=checker)
-            problem.check_free(checkers[workspace.name], str(path))
             index = sum(p.workspace == workspace.name for p in problems)
+            reason = _refusal(checkers[workspace.name], problem.start, problem.goal)
+            if reason:
+                refused[(workspace.name, index)] = f"{path.name} ({workspace.name} #{index}): {reason}"
             problems.append(BenchProblem(workspace.name, index, problem.start.copy(), problem.goal.copy()))
             for text in (path.name, problem.to_yaml(), workspace.to_yaml()):
                 digest.update(text.encode() + b"\0")
@@ -189,6 +199,16 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
     finally:
         for checking in checkers.values():
             checking.close()
-    ordered = interleave(problems, list(workspaces))
-    return ProblemSet(f"problems:{Path(folder)} (sha256 {digest.hexdigest()[:16]})", workspaces,
-                      tuple(_limited(ordered, limit)), resolution)
+    kept = tuple(_limited(interleave(problems, list(workspaces)), limit))
+    return ProblemSet(f"problems:{Path(folder)} (sha256 {digest.hexdigest()[:16]})", workspaces, kept, resolution,
+                      tuple(refused[p.key] for p in kept if p.key in refused))
+
+
+def _refusal(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray) -> str:
+    """Why every planner refuses the query (:func:`kgp.planning.result.query_problem`), with the touching pairs
+    of an end in collision; ``""`` if none does."""
+    reason = query_problem(checker, start, goal)
+    if reason.endswith("in collision"):
+        touching = sorted({f"{a}-{b}" for a, b, _ in checker.contacts(start if "start" in reason else goal)})
+        reason += f" ({', '.join(touching)})" if touching else ""
+    return reason

@@ -186,7 +186,9 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
     if refused:
         parts.append("## Refused problems\n\n" + "\n".join(
             f"- `{label}`: {n} problem(s) refused (the start or goal is in collision or outside the joint limits "
-            "under this run's checker); left out of its runs and success rate." for label, n in refused.items()))
+            "under this run's checker); left out of its runs and success rate." for label, n in refused.items())
+            + ("\n\nThe problem files refused:" if meta.get("refused_problems") else "")
+            + "".join(f"\n- {line}" for line in meta.get("refused_problems", ())))
     header, rows = workspace_rows(summary)
     parts.append("## Success per workspace\n\n" + _markdown(header, rows))
     return "\n\n".join(parts) + "\n"

@@ -50,7 +50,7 @@ def bench(
     queries: Queries = "uniform",
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
     planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them; none: OMPL rows only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
-    against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar.")] = None,
+    against: Annotated[Optional[List[str]], typer.Option("--against", help="OMPL baselines: rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar; rrtconnect-simplify (MoveIt's default pipeline).")] = None,
     margins: Annotated[Optional[List[float]], typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
     max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
     reference_time: Annotated[float, typer.Option("--reference-time", min=0.001, help="RRT* time [s] for the reference cost where kg-b and the oracle have none.")] = 8.0,
@@ -144,6 +144,8 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                      margins if margins is not None else [0.1, 0.3])
     problems = _static_problems(data, workspace, per, limit, split, resolution, seed, checker, allow_trivial, problems_dir,
                                 queries)
+    for line in problems.refused:  # an end in collision: every row refuses that problem, the rest run
+        err_console.print(f"note: {line}; counted as refused", soft_wrap=True, highlight=False)
     model_source, model_name = _bench_model(rows, problems, model)
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
@@ -166,7 +168,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                         on_start=started, on_result=lambda _outcome: progress.advance(task))
     meta = {"source": problems.source, "max_time_s": max_time, "seed": seed, "resolution_rad": settings.resolution_rad,
             "checker": settings.checker, "motion_check": settings.motion_check, "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
-            "planned": run.planned, "cpus": os.cpu_count()}
+            "planned": run.planned, "cpus": os.cpu_count(), **({"refused_problems": list(problems.refused)} if problems.refused else {})}
     records = run.records
     summary = write_report(out, records, list(settings.rows), meta)
     write_ompl_db(out, records, list(settings.rows), meta)
