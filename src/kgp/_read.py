@@ -19,8 +19,9 @@ from kgp.errors import InputError
 #: Longest URDF read [bytes]; the shipped ones take 7-13 kB, a URDF with long link names and
 #: comments for a 6-axis arm well under 100 kB (meshes live in their own files, which kgp never reads).
 MAX_URDF_BYTES = 1_000_000
-#: Longest path JSON read [bytes]; 100,000 waypoints at full precision take about 12 MB.
-MAX_PATH_JSON_BYTES = 50_000_000
+#: Longest path JSON read [bytes]: a path holds at most 10,000 waypoints (kgp.planner.pathfile.MAX_WAYPOINTS),
+#: about 1.5 MB at full precision as kgp writes them; 50 MB of small numbers took 520 MB and 5 s to parse.
+MAX_PATH_JSON_BYTES = 4_000_000
 #: Longest motion CSV read [bytes]; kgp writes about 250 bytes a sample, so this is a million samples
 #: (nine hours at 30 Hz, 17 minutes at 1 kHz).
 MAX_MOTION_CSV_BYTES = 256_000_000

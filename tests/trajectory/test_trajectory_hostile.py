@@ -223,6 +223,24 @@ def test_a_path_file_that_is_no_document_is_one_line(tmp_path, capsys, text):
     refused(capsys, ["trajectory", str(damaged(tmp_path, "p.json", text)), "--out", str(tmp_path / "t.csv")], "p.json")
 
 
+def test_too_many_waypoints_or_bytes_are_refused_before_timing(tmp_path, capsys):
+    from kgp._read import MAX_PATH_JSON_BYTES
+    from kgp.planner.pathfile import MAX_WAYPOINTS
+
+    source = path_file(tmp_path, zigzag(MAX_WAYPOINTS + 1))
+    refused(capsys, ["trajectory", str(source), "--out", str(tmp_path / "t.csv")], f"at most {MAX_WAYPOINTS:,}")
+    big = damaged(tmp_path, "big.json", '{"format": "kgp-path/1", "waypoints": []}' + " " * MAX_PATH_JSON_BYTES)
+    refused(capsys, ["trajectory", str(big), "--out", str(tmp_path / "t.csv")], "at most")
+
+
+def test_the_path_file_is_never_its_own_output(tmp_path, capsys):
+    source = path_file(tmp_path, planned_paths()[0])
+    before = source.read_bytes()
+    refused(capsys, ["trajectory", str(source), "--out", str(tmp_path / "." / source.name), "--format", "json", "--force"],
+            "the path file itself")
+    assert source.read_bytes() == before
+
+
 @pytest.mark.parametrize("option", [["--acceleration-scale", "1e-9"], ["--velocity-scale", "1e-300"], ["--jerk", "1e-300"],
                                     ["--jerk", "1e-9"], ["--acceleration-scale", "1e-300", "--jerk", "1e300"],
                                     ["--velocity-scale", "5e-324"]])

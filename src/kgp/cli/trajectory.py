@@ -70,6 +70,8 @@ def trajectory(
     from kgp.trajectory import Checked, Limits, format_for
 
     refuse_overwrite(out, force)
+    if out.exists() and path.exists() and out.resolve() == path.resolve():
+        raise TrajectoryError(f"--out {out} is the path file itself; the trajectory would replace the path")
     format_for(out, fmt)
     Limits.ur5e(velocity_scale, acceleration_scale, jerk)  # the options are refused before any file is read
     data = read_path(path)

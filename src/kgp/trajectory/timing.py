@@ -43,10 +43,10 @@ MAX_RATE_HZ = 10_000.0
 ON_PATH_TOLERANCE = 1e-9
 #: Slack on the limit checks, relative to the limit: floating-point rounding only.
 LIMIT_SLACK = 1e-9
-#: Most samples of one trajectory: 200 s at the UR e-Series' 500 Hz (planned paths take 2-20 s),
-#: 10 s at the highest rate. Bounds the memory (the JSON export, the largest, takes ~0.5 kB a
-#: sample) and the time of every write; checked before a sample is computed.
-MAX_SAMPLES = 100_000
+#: Most samples of one trajectory: 100 s at the UR e-Series' 500 Hz (planned paths take 2-20 s),
+#: 5 s at the highest rate. Bounds the memory and the time of every write (measured at 48,500
+#: samples: the JSON export 20 MB on disk, 165 MB peak, under 4 s); checked before a sample is computed.
+MAX_SAMPLES = 50_000
 
 
 @dataclass(frozen=True, eq=False)
