@@ -11,7 +11,7 @@ from rich.table import Table
 
 from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Seed, check_outputs, console, query
 
-PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar.")]
+PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar, rrtconnect-simplify (RRTConnect then OMPL's simplification: MoveIt's default pipeline), rrtconnect-fast.")]
 def plan(
     workspace: Annotated[Optional[Path], typer.Option("--workspace", "-w", help="Workspace YAML.")] = None,
     problem: Annotated[Optional[Path], typer.Option("--problem", help="A problem file (kgp-problem/1: workspace, start, goal) instead of --workspace, --start and --goal.")] = None,
