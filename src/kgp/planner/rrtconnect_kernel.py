@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kgp.geometry.kernels import capsule_segments, free_at
+from kgp.geometry.kernels import capsule_segments, free_at, round_sq
 from kgp.geometry.primitives import segment_segment_sq
 
 RUNNING, SOLVED, FULL, CAPPED = 0, 1, 2, 3
@@ -104,14 +104,16 @@ def motion(a, b, resolution, q, work, fifo, scene) -> int:
 
 @njit(cache=True)
 def _apart_grown(ends, half, scene, grown, spread) -> bool:
-    """Whether every state within ``half`` step indices of the one at ``ends`` is free: boxes, round shapes and
-    the arm against each capsule grown by ``half`` times its reach per step (``grown[:, 8]``); each self pair by
-    ``half`` times its relative reach (``spread``), from the joints that move one capsule of it and not the other."""
+    """Whether every state within ``half`` step indices of the one at ``ends`` is free: boxes and the arm against
+    each capsule grown by ``half`` times its reach per step (``grown[:, 8]``), each self pair ``p`` by ``half``
+    times its relative reach ``spread[p]`` (the joints that move one capsule of it and not the other), each
+    round-shape pair ``p`` by ``half`` times ``spread[P + p]`` (its capsule's reach without a joint that turns
+    about the shape's axis)."""
     capsules = scene[3]
     for c in range(capsules.shape[0]):
         grown[c, 6] = capsules[c, 6] + half * grown[c, 8] + 1e-9
     _, _, _, _, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
-    if not free_at(ends, grown, moving, pairs[:0], cylinders, cylinder_pairs, boxes, human, pad):
+    if not free_at(ends, grown, moving, pairs[:0], cylinders, cylinder_pairs[:0], boxes, human, pad):
         return False
     for p in range(pairs.shape[0]):
         c, d = pairs[p, 0], pairs[p, 1]
@@ -124,6 +126,14 @@ def _apart_grown(ends, half, scene, grown, spread) -> bool:
                                     ends[d, 1, 1], ends[d, 1, 2])
             if sq <= reach * reach:
                 return False
+    for p in range(cylinder_pairs.shape[0]):
+        y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
+        radius = capsules[c, 6] + pad + half * spread[pairs.shape[0] + p] + 1e-9
+        if (ends[c, 2, 0] - radius <= cylinders[y, 12] and ends[c, 3, 0] + radius >= cylinders[y, 9]
+                and ends[c, 2, 1] - radius <= cylinders[y, 13] and ends[c, 3, 1] + radius >= cylinders[y, 10]
+                and ends[c, 2, 2] - radius <= cylinders[y, 14] and ends[c, 3, 2] + radius >= cylinders[y, 11]):
+            if round_sq(ends, c, cylinders, y, radius * radius, radius * radius) <= radius * radius:
+                return False
     return True
 
 
@@ -132,11 +142,12 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
     """The answer of :func:`motion` for ``a -> b``, with fewer states evaluated: the states of the step indices
     ``lo..hi`` are all free when, at the middle one, every pair is farther apart than its two ends can move
     toward each other over the others (:func:`_apart_grown`; ``levers`` (C, dof) [m/rad]: how far a capsule's
-    points move per radian of each joint; ``relative`` (P, dof): the same for a self pair, 0 for the joints that
-    move both; 1e-9 m more for rounding): a signed distance changes by at most the motion of its ends. The
+    points move per radian of each joint; ``relative`` (P + Q, dof): the same for a self pair, 0 for the joints that
+    move both; then (Q, dof) the same for each round-shape pair, 0 for a joint that turns about the shape's
+    axis; 1e-9 m more for rounding): a signed distance changes by at most the motion of its ends. The
     intervals are split coarse to fine; where that fails the middle state is checked as it is (a collision
     ends the test), and intervals of fewer than 3 states are checked state by state.
-    ``grown`` (C, 9) and ``spread`` (P,): scratch. The states evaluated, negative if one collides."""
+    ``grown`` (C, 9) and ``spread`` (P + Q,): scratch. The states evaluated, negative if one collides."""
     capsules = scene[3]
     dof = a.shape[0]
     largest = 0.0
