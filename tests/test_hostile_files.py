@@ -60,7 +60,7 @@ def test_3_resuming_bench_problems_refuses_an_edited_urdf(tmp_path, capsys):
     folder.mkdir()
     (folder / "cell.yaml").write_text(TABLE_YAML.replace("robot: ur5e", f"robot: {tmp_path / 'arm.urdf'}"))
     (folder / "p1.yaml").write_text(f"format: kgp-problem/1\nname: p1\nworkspace: cell.yaml\nstart: [{START}]\ngoal: [{GOAL}]\n")
-    argv = ["bench", "--problems", folder, "--planners", "none", "--against", "rrtconnect", "--max-time", "0.2",
+    argv = ["bench", "--problems", folder, "--planners", "none", "--against", "rrt", "--max-time", "0.2",
             "--jobs", "1", "--out", tmp_path / "bench"]
     code, _, err = kgp(capsys, *argv)
     assert code == 0, err
@@ -87,7 +87,7 @@ def test_3_resuming_bench_problems_refuses_an_edited_urdf(tmp_path, capsys):
 def test_4_7_13_a_urdf_no_checker_could_trust_is_refused(tmp_path, capsys, edit, match):
     path = urdf_workspace(tmp_path, edit(URDF.read_text()))
     refused(capsys, "workspace", "check", path, "--samples", "10", "--pairs", "0", match=match)
-    refused(capsys, "plan", "-w", path, "--planner", "rrtconnect", "--start", START, "--goal", GOAL, "--time", "0.2",
+    refused(capsys, "plan", "-w", path, "--planner", "rrt", "--start", START, "--goal", GOAL, "--time", "0.2",
             match=match)
 
 
@@ -145,7 +145,7 @@ def test_8_force_never_replaces_a_fifo_or_a_folder(tmp_path, capsys):
     assert stat.S_ISFIFO(os.stat(pipe).st_mode)
     folder = tmp_path / "adir.json"
     folder.mkdir()
-    line = refused(capsys, "plan", "-w", WS01, "--planner", "rrtconnect", "--out", folder, "--force", match="is a directory")
+    line = refused(capsys, "plan", "-w", WS01, "--planner", "rrt", "--out", folder, "--force", match="is a directory")
     assert ".tmp" not in line and folder.is_dir() and not list(folder.iterdir())
 
 
@@ -168,7 +168,7 @@ def test_8_dev_null_is_refused_as_an_output_even_with_force():
 
 def test_16_an_output_under_a_file_is_refused_before_planning_naming_the_users_path(tmp_path, capsys):
     (tmp_path / "afile").write_text("x")
-    line = refused(capsys, "plan", "-w", WS01, "--planner", "rrtconnect", "--out", tmp_path / "p.json",
+    line = refused(capsys, "plan", "-w", WS01, "--planner", "rrt", "--out", tmp_path / "p.json",
                    "--trajectory", tmp_path / "afile" / "t.csv", match=str(tmp_path / "afile" / "t.csv"))
     assert ".tmp" not in line and not (tmp_path / "p.json").exists()
 
@@ -216,7 +216,7 @@ def test_9_a_hard_link_is_the_same_file(tmp_path, capsys):
 @pytest.mark.parametrize("options", [("--out", "--trajectory"), ("--render", "--trajectory"), ("--out", "--render")])
 def test_10_plan_refuses_one_file_for_two_outputs(tmp_path, capsys, options):
     target = tmp_path / "x.csv"
-    refused(capsys, "plan", "-w", WS01, "--planner", "rrtconnect", options[0], target, options[1], tmp_path / "." / "x.csv",
+    refused(capsys, "plan", "-w", WS01, "--planner", "rrt", options[0], target, options[1], tmp_path / "." / "x.csv",
             match=f"{options[0]} and {options[1]} are the same file")
     assert not target.exists()
 
@@ -265,7 +265,7 @@ def test_12_datasets_checkpoints_motions_and_paths_refuse_a_fifo(tmp_path, capsy
 def test_12_a_fifo_in_place_of_the_bench_journal_is_refused(tmp_path, capsys):
     (tmp_path / "bench").mkdir()
     fifo(tmp_path / "bench", "runs.jsonl")
-    code, _, err = kgp(capsys, "bench", "-w", WS01, "--per", "1", "--planners", "none", "--against", "rrtconnect",
+    code, _, err = kgp(capsys, "bench", "-w", WS01, "--per", "1", "--planners", "none", "--against", "rrt",
                        "--max-time", "0.2", "--jobs", "1", "--out", tmp_path / "bench")
     lines = err.strip().splitlines()  # bench's transient progress bar leaves an empty line before it
     assert code == 2 and len(lines) == 1 and "runs.jsonl: a FIFO" in lines[0], err

@@ -127,12 +127,13 @@ class RobotModel:
 
 def _floats(text: str | None, count: int, what: str, default: str) -> np.ndarray:
     parts = (text if text is not None else default).split()
+    wanted = "a finite number" if count == 1 else f"{count} finite numbers"
     try:
         values = np.array([float(p) for p in parts])
     except ValueError:
-        raise FormatError(f"{what} must be {count} numbers, got {text!r}") from None
+        raise FormatError(f"{what} must be {wanted}, got {shown(text)}") from None
     if values.shape != (count,) or not np.all(np.isfinite(values)):
-        raise FormatError(f"{what} must be {count} finite numbers, got {text!r}")
+        raise FormatError(f"{what} must be {wanted}, got {shown(text)}")
     return values
 
 
