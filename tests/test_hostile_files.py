@@ -149,6 +149,13 @@ def test_8_force_never_replaces_a_fifo_or_a_folder(tmp_path, capsys):
     assert ".tmp" not in line and folder.is_dir() and not list(folder.iterdir())
 
 
+def test_8_oracle_refuses_a_fifo_as_its_dataset_before_any_work(tmp_path, capsys):
+    pipe = fifo(tmp_path, "d.h5")
+    refused(capsys, "oracle", "--workspaces", "1", "--per", "1", "--planner", "rrt", "--time", "0.1", "--jobs", "1",
+            "--out", pipe, match="is a FIFO")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.h5"]  # not even a lock file beside it
+
+
 def test_8_the_atomic_writer_refuses_a_fifo_too(tmp_path):
     from kgp._io import atomic_write_text
 

@@ -130,6 +130,8 @@ def output_lock(target: str | os.PathLike, folder: bool = False):
     from kgp.errors import InputError, OutputBusyError  # noqa: PLC0415
 
     target = Path(target)
+    if not folder:
+        check_destination(target, "--out")  # a device or a FIFO is refused before its lock file is made beside it
     lock = lock_path(target, folder)
     created = folder and not target.exists()  # removed again if the run leaves it empty
     try:
