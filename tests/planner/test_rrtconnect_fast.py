@@ -13,7 +13,8 @@ from kgp.human import read_motion_csv
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.planner.rrtconnect import FastRRTConnect, _levers, search
+from kgp.planner.rrtconnect import FastRRTConnect, search
+from kgp.planner.rrtconnect_bounds import levers as _levers
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
 

@@ -24,8 +24,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.geometry.kernels import BALL
-from kgp.planner import rrtconnect_kernel as kernel
+from kgp.planner import rrtconnect_bounds as bounds, rrtconnect_kernel as kernel
 from kgp.planner.shorten import contract, shortcut
 from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
@@ -69,32 +68,34 @@ def needs_kernels(checker: CollisionChecker) -> tuple:
 
 def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, seed: int = 0,
            reach: float | None = None, iterations: int = 0, swept: bool = True) -> Search:
-    """RRTConnect from ``start`` to ``goal`` ((6,) [rad], both valid) within ``time_limit`` [s] (checked between
-    kernel calls) and ``iterations`` samples (0: no cap), steps at most ``reach`` [rad] (None: OMPL's default).
+    """RRTConnect from ``start`` to ``goal`` ((6,) [rad]) within ``time_limit`` [s] (checked between kernel calls)
+    and ``iterations`` samples (0: no cap), steps at most ``reach`` [rad] (None: OMPL's default); ``refused``
+    when an end is outside the limits or in collision (:func:`kgp.planning.result.query_problem` says which).
     ``swept``: motions answered by :func:`~kgp.planner.rrtconnect_kernel.swept` (the checker's answers, fewer
     states evaluated; ``checks`` then counts the states evaluated), else state by state in the checker's order."""
     began = time.perf_counter()
     scene = needs_kernels(checker)
-    lower, upper = (np.ascontiguousarray(v, dtype=float) for v in (checker.robot.lower, checker.robot.upper))
-    extent = float(np.sqrt(np.sum((upper - lower) ** 2)))
+    lower, upper, extent = _limits(checker)
     reach = RANGE_SHARE * extent if reach is None else float(reach)
     if not (reach > 0 and math.isfinite(reach)):
         raise InputError(f"the range must be a positive number of radians, got {reach}")
     reserve = math.ceil(extent / reach) + 2  # nodes one connection may add, and the sample's
-    nodes = np.empty((2, ROWS, len(lower)))
-    nodes[0, 0], nodes[1, 0] = start, goal
-    parents = np.full((2, ROWS), -1, dtype=np.int64)
-    sizes = np.ones(2, dtype=np.int64)
-    rng = np.array([int(seed) % 2**64], dtype=np.uint64)
-    state = np.zeros(5, dtype=np.int64)
-    levers, relative = _levers(checker, scene) if swept else (np.zeros((0, len(lower))), np.zeros((0, len(lower))))
+    dof = len(lower)
+    nodes, parents = np.empty((2, ROWS, dof)), np.empty((2, ROWS), dtype=np.int64)
+    rng, state = np.array([int(seed) % 2**64], dtype=np.uint64), np.zeros(8, dtype=np.int64)
+    levers, relative = bounds.levers(checker, scene) if swept else (np.zeros((0, dof)), np.zeros((0, dof)))
+    start, goal = np.ascontiguousarray(start, dtype=float), np.ascontiguousarray(goal, dtype=float)
     checks = 0
     try:
         while True:
-            checks += int(kernel.rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, checker.resolution,
-                                            SLICE, int(iterations), reserve, levers, relative, *scene))
+            counted, path = kernel.rrtconnect(start, goal, nodes, parents, rng, state, lower, upper, reach,
+                                              checker.resolution, SLICE, int(iterations), reserve, levers, relative,
+                                              *scene)
+            checks += counted
             if state[0] == kernel.SOLVED:
-                break
+                return Search(path, PlanStatus.SOLVED, "", checks, int(state[4]))
+            if state[0] == kernel.REFUSED:
+                return Search(None, PlanStatus.REFUSED, "an end is outside the limits or in collision", checks, 0)
             if state[0] == kernel.CAPPED:
                 return Search(None, PlanStatus.FAILED, f"no path in {iterations} samples", checks, int(state[4]))
             if state[0] == kernel.FULL:
@@ -103,75 +104,19 @@ def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_
                 return Search(None, PlanStatus.TIMEOUT, "time limit", checks, int(state[4]))
     finally:
         checker.checks += checks
-    return Search(_path(nodes, parents, int(state[2]), int(state[3])), PlanStatus.SOLVED, "", checks, int(state[4]))
 
 
-_LEVERS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+_LIMITS: dict[int, tuple] = {}
 
 
-def segment_levers(scene: tuple, dof: int) -> np.ndarray:
-    """How far [m] any point of each capsule's *segment* can move per unit of each joint value, (C, dof), from a
-    Scene's packed chain (``scene[0]``, ``scene[1]``) and capsules (``scene[3]``, ``scene[4]``).
-
-    :meth:`kgp.geometry.scene.Scene._levers`'s bound without the radius (a capsule is its segment grown by
-    the radius, which no motion changes), and for the joint that turns the capsule's own link the ends'
-    distance from its axis (the wrist's capsules lie along their joints' axes and hardly move when they turn).
-    Up the chain: the ends' distance from the link origin plus every joint offset on the way."""
-    chain_int, chain, capsules, capsule_link = scene[0], scene[1], scene[3], scene[4]
-    joint_of_child = {int(chain_int[k, 1]): k for k in range(len(chain_int))}
-    levers = np.zeros((len(capsules), dof))
-    for c in range(len(capsules)):
-        ends = capsules[c, 0:6].reshape(2, 3)
-        link, reach, own = int(capsule_link[c]), float(np.max(np.linalg.norm(ends, axis=1))), True
-        while link in joint_of_child:
-            k = joint_of_child[link]
-            kind, index = int(chain_int[k, 2]), int(chain_int[k, 3])
-            if index >= 0:
-                axis = chain[k, 12:15] / np.linalg.norm(chain[k, 12:15])
-                across = float(np.max(np.linalg.norm(ends - np.outer(ends @ axis, axis), axis=1)))
-                levers[c, index] = 1.0 if kind == 2 else (across if own else reach)
-            own = False  # the ends are in the own joint's frame only (a fixed joint first: the chain bound after it)
-            reach += float(np.linalg.norm(chain[k, 9:12]))
-            link = int(chain_int[k, 0])
-    return levers
-
-
-def _levers(checker: CollisionChecker, scene: tuple) -> tuple[np.ndarray, np.ndarray]:
-    """The capsules' segment levers (C, dof) [m/rad] (:func:`segment_levers`), then (P + Q, dof): each self pair's
-    (the lever of the capsule a joint moves where it moves one capsule of the pair and not the other, 0 where it
-    moves both or neither: the pair's distance does not change then) and each round-shape pair's (its capsule's,
-    0 for a first joint that turns about the shape, :func:`_axial_shapes`). Kept per backend scene (built once)."""
-    key = checker.kernel_levers()  # the scene's own table: one object per backend
-    kept = _LEVERS.get(id(key))
-    if kept is None or kept[0] is not key:
-        levers = segment_levers(scene, checker.robot.dof)
-        pairs = scene[6]
-        moves = key > 0  # which joints move which capsule (the chain's table; a segment on its axis has lever 0)
-        first, second = pairs[:, 0], pairs[:, 1]
-        relative = np.where(moves[first] & ~moves[second], levers[first], 0.0) + np.where(
-            moves[second] & ~moves[first], levers[second], 0.0)
-        turning = levers[scene[8][:, 1]].copy()
-        axial = _axial_shapes(scene)
-        turning[axial[scene[8][:, 0]], 0] = 0.0
-        kept = _LEVERS[id(key)] = (key, np.ascontiguousarray(levers), np.ascontiguousarray(np.vstack([relative, turning])))
-    return kept[1], kept[2]
-
-
-def _axial_shapes(scene: tuple) -> np.ndarray:
-    """Which round shapes (``scene[7]``) turning the first joint leaves where they are relative to the arm: a
-    cylinder on the joint's axis (the base housing), a ball centred on it; (Y,) bool. The first joint's axis
-    is fixed in the world (its parent is the root), so such a shape's distance to any capsule ignores it."""
-    chain_int, chain, base, shapes = scene[0], scene[1], scene[2], scene[7]
-    if not len(chain_int) or chain_int[0, 0] != 0 or chain_int[0, 2] != 1 or chain_int[0, 3] != 0:
-        return np.zeros(len(shapes), dtype=bool)
-    turn, origin = base[:9].reshape(3, 3), chain[0, :9].reshape(3, 3)
-    axis = turn @ origin @ chain[0, 12:15]
-    axis /= np.linalg.norm(axis)
-    point = base[9:12] + turn @ chain[0, 9:12]
-    offset = shapes[:, 0:3] - point
-    off_axis = np.linalg.norm(offset - np.outer(offset @ axis, axis), axis=1)
-    along = np.linalg.norm(np.cross(shapes[:, 3:6], axis), axis=1)
-    return (off_axis < 1e-12) & ((shapes[:, 15] == BALL) | (along < 1e-12))
+def _limits(checker: CollisionChecker) -> tuple[np.ndarray, np.ndarray, float]:
+    """The robot's joint limits (lower, upper (dof,) [rad]) and the joint space's diagonal [rad], kept per robot."""
+    robot = checker.robot
+    kept = _LIMITS.get(id(robot))
+    if kept is None or kept[0] is not robot:
+        lower, upper = (np.ascontiguousarray(v, dtype=float) for v in (robot.lower, robot.upper))
+        kept = _LIMITS[id(robot)] = (robot, lower, upper, float(np.sqrt(np.sum((upper - lower) ** 2))))
+    return kept[1], kept[2], kept[3]
 
 
 def _grown(nodes: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -182,20 +127,6 @@ def _grown(nodes: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarr
     linked = np.full((2, 2 * rows), -1, dtype=np.int64)
     linked[:, :rows] = parents
     return bigger, linked
-
-
-def _path(nodes: np.ndarray, parents: np.ndarray, start_node: int, goal_node: int) -> np.ndarray:
-    """Start root .. ``start_node`` of the start tree, then ``goal_node`` .. goal root of the goal tree."""
-    forward, backward = [], []
-    node = start_node
-    while node >= 0:
-        forward.append(node)
-        node = parents[0, node]
-    node = goal_node
-    while node >= 0:
-        backward.append(node)
-        node = parents[1, node]
-    return np.concatenate([nodes[0, forward[::-1]], nodes[1, backward]])
 
 
 def shorten(checker: CollisionChecker, path: np.ndarray, seed: int, deadline: float) -> np.ndarray:
@@ -237,11 +168,15 @@ class FastRRTConnect:
                           planning_time_s=time.perf_counter() - started, simplification_time_s=simplified,
                           collision_checks=checker.checks - before)
 
-        refusal = query_problem(checker, start, goal)
-        if refusal:
-            return result(None, PlanStatus.REFUSED, refusal)
+        dof = checker.robot.dof
+        if start.shape != (dof,) or goal.shape != (dof,):
+            return result(None, PlanStatus.REFUSED, query_problem(checker, start, goal))
+        # the kernel checks both ends first (query_problem's two checks, without two calls from Python)
         found = search(checker, start, goal, time_limit - (time.perf_counter() - started), seed, self.reach, self.iterations,
                        self.swept)
+        if found.status == PlanStatus.REFUSED:
+            checker.checks -= found.checks  # query_problem counts the ends' checks again
+            return result(None, PlanStatus.REFUSED, query_problem(checker, start, goal) or found.reason)
         if found.waypoints is None:
             return result(None, found.status, found.reason)
         if not self.simplify:

@@ -14,9 +14,10 @@ The search is resumable: every array it keeps lives in the caller's ``nodes`` / 
 caller looks at the clock between calls), when a tree is full (the caller grows the arrays) or after
 ``iterations`` samples in all.
 
-``state`` (int64): [0] what the last call ended with (:data:`RUNNING`, :data:`SOLVED`, :data:`FULL`,
-:data:`CAPPED`), [1] the tree that grows next (0 start, 1 goal), [2] / [3] the start / goal tree
-node of the connection (the path runs start root .. [2], then [3] .. goal root), [4] samples drawn.
+``state`` (8,) int64, zeros for a fresh search: [0] what the last call ended with (:data:`RUNNING`,
+:data:`SOLVED`, :data:`FULL`, :data:`CAPPED`, :data:`REFUSED`), [1] the tree that grows next (0 start, 1
+goal), [2] / [3] the start / goal tree node of the connection (the path runs start root .. [2], then
+[3] .. goal root), [4] samples drawn, [5] / [6] the trees' sizes, [7] 1 once the roots are in.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from numba import njit
 from kgp.geometry.kernels import capsule_segments, free_at, round_sq
 from kgp.geometry.primitives import segment_segment_sq
 
-RUNNING, SOLVED, FULL, CAPPED = 0, 1, 2, 3
+RUNNING, SOLVED, FULL, CAPPED, REFUSED = 0, 1, 2, 3, 4
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
 
 
@@ -263,13 +264,61 @@ def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, 
 
 
 @njit(cache=True)
-def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolution, budget, iterations, reserve,
+def _begin(start, goal, nodes, parents, state, lower, upper, q, work, scene) -> int:
+    """A fresh search: the roots, and whether both are inside the limits and free (else :data:`REFUSED`);
+    the states checked."""
+    checked = 0
+    for tree, end in ((0, start), (1, goal)):
+        inside = True
+        for j in range(end.shape[0]):
+            v = end[j]
+            inside = inside and lower[j] <= v <= upper[j]  # NaN fails
+            nodes[tree, 0, j] = v
+            q[0, j] = v
+        parents[tree, 0] = -1
+        state[5 + tree] = 1
+        if not inside:
+            state[0] = REFUSED
+            return checked
+        checked += 1
+        if not free(q, work, scene):
+            state[0] = REFUSED
+            return checked
+    state[7] = 1
+    return checked
+
+
+@njit(cache=True)
+def _path(nodes, parents, start_node, goal_node):
+    """Start root .. ``start_node`` of the start tree, then ``goal_node`` .. goal root of the goal tree; (N, dof)."""
+    count, node = 0, start_node
+    while node >= 0:
+        count, node = count + 1, parents[0, node]
+    forward = count
+    node = goal_node
+    while node >= 0:
+        count, node = count + 1, parents[1, node]
+    path = np.empty((count, nodes.shape[2]))
+    row, node = forward - 1, start_node
+    while node >= 0:
+        path[row] = nodes[0, node]
+        row, node = row - 1, parents[0, node]
+    row, node = forward, goal_node
+    while node >= 0:
+        path[row] = nodes[1, node]
+        row, node = row + 1, parents[1, node]
+    return path
+
+
+@njit(cache=True)
+def rrtconnect(start, goal, nodes, parents, rng, state, lower, upper, reach, resolution, budget, iterations, reserve,
                levers, relative, joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders,
-               cylinder_pairs, boxes, human, pad, links) -> int:
+               cylinder_pairs, boxes, human, pad, links):
     """Run the search (module docstring) until it connects the trees, about ``budget`` states were checked,
     ``iterations`` samples were drawn in all (0: no cap) or a tree has fewer than ``reserve`` free rows
-    (a connection adds at most ``ceil(extent / reach)`` nodes); ``state[0]`` says which. Returns the states
-    checked in this call."""
+    (a connection adds at most ``ceil(extent / reach)`` nodes); ``state[0]`` says which. A fresh ``state``
+    (zeros) starts the trees at ``start`` and ``goal`` (:data:`REFUSED` if either is outside the limits or in
+    collision). Returns (the states checked in this call, the path (N, dof) once solved, else (0, dof))."""
     # the scene's arrays come one by one (numba types a tuple argument in Python at every call: ~100 us) and
     # travel as one tuple from here on
     scene = (joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human,
@@ -277,17 +326,22 @@ def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolutio
     dof = lower.shape[0]
     capacity = nodes.shape[1]
     q = np.empty((1, dof))
-    work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((scene[3].shape[0], 4, 3)))
+    work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((capsules.shape[0], 4, 3)))
+    counted = np.zeros(1, dtype=np.int64)
+    if state[7] == 0:
+        counted[0] = _begin(start, goal, nodes, parents, state, lower, upper, q, work, scene)
+        if state[0] == REFUSED:
+            return counted[0], np.empty((0, dof))
     longest = 1
     for j in range(dof):  # the most steps a motion inside the limits can have
         longest = max(longest, math.ceil((upper[j] - lower[j]) / resolution) + 1)
     fifo = (np.empty(longest + 1, dtype=np.int64), np.empty(2 * longest + 3, dtype=np.int64),
             np.empty(2 * longest + 3, dtype=np.int64))
     sample = np.empty(dof)
-    counted = np.zeros(1, dtype=np.int64)
-    grown = np.empty((scene[3].shape[0], 9))
-    grown[:, :8] = scene[3]
+    grown = np.empty((capsules.shape[0], 9))
+    grown[:, :8] = capsules
     spread = np.empty(relative.shape[0])
+    sizes = state[5:7]
     state[0] = RUNNING
     while counted[0] < budget:
         if iterations > 0 and state[4] >= iterations:
@@ -302,7 +356,7 @@ def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolutio
         for j in range(dof):
             sample[j] = lower[j] + (upper[j] - lower[j]) * uniform(rng)
         if grow(nodes, parents, sizes, tree, sample, reach, resolution, q, work, fifo, scene, levers, grown, relative, spread,
-                    counted) == TRAPPED:
+                counted) == TRAPPED:
             continue
         added = sizes[tree] - 1
         target = nodes[tree, added]
@@ -319,7 +373,5 @@ def rrtconnect(nodes, parents, sizes, rng, state, lower, upper, reach, resolutio
             else:
                 goal_node = parents[1, goal_node]
             state[0], state[2], state[3] = SOLVED, start_node, goal_node
-            break
-    return counted[0]
-
-
+            return counted[0], _path(nodes, parents, start_node, goal_node)
+    return counted[0], np.empty((0, dof))
