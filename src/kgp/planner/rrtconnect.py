@@ -10,8 +10,8 @@ calls; a query that needs fewer (most) is one call. The path then goes, like eve
 :func:`kgp.planning.result.settle`, which re-validates it end to end.
 
 The pybullet backend has no kernels: this planner refuses it (InputError: use ``rrtconnect``, OMPL's).
-``simplify`` shortens the raw path with kgp's contraction and seeded shortcuts
-(:mod:`kgp.planner.shorten`), not OMPL's simplifier.
+``simplify`` shortens the raw path with kgp's contraction and seeded shortcuts (the rules of
+:mod:`kgp.planner.shorten`, compiled: :mod:`kgp.planner.rrtconnect_shorten`), not OMPL's simplifier.
 """
 
 from __future__ import annotations
@@ -24,8 +24,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.planner import rrtconnect_bounds as bounds, rrtconnect_kernel as kernel
-from kgp.planner.shorten import contract, shortcut
+from kgp.planner import rrtconnect_bounds as bounds, rrtconnect_kernel as kernel, rrtconnect_shorten as compiled
 from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
 #: States one kernel call checks before it returns for the clock: ~1-3 ms of checks.
@@ -130,10 +129,18 @@ def _grown(nodes: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def shorten(checker: CollisionChecker, path: np.ndarray, seed: int, deadline: float) -> np.ndarray:
-    """``path`` contracted, shortcut (:data:`SHORTCUTS` seeded attempts) and contracted again, up to ``deadline``."""
-    path = contract(checker, path, deadline=deadline)
-    path = shortcut(checker, path, SHORTCUTS, seed=seed, deadline=deadline)
-    return contract(checker, path, deadline=deadline)
+    """``path`` contracted, shortcut (:data:`SHORTCUTS` seeded attempts) and contracted again in one kernel call
+    (:func:`kgp.planner.rrtconnect_shorten.shorten`, the rules of :mod:`kgp.planner.shorten`); left as it is
+    when ``deadline`` (a ``time.perf_counter()`` value) has passed. Its checks are added to the checker's."""
+    if time.perf_counter() >= deadline:
+        return path
+    scene = needs_kernels(checker)
+    lower, upper, _ = _limits(checker)
+    levers, relative = bounds.levers(checker, scene)
+    short, counted = compiled.shorten(np.ascontiguousarray(path, dtype=float), SHORTCUTS, int(seed) % 2**63, lower, upper,
+                                      checker.resolution, levers, relative, *scene)
+    checker.checks += int(counted)
+    return short
 
 
 @dataclass

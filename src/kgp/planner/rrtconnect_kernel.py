@@ -198,7 +198,7 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
 
 
 @njit(cache=True)
-def _motion(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread) -> int:
+def check_motion(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread) -> int:
     """:func:`swept` with ``levers`` (C, dof), :func:`motion` (the checker's order) with none (0, dof)."""
     if levers.shape[0] == 0:
         return motion(a, b, resolution, q, work, fifo, scene)
@@ -247,20 +247,36 @@ def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, 
         if math.sqrt(moved) < 2.220446049250313e-16:
             return TRAPPED
     if tree == 0:
-        checked = _motion(nodes[tree, near], new, resolution, q, work, fifo, scene, levers, grown, relative, spread)
+        checked = check_motion(nodes[tree, near], new, resolution, q, work, fifo, scene, levers, grown, relative, spread)
     else:
         for j in range(dof):
             q[0, j] = new[j]
         counted[0] += 1
         if not free(q, work, scene):
             return TRAPPED
-        checked = _motion(new, nodes[tree, near], resolution, q, work, fifo, scene, levers, grown, relative, spread)
+        checked = check_motion(new, nodes[tree, near], resolution, q, work, fifo, scene, levers, grown, relative, spread)
     counted[0] += abs(checked)
     if checked < 0:
         return TRAPPED
     parents[tree, size] = near
     sizes[tree] = size + 1
     return REACHED if reached else ADVANCED
+
+
+@njit(cache=True)
+def scratch(lower, upper, resolution, relative, scene):
+    """The work arrays of :func:`check_motion`: (q (1, dof), (rotations, translations, ends), (order, lows,
+    highs) long enough for any motion inside the limits, grown (C, 9), spread (P + Q,))."""
+    dof, capsules, links = lower.shape[0], scene[3], scene[12]
+    longest = 1
+    for j in range(dof):  # the most steps a motion inside the limits can have
+        longest = max(longest, math.ceil((upper[j] - lower[j]) / resolution) + 1)
+    fifo = (np.empty(longest + 1, dtype=np.int64), np.empty(2 * longest + 3, dtype=np.int64),
+            np.empty(2 * longest + 3, dtype=np.int64))
+    grown = np.empty((capsules.shape[0], 9))
+    grown[:, :8] = capsules
+    work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((capsules.shape[0], 4, 3)))
+    return np.empty((1, dof)), work, fifo, grown, np.empty(relative.shape[0])
 
 
 @njit(cache=True)
@@ -325,22 +341,13 @@ def rrtconnect(start, goal, nodes, parents, rng, state, lower, upper, reach, res
              pad, links)
     dof = lower.shape[0]
     capacity = nodes.shape[1]
-    q = np.empty((1, dof))
-    work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((capsules.shape[0], 4, 3)))
+    q, work, fifo, grown, spread = scratch(lower, upper, resolution, relative, scene)
     counted = np.zeros(1, dtype=np.int64)
     if state[7] == 0:
         counted[0] = _begin(start, goal, nodes, parents, state, lower, upper, q, work, scene)
         if state[0] == REFUSED:
             return counted[0], np.empty((0, dof))
-    longest = 1
-    for j in range(dof):  # the most steps a motion inside the limits can have
-        longest = max(longest, math.ceil((upper[j] - lower[j]) / resolution) + 1)
-    fifo = (np.empty(longest + 1, dtype=np.int64), np.empty(2 * longest + 3, dtype=np.int64),
-            np.empty(2 * longest + 3, dtype=np.int64))
     sample = np.empty(dof)
-    grown = np.empty((capsules.shape[0], 9))
-    grown[:, :8] = capsules
-    spread = np.empty(relative.shape[0])
     sizes = state[5:7]
     state[0] = RUNNING
     while counted[0] < budget:
