@@ -190,8 +190,12 @@ def test_options_and_bench_rows():
         make_planner("rrtconnect-fast", simplfy=True)
     with pytest.raises(InputError, match="iterations"):
         make_planner("rrtconnect-fast", iterations=-1)
-    rows = make_rows([], ["rrtconnect", "rrtconnect-fast"], [])
-    assert [row.label for row in rows] == ["rrtconnect", "rrtconnect-fast"]
+    rows = make_rows([], ["rrtconnect", "rrtconnect-fast", "rrtconnect-fast-simplify"], [])
+    assert [row.label for row in rows] == ["rrtconnect", "rrtconnect-fast", "rrtconnect-fast-simplify"]
+    simplified = make_planner("rrtconnect-fast-simplify")
+    assert simplified.simplify and simplified.name == "rrtconnect-fast-simplify"
+    with pytest.raises(InputError, match="always shortens"):
+        make_planner("rrtconnect-fast-simplify", simplify=False)
 
 
 def test_kg_hybrid_closes_its_gap_with_it(cell):

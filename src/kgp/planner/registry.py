@@ -14,7 +14,7 @@ from typing import Callable
 from kgp.errors import InputError
 from kgp.planner import hybrid, kg
 from kgp.planner.ompl_planners import make_moveit_pipeline, make_ompl_planner
-from kgp.planner.rrtconnect import make_fast_rrtconnect
+from kgp.planner.rrtconnect import make_fast_rrtconnect, make_fast_rrtconnect_simplify
 from kgp.planning.ompl import PLANNERS
 from kgp.planning.result import Planner
 
@@ -105,3 +105,5 @@ register("rrtconnect-simplify", lambda **options: make_moveit_pipeline("rrtconne
          False, "OMPL RRTConnect, then OMPL's path simplification in the time left: MoveIt's default pipeline")
 register("rrtconnect-fast", make_fast_rrtconnect, False,
          "RRTConnect compiled (numba, the fast checker's kernels): OMPL's algorithm, one call per query")
+register("rrtconnect-fast-simplify", make_fast_rrtconnect_simplify, False,
+         "rrtconnect-fast, then kgp's contraction and shortcuts, compiled: the like of rrtconnect-simplify")

@@ -203,3 +203,14 @@ def make_fast_rrtconnect(simplify: bool = False, reach: float | None = None, ite
         raise InputError(f"iterations must be >= 0 (0: no cap), got {iterations}")
     return FastRRTConnect(simplify=bool(simplify), reach=None if reach is None else float(reach), iterations=int(iterations),
                           swept=bool(swept))
+
+
+def make_fast_rrtconnect_simplify(simplify: bool = True, **options) -> FastRRTConnect:
+    """``rrtconnect-fast-simplify``: rrtconnect-fast that always shortens its path (the like of
+    ``rrtconnect-simplify``, OMPL's RRTConnect and simplifier); InputError for ``simplify=False``."""
+    if not simplify:
+        raise InputError("planner 'rrtconnect-fast-simplify' always shortens its path; plan with 'rrtconnect-fast' "
+                         "for the raw path")
+    planner = make_fast_rrtconnect(simplify=True, **options)
+    planner.name = "rrtconnect-fast-simplify"
+    return planner
