@@ -76,8 +76,8 @@ def trajectory(
     Limits.ur5e(velocity_scale, acceleration_scale, jerk)  # the options are refused before any file is read
     data = read_path(path)
     if not data.get("success") or len(data["waypoints"]) == 0:
-        status = data.get("status", "?")
-        raise TrajectoryError(f"{path}: the path is not solved (status {status}): nothing to time")
+        said = f"success {str(data.get('success')).lower()}, status {data.get('status', '?')[:40]}, {len(data['waypoints'])} waypoints"
+        raise TrajectoryError(f"{path}: the path is not solved ({said}): nothing to time")
     scene = None if unchecked and workspace is None else _workspace(data, workspace, path)
     robot = get_robot(scene.robot) if scene is not None else _path_robot(data, path)
     waypoints = robot_waypoints(data["waypoints"], robot, path)
