@@ -68,12 +68,13 @@ def trajectory(
     from kgp.planner.pathfile import read_path, robot_waypoints
     from kgp.robot import get_robot
     from kgp.trajectory import Checked, Limits, format_for
+    from kgp.trajectory.timing import check_length
 
     refuse_overwrite(out, force)
     if out.exists() and path.exists() and out.resolve() == path.resolve():
         raise TrajectoryError(f"--out {out} is the path file itself; the trajectory would replace the path")
     format_for(out, fmt)
-    Limits.ur5e(velocity_scale, acceleration_scale, jerk)  # the options are refused before any file is read
+    limits = Limits.ur5e(velocity_scale, acceleration_scale, jerk)  # the options are refused before any file is read
     data = read_path(path)
     if not data.get("success") or len(data["waypoints"]) == 0:
         said = f"success {str(data.get('success')).lower()}, status {data.get('status', '?')[:40]}, {len(data['waypoints'])} waypoints"
@@ -81,6 +82,7 @@ def trajectory(
     scene = None if unchecked and workspace is None else _workspace(data, workspace, path)
     robot = get_robot(scene.robot) if scene is not None else _path_robot(data, path)
     waypoints = robot_waypoints(data["waypoints"], robot, path)
+    check_length(waypoints, limits, rate)  # a trajectory over the sample cap is refused before the collision check
     if not unchecked:
         _recheck(waypoints, scene, path)
     checked = Checked(robot.name, None if unchecked else scene.name)

@@ -144,10 +144,7 @@ def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 
     """
     limits = limits or Limits.ur5e()
     rate = _check_rate(rate_hz)
-    q = _check_waypoints(waypoints, len(limits.velocity))
-    bound = lower_bound_steps(q, limits, rate) + 1
-    if not bound <= MAX_SAMPLES:
-        raise TrajectoryError(_too_many(bound, rate, "at least "))
+    q = check_length(waypoints, limits, rate)
     otg = Ruckig(1, 1.0 / rate)
     timing = _binding(limits, rate)
     segments, total = [], 1
@@ -173,6 +170,18 @@ def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 
     )
     _verify(trajectory)
     return trajectory
+
+
+def check_length(waypoints, limits: Limits, rate_hz: float) -> np.ndarray:
+    """The checks :func:`time_parameterise` makes before it times anything, cheap, for a caller
+    to make first: the rate, the waypoints' shape and numbers, and a lower bound on the samples
+    against :data:`MAX_SAMPLES` (TrajectoryError). Returns the waypoints, repeats dropped."""
+    rate = _check_rate(rate_hz)
+    q = _check_waypoints(waypoints, len(limits.velocity))
+    bound = lower_bound_steps(q, limits, rate) + 1
+    if not bound <= MAX_SAMPLES:
+        raise TrajectoryError(_too_many(bound, rate, "at least "))
+    return q
 
 
 def _binding(limits: Limits, rate: float) -> Limits:
