@@ -116,23 +116,65 @@ def check(
 def show(
     path: Annotated[Path, typer.Argument(help="Workspace YAML file.")],
     out: Annotated[Path, typer.Option("--out", help="PNG to write.")] = Path("scene.png"),
-    config: Annotated[Optional[str], typer.Option("--config", help="Robot configuration q1,...,q6 [rad] (default zeros).")] = None,
-    degrees: Annotated[bool, typer.Option("--degrees", help="--config is in degrees.")] = False,
+    config: Annotated[Optional[str], typer.Option("--config", help="Robot configuration q1,...,q6 [rad] (default: the start, else zeros).")] = None,
+    goal: Annotated[Optional[str], typer.Option("--goal", help="A goal q1,...,q6 [rad], drawn as a ghost.")] = None,
+    problem: Annotated[Optional[Path], typer.Option("--problem", help="A problem file (kgp-problem/1): its start and goal drawn as ghosts.")] = None,
+    path_file: Annotated[Optional[Path], typer.Option("--path", help="A path JSON (kgp plan --out): its start and goal as ghosts, the flange's trace.")] = None,
+    view: Annotated[str, typer.Option("--view", help="auto (the side that hides the least of the robot), front (at the work from behind the robot), side, top or iso.")] = "auto",
+    size: Annotated[Optional[str], typer.Option("--size", help="WIDTHxHEIGHT [px], e.g. 800x600 (instead of --width/--height).")] = None,
+    degrees: Annotated[bool, typer.Option("--degrees", help="--config and --goal are in degrees.")] = False,
     width: Annotated[int, typer.Option("--width", min=16, max=4096)] = 640,
     height: Annotated[int, typer.Option("--height", min=16, max=4096)] = 480,
     force: Force = False,
 ) -> None:
-    """Render the workspace with the robot to a PNG (offscreen)."""
+    """Render the workspace with the robot to a PNG (offscreen), the camera fitted to the robot's reach and the scene;
+    obstacles between the camera and the robot are drawn translucent."""
+    from kgp.camera import check_view, parse_size
     from kgp.collision import CollisionChecker
     from kgp.render import render_scene
-    from kgp.robot import get_robot
     from kgp.workspace import load_workspace
 
     workspace = load_workspace(path)
-    q = np.zeros(6) if config is None else get_robot(workspace.robot).validate(parse_configuration(config, degrees, "--config"), "--config")
+    check_view(view)
+    width, height = parse_size(size) if size is not None else (width, height)
+    start, end, states = _shown_query(workspace, goal, problem, path_file, degrees)
+    robot = _robot_of(workspace)
+    q = robot.validate(parse_configuration(config, degrees, "--config"), "--config") if config is not None else start
+    q = np.zeros(robot.dof) if q is None else q
     refuse_overwrite(out, force)
-    render_scene(workspace, out, q=q, width=width, height=height)
+    render_scene(workspace, out, q=q, width=width, height=height, view=view, start=start, goal=end, states=states)
     with CollisionChecker(workspace) as checker:
         touching = checker.contacts(q)
     note = "" if not touching else f" (in collision: {', '.join(sorted({f'{a}-{b}' for a, b, _ in touching}))})"
     console.print(f"wrote {out}{note}")
+
+
+def _robot_of(workspace):
+    from kgp.robot import get_robot
+
+    return get_robot(workspace.robot)
+
+
+def _shown_query(workspace, goal: str | None, problem: Path | None, path_file: Path | None, degrees: bool):
+    """(start, goal, path states) to draw [rad], each None where not given; one source of the start and goal only."""
+    from kgp.errors import InputError
+
+    given = [name for name, value in (("--goal", goal), ("--problem", problem), ("--path", path_file)) if value is not None]
+    if len(given) > 1:
+        raise InputError(f"give one of --goal, --problem and --path, not {' and '.join(given)}")
+    robot = _robot_of(workspace)
+    if goal is not None:
+        return None, robot.validate(parse_configuration(goal, degrees, "--goal"), "--goal"), None
+    if problem is not None:
+        from kgp.problem import load_problem
+
+        posed = load_problem(problem)
+        return posed.start, posed.goal, None
+    if path_file is not None:
+        from kgp.planner.pathfile import read_path, robot_waypoints
+
+        states = robot_waypoints(read_path(path_file)["waypoints"], robot, path_file)
+        if not len(states):
+            raise InputError(f"{path_file}: the path has no waypoints (a failed plan); nothing to draw")
+        return states[0], states[-1], states
+    return None, None, None
