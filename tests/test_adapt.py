@@ -1,5 +1,8 @@
 """``kgp adapt``: a real oracle (RRT*) and a real fine-tuning of the shipped model on one cell, a handful of
-problems and one epoch; the model it writes plans with ``kgp plan --model``; an interrupted run resumes."""
+problems and one epoch; the model it writes plans with ``kgp plan --model``; an interrupted run resumes.
+
+Cells: a generated shelf (task regions: the oracle's queries default to ``mixed``) and the shipped unseen
+layout ``a`` (none: ``uniform``)."""
 
 from __future__ import annotations
 
@@ -13,7 +16,9 @@ from kgp.adapt import AdaptSettings, adapt, work_folder
 from kgp.adapt.work import ORACLE_FILE, STATE_FILE, TRAIN_DIR
 from kgp.cli import _run
 from kgp.model import load_checkpoint, load_model, sha256_file
+from kgp.oracle.dataset import read_dataset
 from kgp.planner.models import model_file
+from kgp.scenes import make_workspace
 
 CELL = REPO / "src" / "kgp" / "assets" / "workspaces" / "unseen" / "a.yaml"
 #: A handful of problems, one epoch, one process: the budget never binds (no timing in the tests).
@@ -21,30 +26,38 @@ TINY = ("--problems", "6", "--epochs", "1", "--minutes", "10", "--jobs", "1", "-
 
 
 @pytest.fixture(scope="module")
-def adapted(tmp_path_factory):
-    """One tiny adaptation through the CLI: the model's path."""
-    out = tmp_path_factory.mktemp("adapt") / "cell.pt"
-    assert _run(["adapt", "-w", str(CELL), "--out", str(out), *TINY]) == 0
+def shelf_cell(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cell") / "shelf.yaml"
+    path.write_text(make_workspace("shelf", 12345).to_yaml())
+    return path
+
+
+@pytest.fixture(scope="module")
+def adapted(shelf_cell):
+    """One tiny adaptation of the shelf through the CLI: the model's path."""
+    out = shelf_cell.with_name("shelf.pt")
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(out), *TINY]) == 0
     return out
 
 
-def test_the_adapted_model_is_a_checkpoint_that_records_its_origin_and_plans(adapted, tmp_path, capsys):
+def test_the_adapted_model_is_a_checkpoint_that_records_its_origin_and_plans(adapted, shelf_cell, tmp_path, capsys):
     record = load_checkpoint(adapted)["adapted"]
     base = model_file(None)
     assert record["from"] == {"path": str(base), "sha256": sha256_file(base)}
-    assert record["cell"]["name"] == "a" and record["cell"]["path"] == str(CELL)
-    assert record["problems"] == 6 and record["epochs"] == 1
+    assert record["cell"]["name"] == "shelf-12345" and record["cell"]["path"] == str(shelf_cell)
+    assert record["problems"] == 6 and record["epochs"] == 1 and record["queries"] == "mixed"
     load_model(adapted)  # the network loads like any other checkpoint
     work = work_folder(adapted)
     assert (work / ORACLE_FILE).is_file() and (work / TRAIN_DIR / "best.pt").is_file()
+    assert read_dataset(work / ORACLE_FILE).settings.queries == "mixed"
     assert json.loads((work / STATE_FILE).read_text())["phase"] == "done"
     capsys.readouterr()
     path = tmp_path / "path.json"
-    assert _run(["plan", "-w", str(CELL), "--planner", "kg-hybrid", "--model", str(adapted), "--out", str(path)]) == 0
+    assert _run(["plan", "-w", str(shelf_cell), "--planner", "kg-hybrid", "--model", str(adapted), "--out", str(path)]) == 0
     assert path.is_file()
     # the same command again: the adaptation is finished, nothing runs, the model stays
     digest = sha256_file(adapted)
-    assert _run(["adapt", "-w", str(CELL), "--out", str(adapted), *TINY]) == 0
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY]) == 0
     assert "already done" in capsys.readouterr().out
     assert sha256_file(adapted) == digest
 
@@ -67,6 +80,7 @@ def test_an_interrupted_adaptation_resumes_without_planning_again(tmp_path):
     (work / STATE_FILE).write_text(json.dumps({**state, "oracle_s": settings.budget_s}))
     phases = []
     result = adapt(CELL, out, dataclasses.replace(settings, epochs=3), progress=lambda event: phases.append(event.phase))
+    assert read_dataset(work / ORACLE_FILE).settings.queries == "uniform"  # the cell has no task regions
     assert set(phases) == {"train"}  # the oracle did not run again
     assert sha256_file(work / ORACLE_FILE) == oracle
     assert result.problems == 6 and result.epochs == 1 and load_checkpoint(out)["adapted"]["problems"] == 6
@@ -81,6 +95,8 @@ def test_an_interrupted_adaptation_resumes_without_planning_again(tmp_path):
         (("--device", "tpu"), "--device"),
         (("--model", "no-such-model.pt"), "no such checkpoint"),
         (("--model", "kg-dynamic"), "worker's arm"),
+        (("--queries", "task"), "needs task regions"),
+        (("--queries", "sometimes"), "unknown query mode"),
     ],
 )
 def test_bad_options_are_refused_in_one_line(tmp_path, capsys, extra, message):
@@ -90,7 +106,7 @@ def test_bad_options_are_refused_in_one_line(tmp_path, capsys, extra, message):
     assert not work_folder(tmp_path / "m.pt").exists()
 
 
-def test_bad_cells_and_outputs_are_refused(tmp_path, capsys, adapted):
+def test_bad_cells_and_outputs_are_refused(tmp_path, capsys, adapted, shelf_cell):
     bad = tmp_path / "bad.yaml"
     bad.write_text("format: kgp-workspace/1\nname: [\n")
     assert _run(["adapt", "-w", str(bad), "--out", str(tmp_path / "m.pt")]) == 2
@@ -102,6 +118,7 @@ def test_bad_cells_and_outputs_are_refused(tmp_path, capsys, adapted):
     assert taken.read_bytes() == b"someone's file"
     # the finished adaptation's folder, asked to adapt with another seed: refused, nothing touched
     digest = sha256_file(adapted)
-    assert _run(["adapt", "-w", str(CELL), "--out", str(adapted), *TINY, "--seed", "1"]) == 2
-    assert "holds an adaptation of cell 'a'" in capsys.readouterr().err
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY, "--seed", "1"]) == 2
+    assert "holds an adaptation of cell 'shelf-12345'" in capsys.readouterr().err
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY, "--queries", "uniform"]) == 2
     assert sha256_file(adapted) == digest

@@ -21,6 +21,7 @@ from kgp.adapt.work import AdaptState
 from kgp.oracle.dataset import OracleSettings, read_dataset
 from kgp.oracle.run import MAX_PER_WORKSPACE, run_oracle
 from kgp.planning.result import PlanStatus
+from kgp.task_queries import check_queries
 from kgp.workspace import Workspace
 
 log = logging.getLogger(__name__)
@@ -41,10 +42,19 @@ class _BudgetSpent(Exception):
     """Raised from the oracle's result callback once the oracle's budget is spent."""
 
 
+def query_mode(cell: Workspace, settings: AdaptSettings) -> str:
+    """The oracle's query mode: ``settings.queries``, else ``mixed`` for a cell with task regions, ``uniform`` without.
+
+    Raises:
+        InputError: ``task`` or ``mixed`` for a cell without task regions.
+    """
+    return check_queries(settings.queries or ("mixed" if cell.tasks else "uniform"), [cell])
+
+
 def oracle_settings(cell: Workspace, settings: AdaptSettings) -> OracleSettings:
-    """The oracle settings of an adaptation: ``kgp oracle``'s defaults, the adaptation's seed, the cell's robot."""
+    """The oracle settings of an adaptation: ``kgp oracle``'s defaults, the adaptation's seed and queries, the cell's robot."""
     return OracleSettings(planner=ORACLE_PLANNER, time_limit_s=ORACLE_TIME_S, converge=ORACLE_CONVERGE, seed=settings.seed,
-                          robot=cell.robot)
+                          robot=cell.robot, queries=query_mode(cell, settings))
 
 
 def counts(path: Path) -> tuple[int, int, int]:

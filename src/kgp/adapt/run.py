@@ -14,7 +14,7 @@ import torch
 
 from kgp import __version__
 from kgp._io import atomic_path, output_lock
-from kgp.adapt.oracle import Report, counts, run_oracle_phase
+from kgp.adapt.oracle import Report, counts, query_mode, run_oracle_phase
 from kgp.adapt.settings import AdaptSettings
 from kgp.adapt.tune import run_train_phase
 from kgp.adapt.work import ORACLE_FILE, TRAIN_DIR, AdaptState, open_state, work_folder
@@ -85,7 +85,7 @@ def adapt(
     if out.is_dir():
         raise InputError(f"--out {out} is a folder; give the model file to write, e.g. {out / 'adapted.pt'}")
     work = work_folder(out)
-    identity = _identity(cell, base_path, settings.seed)
+    identity = _identity(cell, base_path, settings.seed, query_mode(cell, settings))
     with output_lock(work, folder=True):
         state = open_state(work, identity, force)
         if state.phase == "done" and out.exists():
@@ -117,13 +117,14 @@ def _run_phases(cell: Workspace, base_path: Path, base: dict[str, Any], state: A
             log.info("adapt: %d epochs, best validation objective %.4g", len(result.history), result.best_val_loss)
 
 
-def _identity(cell: Workspace, base_path: Path, seed: int) -> dict[str, Any]:
-    """What a resumed adaptation must match: the cell's YAML, the base model's bytes, the seed."""
+def _identity(cell: Workspace, base_path: Path, seed: int, queries: str) -> dict[str, Any]:
+    """What a resumed adaptation must match: the cell's YAML, the base model's bytes, the seed, the query mode."""
     text = cell.to_yaml()
     return {
         "cell": {"name": cell.name, "sha256": hashlib.sha256(text.encode()).hexdigest()},
         "model": {"path": str(base_path), "sha256": sha256_file(base_path)},
         "seed": int(seed),
+        "queries": queries,
     }
 
 
@@ -138,6 +139,7 @@ def _write_model(out: Path, work: Path, state: AdaptState, cell: Workspace, cell
         "from": state.identity["model"],
         "cell": {**state.identity["cell"], "path": str(cell_path), "yaml": cell.to_yaml()},
         "seed": state.identity["seed"],
+        "queries": state.identity["queries"],
         "problems": state.problems,
         "solved": state.solved,
         "epochs": trained,

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from kgp.errors import InputError
+from kgp.task_queries import check_queries
 
 #: Default total budget [min]: issue #21 asks for at most 15 minutes on 2 cores.
 DEFAULT_MINUTES = 15.0
@@ -38,6 +39,8 @@ class AdaptSettings:
         jobs: oracle worker processes (0: all cores).
         device: the training's torch device (``auto``, ``cpu``, ``cuda``).
         threads: torch CPU threads of the training (0: torch's default).
+        queries: the oracle's query mode (:data:`kgp.task_queries.QUERY_MODES`); None: ``mixed`` for a
+            cell with task regions (half the problems task-like), ``uniform`` for one without.
     """
 
     minutes: float = DEFAULT_MINUTES
@@ -48,6 +51,7 @@ class AdaptSettings:
     jobs: int = 0
     device: str = "auto"
     threads: int = 0
+    queries: str | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.minutes, (int, float)) and math.isfinite(self.minutes) and 0 < self.minutes <= MAX_MINUTES):
@@ -60,6 +64,8 @@ class AdaptSettings:
             raise InputError(f"--epochs must be an integer in [1, {MAX_EPOCHS}], got {self.epochs}")
         if not 0 <= self.seed < 2**32:
             raise InputError(f"--seed must be an integer in [0, {2**32 - 1}], got {self.seed}")
+        if self.queries is not None:
+            check_queries(self.queries)
         if self.jobs < 0 or self.threads < 0:
             raise InputError(f"--jobs and --threads must be >= 0, got {self.jobs} and {self.threads}")
 

@@ -37,7 +37,7 @@ class AdaptState:
 
     Attributes:
         identity: what a resumed run must match: the cell (``name``, ``sha256`` of its YAML),
-            the base model (``path``, ``sha256``) and the seed.
+            the base model (``path``, ``sha256``), the seed and the oracle's query mode.
         phase: the phase reached (:data:`PHASES`).
         oracle_s: seconds the oracle ran, over every run of this adaptation.
         train_s: seconds the training ran, likewise.
@@ -88,7 +88,8 @@ def open_state(work: Path, identity: dict[str, Any], force: bool) -> AdaptState:
         was = state.identity
         raise SettingsMismatchError(
             f"{work} holds an adaptation of cell {was.get('cell', {}).get('name')!r} from {was.get('model', {}).get('path')} "
-            f"(seed {was.get('seed')}), not this one; rerun with those, pass --force to start afresh, or choose another --out"
+            f"(seed {was.get('seed')}, queries {was.get('queries')}), not this one; rerun with those, pass --force to start "
+            "afresh, or choose another --out"
         )
     return state
 
