@@ -2,7 +2,8 @@
 
 Run:  python tools/eval_planners.py MODEL DATA [--limit N] [--planners kg-b kg-hybrid ...]
         [--option targets=fixed] [--time 0.2] [--backend pybullet]
-      python tools/eval_planners.py MODEL --fresh WS.yaml ... --per 25 [--allow-trivial] [--seed 0]
+      python tools/eval_planners.py MODEL --fresh WS.yaml ... --per 25 [--allow-trivial] [--seed 0] [--queries task]
+      python tools/eval_planners.py MODEL DATA --split all --families   (every problem; success per scene family)
 
 With DATA: the dataset's test split (``--limit`` spread over the workspaces). With
 ``--fresh``: the ``--per`` seeded reachable pairs per workspace that ``kgp bench -w`` plans
@@ -52,10 +53,11 @@ def _checker(workspace, backend: str | None) -> CollisionChecker:
     return CollisionChecker(workspace, backend=backend)
 
 
-def dataset_queries(path: str, limit: int):
-    """(workspaces, [(workspace name, start, goal, oracle cost or NaN)]) of the test split, spread over workspaces."""
+def dataset_queries(path: str, limit: int, split: str = "test"):
+    """(workspaces, [(workspace name, start, goal, oracle cost or NaN)]) of the split (test, train or all), spread over
+    workspaces."""
     data = read_dataset(path)
-    test = np.flatnonzero(data.split == "test")
+    test = np.flatnonzero(data.split == split) if split != "all" else np.arange(len(data))
     by_ws: dict[str, list[int]] = {}
     for p in test:
         by_ws.setdefault(str(data.workspace[p]), []).append(int(p))
@@ -69,15 +71,25 @@ def dataset_queries(path: str, limit: int):
     return dict(data.workspaces), queries
 
 
-def fresh_queries(paths: list[str], per: int, seed: int, allow_trivial: bool, backend: str | None):
-    """The problems ``kgp bench -w PATHS --per PER --seed SEED`` plans (with ``allow_trivial``: trivial pairs kept)."""
+def fresh_queries(paths: list[str], per: int, seed: int, allow_trivial: bool, backend: str | None, queries: str = "uniform"):
+    """The problems ``kgp bench -w PATHS --per PER --seed SEED --queries QUERIES`` plans (with ``allow_trivial``: trivial
+    pairs kept)."""
     from kgp.bench.problems import fresh_problems
     from kgp.workspace import load_workspace
 
     scenes = [load_workspace(path) for path in paths]
     extra = {} if backend is None else {"checker": backend}
-    problems = fresh_problems(scenes, per, seed=seed, allow_trivial=allow_trivial, **extra)
+    problems = fresh_problems(scenes, per, seed=seed, allow_trivial=allow_trivial, queries=queries, **extra)
     return problems.workspaces, [(p.workspace, p.start, p.goal, math.nan) for p in problems.problems]
+
+
+def _per_family(results, queries) -> str:
+    """Success per family (a workspace name without its trailing ``-SEED``), refused problems left out."""
+    families: dict[str, list[bool]] = {}
+    for r, q in zip(results, queries):
+        if r.status != "refused":
+            families.setdefault(q[0].rsplit("-", 1)[0], []).append(r.success)
+    return ", ".join(f"{f} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for f, v in families.items())
 
 
 def main() -> int:
@@ -85,10 +97,14 @@ def main() -> int:
     parser.add_argument("model")
     parser.add_argument("data", nargs="?")
     parser.add_argument("--limit", type=int, default=100)
+    parser.add_argument("--split", default="test", choices=["test", "train", "all"], help="DATA's problems to plan")
+    parser.add_argument("--families", action="store_true",
+                        help="also print success per scene family (workspace names without their trailing -SEED)")
     parser.add_argument("--fresh", nargs="+", help="workspace YAML files: fresh seeded problems instead of DATA")
     parser.add_argument("--per", type=int, default=25)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--allow-trivial", action="store_true")
+    parser.add_argument("--queries", default="uniform", choices=["uniform", "task", "mixed"], help="with --fresh")
     parser.add_argument("--planners", nargs="+", default=["kg-b-paper", "kg-b", "kg-a", "kg-hybrid"])
     parser.add_argument("--option", action="append", default=[], help="KEY=VALUE for the neural planners")
     parser.add_argument("--time", type=float, default=0.2)
@@ -100,9 +116,9 @@ def main() -> int:
         options[key] = _value(value)
     model = resolve_model(args.model)
     if args.fresh:
-        workspaces, queries = fresh_queries(args.fresh, args.per, args.seed, args.allow_trivial, args.backend)
+        workspaces, queries = fresh_queries(args.fresh, args.per, args.seed, args.allow_trivial, args.backend, args.queries)
     else:
-        workspaces, queries = dataset_queries(args.data, args.limit)
+        workspaces, queries = dataset_queries(args.data, args.limit, args.split)
     checkers = {name: _checker(w, args.backend) for name, w in workspaces.items()}
     backend = getattr(next(iter(checkers.values())), "backend", "pybullet")
     trivial = sum(checkers[w].is_motion_valid(a, b) for w, a, b, _ in queries)
@@ -130,8 +146,11 @@ def main() -> int:
         if len(workspaces) > 1:
             per = {w: [r.success for r, q in zip(results[name], queries) if q[0] == w and r.status != "refused"]
                    for w in workspaces}
-            print("             per workspace: " + ", ".join(f"{w} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for w, v in per.items()),
-                  flush=True)
+            if args.families:
+                print("             per family: " + _per_family(results[name], queries), flush=True)
+            else:
+                print("             per workspace: " + ", ".join(f"{w} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for w, v in per.items()),
+                      flush=True)
     common = [i for i, q in enumerate(queries) if not math.isnan(q[3]) and all(results[n][i].success for n in results)]
     if common:
         cells = [f"{n} {np.mean([results[n][i].ee_path_length_m / queries[i][3] for i in common]):.3f}" for n in results]

@@ -14,7 +14,7 @@ from kgp.archs import ARCHS, DEFAULT_ARCH
 
 
 def train(
-    data: Annotated[Path, typer.Option("--data", help="Oracle dataset (kgp-oracle/1 HDF5).")] = Path("data/oracle-800.h5"),
+    data: Annotated[list[Path], typer.Option("--data", help="Oracle dataset (kgp-oracle/1 HDF5); repeat it to train on several static datasets as one.")] = [Path("data/oracle-800.h5")],  # noqa: B006 - typer reads the default
     out: Annotated[Path, typer.Option("--out", help="Run folder: last.pt, best.pt, train_log.csv, loss.png.")] = Path("runs/default"),
     epochs: Annotated[int, typer.Option("--epochs", min=1, help="Total epochs (a resumed run continues up to this).")] = 30,
     batch_size: Annotated[int, typer.Option("--batch-size", min=1, help="Motions per batch.")] = 32,
@@ -78,7 +78,7 @@ def train(
     command = " ".join(["kgp", *(shlex.quote(a) for a in sys.argv[1:])])
     try:
         with output_lock(out, folder=True):
-            result = run_training(data, out, model_config, config, resume=resume, force=force, progress=progress, command=command,
+            result = run_training(data[0] if len(data) == 1 else data, out, model_config, config, resume=resume, force=force, progress=progress, command=command,
                                   init=init)
     finally:
         if bar.live.is_started:

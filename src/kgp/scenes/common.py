@@ -8,15 +8,18 @@ stays clear because nothing but the mount comes within :data:`KEEP_OUT` of the b
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.ik import ik
 from kgp.obstacles import Box, Obstacle
 from kgp.regions import TaskRegion
+from kgp.workspace import Workspace
 
 #: Mount kinds: ``table`` (the base bolted to a 1.4 x 1.6 m table top, today's cell) or
 #: ``pedestal`` (a 0.25 m square column from the floor to the base).
@@ -106,11 +109,20 @@ class Frame:
                           self.direction(approach), round(self.yaw, 4), tilt)
 
 
-def reachable(region: TaskRegion, rng: np.random.Generator, tries: int = 40, share: float = 0.25) -> bool:
-    """Whether at least ``share`` of ``tries`` sampled tool poses in ``region`` have an IK solution within
-    the UR5e's limits (the base at the origin; collisions are the sampler's business)."""
-    hits = sum(len(ik(region.sample_pose(rng))) > 0 for _ in range(tries))
-    return hits >= share * tries
+def with_reachable_tasks(workspace: Workspace, rng: np.random.Generator, tries: int = 40, share: float = 0.1) -> Workspace | None:
+    """``workspace`` with only the task regions where at least ``share`` of ``tries`` sampled tool poses have a
+    collision-free IK solution within the joint limits; None if no region is left (the template draws again)."""
+    with CollisionChecker(workspace) as checker:
+        robot = checker.robot
+        kept = []
+        for region in workspace.tasks:
+            hits = 0
+            for _ in range(tries):
+                solutions = ik(region.sample_pose(rng, workspace.base), robot.lower_array, robot.upper_array, robot)
+                hits += bool(len(solutions)) and bool(checker.is_valid_batch(solutions).any())
+            if hits >= share * tries:
+                kept.append(region)
+    return dataclasses.replace(workspace, tasks=tuple(kept)) if kept else None
 
 
 def within(low: float, high: float, rng: np.random.Generator, digits: int = 3) -> float:

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from kgp.scenes.common import Frame, Mount, reachable, resolved_mount, within
+from kgp.scenes.common import Frame, Mount, resolved_mount, with_reachable_tasks, within
 from kgp.workspace import Workspace
 
 #: Ranges of a real cell [m] / [rad] (docs/workspaces.md, "Scene families").
@@ -47,9 +47,8 @@ def shelf(seed: int, name: str | None = None, mount: Mount | str | None = None) 
             bottom, top = i * spacing + board + 0.05, (i + 1) * spacing - 0.05
             if top - bottom < 0.005:
                 bottom = top = (i + 0.5) * spacing + board / 2
-            region = frame.region(f"level{i}", (0.02, -width / 2 + 0.07, bottom), (depth / 2, width / 2 - 0.07, top), (1.0, 0.0, 0.0), 0.3)
-            if reachable(region, rng):
-                tasks.append(region)
-        if tasks:
-            return Workspace(name=name or f"shelf-{seed}", obstacles=tuple(mount.obstacles() + parts), tasks=tuple(tasks))
+            tasks.append(frame.region(f"level{i}", (0.02, -width / 2 + 0.07, bottom), (depth / 2, width / 2 - 0.07, top), (1.0, 0.0, 0.0), 0.3))
+        workspace = with_reachable_tasks(Workspace(name or f"shelf-{seed}", tuple(mount.obstacles() + parts), tasks=tuple(tasks)), rng)
+        if workspace is not None:
+            return workspace
     raise RuntimeError("could not place a reachable shelf")  # pragma: no cover

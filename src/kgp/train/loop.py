@@ -15,14 +15,13 @@ import torch
 
 from kgp.errors import FormatError, InputError
 from kgp.graph import FeatureStats
-from kgp.model import KGNet, ModelConfig, sha256_file
-from kgp.oracle.dataset import read_dataset
-from kgp.oracle.dataset.reader import refuse_unfinished_round
+from kgp.model import KGNet, ModelConfig
 from kgp.train.checkpoint import Provenance, Start, restore, save_epoch, starting_point
 from kgp.train.config import TrainConfig
 from kgp.train.loss import MotionTensors, evaluate
 from kgp.train.motions import MotionSet, motion_set, training_motions
 from kgp.train.runlog import EpochRecord, write_log
+from kgp.train.sources import DataPaths, read_training_data
 
 log = logging.getLogger(__name__)
 
@@ -61,7 +60,7 @@ def resolve_device(name: str) -> torch.device:
 
 
 def train(
-    data_path: str | os.PathLike,
+    data_path: DataPaths,
     run_dir: str | os.PathLike,
     model_config: ModelConfig,
     config: TrainConfig = TrainConfig(),
@@ -75,7 +74,7 @@ def train(
     """Train (or resume) a run.
 
     Args:
-        data_path: a ``kgp-oracle/1`` dataset.
+        data_path: a ``kgp-oracle/1`` dataset, or several trained on as one (:mod:`kgp.train.sources`).
         run_dir: the run folder (created).
         model_config: the network; its feature statistics are replaced by the
             training motions' own and ``human_nodes`` by the dataset's (4 with
@@ -97,11 +96,10 @@ def train(
         FormatError: bad dataset or checkpoint. SettingsMismatchError: resuming with
             other settings or another dataset.
     """
-    data_path, run_dir = Path(data_path), Path(run_dir)
-    dataset = read_dataset(data_path)
-    refuse_unfinished_round(dataset, str(data_path))  # a killed aggregate's output holds only part of its labels
+    run_dir = Path(run_dir)
+    dataset, source = read_training_data(data_path)
     robot = dataset.settings.robot
-    digest = sha256_file(data_path)
+    digest = source["sha256"]
     device = resolve_device(config.device)
     if config.threads:
         torch.set_num_threads(config.threads)
@@ -116,7 +114,7 @@ def train(
     model = KGNet(model_config).to(device)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     history, best, first_epoch = restore(start, model, optimizer, rng, run_dir)
-    provenance = Provenance({"path": str(data_path), "sha256": digest}, config.to_dict(), command, start.origin)
+    provenance = Provenance(source, config.to_dict(), command, start.origin)
     tensors = MotionTensors(data, model, device)
     samples = int(len(data.samples(train_idx)))
     busy, trained_motions = 0.0, 0

@@ -1,0 +1,73 @@
+"""The training data: one oracle dataset, or several read as one (``kgp train --data A --data B``).
+
+Several files are concatenated in the order given: their workspaces (a name in two files must
+be the same layout there), their problems and paths. Only static datasets of one robot combine
+(a file with the worker's arm trains alone); each file keeps its own splits, and the first
+file's settings stand for the whole (training reads only the robot from them).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+from typing import Sequence
+
+from kgp.errors import InputError
+from kgp.model import sha256_file
+from kgp.oracle.dataset import OracleDataset, build_dataset, read_dataset
+from kgp.oracle.dataset.reader import refuse_unfinished_round
+
+DataPaths = str | os.PathLike | Sequence[str | os.PathLike]
+
+
+def data_paths(data: DataPaths) -> list[Path]:
+    """``data`` as a list of paths (one path, or several)."""
+    paths = [Path(data)] if isinstance(data, (str, os.PathLike)) else [Path(p) for p in data]
+    if not paths:
+        raise InputError("--data needs at least one oracle dataset")
+    if len({p.resolve() for p in paths}) != len(paths):
+        raise InputError("--data names the same file twice")
+    return paths
+
+
+def read_training_data(data: DataPaths) -> tuple[OracleDataset, dict[str, str]]:
+    """The dataset to train on and its provenance ``{"path", "sha256"}``.
+
+    For one file: that file and its SHA-256 (what a checkpoint has always recorded). For several: the
+    paths joined by ``", "`` and the SHA-256 of their SHA-256s in order, so that a resumed run refuses
+    another list of files, or the same files in another order.
+    """
+    paths = data_paths(data)
+    datasets = []
+    for path in paths:
+        dataset = read_dataset(path)
+        refuse_unfinished_round(dataset, str(path))  # a killed aggregate's output holds only part of its labels
+        datasets.append(dataset)
+    digests = [sha256_file(p) for p in paths]
+    if len(paths) == 1:
+        return datasets[0], {"path": str(paths[0]), "sha256": digests[0]}
+    combined = hashlib.sha256("\n".join(digests).encode()).hexdigest()
+    return _concatenate(datasets, paths), {"path": ", ".join(str(p) for p in paths), "sha256": combined}
+
+
+def _concatenate(datasets: list[OracleDataset], paths: list[Path]) -> OracleDataset:
+    first = datasets[0]
+    workspaces = {}
+    records = []
+    for dataset, path in zip(datasets, paths):
+        if dataset.settings.robot != first.settings.robot:
+            raise InputError(f"{path} holds {dataset.settings.robot} problems, {paths[0]} {first.settings.robot}: "
+                             "one training set holds one robot's")
+        if dataset.human is not None or dataset.motion is not None:
+            raise InputError(f"{path} has the worker's arm; only static datasets train together (give it alone)")
+        for name, workspace in dataset.workspaces.items():
+            if name in workspaces and workspaces[name].to_yaml() != workspace.to_yaml():
+                raise InputError(f"workspace {name!r} differs between the --data files; names must mean one layout")
+            workspaces[name] = workspace
+        known = {(r.workspace, r.index) for r in records}
+        clash = next((r for r in dataset.records() if (r.workspace, r.index) in known), None)
+        if clash is not None:
+            raise InputError(f"{path}: problem {clash.index} of {clash.workspace!r} is also in an earlier --data file")
+        records.extend(dataset.records())
+    return build_dataset(first.settings, workspaces, records, attrs=dict(first.attrs))
