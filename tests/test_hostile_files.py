@@ -278,6 +278,11 @@ def test_12_a_fifo_in_place_of_the_bench_journal_is_refused(tmp_path, capsys):
     assert code == 2 and len(lines) == 1 and "runs.jsonl: a FIFO" in lines[0], err
 
 
+def test_12_human_new_writes_no_motion_it_could_not_read_back(tmp_path, capsys):
+    refused(capsys, "human", "new", "-w", WS01, "--out", tmp_path / "m.csv", "--duration", "86400", match="at most 1000000")
+    assert not (tmp_path / "m.csv").exists()
+
+
 def test_12_the_reader_reads_at_most_cap_plus_one_bytes(tmp_path):
     from kgp._read import read_bounded
 

@@ -28,11 +28,15 @@ def new(
     force: Force = False,
 ) -> None:
     """Synthesise a worker's arm motion: minimum-jerk reaches over the table and into the robot's space."""
+    from kgp.errors import MotionError
     from kgp.human import default_arm, synthesize_motion, write_motion_csv
+    from kgp.human.motion import MAX_MOTION_SAMPLES
     from kgp.workspace import load_workspace
 
     cell = load_workspace(workspace)
     refuse_overwrite(out, force)
+    if duration * rate >= MAX_MOTION_SAMPLES:  # a file kgp could not read back
+        raise MotionError(f"--duration x --rate is {duration * rate:.0f} samples; a motion holds at most {MAX_MOTION_SAMPLES}")
     arm = cell.human if cell.human is not None else default_arm(cell)
     motion = synthesize_motion(cell, arm, seed, duration=duration, rate=rate)
     write_motion_csv(motion, out)

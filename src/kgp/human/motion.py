@@ -25,6 +25,11 @@ from kgp.errors import MotionError
 from kgp.formats import MOTION_COLUMNS
 
 
+#: Most samples :func:`kgp.human.synthesize_motion` makes (``kgp human new``): kgp writes about 200 bytes a
+#: sample, so every motion it writes reads back within :data:`kgp._read.MAX_MOTION_CSV_BYTES`.
+MAX_MOTION_SAMPLES = 1_000_000
+
+
 def segment_lengths(joints: np.ndarray) -> np.ndarray:
     """Lengths [m] of the three segments of joints (..., 4, 3); shape (..., 3)."""
     joints = np.asarray(joints, dtype=float)
