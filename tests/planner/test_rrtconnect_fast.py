@@ -227,3 +227,25 @@ def test_dynamic_row_is_there_when_named():
     assert "rrtconnect-fast-replan" not in [row.label for row in dynamic_rows()]
     (row,) = dynamic_rows(["rrtconnect-fast-replan"])
     assert row.planner == "rrtconnect-fast" and row.replan and not row.neural
+
+
+@pytest.mark.parametrize("robot", ["ur5", "arm6"])
+def test_other_robots_plan_and_proofs_change_no_answer(robot):
+    """Other robots (the UR5, a URDF arm): valid paths, and the search with proved stretches returns the path of
+    the search that checks every state (the same answer to every motion)."""
+    from conftest import REPO
+    from kgp.workspace import Box, Workspace
+
+    name = str(REPO / "tests" / "assets" / "arm6.urdf") if robot == "arm6" else robot
+    workspace = Workspace("other-robot", robot=name, obstacles=(
+        Box("table", (0.0, 0.0, -0.05), (1.6, 1.6, 0.1)), Box("pillar", (0.45, 0.0, 0.35), (0.12, 0.12, 0.7)),
+        Box("shelf", (-0.3, 0.45, 0.4), (0.4, 0.2, 0.05), (0.0, 0.0, 0.5))))
+    with CollisionChecker(workspace) as checker:
+        rng = np.random.default_rng(2)
+        roadmap = Roadmap(checker, RoadmapConfig(nodes=300, seed=2))
+        for k in range(2):
+            start, goal = random_query(checker, rng, roadmap=roadmap)
+            fast = FastRRTConnect().plan(checker, start, goal, time_limit=5.0, seed=k)
+            exact = FastRRTConnect(swept=False).plan(checker, start, goal, time_limit=5.0, seed=k)
+            assert fast.success and checker.is_path_valid(fast.waypoints)
+            np.testing.assert_array_equal(fast.waypoints, exact.waypoints)

@@ -27,8 +27,9 @@ from kgp.errors import InputError
 from kgp.planner import rrtconnect_bounds as bounds, rrtconnect_kernel as kernel, rrtconnect_shorten as compiled
 from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 
-#: States one kernel call checks before it returns for the clock: ~1-3 ms of checks.
-SLICE = 4096
+#: States one kernel call evaluates before it returns for the clock: ~0.5-1.5 ms of work (a re-plan budget is
+#: 16 ms: a slice of 4,096 ran a loaded machine's re-plans 9 ms past it).
+SLICE = 1024
 #: Rows each tree's array starts with; doubled whenever a tree fills.
 ROWS = 512
 #: OMPL's default range: this share of the joint space's diagonal (``SelfConfig::configurePlannerRange``).

@@ -43,10 +43,18 @@ def levers(checker: CollisionChecker, scene: tuple) -> tuple[np.ndarray, np.ndar
     """The capsules' segment levers (C, dof) [m/rad] (:func:`segment_levers`), then (P + Q, dof): each self pair's
     (the lever of the capsule a joint moves where it moves one capsule of the pair and not the other, 0 where it
     moves both or neither: the pair's distance does not change then) and each round-shape pair's (its capsule's,
-    0 for a first joint that turns about the shape, :func:`_axial_shapes`). Kept per backend scene (built once)."""
+    0 for a first joint that turns about the shape, :func:`_axial_shapes`). Kept per backend scene (built once).
+
+    A chain with a prismatic joint gets empty tables (0, dof), which turn the proofs off (every state is
+    checked): its travel moves the points after it away from the revolute joints above, and the chain
+    bound does not count that."""
     key = checker.kernel_levers()  # the scene's own table: one object per backend
     kept = _KEPT.get(id(key))
     if kept is None or kept[0] is not key:
+        if np.any(scene[0][:, 2] == 2):
+            empty = np.zeros((0, checker.robot.dof))
+            kept = _KEPT[id(key)] = (key, empty, empty)
+            return kept[1], kept[2]
         table = segment_levers(scene, checker.robot.dof)
         pairs = scene[6]
         moves = key > 0  # which joints move which capsule (the chain's table; a segment on its axis has lever 0)
