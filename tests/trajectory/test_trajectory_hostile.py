@@ -98,6 +98,10 @@ def test_a_workspace_that_cannot_be_found_is_refused_naming_w(tmp_path, capsys):
     refused(capsys, ["trajectory", str(source), "--out", str(tmp_path / "t.csv")], "-w")
     source = path_file(tmp_path, planned_paths()[0], name="gone.json", workspace_file="missing/cell.yaml")
     refused(capsys, ["trajectory", str(source), "--out", str(tmp_path / "t.csv")], "-w")
+    (tmp_path / "folder").mkdir()
+    for where, needle in (("folder", "a directory"), ("/dev/zero", "a character device")):
+        source = path_file(tmp_path, planned_paths()[0], name="odd.json", workspace_file=where)
+        refused(capsys, ["trajectory", str(source), "--out", str(tmp_path / "t.csv")], needle)
     assert not (tmp_path / "t.csv").exists()
 
 

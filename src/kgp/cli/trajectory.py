@@ -114,7 +114,7 @@ def _workspace(data: dict, given: Path | None, path: Path):
         scene = load_workspace(given)
     elif data.get("workspace_file"):
         where = Path(path).absolute().parent / data["workspace_file"]
-        if not where.is_file():
+        if not where.exists():  # a FIFO, a device or a folder is refused by the reader, saying which
             raise TrajectoryError(f"{path}: the workspace file it names, {data['workspace_file'][:200]}, is not found; {hint}")
         scene = load_workspace(where)
     else:
