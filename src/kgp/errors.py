@@ -81,3 +81,7 @@ class ProblemError(InputError):
 
 class SceneError(InputError):
     """A MoveIt planning scene or motion plan request cannot be imported (names the object and what is wrong)."""
+
+
+class ViewerError(InputError):
+    """``kgp view`` cannot serve: the ``view`` extra is missing, or the port is taken (says which and what to do)."""

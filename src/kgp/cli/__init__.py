@@ -23,6 +23,7 @@ from kgp.cli import plan as plan_cli
 from kgp.cli import simulate as simulate_cli
 from kgp.cli import train as train_cli
 from kgp.cli import trajectory as trajectory_cli
+from kgp.cli import view as view_cli
 from kgp.cli import workspace as workspace_cli
 
 app = typer.Typer(
@@ -44,6 +45,7 @@ app.command("trajectory")(trajectory_cli.trajectory)
 app.command("simulate")(simulate_cli.simulate)
 app.command("demo")(demo_cli.demo)
 app.command("bench", cls=bench_cli.BenchCommand)(bench_cli.bench)
+app.command("view")(view_cli.view)
 
 
 def _version(value: bool) -> None:

@@ -165,3 +165,16 @@ def query(start: str, goal: str, degrees: bool, checker, seed: int) -> tuple[np.
     if q_start is None or q_goal is None:
         return random_query(checker, np.random.default_rng(seed), start=q_start, goal=q_goal)
     return q_start, q_goal
+
+
+Port = Annotated[int, typer.Option("--port", min=1, max=65535, help="The viewer's port on 127.0.0.1 (refused if taken).")]
+
+
+def serve_viewer(workspace, motion, port: int, seconds: float | None = None) -> None:
+    """Serve ``kgp view``'s page (:mod:`kgp.viewer.server`) until Ctrl-C or ``seconds``, printing its URL."""
+    from kgp.viewer.server import serve
+
+    def announce(url: str) -> None:
+        console.print(f"kgp view: {url} (Ctrl-C to stop)")
+
+    serve(workspace, motion, port, seconds, announce)

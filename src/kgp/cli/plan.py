@@ -9,7 +9,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Seed, check_outputs, console, query
+from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar, rrtconnect-simplify (RRTConnect then OMPL's simplification: MoveIt's default pipeline), rrtconnect-fast.")]
 def plan(
@@ -25,6 +25,10 @@ def plan(
     time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Wall-clock limit [s].")] = 2.0,
     out: Annotated[Optional[Path], typer.Option("--out", help="Write the path JSON here.")] = None,
     render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the motion here.")] = None,
+    render_view: Annotated[str, typer.Option("--render-view", help="The GIF's view: auto, front, side, top or iso (kgp workspace show --view).")] = "auto",
+    render_size: Annotated[str, typer.Option("--render-size", help="The GIF's WIDTHxHEIGHT [px].")] = "480x360",
+    view: Annotated[bool, typer.Option("--view", help="Open a solved plan in kgp view's browser page (the view extra) until Ctrl-C.")] = False,
+    port: Port = 8080,
     trajectory: Annotated[Optional[Path], typer.Option("--trajectory", help="Also time the path (UR5e limits, 500 Hz) and write it here: .csv, .json or .script (see kgp trajectory).")] = None,
     trajectory_format: Annotated[Optional[str], typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
     seed: Seed = 0,
@@ -42,6 +46,7 @@ def plan(
     posed = _problem(problem, workspace, start, goal, start_pose, goal_pose)
     scene = posed.workspace if posed is not None else load_workspace(workspace)
     check_outputs({"--out": out, "--render": render, "--trajectory": trajectory}, force)  # before any work
+    look = _looks(render_view, render_size, view, port)
     if trajectory is not None:
         from kgp.trajectory import format_for
 
@@ -79,13 +84,36 @@ def plan(
         table.add_row("repaired stretches", ", ".join(f"{i}-{j}" for i, j in result.repaired))
     console.print(table)
     _write_outputs(result, scene, planner, (q_start, q_goal), out, trajectory, trajectory_format, render,
-                   posed.workspace_path if posed is not None else workspace)
+                   posed.workspace_path if posed is not None else workspace, look)
     if not result.success:
         raise typer.Exit(1)
+    if view:
+        _serve(scene, result.waypoints, port)
+
+
+def _looks(render_view: str, render_size: str, view: bool, port: int) -> tuple[str, tuple[int, int]]:
+    """The GIF's view and size, checked before planning; with ``view``, the viewer's port is refused now if taken."""
+    from kgp.camera import check_view, parse_size
+
+    look = (check_view(render_view, "--render-view"), parse_size(render_size, "--render-size"))
+    if view:
+        from kgp.viewer.server import check_port, import_viser
+
+        import_viser()  # the view extra is there
+        check_port(port)
+    return look
+
+
+def _serve(scene, waypoints, port: int) -> None:
+    from kgp.cli._common import serve_viewer
+    from kgp.viewer.scene import timed_path
+
+    serve_viewer(scene, timed_path(waypoints, "kgp plan"), port)
 
 
 def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, trajectory: Path | None,
-                   trajectory_format: str | None, render: Path | None, workspace_file=None) -> None:
+                   trajectory_format: str | None, render: Path | None, workspace_file=None,
+                   look: tuple = ("auto", (480, 360))) -> None:
     """The path JSON (always), the trajectory and the GIF (of a solved plan), all or none: each is written
     to a temporary file first and renamed over its output only once every one is written. The path JSON
     names ``workspace_file`` (the workspace YAML), so ``kgp trajectory`` re-checks it there."""
@@ -108,7 +136,7 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
         if "render" in staged:
             from kgp.render import render_path
 
-            render_path(scene, result.waypoints, staged["render"])
+            render_path(scene, result.waypoints, staged["render"], width=look[1][0], height=look[1][1], view=look[0])
     for key, path in wanted.items():
         if key == "trajectory":
             from kgp.cli.trajectory import summary_table
