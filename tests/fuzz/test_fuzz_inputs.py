@@ -78,9 +78,8 @@ def mutate_urdf(text: str, r: random.Random) -> str:
         kind = r.choice(["number", "number", "limit", "duplicate", "delete", "delete", "rename", "truncate", "entities",
                          "deep", "shape", "type", "big"])
         blocks = list(ELEMENT.finditer(text))
-        if kind == "number":
-            found = list(re.finditer(r'="([^"]*)"', text))
-            m = r.choice(found)
+        if kind == "number" and re.search(r'="([^"]*)"', text):
+            m = r.choice(list(re.finditer(r'="([^"]*)"', text)))
             text = text[: m.start(1)] + r.choice(URDF_NUMBERS) + text[m.end(1):]
         elif kind == "limit":
             low, high = r.choice(URDF_NUMBERS), r.choice(URDF_NUMBERS)
@@ -91,7 +90,7 @@ def mutate_urdf(text: str, r: random.Random) -> str:
         elif kind == "delete" and blocks:
             m = r.choice(blocks)
             text = text[: m.start()] + text[m.end():]
-        elif kind == "rename":
+        elif kind == "rename" and re.search(r'(?:name|link)="([^"]*)"', text):
             found = list(re.finditer(r'(?:name|link)="([^"]*)"', text))
             m = r.choice(found)
             new = r.choice([r.choice(found).group(1), r.choice(ODD_NAMES).replace('"', "&quot;"), "", "j"])
@@ -230,7 +229,8 @@ def accept_import(out: Path, problem: Path):
         posed = load_problem(problem)
         robot = get_robot(workspace.robot)
         assert posed.workspace == workspace and robot.within_limits(posed.start) and robot.within_limits(posed.goal)
-        assert str(out) in result["out"] and str(problem) in result["out"]
+        said = "".join(result["out"].split())  # rich wraps long paths
+        assert str(out) in said and str(problem) in said
 
     return accept
 
