@@ -31,7 +31,7 @@ from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 #: 16 ms: a slice of 4,096 ran a loaded machine's re-plans 9 ms past it).
 SLICE = 1024
 #: Rows each tree's array starts with; doubled whenever a tree fills.
-ROWS = 512
+ROWS = 128
 #: OMPL's default range: this share of the joint space's diagonal (``SelfConfig::configurePlannerRange``).
 RANGE_SHARE = 0.2
 #: Shortcut attempts of ``simplify`` (between two contractions).
@@ -67,14 +67,15 @@ def needs_kernels(checker: CollisionChecker) -> tuple:
 
 
 def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float, seed: int = 0,
-           reach: float | None = None, iterations: int = 0, swept: bool = True) -> Search:
+           reach: float | None = None, iterations: int = 0, swept: bool = True, scene: tuple | None = None) -> Search:
     """RRTConnect from ``start`` to ``goal`` ((6,) [rad]) within ``time_limit`` [s] (checked between kernel calls)
     and ``iterations`` samples (0: no cap), steps at most ``reach`` [rad] (None: OMPL's default); ``refused``
     when an end is outside the limits or in collision (:func:`kgp.planning.result.query_problem` says which).
     ``swept``: motions answered by :func:`~kgp.planner.rrtconnect_kernel.swept` (the checker's answers, fewer
-    states evaluated; ``checks`` then counts the states evaluated), else state by state in the checker's order."""
+    states evaluated; ``checks`` then counts the states evaluated), else state by state in the checker's order.
+    ``scene``: the checker's :meth:`~kgp.collision.CollisionChecker.kernel_scene`, when the caller has it."""
     began = time.perf_counter()
-    scene = needs_kernels(checker)
+    scene = needs_kernels(checker) if scene is None else scene
     lower, upper, extent = _limits(checker)
     reach = RANGE_SHARE * extent if reach is None else float(reach)
     if not (reach > 0 and math.isfinite(reach)):
@@ -129,8 +130,9 @@ def _grown(nodes: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return bigger, linked
 
 
-def shorten(checker: CollisionChecker, path: np.ndarray, seed: int, deadline: float) -> np.ndarray:
-    """``path`` contracted, shortcut (:data:`SHORTCUTS` seeded attempts) and contracted again in one kernel call
+def shorten(checker: CollisionChecker, path: np.ndarray, seed: int, deadline: float,
+            attempts: int = SHORTCUTS) -> np.ndarray:
+    """``path`` contracted, shortcut (``attempts`` seeded tries) and contracted again in one kernel call
     (:func:`kgp.planner.rrtconnect_shorten.shorten`, the rules of :mod:`kgp.planner.shorten`); left as it is
     when ``deadline`` (a ``time.perf_counter()`` value) has passed. Its checks are added to the checker's."""
     if time.perf_counter() >= deadline:
@@ -138,7 +140,7 @@ def shorten(checker: CollisionChecker, path: np.ndarray, seed: int, deadline: fl
     scene = needs_kernels(checker)
     lower, upper, _ = _limits(checker)
     levers, relative = bounds.levers(checker, scene)
-    short, counted = compiled.shorten(np.ascontiguousarray(path, dtype=float), SHORTCUTS, int(seed) % 2**63, lower, upper,
+    short, counted = compiled.shorten(np.ascontiguousarray(path, dtype=float), int(attempts), int(seed) % 2**63, lower, upper,
                                       checker.resolution, levers, relative, *scene)
     checker.checks += int(counted)
     return short
@@ -167,7 +169,7 @@ class FastRRTConnect:
         if not (time_limit > 0 and math.isfinite(time_limit)):
             raise InputError(f"time limit must be a positive number of seconds, got {time_limit}")
         started, before = time.perf_counter(), checker.checks
-        needs_kernels(checker)
+        scene = needs_kernels(checker)
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
         seed = 0 if seed is None else int(seed)
 
@@ -181,7 +183,7 @@ class FastRRTConnect:
             return result(None, PlanStatus.REFUSED, query_problem(checker, start, goal))
         # the kernel checks both ends first (query_problem's two checks, without two calls from Python)
         found = search(checker, start, goal, time_limit - (time.perf_counter() - started), seed, self.reach, self.iterations,
-                       self.swept)
+                       self.swept, scene)
         if found.status == PlanStatus.REFUSED:
             checker.checks -= found.checks  # query_problem counts the ends' checks again
             return result(None, PlanStatus.REFUSED, query_problem(checker, start, goal) or found.reason)
