@@ -110,12 +110,7 @@ def _apart_grown(ends, half, scene, grown, spread) -> bool:
     times its relative reach ``spread[p]`` (the joints that move one capsule of it and not the other), each
     round-shape pair ``p`` by ``half`` times ``spread[P + p]`` (its capsule's reach without a joint that turns
     about the shape's axis)."""
-    capsules = scene[3]
-    for c in range(capsules.shape[0]):
-        grown[c, 6] = capsules[c, 6] + half * grown[c, 8] + 1e-9
-    _, _, _, _, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
-    if not free_at(ends, grown, moving, pairs[:0], cylinders, cylinder_pairs[:0], boxes, human, pad):
-        return False
+    _, _, _, capsules, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
     for p in range(pairs.shape[0]):
         c, d = pairs[p, 0], pairs[p, 1]
         reach = capsules[c, 6] + capsules[d, 6] + half * spread[p] + 1e-9
@@ -135,7 +130,11 @@ def _apart_grown(ends, half, scene, grown, spread) -> bool:
                 and ends[c, 2, 2] - radius <= cylinders[y, 14] and ends[c, 3, 2] + radius >= cylinders[y, 11]):
             if round_sq(ends, c, cylinders, y, radius * radius, radius * radius) <= radius * radius:
                 return False
-    return True
+    # boxes and the arm last: a proof that fails mostly fails on a self pair or the base housing, and
+    # those are cheaper to test first
+    for c in range(capsules.shape[0]):
+        grown[c, 6] = capsules[c, 6] + half * grown[c, 8] + 1e-9
+    return free_at(ends, grown, moving, pairs[:0], cylinders, cylinder_pairs[:0], boxes, human, pad)
 
 
 @njit(cache=True)
