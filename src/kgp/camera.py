@@ -87,18 +87,21 @@ def _boxes(workspace: Workspace) -> list[tuple[np.ndarray, np.ndarray, np.ndarra
 
 def _clipped_bounds(workspace: Workspace, supports: bool = True) -> list[tuple[np.ndarray, np.ndarray]]:
     """Each obstacle's world bounding box cut to the robot's reach box [m]; a box wholly outside it is left out, and
-    without ``supports`` so is the robot's support (a floor, table or pedestal under the base, its top at the base)."""
+    without ``supports`` so are the robot's supports (a floor, table or pedestal under the base, its top at the base)
+    and what stands under them (a table's legs)."""
     base = np.asarray(workspace.base, dtype=float)
     radius = reach(workspace.robot) + REACH_MARGIN
     lo_reach, hi_reach = base - radius, base + radius
-    out = []
+    boxes = []
     for obstacle in workspace.obstacles:
         corners = obstacle.corners() if obstacle.shape == "box" else _obb_corners(obstacle)
-        lo, hi = np.maximum(corners.min(axis=0), lo_reach), np.minimum(corners.max(axis=0), hi_reach)
-        support = hi[2] <= base[2] + 0.02 and np.all(lo[:2] <= base[:2]) and np.all(base[:2] <= hi[:2])
-        if np.all(lo <= hi) and (supports or not support):
-            out.append((lo, hi))
-    return out
+        boxes.append((np.maximum(corners.min(axis=0), lo_reach), np.minimum(corners.max(axis=0), hi_reach)))
+    holding = [hi[2] <= base[2] + 0.02 and np.all(lo[:2] <= base[:2]) and np.all(base[:2] <= hi[:2]) for lo, hi in boxes]
+    if not supports:
+        held = [box for box, support in zip(boxes, holding) if support]
+        boxes = [(lo, hi) for (lo, hi), support in zip(boxes, holding) if not support and not any(
+            hi[2] <= s_lo[2] + 0.02 and np.all(lo[:2] >= s_lo[:2] - 0.02) and np.all(hi[:2] <= s_hi[:2] + 0.02) for s_lo, s_hi in held)]
+    return [(lo, hi) for lo, hi in boxes if np.all(lo <= hi)]
 
 
 def _obb_corners(obstacle) -> np.ndarray:

@@ -25,8 +25,8 @@ PALETTE = (
 
 
 #: Ghosts of the start and the goal, and the planned path's flange trace.
-START_RGBA = (0.2, 0.8, 0.35, 1.0)
-GOAL_RGBA = (1.0, 0.45, 0.1, 1.0)
+START_RGBA = (0.0, 0.75, 0.82, 1.0)
+GOAL_RGBA = (0.96, 0.84, 0.0, 1.0)
 TRACE_RGBA = (0.85, 0.15, 0.75, 1.0)
 #: How much of a translucent layer shows over what it hides: the ghosts, and the obstacles cut away (between the
 #: camera and the robot).
@@ -122,12 +122,14 @@ class SceneRenderer:
                 self._p.createMultiBody(baseMass=0, baseVisualShapeIndex=shape, basePosition=point.tolist(), physicsClientId=self._client)
             )
 
-    def _render(self) -> np.ndarray:
-        _, _, rgba, _, _ = self._p.getCameraImage(
+    def _render(self) -> tuple[np.ndarray, np.ndarray]:
+        """The frame's RGB (H, W, 3) float and its depth buffer (H, W) (nearer is smaller)."""
+        _, _, rgba, depth, _ = self._p.getCameraImage(
             self.width, self.height, viewMatrix=self._view, projectionMatrix=self._projection,
             renderer=self._p.ER_TINY_RENDERER, physicsClientId=self._client,
         )
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[..., :3].astype(np.float32)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[..., :3].astype(np.float32)
+        return rgb, np.asarray(depth, dtype=np.float32).reshape(self.height, self.width)
 
     def _show(self, layer, shown: bool) -> None:
         for body, position, orientation in layer:
@@ -139,14 +141,16 @@ class SceneRenderer:
         if q is not None:
             self.set_configuration(q)
         if not self._layers:
-            return self._render().astype(np.uint8)
+            return self._render()[0].astype(np.uint8)
         for _, layer in self._layers:
             self._show(layer, False)
-        behind = self._render()
+        behind, behind_depth = self._render()
         image = behind.copy()
-        for alpha, layer in self._layers:  # each translucent layer over the opaque scene
+        for alpha, layer in self._layers:  # each translucent layer over the opaque scene, where it is in front
             self._show(layer, True)
-            image += alpha * (self._render() - behind)
+            rgb, depth = self._render()
+            in_front = (depth < behind_depth - 1e-6)[..., None]  # not where it coincides with the robot (a ghost's base)
+            image += alpha * in_front * (rgb - behind)
             self._show(layer, False)
         for _, layer in self._layers:
             self._show(layer, True)
