@@ -8,7 +8,8 @@ import pytest
 from kgp.bench.protocol import make_rows
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.geometry.motions import bisection_order
+from kgp.collision import _bisection_order
+from kgp.geometry.motions import order_into
 from kgp.human import read_motion_csv
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.queries import random_query
@@ -41,8 +42,8 @@ def test_order_is_the_checkers():
     longest = 700
     order, lows, highs = (np.empty(2 * longest + 3, dtype=np.int64) for _ in range(3))
     for n in range(1, longest):
-        kernel.order_into(n, order, lows, highs)
-        np.testing.assert_array_equal(order[:n], bisection_order(n))
+        order_into(n, order, lows, highs)  # the scratch the search hands it, reused across n
+        np.testing.assert_array_equal(order[:n], _bisection_order(n))
 
 
 def test_motions_answer_and_count_as_the_checker(cell):

@@ -53,15 +53,12 @@ def motions_serial(q0s, q1s, steps, orders, offsets, joints_int, joints, base, c
 
 
 @njit(cache=True)
-def bisection_order(n):
-    """Step indices 1..n of an n-step motion, coarse to fine: n (the end), then the midpoints of the
-    intervals level by level ((0 + n) // 2, then the two halves' midpoints, ...); (n,) int64. The same
-    order as :func:`kgp.collision._bisection_order`, without its table."""
-    order = np.empty(n, dtype=np.int64)
+def order_into(n, order, lows, highs) -> None:
+    """Step indices 1..n of an n-step motion, coarse to fine, into ``order[:n]``: n (the end), then the
+    midpoints of the intervals level by level ((0 + n) // 2, then the two halves' midpoints, ...).
+    ``lows`` / ``highs``: scratch for a FIFO of intervals, (2 n + 1,) at least (2 n - 1 ever enter it)."""
     order[0] = n
     count = 1
-    lows = np.empty(2 * n + 1, dtype=np.int64)  # a FIFO of intervals: 2 n - 1 ever enter it
-    highs = np.empty(2 * n + 1, dtype=np.int64)
     lows[0], highs[0] = 0, n
     head, tail = 0, 1
     while head < tail:
@@ -75,6 +72,14 @@ def bisection_order(n):
         lows[tail], highs[tail] = lo, mid
         lows[tail + 1], highs[tail + 1] = mid, hi
         tail += 2
+
+
+@njit(cache=True)
+def bisection_order(n):
+    """:func:`order_into` as a new (n,) int64 array: the same order as
+    :func:`kgp.collision._bisection_order`, without its table."""
+    order = np.empty(n, dtype=np.int64)
+    order_into(n, order, np.empty(2 * n + 1, dtype=np.int64), np.empty(2 * n + 1, dtype=np.int64))
     return order
 
 

@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from kgp.geometry.kernels import capsule_segments, free_at, round_sq
+from kgp.geometry.motions import order_into
 from kgp.geometry.primitives import segment_segment_sq
 
 RUNNING, SOLVED, FULL, CAPPED, REFUSED = 0, 1, 2, 3, 4
@@ -46,27 +47,6 @@ def uniform(rng) -> float:
 
 
 @njit(cache=True)
-def order_into(n, order, lows, highs) -> None:
-    """Step indices 1..n of an n-step motion, coarse to fine, into ``order[:n]``; ``lows`` / ``highs``: a
-    FIFO of (2 n + 1,) at least. The order of :func:`kgp.geometry.motions.bisection_order`, without allocating."""
-    order[0] = n
-    count = 1
-    lows[0], highs[0] = 0, n
-    head, tail = 0, 1
-    while head < tail:
-        lo, hi = lows[head], highs[head]
-        head += 1
-        if hi - lo < 2:
-            continue
-        mid = (lo + hi) // 2
-        order[count] = mid
-        count += 1
-        lows[tail], highs[tail] = lo, mid
-        lows[tail + 1], highs[tail + 1] = mid, hi
-        tail += 2
-
-
-@njit(cache=True)
 def free(q, work, scene) -> bool:
     """Whether the state ``q`` (1, dof) is collision-free; ``work``: (rotations, translations, ends) scratch,
     ``scene``: a Scene's packed arrays (:meth:`kgp.collision.CollisionChecker.kernel_scene`)."""
@@ -80,7 +60,7 @@ def free(q, work, scene) -> bool:
 def motion(a, b, resolution, q, work, fifo, scene) -> int:
     """The straight motion ``a -> b`` (dof,) checked as :func:`kgp.geometry.motions.motion_one` checks it (the
     ends are inside the limits here), its states written into ``q`` (1, dof); ``fifo``: (order, lows, highs)
-    scratch of :func:`order_into`. The states checked, negative if one collides."""
+    scratch of :func:`kgp.geometry.motions.order_into`. The states checked, negative if one collides."""
     dof = a.shape[0]
     largest = 0.0
     for j in range(dof):
