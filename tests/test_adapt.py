@@ -1,8 +1,8 @@
 """``kgp adapt``: a real oracle (RRT*) and a real fine-tuning of the shipped model on one cell, a handful of
 problems and one epoch; the model it writes plans with ``kgp plan --model``; an interrupted run resumes.
 
-Cells: a generated shelf (task regions: the oracle's queries default to ``mixed``) and the shipped unseen
-layout ``a`` (none: ``uniform``)."""
+Cells: a generated shelf (task regions: ``--queries mixed``) and the shipped unseen layout ``a`` (the default
+queries, ``uniform``)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def shelf_cell(tmp_path_factory):
 def adapted(shelf_cell):
     """One tiny adaptation of the shelf through the CLI: the model's path."""
     out = shelf_cell.with_name("shelf.pt")
-    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(out), *TINY]) == 0
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(out), *TINY, "--queries", "mixed"]) == 0
     return out
 
 
@@ -57,7 +57,7 @@ def test_the_adapted_model_is_a_checkpoint_that_records_its_origin_and_plans(ada
     assert path.is_file()
     # the same command again: the adaptation is finished, nothing runs, the model stays
     digest = sha256_file(adapted)
-    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY]) == 0
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY, "--queries", "mixed"]) == 0
     assert "already done" in capsys.readouterr().out
     assert sha256_file(adapted) == digest
 
@@ -80,7 +80,7 @@ def test_an_interrupted_adaptation_resumes_without_planning_again(tmp_path):
     (work / STATE_FILE).write_text(json.dumps({**state, "oracle_s": settings.budget_s}))
     phases = []
     result = adapt(CELL, out, dataclasses.replace(settings, epochs=3), progress=lambda event: phases.append(event.phase))
-    assert read_dataset(work / ORACLE_FILE).settings.queries == "uniform"  # the cell has no task regions
+    assert read_dataset(work / ORACLE_FILE).settings.queries == "uniform"  # the default
     assert set(phases) == {"train"}  # the oracle did not run again
     assert sha256_file(work / ORACLE_FILE) == oracle
     assert result.problems == 6 and result.epochs == 1 and load_checkpoint(out)["adapted"]["problems"] == 6
@@ -118,7 +118,7 @@ def test_bad_cells_and_outputs_are_refused(tmp_path, capsys, adapted, shelf_cell
     assert taken.read_bytes() == b"someone's file"
     # the finished adaptation's folder, asked to adapt with another seed: refused, nothing touched
     digest = sha256_file(adapted)
-    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY, "--seed", "1"]) == 2
+    assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY, "--queries", "mixed", "--seed", "1"]) == 2
     assert "holds an adaptation of cell 'shelf-12345'" in capsys.readouterr().err
     assert _run(["adapt", "-w", str(shelf_cell), "--out", str(adapted), *TINY, "--queries", "uniform"]) == 2
     assert sha256_file(adapted) == digest

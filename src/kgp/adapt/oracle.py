@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from kgp.adapt.settings import ORACLE_CONVERGE, ORACLE_PLANNER, ORACLE_TIME_S, AdaptProgress, AdaptSettings
+from kgp.adapt.settings import DEFAULT_QUERIES, ORACLE_CONVERGE, ORACLE_PLANNER, ORACLE_TIME_S, AdaptProgress, AdaptSettings
 from kgp.adapt.work import AdaptState
 from kgp.oracle.dataset import OracleSettings, read_dataset
 from kgp.oracle.run import MAX_PER_WORKSPACE, run_oracle
@@ -43,12 +43,12 @@ class _BudgetSpent(Exception):
 
 
 def query_mode(cell: Workspace, settings: AdaptSettings) -> str:
-    """The oracle's query mode: ``settings.queries``, else ``mixed`` for a cell with task regions, ``uniform`` without.
+    """The oracle's query mode, ``settings.queries`` (:data:`DEFAULT_QUERIES` when None).
 
     Raises:
         InputError: ``task`` or ``mixed`` for a cell without task regions.
     """
-    return check_queries(settings.queries or ("mixed" if cell.tasks else "uniform"), [cell])
+    return check_queries(settings.queries or DEFAULT_QUERIES, [cell])
 
 
 def oracle_settings(cell: Workspace, settings: AdaptSettings) -> OracleSettings:

@@ -19,6 +19,11 @@ ORACLE_SHARE = 0.6
 ORACLE_PLANNER = "rrtstar"
 ORACLE_TIME_S = 0.5
 ORACLE_CONVERGE = "0.01:0.1"
+#: The oracle's default query mode. Measured on a shelf cell (docs/results.md, "kgp adapt"): the same
+#: 15 minutes with ``mixed`` queries gave half as many solved problems (RRT* solved a third of the
+#: task-like ones in its 0.5 s on the loaded machine) and a model that solved fewer task-like queries
+#: afterwards (67.5% against 91.5%) and fewer uniform ones (77.5% against 98%) than with ``uniform``.
+DEFAULT_QUERIES = "uniform"
 #: Most oracle problems (``--problems``): the oracle's own limit per workspace.
 MAX_PROBLEMS = 100_000
 #: Most training epochs (``--epochs``); without the option the budget ends the training well before.
@@ -39,8 +44,7 @@ class AdaptSettings:
         jobs: oracle worker processes (0: all cores).
         device: the training's torch device (``auto``, ``cpu``, ``cuda``).
         threads: torch CPU threads of the training (0: torch's default).
-        queries: the oracle's query mode (:data:`kgp.task_queries.QUERY_MODES`); None: ``mixed`` for a
-            cell with task regions (half the problems task-like), ``uniform`` for one without.
+        queries: the oracle's query mode (:data:`kgp.task_queries.QUERY_MODES`); None: :data:`DEFAULT_QUERIES`.
     """
 
     minutes: float = DEFAULT_MINUTES

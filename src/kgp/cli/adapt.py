@@ -22,7 +22,7 @@ def adapt(
     minutes: Annotated[float, typer.Option("--minutes", min=0.01, max=1440.0, help="Whole budget [min], oracle (60%) and training (the rest) together.")] = 15.0,
     problems: Annotated[Optional[int], typer.Option("--problems", min=1, max=100_000, help="Most oracle problems (default: as many as the oracle's share of the budget allows).")] = None,
     epochs: Annotated[Optional[int], typer.Option("--epochs", min=1, max=1_000, help="Most training epochs (default: as many as the budget allows).")] = None,
-    queries: Annotated[Optional[str], typer.Option("--queries", help="The oracle's problems: uniform, task (stow start -> a pose in the cell's task regions, by IK) or mixed (every second one task-like). Default: mixed for a cell with task regions, else uniform.")] = None,
+    queries: Annotated[Optional[str], typer.Option("--queries", help="The oracle's problems: uniform, task (stow start -> a pose in the cell's task regions, by IK) or mixed (every second one task-like); task and mixed need a cell with task regions. Default: uniform (docs/model.md).")] = None,
     jobs: Jobs = 0,
     seed: Seed = 0,
     device: Annotated[str, typer.Option("--device", help="Training device: auto, cpu or cuda.")] = "auto",
