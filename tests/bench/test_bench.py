@@ -75,7 +75,7 @@ def test_margin_rows_stop_at_the_target_and_fail_above_it(scene, planner):
     assert easy.success and easy.result.ee_path_length_m <= easy.target_cost_m == pytest.approx(110.0)
     assert easy.result.planning_time_s < 2.5 and easy.attempts == 1  # stopped at the first path, not at max_time
     hard = run_row(Row(planner, 0.1), checker, problem.start, problem.goal, max_time=1.0, reference_cost=1e-3)
-    assert not hard.success and hard.status in (OVER_MARGIN, "failed", "approximate")
+    assert not hard.success and hard.status in (OVER_MARGIN, "timeout", "approximate")  # it used its time
     assert 0.9 <= hard.result.planning_time_s < 2.0 and hard.result.collision_checks > 0  # it used its time, no more
 
 

@@ -11,7 +11,7 @@ from kgp.planning.ompl import PLANNERS, get_planner, plan_ompl
 from kgp.planning.result import PlanStatus, validate_path
 from kgp.oracle.problems import make_problem
 
-SOLVED, APPROXIMATE, FAILED = PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED
+SOLVED, APPROXIMATE, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanStatus.TIMEOUT
 
 
 @pytest.fixture
@@ -24,7 +24,7 @@ def problem(shipped, make_checker):
 def test_solved_paths_are_exact_and_revalidate(name, problem):
     checker, p = problem
     result = plan_ompl(checker, p.start, p.goal, name, time_limit=0.5)
-    assert result.status in (SOLVED, APPROXIMATE, FAILED)
+    assert result.status in (SOLVED, APPROXIMATE, TIMEOUT, FAILED)
     if result.status == SOLVED:
         assert np.array_equal(result.waypoints[0], p.start)
         assert np.array_equal(result.waypoints[-1], p.goal)
@@ -37,7 +37,7 @@ def test_solved_paths_are_exact_and_revalidate(name, problem):
 def test_bfmt_runs_with_configured_samples(problem):
     checker, p = problem
     result = plan_ompl(checker, p.start, p.goal, "bfmt", time_limit=0.5, configure=lambda planner: planner.setNumSamples(200))
-    assert result.status in (SOLVED, APPROXIMATE, FAILED)
+    assert result.status in (SOLVED, APPROXIMATE, TIMEOUT, FAILED)
 
 
 class WalledChecker(CollisionChecker):

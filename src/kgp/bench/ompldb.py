@@ -35,10 +35,9 @@ LOG_FOLDER = "ompl-logs"
 #: OMPL's PlannerStatus names, in enum order (``enums`` table, name ``status``).
 STATUS_ENUM = ("Unknown status", "Invalid start", "Invalid goal", "Unrecognized goal type", "Timeout",
                "Approximate solution", "Exact solution", "Crash", "Abort", "Infeasible")
-#: Our statuses -> OMPL's enum value: an invalid path is "Unknown status", a neural
-#: planner's failure (an infeasible prediction) "Abort", an OMPL planner's "Timeout".
-STATUS_VALUE = {"solved": 6, "approximate": 5, "timeout": 4, "failed": 4, "over-margin": 4, "invalid": 0}
-NEURAL_FAILED = 8
+#: Our statuses (docs/formats.md, "Planning statuses") -> OMPL's enum value, the same for every planner family:
+#: the time limit is "Timeout", a planner that gave up before it "Abort", an invalid path "Unknown status".
+STATUS_VALUE = {"solved": 6, "approximate": 5, "timeout": 4, "failed": 8, "over-margin": 4, "invalid": 0}
 #: Run properties: (log name, type, record key).
 PROPERTIES = (
     ("time", "REAL", "planning_time_s"),
@@ -57,8 +56,6 @@ PROPERTIES = (
 def _value(key: str, record: dict[str, Any]) -> str:
     value = record.get(key)
     if key == "status":
-        if value == "failed" and record.get("network_calls"):
-            return str(NEURAL_FAILED)
         return str(STATUS_VALUE.get(str(value), 0))
     if isinstance(value, bool):
         return "1" if value else "0"

@@ -56,9 +56,12 @@ class KGHybrid(_Neural):
                 return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=TIMEOUT,
                               reason="time limit", repair_rounds=tally.rounds)
             gap, failure, gap_shortened = self._gap(checker, forward[-1], backward[-1], remaining, seed)
-            if gap is None:
-                return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=FAILED,
-                              reason=f"repair failed: {failure}", repair_rounds=tally.rounds)
+            if gap is None:  # the gap's RRTConnect had the query's remaining time: its timeout is the query's
+                timeout = failure == TIMEOUT
+                return finish(self.name, checker, start, goal, None, started, checks, tally.calls,
+                              status=TIMEOUT if timeout else FAILED,
+                              reason="time limit (in the gap's RRTConnect)" if timeout else f"repair failed: {failure}",
+                              repair_rounds=tally.rounds)
             middle = list(gap[1:-1])
             repaired_from = len(forward) - 1
         path = np.stack(forward + middle + backward[::-1])
@@ -75,20 +78,23 @@ class KGHybrid(_Neural):
     def _gap(self, checker: CollisionChecker, a: np.ndarray, b: np.ndarray, remaining: float,
              seed: int | None) -> tuple[np.ndarray | None, str, float]:
         """RRTConnect from frontier ``a`` to frontier ``b`` in ``remaining`` [s], shortened (RRTConnect's raw path
-        zigzags) within a budget that keeps the query inside its limit: (the path or None, why not, the
-        shortening's time [s]). Not validated here: settle() validates the stitched path end to end."""
+        zigzags) within a budget that keeps the query inside its limit: (the path or None, why not (``timeout``
+        when the time ran out), the shortening's time [s]). Not validated here: settle() validates the stitched
+        path end to end."""
         budget = min(REPAIR_SIMPLIFY_S, 0.25 * remaining)
         if self.options.gap == "fast" and checker.kernel_scene() is not None:
             began = time.perf_counter()
             found = rrtconnect.search(checker, a, b, remaining, seed=seed or 0)
             if found.waypoints is None:
-                return None, found.reason, 0.0
+                return None, TIMEOUT if found.status == TIMEOUT else found.reason, 0.0
             t0 = time.perf_counter()
             gap = rrtconnect.shorten(checker, found.waypoints, seed or 0, min(began + remaining, t0 + budget))
             return gap, "", time.perf_counter() - t0
         raw = ompl.plan_ompl(checker, a, b, planner="rrtconnect", time_limit=remaining, simplify=True,
                              simplify_time=budget, within_limit=True, validate=False)
-        return (raw.waypoints, "", raw.simplification_time_s) if raw.success else (None, raw.reason or str(raw.status), 0.0)
+        if raw.success:
+            return raw.waypoints, "", raw.simplification_time_s
+        return None, TIMEOUT if raw.status == TIMEOUT else raw.reason or str(raw.status), 0.0
 
 
 def _repaired_ranges(path: np.ndarray, flags: np.ndarray, contracted: np.ndarray) -> list[tuple[int, int]]:

@@ -39,7 +39,8 @@ from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
 log = logging.getLogger(__name__)
 
 #: Every status an OMPL solve may end with.
-STATUSES = (PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanStatus.INVALID, PlanStatus.REFUSED)
+STATUSES = (PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.TIMEOUT, PlanStatus.FAILED, PlanStatus.INVALID,
+            PlanStatus.REFUSED)
 
 _ompl_ready = False
 
@@ -223,17 +224,21 @@ def _simplify(setup, budget: float) -> float:
     return time.perf_counter() - t0
 
 
-def _solve(bound: _Space, time_limit: float, stop: Callable[[], bool] | None, within_limit: bool) -> tuple[float, str]:
-    """Run the prepared planner until ``time_limit`` [s] or ``stop``; (its wall time [s], OMPL's status)."""
+def _solve(bound: _Space, time_limit: float, stop: Callable[[], bool] | None, within_limit: bool) -> tuple[float, str, bool]:
+    """Run the prepared planner until ``time_limit`` [s] or ``stop``; (its wall time [s], OMPL's status, whether
+    the time limit is over).
+
+    OMPL says ``Timeout`` for every solve that ends without a path, also when ``stop`` ended it or BFMT* spent
+    its sample batch early; asking the timed condition itself tells a time limit from a planner that gave up.
+    """
     ob, _ = import_ompl()
-    condition = ob.timedPlannerTerminationCondition(float(time_limit))
-    if stop is not None:
-        condition = ob.plannerOrTerminationCondition(condition, ob.PlannerTerminationCondition(stop))
+    timed = ob.timedPlannerTerminationCondition(float(time_limit))
+    condition = timed if stop is None else ob.plannerOrTerminationCondition(timed, ob.PlannerTerminationCondition(stop))
     t0 = time.perf_counter()
     if within_limit:
         bound.deadline = t0 + time_limit
     status = bound.setup.solve(condition)
-    return time.perf_counter() - t0, status.asString() if hasattr(status, "asString") else str(status)
+    return time.perf_counter() - t0, status.asString() if hasattr(status, "asString") else str(status), bool(timed.eval())
 
 
 def plan_ompl(
@@ -300,15 +305,17 @@ def plan_ompl(
         stop, configure = _with_watch(converge if isinstance(converge, ConvergenceWatch) else converge.watch(), stop, configure)
     bound = _prepared(checker, spec, start, goal, configure)
     setup = bound.setup
-    solve_time, ompl_status = _solve(bound, time_limit, stop, within_limit)
+    solve_time, ompl_status, ran_out = _solve(bound, time_limit, stop, within_limit)
 
     def result(state: PlanStatus, waypoints: np.ndarray, simplify_time: float = 0.0, reason: str = "") -> PlanResult:
         return settle(planner, checker, start, goal, waypoints, status=state, reason=reason,
                       planning_time_s=solve_time + simplify_time, simplification_time_s=simplify_time,
                       collision_checks=checker.checks - checks_before, ompl_status=ompl_status, validate=validate)
 
-    if not setup.haveSolutionPath():
-        return result(PlanStatus.FAILED, None, reason="no path within the time limit")
+    if not setup.haveSolutionPath():  # the same statuses as every family's (docs/formats.md, "Planning statuses")
+        if ran_out:
+            return result(PlanStatus.TIMEOUT, None, reason="time limit")
+        return result(PlanStatus.FAILED, None, reason=f"no path: the solve ended before the time limit ({ompl_status})")
     if not setup.haveExactSolutionPath():
         return result(PlanStatus.APPROXIMATE, _path_array(setup.getSolutionPath(), dof),
                       reason="the path stops short of the goal")

@@ -33,13 +33,17 @@ if TYPE_CHECKING:  # the checker is only a parameter type here
 
 
 class PlanStatus(str, Enum):
-    """How a query ended. Only :attr:`SOLVED` is a success; the values are what files store."""
+    """How a query ended. Only :attr:`SOLVED` is a success; the values are what files store.
+
+    Each means the same in every planner family (docs/formats.md, "Planning statuses").
+    """
 
     #: An exact path from start to goal that the checker re-validated end to end.
     SOLVED = "solved"
-    #: No path: the planner gave up (step budget spent, infeasible prediction, no solution in time).
+    #: No path, and the planner gave up before its time limit (step budget or sample cap spent,
+    #: an infeasible prediction, a failed repair, BFMT*'s sample batch spent, a caller's stop).
     FAILED = "failed"
-    #: The time limit ended the query before a path was found.
+    #: No path when the time limit ran out (every family: OMPL's, the neural planners', rrtconnect-fast).
     TIMEOUT = "timeout"
     #: A path was returned but it misses the start or goal exactly, or collides.
     INVALID = "invalid"

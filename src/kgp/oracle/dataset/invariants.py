@@ -17,7 +17,8 @@ from kgp.oracle.dataset.records import OracleDataset
 from kgp.oracle.dataset.settings import OracleSettings
 
 SPLITS = ("train", "test")
-STATUSES = ("solved", "failed", "approximate", "invalid")
+#: An OMPL solve's statuses (docs/formats.md, "Planning statuses"); older files hold ``failed`` for a timeout too.
+STATUSES = ("solved", "timeout", "failed", "approximate", "invalid")
 #: Largest |coordinate| of a stored arm pose [m] (the workspace limit).
 _MAX_COORDINATE_M = 100.0
 #: Where the arrays live in the file, for the messages.

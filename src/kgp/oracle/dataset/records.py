@@ -25,7 +25,7 @@ class OracleRecord:
         seed: per-problem seed.
         start, goal: [rad], (6,).
         split: ``train`` or ``test``.
-        status: ``solved`` | ``failed`` | ``approximate`` | ``invalid``.
+        status: ``solved`` | ``timeout`` | ``failed`` | ``approximate`` | ``invalid``.
         planning_time_s: solve + simplification wall time [s].
         cost_ee_m: flange path length [m] (NaN unless solved).
         cost_joint_rad: joint path length [rad] (NaN unless solved).
@@ -108,7 +108,7 @@ class OracleDataset:
         goal: (P, 6) float64 [rad].
         seed: (P,) int64 per-problem seed.
         split: (P,) str, ``train`` | ``test``.
-        status: (P,) str, ``solved`` | ``failed`` | ``approximate`` | ``invalid``.
+        status: (P,) str, ``solved`` | ``timeout`` | ``failed`` | ``approximate`` | ``invalid``.
         planning_time_s: (P,) float64 [s].
         cost_ee_m: (P,) float64 [m], NaN unless solved.
         cost_joint_rad: (P,) float64 [rad], NaN unless solved.
