@@ -35,7 +35,13 @@ def render_episode(workspace: Workspace, motion: HumanMotion, result: EpisodeRes
     duration = float(times[-1] - times[0])
     count = min(max_frames, int(np.floor(duration * fps + 1e-9)) + 1)
     picks = np.unique(np.searchsorted(times, times[0] + np.arange(count) / fps - 1e-9).clip(0, len(times) - 1))
-    with SceneRenderer(workspace, width, height) as renderer:
+    from kgp.camera import frame_camera, robot_points
+
+    every = max(1, len(picks) // 12)  # the camera frames the robot, its trace and the worker's arm over the episode
+    seen = [robot_points(workspace, result.configurations[picks[::every]]), trace[:: max(1, len(trace) // 40)]]
+    seen += [np.asarray(motion.at(times[i])).reshape(-1, 3) for i in picks[::every]]
+    camera = frame_camera(workspace, np.concatenate(seen), "auto", width / height)
+    with SceneRenderer(workspace, width, height, camera=camera) as renderer:
         for mask, rgba in ((result.plan_ids == 0, FIRST_PLAN_RGBA), (result.plan_ids > 0, REPLANNED_RGBA),
                            (result.contact_ticks, CONTACT_RGBA)):
             if np.any(mask):
