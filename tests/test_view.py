@@ -149,3 +149,17 @@ def test_commands_that_do_not_view_import_no_viewer():
                             env={**os.environ, "PYTHONWARNINGS": "ignore"})
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == "[]"
+
+
+@pytest.mark.skipif(importlib.util.find_spec("viser") is None, reason="needs the view extra")
+def test_plan_view_refuses_a_taken_port_before_planning(tmp_path):
+    workspace = tmp_path / "cell.yaml"
+    save_workspace(make_workspace("disassembly", 0, name="cell"), workspace)
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as holder:
+        holder.bind(("127.0.0.1", 0))
+        holder.listen()
+        port = holder.getsockname()[1]
+        result = subprocess.run([sys.executable, "-m", "kgp", "plan", "-w", str(workspace), "--planner", "rrt", "--view",
+                                 "--port", str(port)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "status" not in result.stdout  # refused before any planning
+    assert result.stderr.strip() == f"kgp: error: port {port} on 127.0.0.1 is in use; give another with --port"

@@ -55,3 +55,24 @@ def test_clearance_names_an_obstacle():
     nearest = clearances(RobotShapes(workspace), np.array([[0, -1.6, 1.4, -1.2, -1.57, 0]]))[0]
     assert nearest.distance > 0 and nearest.other in {o.name for o in workspace.obstacles}
     assert "mm (" in nearest.text()
+
+
+def test_load_motion_reads_a_path_and_a_trajectory_csv(tmp_path):
+    import json
+
+    from kgp.formats import PATH_FORMAT, TRAJECTORY_COLUMNS
+    from kgp.viewer.scene import load_motion
+
+    workspace = make_workspace("disassembly", 0)
+    rows = [[0, -1.6, 1.4, -1.2, -1.57, 0], [1.0, -1.2, 1.0, -1.4, -1.57, 0]]
+    path = tmp_path / "path.json"
+    path.write_text(json.dumps({"format": PATH_FORMAT, "waypoints": rows}))
+    motion = load_motion(path, workspace)
+    assert np.allclose(motion.states[0], rows[0]) and np.allclose(motion.states[-1], rows[1]) and len(motion.waypoints) == 2
+    table = tmp_path / "t.csv"
+    start, end = np.asarray(rows[0], dtype=float), np.asarray(rows[1], dtype=float)
+    samples = [[t, *(start + (t - 0.5) * (end - start)), *[0.0] * 12] for t in (0.5, 1.0, 1.5)]  # t, q, dq, ddq
+    lines = [",".join(TRAJECTORY_COLUMNS)] + [",".join(map(str, sample)) for sample in samples]
+    table.write_text("\n".join(lines) + "\n")
+    played = load_motion(table, workspace)
+    assert np.allclose(played.times, [0.0, 0.5, 1.0]) and played.states.shape == (3, 6)
