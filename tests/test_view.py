@@ -90,12 +90,22 @@ def test_the_page_draws_the_scene_offline(tmp_path):
     path.write_text(json.dumps({"format": PATH_FORMAT, "waypoints": [[0, -1.6, 1.4, -1.2, -1.57, 0], [1.0, -1.2, 1.0, -1.4, -1.57, 0]]}))
     port = free_port()
     process, lines = start_view(str(workspace), str(path), "--port", str(port), "--seconds", "300")
+    robot_hue = colorsys.rgb_to_hsv(*(np.array(ROBOT_RGB) / 255))[0] * 360
+    wood_hue = colorsys.rgb_to_hsv(*(np.array(OBSTACLE_RGB[0]) / 255))[0] * 360
+    found = (0.0, 0.0)
     try:
         url = wait_for(lines, "http://127.0.0.1:", process, 120).split()[2]
         assert url == f"http://127.0.0.1:{port}/"
-        shot = tmp_path / "page.png"
-        screenshot(url, shot)
-        assert shot.exists(), "chromium wrote no screenshot"
+        for attempt in range(2):  # a loaded machine may shoot before the scene arrives: once more, then fail
+            shot = tmp_path / f"page{attempt}.png"
+            screenshot(url, shot)
+            assert shot.exists(), "chromium wrote no screenshot"
+            image = np.asarray(Image.open(shot).convert("RGB"))
+            canvas = image[170: WINDOW[1] - 90, : WINDOW[0] - 340]  # left of the control panel, below the notice, above the axes
+            found = (hue_fraction(canvas, (robot_hue - 12, robot_hue + 12), (0.3, 1.0)),
+                     hue_fraction(canvas, (wood_hue - 8, wood_hue + 8), (0.2, 0.7)))
+            if found[0] > 0.005 and found[1] > 0.02:
+                break
         process.send_signal(signal.SIGINT)  # Ctrl-C
         assert process.wait(timeout=30) == 130
         assert "kgp: interrupted" in process.stderr.read()
@@ -103,13 +113,8 @@ def test_the_page_draws_the_scene_offline(tmp_path):
         if process.poll() is None:
             process.kill()
             process.wait(timeout=10)
-    image = np.asarray(Image.open(shot).convert("RGB"))
-    canvas = image[170: WINDOW[1] - 90, : WINDOW[0] - 340]  # left of the control panel, below the notice, above the axes
-    robot_hue = colorsys.rgb_to_hsv(*(np.array(ROBOT_RGB) / 255))[0] * 360
-    wood_hue = colorsys.rgb_to_hsv(*(np.array(OBSTACLE_RGB[0]) / 255))[0] * 360
-    assert hue_fraction(canvas, (robot_hue - 12, robot_hue + 12), (0.3, 1.0)) > 0.005, "no robot in the picture"
-    assert hue_fraction(canvas, (wood_hue - 8, wood_hue + 8), (0.2, 0.7)) > 0.02, "no table in the picture"
-
+    assert found[0] > 0.005, f"no robot in the picture ({found[0]:.4f} of the pixels)"
+    assert found[1] > 0.02, f"no table in the picture ({found[1]:.4f} of the pixels)"
 
 @needs_browser
 def test_a_taken_port_is_refused_in_one_line(tmp_path):
