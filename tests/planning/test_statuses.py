@@ -71,12 +71,12 @@ def test_a_spent_time_limit_is_a_timeout_in_every_family(cell):
 @pytest.mark.parametrize("gap", ["ompl", "fast"])
 @pytest.mark.parametrize("status, reason", [("timeout", "time limit"), ("failed", "no path in 9 samples")])
 def test_kg_hybrid_takes_its_gaps_status(cell, monkeypatch, gap, status, reason):
-    """kg-hybrid's gap RRTConnect has the query's remaining time: its timeout is the query's, its giving up a failure."""
+    """kg-hybrid's gap RRTConnect has the query's remaining time: its timeout is the query's, giving up a failure."""
     checker, problem = cell
     status = PlanStatus(status)
     monkeypatch.setattr(hybrid.rrtconnect, "search", lambda *args, **kwargs: Search(None, status, reason, 0, 9))
-    monkeypatch.setattr(hybrid.ompl, "plan_ompl", lambda *args, **kwargs: PlanResult("rrtconnect", status, np.zeros((0, 6)),
-                                                                                    0.0, reason=reason))
+    given_up = PlanResult("rrtconnect", status, np.zeros((0, 6)), 0.0, reason=reason)
+    monkeypatch.setattr(hybrid.ompl, "plan_ompl", lambda *args, **kwargs: given_up)
     result = make_planner("kg-hybrid", model=StepToward(step=0.05), max_steps=1, gap=gap).plan(  # cannot connect
         checker, problem.start, problem.goal, time_limit=5.0, seed=0)
     assert result.status == status, result.reason

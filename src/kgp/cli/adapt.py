@@ -10,9 +10,9 @@ from typing import Annotated, Optional
 
 import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
-from kgp.cli._common import Force, Jobs, Seed, console, err_console
+from kgp.cli._common import Force, Jobs, Seed, err_console
+from kgp.cli._tables import Rows, key_values, print_rows
 
 
 def adapt(
@@ -46,7 +46,7 @@ def adapt(
         raise typer.Exit(130) from None
     finally:
         bar.stop()
-    console.print(_summary(result))
+    print_rows(_summary(result))
 
 
 class _Bar:
@@ -99,11 +99,9 @@ def _clock(seconds: float) -> str:
     return f"{minutes}:{seconds:02d}"
 
 
-def _summary(result) -> Table:
+def _summary(result) -> Rows:
     """What the adaptation did (a :class:`kgp.adapt.AdaptResult`), as a table."""
-    table = Table(title=f"adapt -> {result.out}" + (" (already done: nothing ran)" if result.already_done else ""))
-    table.add_column("")
-    table.add_column("value", justify="right")
+    table = key_values(f"adapt -> {result.out}" + (" (already done: nothing ran)" if result.already_done else ""), ("", "value"))
     table.add_row("oracle problems", f"{result.problems} ({result.solved} solved, {result.train_solved} for training)")
     table.add_row("oracle time", f"{result.oracle_s:.0f} s")
     table.add_row("training epochs", f"{result.epochs} (best {result.best_epoch}, validation {result.best_val_loss:.4g})")

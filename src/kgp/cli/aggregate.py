@@ -7,9 +7,9 @@ from typing import Annotated
 
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-from rich.table import Table
 
-from kgp.cli._common import Checker, Jobs, Seed, console, err_console
+from kgp.cli._common import Checker, Jobs, Seed, err_console
+from kgp.cli._tables import key_values, print_rows
 
 
 def aggregate(
@@ -59,9 +59,7 @@ def aggregate(
     finally:
         if progress.live.is_started:
             progress.stop()
-    table = Table(title=f"round {summary.round}: {data} -> {out}")
-    table.add_column("")
-    table.add_column("value", justify="right")
+    table = key_values(f"round {summary.round}: {data} -> {out}", ("", "value"))
     table.add_row("rollouts", str(summary.rollouts))
     table.add_row(f"solved by {planner}", f"{summary.rollouts_solved} ({summary.rollouts_solved / max(summary.rollouts, 1):.1%})")
     table.add_row("repaired steps per rollout", f"{summary.repair_rounds_mean:.2f}")
@@ -71,4 +69,4 @@ def aggregate(
     table.add_row("labelled by this run", str(summary.labelled_now))
     table.add_row("problems in file", str(summary.total))
     table.add_row("wall time", f"{summary.wall_s:.1f} s")
-    console.print(table)
+    print_rows(table)

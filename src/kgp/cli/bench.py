@@ -227,23 +227,12 @@ def _bench_model(rows, problems, model) -> tuple[Any, str]:
 
 def _print_summary(summary: dict[str, Any], run) -> None:
     """The paper's table and the success per workspace, on stdout."""
-    from rich.table import Table
-
     from kgp.bench.report import TABLE_HEADER, table_rows, workspace_rows
+    from kgp.cli._tables import print_table
 
-    table = Table(title=f"kgp bench: {summary['problems']} problems, {run.planned} run now in {run.wall_s:.1f} s on {run.workers} worker(s)")
-    for column in TABLE_HEADER:
-        table.add_column(column, justify="left" if column == "Planner" else "right")
-    for cells in table_rows(summary):
-        table.add_row(*cells)
-    console.print(table)
-    header, wrows = workspace_rows(summary)
-    per_ws = Table(title="success per workspace")
-    for column in header:
-        per_ws.add_column(column)
-    for cells in wrows:
-        per_ws.add_row(*cells)
-    console.print(per_ws)
+    print_table(f"kgp bench: {summary['problems']} problems, {run.planned} run now in {run.wall_s:.1f} s on {run.workers} worker(s)",
+                TABLE_HEADER, table_rows(summary))
+    print_table("success per workspace", *workspace_rows(summary))
 
 
 def _refuse_unrepairable(rows, workspaces: dict, network) -> None:
@@ -288,11 +277,11 @@ def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episo
     import time
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-    from rich.table import Table
 
     from kgp.bench.dynamic import TABLE_HEADER, make_episodes, make_rows, run_dynamic, table_rows, write_dynamic_report
     from kgp.human import load_scene_with_arm
     from kgp.collision import CollisionChecker
+    from kgp.cli._tables import print_table
     from kgp.errors import InputError
 
     if not workspace or len(workspace) != 1:
@@ -320,11 +309,8 @@ def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episo
     meta = {"workspace": scene.name, "motion": str(motion_path), "seed": seed, "checker": checker, "config": config.to_dict(),
             "model": model_name, "wall_s": time.perf_counter() - began, "cpus": os.cpu_count(), "workers": 1}
     summary = write_dynamic_report(out, runs, calls, [r.label for r in rows], meta)
-    table = Table(title=f"kgp bench --dynamic: {summary['episodes']} episodes in {scene.name}, {meta['wall_s']:.1f} s "
-                  f"(paper: {summary['paper_success_rate'] * 100:.1f}% success)")
-    for column in TABLE_HEADER:
-        table.add_column(column, justify="left" if column in ("Planner", "Statuses") else "right")
-    for cells in table_rows(summary):
-        table.add_row(*cells)
-    console.print(table)
+    statuses = TABLE_HEADER.index("Statuses")  # prose: "solved 3, timeout 2" may wrap
+    print_table(f"kgp bench --dynamic: {summary['episodes']} episodes in {scene.name}, {meta['wall_s']:.1f} s "
+                f"(paper: {summary['paper_success_rate'] * 100:.1f}% success)", TABLE_HEADER, table_rows(summary),
+                left=(0, statuses), wrap=(statuses,))
     console.print(f"wrote {out}/runs.csv, replans.csv, summary.md, summary.json")

@@ -7,9 +7,9 @@ from typing import Annotated, Optional
 
 import numpy as np
 import typer
-from rich.table import Table
 
 from kgp.cli._common import Force, Seed, console, err_console, refuse_overwrite
+from kgp.cli._tables import Rows, print_rows
 
 
 def demo(
@@ -60,9 +60,8 @@ def demo(
                     if rank and result.success and (best is None or (rank, len(result.waypoints)) > (best[0], len(best[2].waypoints))):
                         best = (rank, scene, result, start, goal)
         err_console.print(f"planned {queries} queries on {scene.name}")
-    table = Table(title=f"{queries * len(files)} random queries on {', '.join(f.stem for f in files)}")
-    for column in ("planner", "success", "median time (ms)", "mean flange path (m)"):
-        table.add_column(column, justify="left" if column == "planner" else "right")
+    table = Rows(f"{queries * len(files)} random queries on {', '.join(f.stem for f in files)}",
+                 ("planner", "success", "median time (ms)", "mean flange path (m)"))
     for name in names:
         done = [r for r in results[name] if r.success]
         table.add_row(
@@ -71,7 +70,7 @@ def demo(
             f"{np.median([r.planning_time_s for r in results[name]]) * 1000:.1f}",
             f"{np.mean([r.ee_path_length_m for r in done]):.3f}" if done else "-",
         )
-    console.print(table)
+    print_rows(table)
     out.mkdir(parents=True, exist_ok=True)
     if best is not None:
         _, scene, result, start, goal = best

@@ -10,9 +10,9 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-from rich.table import Table
 
 from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
+from kgp.cli._tables import Rows, key_values, print_rows
 
 #: Default budget per problem [s] of a fixed-budget run (``--converge off``, or a planner that is not anytime);
 #: docs/oracle.md ("Choosing --time") has the measurement behind it.
@@ -133,7 +133,7 @@ def oracle(
         if progress.live.is_started:  # stopping a bar that never started prints an empty line before the error
             progress.stop()
 
-    console.print(_summary_table(summary, out))
+    print_rows(_summary_table(summary, out))
 
 
 def _progress() -> Progress:
@@ -151,11 +151,9 @@ def _progress() -> Progress:
     return Progress(*columns, console=err_console, transient=False)
 
 
-def _summary_table(summary, out: Path) -> Table:
+def _summary_table(summary, out: Path) -> Rows:
     """What the run did (a :class:`kgp.oracle.run.RunSummary`), as a table."""
-    table = Table(title=f"oracle -> {out}")
-    table.add_column("")
-    table.add_column("value", justify="right")
+    table = key_values(f"oracle -> {out}", ("", "value"))
     table.add_row("problems in file", str(summary.total))
     table.add_row("planned now", str(summary.planned))
     table.add_row("solved in file", f"{summary.solved} ({summary.solved / max(summary.total, 1):.1%})")
@@ -188,9 +186,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
         f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, checker {s.checker}, "
         f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, queries {s.queries}, created {data.attrs.get('created_utc')}"
     )
-    table = Table(title="problems")
-    for column in ("workspace", "train", "test", "solved", "success", "cost ee [m]", "time [s]"):
-        table.add_column(column, justify="left" if column == "workspace" else "right")
+    table = Rows("problems", ("workspace", "train", "test", "solved", "success", "cost ee \\[m]", "time \\[s]"))
     names = list(data.workspaces) + ["all"]
     for name in names:
         mask = np.ones(len(data), dtype=bool) if name == "all" else data.workspace == name
@@ -205,7 +201,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
             f"{np.nanmean(data.cost_ee_m[solved]):.3f}" if solved.any() else "-",
             f"{np.mean(data.planning_time_s[mask]):.2f}" if count else "-",
         )
-    console.print(table)
+    print_rows(table)
     if data.motion is not None or data.human is not None:
         where = data.motion.describe() if data.motion is not None else "no stored motion"
         line = f"human: arm poses for {len(data)} problems from {where}"

@@ -7,9 +7,9 @@ from typing import Annotated, Optional
 
 import numpy as np
 import typer
-from rich.table import Table
 
 from kgp.cli._common import Checker, Force, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
+from kgp.cli._tables import key_values, print_rows
 
 PlannerName = Annotated[str, typer.Option("--planner", help="kg-b, kg-a, kg-b-lsc, kg-hybrid, rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar, rrtconnect-simplify (RRTConnect then OMPL's simplification: MoveIt's default pipeline), rrtconnect-fast.")]
 def plan(
@@ -66,7 +66,7 @@ def plan(
             result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
             if result.success:
                 break
-    table = Table(title=f"{planner} on {scene.name}", show_header=False)
+    table = key_values(f"{planner} on {scene.name}")
     table.add_row("status", ("[green]" if result.success else "[red]") + result.status + ("" if not result.reason else f" ({result.reason})"))
     table.add_row("start \\[rad]", np.array2string(q_start, precision=3, separator=", "))
     table.add_row("goal \\[rad]", np.array2string(q_goal, precision=3, separator=", "))
@@ -82,7 +82,7 @@ def plan(
         table.add_row("network calls", str(result.network_calls))
     if result.repaired:
         table.add_row("repaired stretches", ", ".join(f"{i}-{j}" for i, j in result.repaired))
-    console.print(table)
+    print_rows(table)
     _write_outputs(result, scene, planner, (q_start, q_goal), out, trajectory, trajectory_format, render,
                    posed.workspace_path if posed is not None else workspace, look)
     if not result.success:
@@ -141,7 +141,7 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
         if key == "trajectory":
             from kgp.cli.trajectory import summary_table
 
-            console.print(summary_table(timing, f"trajectory ({trajectory_format})"))
+            print_rows(summary_table(timing, f"trajectory ({trajectory_format})"))
         console.print(f"wrote {path}")
     for key, path, what in (("trajectory", trajectory, "trajectory to write"), ("render", render, "motion to render")):
         if path is not None and key not in wanted:

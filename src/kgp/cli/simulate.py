@@ -7,10 +7,10 @@ from typing import Annotated, Optional
 
 import numpy as np
 import typer
-from rich.table import Table
 
 from kgp._io import staged_outputs
 from kgp.cli._common import Checker, Force, ModelPath, Seed, check_outputs, console, query
+from kgp.cli._tables import key_values, print_rows
 
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
@@ -66,7 +66,7 @@ def simulate(
         q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
     latencies = result.replan_latencies_s
-    table = Table(title=f"{planner}{' (no re-planning)' if no_replan else ''} on {scene.name}, motion from t0 = {t0:g} s", show_header=False)
+    table = key_values(f"{planner}{' (no re-planning)' if no_replan else ''} on {scene.name}, motion from t0 = {t0:g} s")
     table.add_row("status", ("[green]" if result.success else "[red]") + result.status + (f" ({result.reason})" if result.reason else ""))
     table.add_row("start \\[rad]", np.array2string(q_start, precision=3, separator=", "))
     table.add_row("goal \\[rad]", np.array2string(q_goal, precision=3, separator=", "))
@@ -79,7 +79,7 @@ def simulate(
         table.add_row("re-plan latency", f"median {np.median(latencies) * 1000:.1f} ms, p95 {np.percentile(latencies, 95) * 1000:.1f} ms, "
                       f"max {latencies.max() * 1000:.1f} ms")
     table.add_row("executed flange path", f"{result.path_cost_m:.3f} m")
-    console.print(table)
+    print_rows(table)
     wanted = [path for path in (out, render) if path is not None]
     with staged_outputs(wanted) as staged:  # both or neither
         if out is not None:

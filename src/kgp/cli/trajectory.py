@@ -13,9 +13,9 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.table import Table
 
 from kgp.cli._common import Force, console, refuse_overwrite
+from kgp.cli._tables import Rows, key_values, print_rows
 
 FormatOption = Annotated[Optional[str], typer.Option("--format", help="csv, json (ROS JointTrajectory layout) or urscript (servoj stream); default: from the suffix (.csv, .json, .script/.urscript).")]
 
@@ -36,9 +36,9 @@ def timed(waypoints, out: Path, fmt: str | None = None, rate: float = 500.0, vel
     return trajectory, fmt
 
 
-def summary_table(trajectory, title: str, checked=None) -> Table:
+def summary_table(trajectory, title: str, checked=None) -> Rows:
     limits = trajectory.limits
-    table = Table(title=title, show_header=False)
+    table = key_values(title)
     table.add_row("samples", f"{len(trajectory)} at {trajectory.rate_hz:g} Hz")
     table.add_row("duration", f"{trajectory.duration_s:.3f} s")
     table.add_row("time-optimal (stop at waypoints)", f"{trajectory.optimal_duration_s:.3f} s (x{trajectory.duration_ratio:.3f})")
@@ -88,7 +88,7 @@ def trajectory(
     checked = Checked(robot.name, None if unchecked else scene.name)
     source = {"path": str(path), "workspace": data.get("workspace"), "planner": data.get("planner")}
     result, written = timed(waypoints, out, fmt, rate, velocity_scale, acceleration_scale, jerk, source, checked)
-    console.print(summary_table(result, f"{path.name} -> {out.name} ({written})", checked))
+    print_rows(summary_table(result, f"{path.name} -> {out.name} ({written})", checked))
     console.print(f"wrote {out}")
 
 

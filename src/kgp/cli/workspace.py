@@ -7,9 +7,9 @@ from typing import Annotated, Optional
 
 import numpy as np
 import typer
-from rich.table import Table
 
 from kgp.cli._common import Force, Seed, check_outputs, console, parse_configuration, refuse_overwrite
+from kgp.cli._tables import Rows, print_rows
 
 app = typer.Typer(rich_markup_mode=None, help="Write, check and render workspace YAML files.", no_args_is_help=True)
 
@@ -98,9 +98,7 @@ def check(
     from kgp.collision import CollisionChecker, workspace_stats
     from kgp.workspace import load_workspace
 
-    table = Table(title="workspaces")
-    for column in ("file", "name", "obstacles", "free", "non-trivial pairs"):
-        table.add_column(column, justify="right" if column in ("obstacles", "free", "non-trivial pairs") else "left")
+    table = Rows("workspaces", ("file", "name", "obstacles", "free", "non-trivial pairs"), left=(0, 1))
     for path in paths:
         workspace = load_workspace(path)
         with CollisionChecker(workspace) as checker:
@@ -109,7 +107,7 @@ def check(
             str(path), workspace.name, str(len(workspace.obstacles)), f"{stats.free_fraction:.1%}",
             "-" if stats.pairs == 0 else f"{stats.nontrivial_fraction:.1%} of {stats.pairs}",
         )
-    console.print(table)
+    print_rows(table)
 
 
 @app.command("show")
