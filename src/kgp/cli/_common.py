@@ -141,7 +141,7 @@ def parse_configuration(text: str, degrees: bool = False, what: str = "configura
     return np.radians(values) if degrees else values
 
 
-ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint, or a shipped model: kg-static (the default) or kg-dynamic (trained with the worker's arm).")]
+ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint, or a shipped model: kg-general (the default: the scene families and the disassembly cell), kg-static (the paper's disassembly cell) or kg-dynamic (trained with the worker's arm).")]
 
 
 def query_configuration(text: str, what: str, degrees: bool, checker) -> np.ndarray | None:

@@ -7,19 +7,22 @@ from pathlib import Path
 
 from kgp.errors import InputError
 
-#: The shipped models by name (docs/results.md): ``kg-static``, trained on the 12 shipped
-#: training workspaces, and ``kg-dynamic``, trained with the worker's arm in ws01 (human nodes).
-SHIPPED_MODELS = {"kg-static": "kg-static.pt", "kg-dynamic": "kg-dynamic.pt"}
-#: The default model.
-SHIPPED_MODEL = SHIPPED_MODELS["kg-static"]
+#: The shipped models by name (docs/results.md): ``kg-general`` (the default), ``kg-static`` fine-tuned on
+#: generated scenes of the five scene families beside the disassembly data; ``kg-static``, trained on the 12
+#: shipped training workspaces (the paper's tables); ``kg-dynamic``, trained with the worker's arm in ws01
+#: (human nodes).
+SHIPPED_MODELS = {"kg-general": "kg-general.pt", "kg-static": "kg-static.pt", "kg-dynamic": "kg-dynamic.pt"}
+#: The default model's name and file.
+DEFAULT_MODEL = "kg-general"
+SHIPPED_MODEL = SHIPPED_MODELS[DEFAULT_MODEL]
 
 
-def shipped_model_path(name: str = "kg-static") -> Path:
+def shipped_model_path(name: str = DEFAULT_MODEL) -> Path:
     return Path(str(resources.files("kgp") / "assets" / "models" / SHIPPED_MODELS[name]))
 
 
 def resolve_model(path: Path | str | None, robot: str = "ur5e"):
-    """Load ``path`` (a checkpoint file, a shipped model's name, or None for ``kg-static``)
+    """Load ``path`` (a checkpoint file, a shipped model's name, or None for the default, ``kg-general``)
     as a network with ``predict``.
 
     Planning feeds the network batches of two graphs; one torch thread is
@@ -35,9 +38,10 @@ def resolve_model(path: Path | str | None, robot: str = "ur5e"):
 
 
 def model_file(path: Path | str | None) -> Path:
-    """The checkpoint file a ``--model`` value names: a file, a shipped model's name, or None (``kg-static``)."""
+    """The checkpoint file a ``--model`` value names: a file, a shipped model's name, or None (the default,
+    ``kg-general``)."""
     if path is None:
-        path = "kg-static"
+        path = DEFAULT_MODEL
     if str(path) in SHIPPED_MODELS and not Path(path).exists():
         name = str(path)
         path = shipped_model_path(name)
