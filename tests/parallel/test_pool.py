@@ -76,8 +76,11 @@ def test_no_more_processes_than_tasks():
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_a_failing_task_raises_its_error_in_the_writer(jobs):
     workers = open_workers(_setup, None, jobs=jobs)
+    # every task fails: in this process the first one's error is raised; among two workers,
+    # whichever finishes first (under load task 1 can beat task 0)
+    first = "task 0 failed" if jobs == 1 else "task [0-2] failed"
     try:
-        with pytest.raises(ValueError, match="task 0 failed"):
+        with pytest.raises(ValueError, match=first):
             list(run_all(workers, _fails, range(3)))
     finally:
         workers.close()
