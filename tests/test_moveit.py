@@ -18,6 +18,7 @@ from kgp.errors import SceneError
 from kgp.moveit import import_scene, sanitized
 
 from conftest import REPO
+from moveit_mutations import import_every_mutation
 
 ASSETS = REPO / "tests" / "assets" / "moveit"
 SCENE, REQUEST = ASSETS / "cell_scene.yaml", ASSETS / "cell_request.yaml"
@@ -205,49 +206,15 @@ def test_a_malformed_scene_is_refused_with_one_line(tmp_path, capsys, change, ne
     assert err.count("\n") == 1 and err.startswith("kgp: error: ") and needle in err and not out.exists()
 
 
-def node_paths(node, prefix=()):
-    """Every key path of a parsed YAML document, the root included."""
-    yield prefix
-    children = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
-    for key, child in children:
-        yield from node_paths(child, prefix + (key,))
-
-
 def test_every_single_mutation_of_scene_and_request_is_imported_or_refused_in_one_line():
     """Each node of both files deleted or replaced by junk of another type: kgp's own error or a valid result, nothing else."""
-    from kgp.errors import InputError
-    from kgp.moveit import parse_base, request_query, scene_obstacles
+    from kgp.moveit import parse_base
     from kgp.robot import get_robot
-    from kgp.workspace import Workspace
 
     scene, request = yaml.safe_load(SCENE.read_text()), yaml.safe_load(REQUEST.read_text())
     base, joints = parse_base(BASE), get_robot("ur5").joint_names
     junk = [None, "x", [], {}, -1.0, 1e308, True, [1, 2]]
-    cases = 0
-    for which, document in (("scene", scene), ("request", request)):
-        for path in list(node_paths(document)):
-            for value in ["<delete>", *junk]:
-                changed = copy.deepcopy(document)
-                if not path:
-                    changed = value
-                else:
-                    parent = changed
-                    for key in path[:-1]:
-                        parent = parent[key]
-                    if value == "<delete>":
-                        parent.pop(path[-1])
-                    else:
-                        parent[path[-1]] = value
-                cases += 1
-                try:
-                    if which == "scene":
-                        Workspace("cell", obstacles=tuple(scene_obstacles(changed, base)), robot="ur5")
-                        request_query(request, changed, joints)
-                    else:
-                        request_query(changed, scene, joints)
-                except InputError as exc:
-                    assert "\n" not in str(exc), (which, path, value)
-    assert cases > 3000
+    assert import_every_mutation(scene, request, base, joints, junk) > 3000
 
 
 def start_state(d):

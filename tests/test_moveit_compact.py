@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 import yaml
 
-from kgp.errors import InputError, SceneError
-from kgp.moveit import import_scene, parse_base, request_query, scene_obstacles
-from kgp.workspace import Workspace
+from kgp.errors import SceneError
+from kgp.moveit import import_scene, parse_base, scene_obstacles
 
 from conftest import REPO
+from moveit_mutations import import_every_mutation
 
 ASSETS = REPO / "tests" / "assets" / "moveit"
 SCENE, REQUEST = ASSETS / "cell_scene.yaml", ASSETS / "cell_request.yaml"
@@ -205,35 +205,5 @@ def test_a_left_out_header_is_world_where_the_scene_has_it_else_the_planning_fra
 def test_every_single_mutation_of_the_compact_files_is_imported_or_refused_in_one_line():
     """Each node of both compact files deleted or replaced by junk (lists of the wrong length included)."""
     scene, request = yaml.safe_load(COMPACT_SCENE.read_text()), yaml.safe_load(COMPACT_REQUEST.read_text())
-    base = parse_base(BASE)
     junk = [None, "x", [], {}, -1.0, float("nan"), True, [1, 2], [0, 0, 0, 1, 0], [0, 0, 0, 1]]
-    cases = 0
-    for which, document in (("scene", scene), ("request", request)):
-        for path in list(node_paths(document)):
-            for value in ["<delete>", *junk]:
-                changed = copy.deepcopy(document)
-                parent = changed
-                for key in path[:-1]:
-                    parent = parent[key]
-                if value == "<delete>":
-                    parent.pop(path[-1])
-                else:
-                    parent[path[-1]] = value
-                cases += 1
-                try:
-                    if which == "scene":
-                        Workspace("cell", obstacles=tuple(scene_obstacles(changed, base)), robot="ur5")
-                        request_query(request, changed, JOINTS)
-                    else:
-                        request_query(changed, scene, JOINTS)
-                except InputError as exc:
-                    assert "\n" not in str(exc), (which, path, value)
-    assert cases > 1500
-
-
-def node_paths(node, prefix=()):
-    """Every key path of a parsed YAML document below the root."""
-    children = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
-    for key, child in children:
-        yield prefix + (key,)
-        yield from node_paths(child, prefix + (key,))
+    assert import_every_mutation(scene, request, parse_base(BASE), JOINTS, junk, root=False) > 1500
