@@ -237,10 +237,10 @@ def run_driver(cases: list[dict], folder: Path) -> dict[str, dict]:
     return done
 
 
-def check(result: dict, case: dict) -> None:
-    """The rule every case must follow; ``case["accept"]`` checks a run that exited 0."""
-    where = f"{case['id']} {case.get('what', '')}: code {result['code']}, stderr {result['err'][-600:]!r}"
-    assert result["seconds"] < TIME_BOUND_S, where
+def check(result: dict, case: dict, time_bound_s: float = TIME_BOUND_S) -> None:
+    """The rule every case must follow, within ``time_bound_s``; ``case["accept"]`` checks a run that exited 0."""
+    where = f"{case['id']} {case.get('what', '')}: code {result['code']}, {result['seconds']:.1f} s, stderr {result['err'][-600:]!r}"
+    assert result["seconds"] < time_bound_s, where
     assert "Traceback" not in result["err"] and "internal error" not in result["err"], where
     code = result["code"]
     if code == 0:

@@ -29,7 +29,7 @@ import numpy as np
 import yaml
 
 from conftest import REPO, SHIPPED
-from test_fuzz import EXAMPLES, ODD_NAMES, SEED, digest, mutate_yaml, one_error_line, run_driver
+from test_fuzz import EXAMPLES, ODD_NAMES, SEED, check, digest, mutate_yaml, run_driver
 
 #: Bound of every run [s], and of the driver's peak memory over what it held before the first case [MiB].
 TIME_BOUND_S = 5.0
@@ -172,18 +172,6 @@ def problem_text(workspace: str, r: random.Random, mild: bool = False) -> str:
 
 
 # -- outcomes -------------------------------------------------------------------------------------
-def check(result: dict, case: dict) -> None:
-    where = f"{case['id']} {case.get('what', '')}: code {result['code']}, {result['seconds']:.1f} s, stderr {result['err'][-600:]!r}"
-    assert result["seconds"] < TIME_BOUND_S, where
-    assert "Traceback" not in result["err"] and "internal error" not in result["err"], where
-    if result["code"] == 0:
-        case["accept"](result)
-    elif result["code"] == 1 and case.get("may_fail"):
-        assert "status" in result["out"] and "kgp: error" not in result["err"], where
-    else:
-        assert result["code"] == 2 and one_error_line(result), where
-
-
 def accept_robot(workspace_path: Path):
     """What ``workspace check`` accepted: its robot loads here too, within every rule of a robot URDF."""
 
@@ -308,7 +296,7 @@ def test_fuzz_urdfs_scenes_requests_and_problems(tmp_path):
     assert digest(inputs) == before, "a command changed its input file"
     baseline = results["warm-0"]["peak_mib"]
     for case in cases[1:]:
-        check(results[case["id"]], case)
+        check(results[case["id"]], case, TIME_BOUND_S)
     peak = max(row["peak_mib"] for row in results.values())
     assert peak - baseline < MEMORY_GROWTH_MIB, (baseline, peak)
     kinds = sorted({c["id"].split("-")[0] for c in cases[1:]})

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from conftest import SHIPPED
-from test_fuzz import EXAMPLES, SEED, digest, one_error_line, run_driver
+from test_fuzz import EXAMPLES, SEED, check, digest, run_driver
 
 #: Bound of every run [s], and of the driver's peak memory over what it held after the warm-up [MiB].
 TIME_BOUND_S = 5.0
@@ -135,18 +135,6 @@ def options(r: random.Random, mild: bool = False) -> dict:
 
 
 # -- outcomes -------------------------------------------------------------------------------------
-def check(result: dict, case: dict) -> None:
-    where = f"{case['id']} {case.get('what', '')}: code {result['code']}, {result['seconds']:.1f} s, stderr {result['err'][-600:]!r}"
-    assert result["seconds"] < TIME_BOUND_S, where
-    assert "Traceback" not in result["err"] and "internal error" not in result["err"], where
-    if result["code"] == 0:
-        case["accept"](result)
-    elif result["code"] == 1 and case.get("may_fail"):
-        assert "status" in result["out"] and "kgp: error" not in result["err"], where
-    else:
-        assert result["code"] == 2 and one_error_line(result), where
-
-
 def read_samples(out: Path, fmt: str):
     """(q, dq or None, ddq or None, the file's text or document) of a written trajectory."""
     from kgp.trajectory.export import read_trajectory_csv
@@ -280,7 +268,7 @@ def test_fuzz_path_files_trajectory_options_and_pose_goals(tmp_path):
     results = run_driver([{k: v for k, v in c.items() if k in ("id", "argv")} for c in cases], tmp_path)
     assert digest(inputs) == before, "a command changed its input file"
     for case in cases[2:]:
-        check(results[case["id"]], case)
+        check(results[case["id"]], case, TIME_BOUND_S)
     baseline = results["warm-1"]["peak_mib"]
     peak = max(row["peak_mib"] for row in results.values())
     assert peak - baseline < MEMORY_GROWTH_MIB, (baseline, peak)
