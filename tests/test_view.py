@@ -116,16 +116,25 @@ def test_the_page_draws_the_scene_offline(tmp_path):
     assert found[0] > 0.005, f"no robot in the picture ({found[0]:.4f} of the pixels)"
     assert found[1] > 0.02, f"no table in the picture ({found[1]:.4f} of the pixels)"
 
-@needs_browser
-def test_a_taken_port_is_refused_in_one_line(tmp_path):
+
+def _on_a_taken_port(tmp_path, *command: str) -> tuple[subprocess.CompletedProcess, int]:
+    """``kgp COMMAND... --port P`` run while a listening socket holds P on 127.0.0.1; ``{workspace}``
+    in ``command`` becomes a disassembly cell's file. (result, P)."""
     workspace = tmp_path / "cell.yaml"
     save_workspace(make_workspace("disassembly", 0, name="cell"), workspace)
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as holder:
         holder.bind(("127.0.0.1", 0))
         holder.listen()
         port = holder.getsockname()[1]
-        result = subprocess.run([sys.executable, "-m", "kgp", "view", str(workspace), "--port", str(port)],
-                                capture_output=True, text=True, timeout=120)
+        args = [part.format(workspace=workspace) for part in command]
+        result = subprocess.run([sys.executable, "-m", "kgp", *args, "--port", str(port)], capture_output=True, text=True,
+                                timeout=120)
+    return result, port
+
+
+@needs_browser
+def test_a_taken_port_is_refused_in_one_line(tmp_path):
+    result, port = _on_a_taken_port(tmp_path, "view", "{workspace}")
     assert result.returncode == 2
     assert result.stderr.strip() == f"kgp: error: port {port} on 127.0.0.1 is in use; give another with --port"
 
@@ -158,13 +167,6 @@ def test_commands_that_do_not_view_import_no_viewer():
 
 @pytest.mark.skipif(importlib.util.find_spec("viser") is None, reason="needs the view extra")
 def test_plan_view_refuses_a_taken_port_before_planning(tmp_path):
-    workspace = tmp_path / "cell.yaml"
-    save_workspace(make_workspace("disassembly", 0, name="cell"), workspace)
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as holder:
-        holder.bind(("127.0.0.1", 0))
-        holder.listen()
-        port = holder.getsockname()[1]
-        result = subprocess.run([sys.executable, "-m", "kgp", "plan", "-w", str(workspace), "--planner", "rrt", "--view",
-                                 "--port", str(port)], capture_output=True, text=True, timeout=120)
+    result, port = _on_a_taken_port(tmp_path, "plan", "-w", "{workspace}", "--planner", "rrt", "--view")
     assert result.returncode == 2 and "status" not in result.stdout  # refused before any planning
     assert result.stderr.strip() == f"kgp: error: port {port} on 127.0.0.1 is in use; give another with --port"
