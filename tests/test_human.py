@@ -168,6 +168,16 @@ def test_reaches_follow_minimum_jerk(motions):
         assert 0.2 < speed.max() < 3.0  # a worker's hand, not a robot's
 
 
+def test_joints_keep_to_the_body_and_hand_speeds(motions):
+    """The elbow and wrist within the body's 1.6 m/s, the hand tip within the hand's 2.0 m/s (the bounded
+    prediction's ISO/TS 15066 speeds), on every seed: the synthesiser slows a reach that would be faster."""
+    from kgp.human.synthesis import BODY_SPEED_M_S, HAND_SPEED_M_S
+
+    for _arm, motion in motions.values():
+        speed = np.linalg.norm(np.diff(motion.joints, axis=0), axis=2) / np.diff(motion.times)[:, None]
+        assert speed[:, 1:3].max() <= BODY_SPEED_M_S and speed[:, 3].max() <= HAND_SPEED_M_S
+
+
 def test_some_reaches_enter_the_robots_space(motions, cell):
     base = np.asarray(cell.base)
     for _arm, motion in motions.values():

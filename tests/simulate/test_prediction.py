@@ -14,7 +14,7 @@ from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.prediction import BoundedPrediction
 from kgp.simulate.scene import ArmScene
-from kgp.simulate.separation import Separation
+from kgp.simulate.separation import Separation, arm_axes
 
 from scenario import GOAL, START, WORKSPACE, crossing_motion
 from standin import StepToward
@@ -66,6 +66,24 @@ def test_the_reachable_set_holds_the_true_arm(checker, rng):
         outside = np.array([prediction.first_reached(q[None], np.array([s])) is None for q, s in zip(qs, later)])
         assert all(checker.first_invalid_among(q[None], motion.at(np.array([s]))) is None
                    for q, s in zip(qs[outside], later[outside]))
+
+
+def test_the_shipped_motion_keeps_to_the_default_speed_bounds():
+    """Every point of every capsule's axis of workspaces/dynamic/ws01-worker.csv moves no faster than the
+    bound the default bounded prediction gives that capsule (upper arm and forearm 1.6 m/s, hand 2.0 m/s):
+    the reachable set's proof covers the shipped motion. Checked at 8 times the motion's rate (between
+    samples the joints are interpolated linearly, so the axes' ends are not)."""
+    from kgp.human import load_scene_with_arm
+
+    from conftest import SHIPPED
+
+    scene, motion, _path = load_scene_with_arm(SHIPPED / "dynamic" / "ws01-worker.yaml")
+    config = SimulationConfig(timed=True, prediction="bounded")
+    bounds = np.array([config.body_speed_m_s, config.body_speed_m_s, config.hand_speed_m_s])
+    times = np.linspace(motion.start, motion.end, 8 * (len(motion) - 1) + 1)
+    axes = arm_axes(scene.human.lengths, motion.at(times))  # (T, 3, 2, 3)
+    speeds = np.linalg.norm(np.diff(axes, axis=0), axis=-1).max(axis=-1) / np.diff(times)[:, None]  # (T-1, 3)
+    assert np.all(speeds.max(axis=0) <= bounds), speeds.max(axis=0)
 
 
 def test_a_bounded_robot_never_touches_the_arm_while_moving(checker):

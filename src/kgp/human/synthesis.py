@@ -26,6 +26,14 @@ if TYPE_CHECKING:
 
 #: Lowest sample rate the synthesiser writes [Hz]: a 1 m/s reach moves <= 3.3 cm per sample.
 MIN_RATE = 30.0
+#: Largest speeds [m/s] of the synthesised joints: the elbow and the wrist (the ends of the upper arm's
+#: and the forearm's axes) within the body's speed and the hand tip within the hand's, ISO/TS 15066's
+#: values via ISO 13855 that the bounded prediction assumes (:class:`kgp.simulate.SimulationConfig`'s
+#: ``body_speed_m_s``, ``hand_speed_m_s``); a reach that would be faster is made slower.
+BODY_SPEED_M_S, HAND_SPEED_M_S = 1.6, 2.0
+#: Fraction of those speeds a reach keeps to: the joints are interpolated linearly between samples,
+#: which moves the capsules' axis ends a little off the joints.
+SPEED_MARGIN = 0.95
 
 
 def table_top(workspace: Workspace) -> float:
@@ -168,13 +176,28 @@ class _Synthesizer:
         """Poses (N, 4, 3) of a minimum-jerk reach, samples after the start to the end; None if it hits something."""
         distance = float(np.linalg.norm(hand1 - hand0))
         seconds = float(np.clip((0.45 + 0.9 * distance) * self.rng.uniform(0.85, 1.2), 0.4, 2.5))
-        count = max(2, round(seconds * self.rate))
-        s = minimum_jerk(np.arange(1, count + 1) / count)
-        lift = self.rng.uniform(0.0, 0.12) * min(1.0, distance / 0.4) * 4.0 * s * (1.0 - s)  # hands arc up a little
-        hands = hand0 + s[:, None] * (hand1 - hand0)
-        hands[:, 2] += lift
-        poses = arm_poses(self.arm, hands, swivel0 + s * (swivel1 - swivel0), self.facing)
+        height = self.rng.uniform(0.0, 0.12) * min(1.0, distance / 0.4)  # hands arc up a little
+        for _ in range(8):
+            count = max(2, round(seconds * self.rate))
+            s = minimum_jerk(np.arange(1, count + 1) / count)
+            hands = hand0 + s[:, None] * (hand1 - hand0)
+            hands[:, 2] += height * 4.0 * s * (1.0 - s)
+            poses = arm_poses(self.arm, hands, swivel0 + s * (swivel1 - swivel0), self.facing)
+            # the elbow swings fast where the shoulder-wrist line turns past the vertical: a slower reach
+            over = self.overspeed(np.concatenate([self.pose(hand0, swivel0)[None], poses]))
+            if over <= 1.0:
+                break
+            seconds *= over * 1.02
+        else:
+            return None
         return poses if np.all(self.surroundings.poses_ok(poses, self.radii)) else None
+
+    def overspeed(self, poses: np.ndarray) -> float:
+        """Largest ratio of a joint's speed between samples of ``poses`` (N, 4, 3) to its bound (the elbow and
+        wrist :data:`BODY_SPEED_M_S`, the hand tip :data:`HAND_SPEED_M_S`, times :data:`SPEED_MARGIN`)."""
+        speeds = np.linalg.norm(np.diff(poses[:, 1:], axis=0), axis=-1) * self.rate
+        bounds = SPEED_MARGIN * np.array([BODY_SPEED_M_S, BODY_SPEED_M_S, HAND_SPEED_M_S])
+        return float(np.max(speeds / bounds)) if len(speeds) else 0.0
 
     def run(self, samples: int) -> np.ndarray:
         swivel = math.radians(25.0)
