@@ -35,17 +35,27 @@ def _states(rng, count: int) -> np.ndarray:
     return START + rng.uniform(0, 1, (count, 1)) * (GOAL - START) + rng.normal(0, 0.4, (count, 6))
 
 
-def test_the_separation_agrees_with_the_checker(checker, rng):
-    """Among states clear of the boxes, a state touches the arm exactly where its distance to it is <= 0."""
+@pytest.mark.parametrize("tool", [None, "robotiq-2f85-open"])
+def test_the_separation_agrees_with_the_checker(checker, rng, tool):
+    """Among states clear of the boxes, a state touches the arm exactly where its distance to it is <= 0;
+    with a tool on the flange its capsules count too (the checker packs them with the robot's): the
+    distance is never more than the bare robot's, and less where the tool is nearest."""
     motion = crossing_motion(leave_at=2.0)
-    separation = Separation(checker)
     qs = _states(rng, 400)
     poses = motion.at(rng.uniform(0.0, 3.0, len(qs)))
-    distance = separation.to_poses(qs, poses).min(axis=1)
+    bare = Separation(checker).to_poses(qs, poses).min(axis=1)
+    if tool is not None:
+        from kgp.tool import get_tool
+
+        checker = CollisionChecker(dataclasses.replace(WORKSPACE, tool=get_tool(tool)))
+    distance = Separation(checker).to_poses(qs, poses).min(axis=1)
     static = checker.with_human(None).is_valid_batch(qs)
     touching = np.array([checker.first_invalid_among(q[None], pose[None]) is not None for q, pose in zip(qs, poses)])
     assert np.array_equal(touching[static], distance[static] <= 0)
     assert touching[static].any() and (~touching[static]).any()  # both kinds drawn
+    if tool is not None:
+        assert np.all(distance <= bare + 1e-12) and np.any(distance < bare - 1e-3)
+        checker.close()
 
 
 def test_the_reachable_set_holds_the_true_arm(checker, rng):
