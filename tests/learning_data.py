@@ -50,7 +50,7 @@ def make_dataset(tmp_path: Path, per: int = 6, seed: int = 0, names=("ws01", "sm
                     OracleRecord(
                         workspace=name, index=index, seed=int(rng.integers(1 << 62)), start=start, goal=goal,
                         split="test" if index % test_every == test_every - 1 else "train", status="solved",
-                        planning_time_s=0.01, cost_ee_m=ee_path_length(path, workspace.base),
+                        planning_time_s=0.01, cost_ee_m=ee_path_length(path, workspace.base, robot=checker.robot),
                         cost_joint_rad=joint_path_length(path), waypoints=path,
                     )
                 )

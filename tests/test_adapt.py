@@ -41,12 +41,12 @@ def adapted(shelf_cell):
 
 
 def test_the_adapted_model_is_a_checkpoint_that_records_its_origin_and_plans(adapted, shelf_cell, tmp_path, capsys):
-    record = load_checkpoint(adapted)["adapted"]
+    record = load_checkpoint(adapted, "ur5e")["adapted"]
     base = model_file(None)
     assert record["from"] == {"path": str(base), "sha256": sha256_file(base)}
     assert record["cell"]["name"] == "shelf-12345" and record["cell"]["path"] == str(shelf_cell)
     assert record["problems"] == 6 and record["epochs"] == 1 and record["queries"] == "mixed"
-    load_model(adapted)  # the network loads like any other checkpoint
+    load_model(adapted, "ur5e")  # the network loads like any other checkpoint
     work = work_folder(adapted)
     assert (work / ORACLE_FILE).is_file() and (work / TRAIN_DIR / "best.pt").is_file()
     assert read_dataset(work / ORACLE_FILE).settings.queries == "mixed"
@@ -83,7 +83,7 @@ def test_an_interrupted_adaptation_resumes_without_planning_again(tmp_path):
     assert read_dataset(work / ORACLE_FILE).settings.queries == "uniform"  # the default
     assert set(phases) == {"train"}  # the oracle did not run again
     assert sha256_file(work / ORACLE_FILE) == oracle
-    assert result.problems == 6 and result.epochs == 1 and load_checkpoint(out)["adapted"]["problems"] == 6
+    assert result.problems == 6 and result.epochs == 1 and load_checkpoint(out, "ur5e")["adapted"]["problems"] == 6
 
 
 @pytest.mark.parametrize(

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import link_frames, penetration, sphere_centres, sphere_radii
+from kgp.clearance import chain_frames, penetration, sphere_centres, sphere_radii
 from kgp.distances import box_arrays, box_signed_distance
 from kgp.collision import CollisionChecker
-from kgp.robot import CAPSULES, LINK_NAMES
-from kgp.robot import link_frames as numpy_link_frames
+from kgp.robot import CAPSULES, LINK_NAMES, UR5E
 from kgp.workspace import Box, load_workspace
 
 from conftest import SHIPPED
@@ -19,15 +18,15 @@ from conftest import SHIPPED
 def test_torch_kinematics_equal_the_numpy_ones(rng):
     q = rng.uniform(-np.pi, np.pi, (50, 6))
     base = np.array([0.2, -0.1, 0.05])
-    ours = link_frames(torch.tensor(q), torch.tensor(base)).numpy()
-    np.testing.assert_allclose(ours, numpy_link_frames(q, base), atol=1e-12)
+    ours = chain_frames(torch.tensor(q), torch.tensor(base), robot=UR5E).numpy()
+    np.testing.assert_allclose(ours, UR5E.link_frames(q, base), atol=1e-12)
 
 
 def test_spheres_lie_on_the_capsule_axes_and_cover_them_densely(rng):
     q = rng.uniform(-np.pi, np.pi, (5, 6))
-    centres = sphere_centres(torch.tensor(q)).numpy()
-    radii = sphere_radii(torch.float64).numpy()
-    frames = numpy_link_frames(q)
+    centres = sphere_centres(torch.tensor(q), robot=UR5E).numpy()
+    radii = sphere_radii(torch.float64, robot=UR5E).numpy()
+    frames = UR5E.link_frames(q)
     index = 0
     for capsule in CAPSULES:
         frame = frames[:, LINK_NAMES.index(capsule.link)]
@@ -76,8 +75,8 @@ def test_no_penalty_with_a_5_mm_margin_means_no_box_contact(name, rng):
     n = len(q)
     base, centre, rotation, half, mask = (a.expand(n, *a.shape[1:]) for a in arrays)
     qt = torch.tensor(q)
-    clear5 = penetration(qt, base, centre, rotation, half, mask, margin=0.005).numpy() == 0
-    touching = penetration(qt, base, centre, rotation, half, mask, margin=0.0).numpy() > 0
+    clear5 = penetration(qt, base, centre, rotation, half, mask, margin=0.005, robot=UR5E).numpy() == 0
+    touching = penetration(qt, base, centre, rotation, half, mask, margin=0.0, robot=UR5E).numpy() > 0
     names = {box.name for box in workspace.obstacles}
     with CollisionChecker(workspace) as checker:
         box_contact = np.array([any(other in names for _, other, _ in checker.contacts(x)) for x in q])
@@ -91,13 +90,13 @@ def test_the_penalty_has_a_gradient_that_pushes_out_of_the_boxes(rng):
     arrays = [torch.as_tensor(a) for a in box_arrays([workspace])]
     q = torch.tensor(rng.uniform(-np.pi, np.pi, (200, 6)), requires_grad=True)
     base, centre, rotation, half, mask = (a.expand(len(q), *a.shape[1:]) for a in arrays)
-    value = penetration(q, base, centre, rotation, half, mask)
+    value = penetration(q, base, centre, rotation, half, mask, robot=UR5E)
     inside = value > 0
     assert inside.sum() > 20
     value.sum().backward()
     direction = q.grad / q.grad.norm(dim=1, keepdim=True).clamp(min=1e-12)
     stepped = (q - 1e-3 * direction).detach()
-    after = penetration(stepped, base, centre, rotation, half, mask)
+    after = penetration(stepped, base, centre, rotation, half, mask, robot=UR5E)
     assert torch.all(after[inside] < value[inside].detach())
 
 
@@ -117,18 +116,18 @@ def test_segment_distance_matches_a_dense_sampling_of_the_segment(rng):
 def test_the_worker_arm_counts_where_it_touches_the_robot(rng):
     from kgp.clearance import human_penetration
     from kgp.human import HumanArm
-    from kgp.robot import joint_positions
+    from kgp.robot import UR5E
 
     q = np.array([[0.3, -1.2, 1.4, -1.8, -1.57, 0.0]])
-    flange = joint_positions(q[0])[-1]
+    flange = UR5E.joint_positions(q[0])[-1]
     radii = torch.tensor(HumanArm(shoulder=(0.0, 0.0, 0.0)).radii)
     far = torch.tensor([[[2.0, 2.0, 1.0], [2.3, 2.0, 1.0], [2.6, 2.0, 1.0], [2.8, 2.0, 1.0]]])
     near = far.clone()
     near[0, 3] = torch.tensor(flange)  # the hand tip on the flange
     near[0, 2] = torch.tensor(flange + np.array([0.0, 0.19, 0.0]))
     base = torch.zeros(1, 3)
-    assert float(human_penetration(torch.tensor(q), base, far, radii)) == 0.0
-    assert float(human_penetration(torch.tensor(q), base, near, radii)) > 0.0
+    assert float(human_penetration(torch.tensor(q), base, far, radii, robot=UR5E)) == 0.0
+    assert float(human_penetration(torch.tensor(q), base, near, radii, robot=UR5E)) > 0.0
 
 
 def test_the_self_collision_penalty_fires_only_where_the_checker_sees_a_self_collision(rng):
@@ -136,7 +135,7 @@ def test_the_self_collision_penalty_fires_only_where_the_checker_sees_a_self_col
     from kgp.workspace import Workspace
 
     q = rng.uniform(-np.pi, np.pi, (800, 6))
-    penalty = self_penetration(torch.tensor(q)).numpy()
+    penalty = self_penetration(torch.tensor(q), robot=UR5E).numpy()
     with CollisionChecker(Workspace(name="empty", obstacles=())) as checker:
         valid = checker.is_valid_batch(q)
     assert (penalty > 0).sum() > 50

@@ -16,7 +16,7 @@ from kgp.distances import obstacle_arrays
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.geometry.urdf import read_urdf
-from kgp.robot import _FIXED, CAPSULES, LINK_NAMES, get_robot
+from kgp.robot import _FIXED, CAPSULES, LINK_NAMES, UR5E, get_robot
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace
 
 from conftest import REPO, SHIPPED
@@ -64,7 +64,7 @@ def _centres_before(q: torch.Tensor, base: torch.Tensor) -> torch.Tensor:
 
 
 def test_the_ur5e_spheres_chain_and_pairs_are_todays_bit_for_bit():
-    model = sphere_model()
+    model = sphere_model(UR5E)
     links, centres, radii, pair_i, pair_j = _spheres_before()
     assert model.root is None and np.array_equal(model.fixed, _FIXED)
     for ours, before in ((model.links, links), (model.centres, centres), (model.radii, radii), (model.pair_i, pair_i),
@@ -78,7 +78,7 @@ def test_the_ur5e_torch_penalty_is_todays_bit_for_bit(dtype, rng):
     q = torch.tensor(rng.uniform(-np.pi, np.pi, (300, 6)), dtype=dtype)
     base = torch.tensor([0.1, -0.2, 0.05], dtype=dtype)
     before = _centres_before(q, base)
-    assert torch.equal(sphere_centres(q, base), before)
+    assert torch.equal(sphere_centres(q, base, robot=UR5E), before)
     workspace = load_workspace(SHIPPED / "train" / "ws01.yaml")
     arrays = [torch.as_tensor(a) for a in obstacle_arrays([workspace])]
     b, c, r, h, mask, kind = (a.expand(len(q), *a.shape[1:]) for a in arrays)
@@ -88,7 +88,7 @@ def test_the_ur5e_torch_penalty_is_todays_bit_for_bit(dtype, rng):
     reach = torch.as_tensor(_spheres_before()[2], dtype=dtype)[None, :, None] + 0.02 - obstacle_signed_distance(
         _centres_before(q, b), c, r, h, kind)
     expected = (reach.clamp(min=0.0) ** 2 * mask.unsqueeze(1).to(dtype)).sum(dim=(1, 2))
-    assert torch.equal(penetration(q, b, c, r, h, mask, 0.02, kind=kind), expected)
+    assert torch.equal(penetration(q, b, c, r, h, mask, 0.02, kind=kind, robot=UR5E), expected)
 
 
 def _world_capsules(robot, q: np.ndarray, base) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
@@ -112,7 +112,7 @@ def test_the_spheres_lie_on_the_robots_capsules_and_cover_them(name, rng):
     robot = get_robot(name)
     q = robot.sample(rng, 20)
     base = np.array([0.3, -0.1, 0.2])
-    centres = sphere_centres(torch.tensor(q), torch.tensor(base), robot).numpy()
+    centres = sphere_centres(torch.tensor(q), torch.tensor(base), robot=robot).numpy()
     radii = sphere_radii(torch.float64, robot=robot).numpy()
     index = 0
     for _, p0, p1, radius in _world_capsules(robot, q, base):

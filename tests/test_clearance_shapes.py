@@ -63,7 +63,7 @@ def test_boxes_alone_give_the_box_arrays_and_round_shapes_are_refused_there():
 def _penalties(workspace, q, margin):
     arrays = [torch.as_tensor(a) for a in obstacle_arrays([workspace])]
     base, centre, rotation, half, mask, kind = (a.expand(len(q), *a.shape[1:]) for a in arrays)
-    return penetration(q, base, centre, rotation, half, mask, margin=margin, kind=kind)
+    return penetration(q, base, centre, rotation, half, mask, margin=margin, kind=kind, robot="ur5e")
 
 
 def test_no_penalty_with_a_5_mm_margin_means_no_contact_with_a_cylinder_or_sphere(rng):

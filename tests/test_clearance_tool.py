@@ -8,7 +8,7 @@ import torch
 
 from kgp.clearance import sphere_centres, sphere_model
 from kgp.planner.repair import Projector, RepairOptions
-from kgp.robot import link_frames
+from kgp.robot import UR5E
 from kgp.tool import get_tool
 
 from backends.test_tool_backends import POSE, tab_workspace
@@ -21,7 +21,7 @@ def test_the_tool_spheres_ride_on_tool0_inside_its_capsules():
     assert extra > 0 and len(armed.pair_i) > len(bare.pair_i)
     q = np.random.default_rng(4).uniform(-3, 3, (16, 6))
     centres = sphere_centres(torch.as_tensor(q), robot=armed).numpy()[:, -extra:]
-    frames = link_frames(q)[:, 7]
+    frames = UR5E.link_frames(q)[:, 7]
     local = np.einsum("bji,bpj->bpi", frames[:, :3, :3], centres - frames[:, None, :3, 3])  # in tool0's frame
     for point, radius in zip(local.reshape(-1, 3), np.tile(armed.radii[-extra:], len(q))):
         assert any(np.linalg.norm(point - (p0 + np.clip((point - p0) @ (p1 - p0) / max((p1 - p0) @ (p1 - p0), 1e-300), 0, 1)

@@ -7,7 +7,7 @@ import pytest
 
 from kgp.collision import BACKENDS, CollisionChecker, _bisection_order, interpolate
 from kgp.errors import WorkspaceError
-from kgp.robot import link_frames
+from kgp.robot import UR5E
 from kgp.workspace import Box, Workspace
 
 #: Upper arm and forearm straight up; the forearm axis is vertical.
@@ -27,7 +27,7 @@ def make_checker(request, make_checker):
 
 
 def forearm_midpoint(q: np.ndarray) -> np.ndarray:
-    frame = link_frames(q)[3]  # forearm_link
+    frame = UR5E.link_frames(q)[3]  # forearm_link
     return (frame @ np.array([-0.3922 / 2, 0.0, 0.007, 1.0]))[:3]
 
 
@@ -38,7 +38,7 @@ def cube_beside_forearm(gap: float, half: float = 0.05) -> Box:
 
 
 def test_the_upright_forearm_is_vertical():
-    frame = link_frames(UPRIGHT)[3]
+    frame = UR5E.link_frames(UPRIGHT)[3]
     np.testing.assert_allclose(np.abs(frame[:3, 0]), [0, 0, 1], atol=1e-12)
 
 
@@ -150,7 +150,7 @@ def test_motion_through_a_box_is_invalid_though_its_ends_are_valid(make_workspac
     goal = UPRIGHT.copy()
     goal[0] = 0.6
     # panning the upright arm sweeps the wrist round a circle: put a cube on it, half-way round
-    flange = link_frames(UPRIGHT)[7, :3, 3]
+    flange = UR5E.link_frames(UPRIGHT)[7, :3, 3]
     checker = make_checker(make_workspace(Box("cube", tuple(flange), (0.03, 0.03, 0.03))))
     assert checker.is_valid(start) and checker.is_valid(goal)
     assert not checker.is_valid(UPRIGHT)
@@ -247,7 +247,7 @@ def _arm_workspace(make_workspace) -> Workspace:
 
 def _hand_on_the_flange() -> np.ndarray:
     """Arm joints (4, 3) [m]: the hand reaching to UPRIGHT's flange, the arm hanging from a shoulder beside it."""
-    shoulder = link_frames(UPRIGHT)[7, :3, 3] + np.array([0.0, -0.6, 0.0])
+    shoulder = UR5E.link_frames(UPRIGHT)[7, :3, 3] + np.array([0.0, -0.6, 0.0])
     return np.array([shoulder, shoulder + [0, 0.3, 0], shoulder + [0, 0.57, 0], shoulder + [0, 0.76, 0]])
 
 

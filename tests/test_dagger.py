@@ -50,7 +50,7 @@ def make_hard_dataset(folder, per: int = 8, seed: int = 0):
                 records.append(OracleRecord(
                     workspace=name, index=index, seed=int(rng.integers(1 << 62)), start=start, goal=goal,
                     split="test" if index % 4 == 3 else "train", status="solved", planning_time_s=0.01,
-                    cost_ee_m=ee_path_length(result.waypoints, workspace.base), cost_joint_rad=joint_path_length(result.waypoints),
+                    cost_ee_m=ee_path_length(result.waypoints, workspace.base, robot=checker.robot), cost_joint_rad=joint_path_length(result.waypoints),
                     waypoints=result.waypoints,
                 ))
     out = folder / "oracle.h5"
@@ -89,7 +89,7 @@ def test_choose_states_takes_failures_first_then_repairs_never_feasible_ones(rng
 def test_roll_out_records_every_frontier_and_each_one_is_valid(files):
     data, model = files
     dataset = read_dataset(data)
-    planner = make_planner("kg-b", model=resolve_model(model))
+    planner = make_planner("kg-b", model=resolve_model(model, "ur5e"))
     seen_repair = False
     for p in np.flatnonzero(dataset.split == "train")[:8]:
         with CollisionChecker(dataset.workspaces[str(dataset.workspace[p])]) as checker:
@@ -143,7 +143,7 @@ def test_a_round_adds_train_split_labels_from_visited_states_and_kgp_train_reads
     code = _run(["train", "--data", str(out), "--out", str(tmp_path / "tuned"), "--epochs", "1", "--threads", "1",
                  "--device", "cpu", "--init", str(model)])
     assert code == 0
-    tuned = load_checkpoint(tmp_path / "tuned" / LAST)
+    tuned = load_checkpoint(tmp_path / "tuned" / LAST, "ur5e")
     assert tuned["dataset"]["sha256"] == sha256_file(out)
     assert tuned["init"] == {"path": str(model), "sha256": sha256_file(model)}
     assert tuned["config"]["hidden"] == TINY.hidden  # the init's network, not the CLI's default width

@@ -27,7 +27,7 @@ from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, WorkspaceError
 from kgp.oracle.dataset import read_dataset
 from kgp.oracle.journal import journal_path
-from kgp.robot import joint_positions
+from kgp.robot import UR5E
 from kgp.workspace import MAX_OBSTACLES, Box, Workspace, load_workspace
 
 from conftest import SHIPPED
@@ -119,7 +119,7 @@ def test_1_the_largest_allowed_boxes_are_never_dropped_by_the_checker(rng):
     tried = 0
     for trial in range(60):
         q = rng.uniform(-np.pi, np.pi, 6)
-        point = joint_positions(q)[rng.integers(1, 7)]
+        point = UR5E.joint_positions(q)[rng.integers(1, 7)]
         with CollisionChecker(Workspace(name="probe", obstacles=(Box("probe", tuple(point), (0.03, 0.03, 0.03)),))) as checker:
             if checker.is_valid(q):  # this point is not on the arm's collision model
                 continue

@@ -9,23 +9,23 @@ import pytest
 
 from kgp.errors import PoseError
 from kgp.ik import Pose, fk, ik, ik_unlimited, pose_error, rotation_matrix, rotation_vector
-from kgp.robot import UR5E, tool_positions
+from kgp.robot import UR5E
 
 
 def max_pose_error(q: np.ndarray, target: np.ndarray) -> float:
-    return max(pose_error(fk(q), target))
+    return max(pose_error(fk(q, UR5E), target))
 
 
 def test_every_fk_pose_is_solved_and_the_set_holds_the_original(rng):
     counts = np.zeros(9, dtype=int)
     for q in UR5E.sample(rng, 2000):
-        target = fk(q)
-        solutions = ik(target)
+        target = fk(q, UR5E)
+        solutions = ik(target, UR5E)
         assert 1 <= len(solutions) <= 8
         counts[len(solutions)] += 1
         assert np.all(UR5E.within_limits(solutions))
         assert np.abs(solutions - q).max(axis=1).min() <= 1e-9  # the original is one of them
-        assert all(max(pose_error(frame, target)) <= 1e-9 for frame in fk(solutions))
+        assert all(max(pose_error(frame, target)) <= 1e-9 for frame in fk(solutions, UR5E))
         # no two solutions are the same configuration
         gaps = np.abs(solutions[:, None] - solutions[None]).max(axis=-1) + np.eye(len(solutions)) * 9
         assert gaps.min() > 1e-9
@@ -34,16 +34,16 @@ def test_every_fk_pose_is_solved_and_the_set_holds_the_original(rng):
 
 def test_fk_of_a_solution_matches_kgps_tool_positions(rng):
     q = UR5E.sample(rng, 50)
-    assert np.allclose(fk(q)[:, :3, 3], tool_positions(q), atol=1e-15)
-    assert np.allclose(fk(np.zeros(6))[:3, 3], [-0.8172, -0.2329, 0.0628], atol=1e-12)
+    assert np.allclose(fk(q, UR5E)[:, :3, 3], UR5E.tool_positions(q), atol=1e-15)
+    assert np.allclose(fk(np.zeros(6), UR5E)[:3, 3], [-0.8172, -0.2329, 0.0628], atol=1e-12)
 
 
 def test_wider_limits_add_the_two_pi_equivalents(rng):
     lower, upper = np.full(6, -2 * np.pi), np.full(6, 2 * np.pi)
     for q in rng.uniform(lower, upper, (20, 6)):
-        target = fk(q)
-        solutions = ik(target, lower, upper)
-        assert len(solutions) == 2**6 * len(ik_unlimited(target))  # every angle has one equivalent in the range
+        target = fk(q, UR5E)
+        solutions = ik(target, UR5E, lower, upper)
+        assert len(solutions) == 2**6 * len(ik_unlimited(target, UR5E))  # every angle has one equivalent in the range
         assert np.abs(solutions - q).max(axis=1).min() <= 1e-9
         assert all(max_pose_error(s, target) <= 1e-9 for s in solutions)
 
@@ -52,9 +52,9 @@ def test_a_limit_on_one_joint_keeps_only_solutions_inside_it(rng):
     lower, upper = UR5E.lower_array.copy(), UR5E.upper_array.copy()
     lower[0], upper[0] = -0.5, 0.5
     for q in UR5E.sample(rng, 50):
-        solutions = ik(fk(q), lower, upper)
+        solutions = ik(fk(q, UR5E), UR5E, lower, upper)
         assert np.all((solutions[:, 0] >= -0.5) & (solutions[:, 0] <= 0.5))
-        unlimited = ik_unlimited(fk(q))
+        unlimited = ik_unlimited(fk(q, UR5E), UR5E)
         assert len(solutions) == int(np.sum(np.abs(unlimited[:, 0]) <= 0.5))
 
 
@@ -63,8 +63,8 @@ def test_singular_configurations_still_solve_their_pose(rng, joint, value):
     """Wrist singularity (q5 = 0, pi: q6 free) and a straight elbow (q3 = 0: the edge of reach)."""
     for q in UR5E.sample(rng, 30):
         q[joint] = value
-        target = fk(q)
-        solutions = ik(target)
+        target = fk(q, UR5E)
+        solutions = ik(target, UR5E)
         assert len(solutions) >= 1
         assert all(max_pose_error(s, target) <= 1e-7 for s in solutions)
 
@@ -72,11 +72,11 @@ def test_singular_configurations_still_solve_their_pose(rng, joint, value):
 def test_unreachable_poses_have_no_solution():
     far = np.eye(4)
     far[:3, 3] = [1.2, 0.3, 0.4]  # beyond a2 + a3 + the wrist
-    assert ik(far).shape == (0, 6)
+    assert ik(far, UR5E).shape == (0, 6)
     inside = np.eye(4)
     inside[:3, 3] = [0.0, 0.05, 0.3]  # the wrist inside the shoulder's d4 offset cylinder
     inside[:3, :3] = rotation_matrix([0.0, 0.0, 0.0])
-    assert ik(inside).shape == (0, 6)
+    assert ik(inside, UR5E).shape == (0, 6)
 
 
 def test_rotation_vectors_round_trip_including_half_turns(rng):
@@ -96,10 +96,10 @@ def test_rotation_vectors_round_trip_including_half_turns(rng):
 
 def test_pose_text_and_matrix_round_trip(rng):
     q = UR5E.sample(rng)
-    pose = Pose.from_matrix(fk(q))
+    pose = Pose.from_matrix(fk(q, UR5E))
     again = Pose.from_text(",".join(repr(v) for v in pose.position + pose.rotation_vector))
-    assert max(pose_error(again.matrix(), fk(q))) <= 1e-12
-    assert np.abs(ik(again) - q).max(axis=1).min() <= 1e-9
+    assert max(pose_error(again.matrix(), fk(q, UR5E))) <= 1e-12
+    assert np.abs(ik(again, UR5E) - q).max(axis=1).min() <= 1e-9
 
 
 @pytest.mark.parametrize("text, needle", [
@@ -112,6 +112,6 @@ def test_bad_pose_text_is_refused(text, needle):
 
 def test_bad_transforms_are_refused():
     with pytest.raises(PoseError):
-        ik(np.eye(3))
+        ik(np.eye(3), UR5E)
     with pytest.raises(PoseError):
-        ik(np.full((4, 4), math.nan))
+        ik(np.full((4, 4), math.nan), UR5E)

@@ -67,7 +67,7 @@ def test_the_fast_path_agrees_with_torch_on_the_shipped_models(name, rng):
     path = shipped_model_path(name)
     if not path.is_file():
         pytest.skip(f"this checkout ships no {name}")
-    model = load_model(path)
+    model = load_model(path, "ur5e")
     worst = largest_difference(model, rng, queries=140, humans=model.human_nodes)
     print(f"{name}: largest |fast - torch| {worst:.2e} rad")
     assert worst <= BOUND

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from kgp.metrics import densify, ee_path_length, joint_path_length
-from kgp.robot import UR5E, tool_positions
+from kgp.robot import UR5E
 
 
 def test_densify_keeps_waypoints_and_bounds_steps(rng):
@@ -20,8 +20,8 @@ def test_densify_keeps_waypoints_and_bounds_steps(rng):
 def test_ee_length_bounds(rng):
     for _ in range(30):
         path = UR5E.sample(rng, 3)
-        length = ee_path_length(path)
-        ends = tool_positions(path[[0, -1]])
+        length = ee_path_length(path, robot=UR5E)
+        ends = UR5E.tool_positions(path[[0, -1]])
         assert length >= np.linalg.norm(ends[1] - ends[0]) - 1e-9
         # the flange is at most ~1.0 m from the shoulder axis: each joint radian moves it <= ~1.1 m
         assert length <= 1.2 * np.sum(np.abs(np.diff(path, axis=0))) + 1e-9
@@ -30,14 +30,14 @@ def test_ee_length_bounds(rng):
 def test_ee_length_of_a_pure_wrist_3_turn_is_zero():
     q0 = np.zeros(6)
     q1 = np.array([0, 0, 0, 0, 0, 2.0])
-    assert ee_path_length([q0, q1]) < 1e-9
+    assert ee_path_length([q0, q1], robot=UR5E) < 1e-9
 
 
 def test_ee_length_of_a_shoulder_pan_is_an_arc():
     q0 = np.zeros(6)
     q1 = np.array([1.0, 0, 0, 0, 0, 0])
-    radius = np.hypot(*tool_positions(q0)[:2])
-    assert abs(ee_path_length([q0, q1], resolution=0.001) - radius * 1.0) < 1e-5
+    radius = np.hypot(*UR5E.tool_positions(q0)[:2])
+    assert abs(ee_path_length([q0, q1], resolution=0.001, robot=UR5E) - radius * 1.0) < 1e-5
 
 
 def test_joint_path_length(rng):

@@ -70,7 +70,7 @@ def test_checkpoint_round_trip(tmp_path, rng):
     save_checkpoint(path, model, epoch=3, history=[{"epoch": 1, "val_loss": 0.5}])
     raw = torch.load(path, weights_only=True)
     assert raw["format"] == MODEL_FORMAT and raw["robot"] == "ur5e" and raw["epoch"] == 3
-    loaded = load_model(path)
+    loaded = load_model(path, "ur5e")
     assert loaded.config == model.config
     q = rng.uniform(-1, 1, (2, 6))
     corners = rng.uniform(-1, 1, (3, CORNERS, 3))
@@ -82,13 +82,13 @@ def test_refuses_a_file_that_is_not_a_checkpoint(tmp_path):
     text = tmp_path / "notes.pt"
     text.write_text("hello")
     with pytest.raises(FormatError, match="not a readable kgp checkpoint"):
-        load_model(text)
+        load_model(text, "ur5e")
     other = tmp_path / "other.pt"
     torch.save({"weights": torch.zeros(3)}, other)
     with pytest.raises(FormatError, match="not a kgp checkpoint"):
-        load_model(other)
+        load_model(other, "ur5e")
     with pytest.raises(FormatError, match="no such checkpoint"):
-        load_model(tmp_path / "missing.pt")
+        load_model(tmp_path / "missing.pt", "ur5e")
 
 
 def test_refuses_a_truncated_checkpoint(tmp_path):
@@ -99,14 +99,14 @@ def test_refuses_a_truncated_checkpoint(tmp_path):
         broken = tmp_path / f"cut{cut}.pt"
         broken.write_bytes(data[:cut])
         with pytest.raises(FormatError, match="truncated"):
-            load_model(broken)
+            load_model(broken, "ur5e")
 
 
 def test_refuses_another_robot(tmp_path):
     path = tmp_path / "m.pt"
     save_checkpoint(path, small_model(robot="ur10"))
     with pytest.raises(FormatError, match="robot 'ur10'"):
-        load_model(path)
+        load_model(path, "ur5e")
     assert load_checkpoint(path, robot=None)["robot"] == "ur10"
 
 
@@ -114,7 +114,7 @@ def test_refuses_objects_that_weights_only_cannot_load(tmp_path):
     path = tmp_path / "m.pt"
     torch.save({"format": MODEL_FORMAT, "thing": np.zeros(2, dtype=object)}, path)
     with pytest.raises(FormatError):
-        load_model(path)
+        load_model(path, "ur5e")
 
 
 def test_config_validation():
@@ -191,7 +191,7 @@ def test_predict_refuses_a_missing_or_unexpected_arm(rng):
 def test_human_nodes_round_trip_and_old_checkpoints_load_with_none(tmp_path, rng):
     model = small_model(human_nodes=4)
     save_checkpoint(tmp_path / "h.pt", model)
-    loaded = load_model(tmp_path / "h.pt")
+    loaded = load_model(tmp_path / "h.pt", "ur5e")
     assert loaded.human_nodes == 4 and torch.load(tmp_path / "h.pt", weights_only=True)["config"]["human_nodes"] == 4
     q, arm, corners = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, (4, 3)), rng.uniform(-1, 1, (2, CORNERS, 3))
     np.testing.assert_array_equal(loaded.predict(q, -q, corners, human=arm), model.predict(q, -q, corners, human=arm))
@@ -200,4 +200,4 @@ def test_human_nodes_round_trip_and_old_checkpoints_load_with_none(tmp_path, rng
     raw = torch.load(tmp_path / "old.pt", weights_only=True)
     del raw["config"]["human_nodes"]  # as written before the key existed
     torch.save(raw, tmp_path / "old.pt")
-    assert load_model(tmp_path / "old.pt").human_nodes == 0
+    assert load_model(tmp_path / "old.pt", "ur5e").human_nodes == 0

@@ -10,7 +10,7 @@ import pytest
 
 from kgp._quiet import import_pybullet, quiet
 from kgp.errors import ConfigurationError
-from kgp.robot import DH_A, DH_ALPHA, DH_D, JOINT_NAMES, LINK_NAMES, UR5E, link_frames, tool_positions
+from kgp.robot import DH_A, DH_ALPHA, DH_D, JOINT_NAMES, LINK_NAMES, UR5E
 
 from conftest import REPO
 
@@ -33,27 +33,27 @@ def dh_tool(q: np.ndarray) -> np.ndarray:
 
 
 def test_tool0_at_zero_matches_published_pose():
-    np.testing.assert_allclose(tool_positions(np.zeros(6)), [-0.8172, -0.2329, 0.0628], atol=1e-9)
+    np.testing.assert_allclose(UR5E.tool_positions(np.zeros(6)), [-0.8172, -0.2329, 0.0628], atol=1e-9)
 
 
 def test_fk_matches_dh_on_random_configurations(rng):
     qs = UR5E.sample(rng, 500)
-    frames = link_frames(qs)
+    frames = UR5E.link_frames(qs)
     for q, f in zip(qs, frames):
         np.testing.assert_allclose(f[7], dh_tool(q), atol=1e-9)
 
 
 def test_fk_batch_equals_single(rng):
     qs = UR5E.sample(rng, 20)
-    batch = link_frames(qs)
+    batch = UR5E.link_frames(qs)
     for q, f in zip(qs, batch):
-        np.testing.assert_array_equal(link_frames(q), f)
+        np.testing.assert_array_equal(UR5E.link_frames(q), f)
 
 
 def test_fk_base_offset_translates_every_frame(rng):
     qs = UR5E.sample(rng, 10)
     base = np.array([0.3, -0.2, 0.5])
-    np.testing.assert_allclose(link_frames(qs, base)[..., :3, 3], link_frames(qs)[..., :3, 3] + base, atol=1e-12)
+    np.testing.assert_allclose(UR5E.link_frames(qs, base)[..., :3, 3], UR5E.link_frames(qs)[..., :3, 3] + base, atol=1e-12)
 
 
 def test_fk_matches_pybullet_urdf(rng):
@@ -66,7 +66,7 @@ def test_fk_matches_pybullet_urdf(rng):
         assert tuple(names) == JOINT_NAMES
         for q in UR5E.sample(rng, 100):
             p.resetJointStatesMultiDof(body, list(range(6)), [[v] for v in q], physicsClientId=client)
-            frames = link_frames(q)
+            frames = UR5E.link_frames(q)
             for link in range(7):
                 state = p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=client)
                 rotation = np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 from kgp._quiet import import_pybullet, quiet
 from kgp.collision import CollisionChecker
 from kgp.errors import ConfigurationError, FormatError, KgpError, WorkspaceError
-from kgp.robot import UR5, UR5E, get_robot, link_frames, load_urdf_robot
+from kgp.robot import UR5, UR5E, get_robot, load_urdf_robot
 from kgp.workspace import Box, Workspace, load_workspace, save_workspace
 
 from conftest import REPO, urdf_generator as generator
@@ -80,7 +80,7 @@ def test_dh_fast_path_equals_the_urdf_chain(robot, rng):
     qs = robot.sample(rng, 300)
     assert np.abs(from_file.link_frames(qs, [0.1, -0.2, 0.3]) - robot.link_frames(qs, [0.1, -0.2, 0.3])).max() <= 1e-9
     if robot is UR5E:
-        np.testing.assert_array_equal(robot.link_frames(qs), link_frames(qs))
+        np.testing.assert_array_equal(robot.link_frames(qs), UR5E.link_frames(qs))
 
 
 @pytest.mark.parametrize("path", [ARM6, ASSETS / "ur5.urdf", ASSETS / "ur5e.urdf"])
@@ -221,7 +221,7 @@ def test_closed_form_ik_follows_the_robots_dh(rng):
             position, angle = pose_error(fk(solution, UR5), target)
             assert position <= 1e-7 and angle <= 1e-7
         # the UR5e's table gives other joints for the same pose: the table is really used
-        assert not np.any(np.abs(ik_unlimited(target) - q).max(axis=1) <= 1e-6) if len(ik_unlimited(target)) else True
+        assert not np.any(np.abs(ik_unlimited(target, UR5E) - q).max(axis=1) <= 1e-6) if len(ik_unlimited(target, UR5E)) else True
     with pytest.raises(PoseError, match="closed-form IK of a UR-family arm"):
         ik(np.eye(4), robot=get_robot(str(ARM6)))
 

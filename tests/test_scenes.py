@@ -13,6 +13,7 @@ from kgp.collision import CollisionChecker, workspace_stats
 from kgp.errors import InputError, WorkspaceError
 from kgp.ik import fk
 from kgp.regions import STOW, TaskRegion
+from kgp.robot import UR5E
 from kgp.scenes import FAMILIES, Mount, make_workspace
 from kgp.task_queries import check_queries, is_task_query, task_pair
 from kgp.workspace import Workspace
@@ -46,10 +47,10 @@ def test_task_queries_start_near_stow_or_in_a_region_and_end_in_one(family):
         for _ in range(4):
             start, goal = task_pair(checker, rng)
             assert checker.is_valid(start) and checker.is_valid(goal) and not checker.is_motion_valid(start, goal)
-            flange = fk(goal)[:3, 3]
+            flange = fk(goal, UR5E)[:3, 3]
             assert any(_inside(region, flange) for region in workspace.tasks)
             near_stow = np.max(np.abs(start - np.asarray(STOW))) < 1.2
-            assert near_stow or any(_inside(region, fk(start)[:3, 3]) for region in workspace.tasks)
+            assert near_stow or any(_inside(region, fk(start, UR5E)[:3, 3]) for region in workspace.tasks)
 
 
 def test_a_region_samples_poses_inside_it_within_its_tilt():

@@ -95,6 +95,7 @@ def test_a_bad_tool_is_refused_in_one_line(tmp_path, capsys, tool, needle):
 
 def test_a_pose_goal_puts_the_tcp_at_the_pose(make_checker):
     from kgp.ik import Pose, fk
+    from kgp.robot import UR5E
     from kgp.planner.poses import pose_configurations
 
     tool = get_tool("robotiq-2f85-open")
@@ -102,4 +103,4 @@ def test_a_pose_goal_puts_the_tcp_at_the_pose(make_checker):
     for workspace, offset in ((Workspace("w"), np.eye(4)), (Workspace("w", tool=tool), tool.tcp_matrix())):
         solutions = pose_configurations(make_checker(workspace), pose)
         for q in solutions:
-            assert np.allclose(fk(q) @ offset, pose.matrix(), atol=1e-7)
+            assert np.allclose(fk(q, UR5E) @ offset, pose.matrix(), atol=1e-7)

@@ -110,7 +110,7 @@ def test_loss_falls_and_checkpoints_load(dataset_path, tmp_path):
     assert raw["epoch"] == 6 and len(raw["history"]) == 6 and raw["command"] == "kgp train --data x.h5"
     best = torch.load(tmp_path / "run" / BEST, weights_only=True)
     assert best["val_loss"] == min(losses)
-    model = load_model(tmp_path / "run" / BEST)
+    model = load_model(tmp_path / "run" / BEST, "ur5e")
     assert model.config.obstacle_std != (1.0, 1.0, 1.0), "feature statistics come from the data"
 
 
@@ -162,7 +162,7 @@ def test_cli_end_to_end(dataset_path, tmp_path, capsys):
         rows = list(csv.DictReader(handle))
     assert [int(r["epoch"]) for r in rows] == [1, 2, 3] and tuple(rows[0]) == LOG_COLUMNS
     assert _run(args(1, "--arch", "nonsense", "--force")) == 2
-    assert load_model(out / LAST).config.hidden == 8
+    assert load_model(out / LAST, "ur5e").config.hidden == 8
 
 
 def test_subgoals_add_prefixes_that_end_at_their_own_goal(dataset_path):

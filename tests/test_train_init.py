@@ -17,18 +17,18 @@ def test_init_starts_from_the_checkpoint_and_records_it(tmp_path):
     data = make_dataset(tmp_path, per=6, seed=4)
     config = TrainConfig(epochs=1, batch_size=4, device="cpu", threads=1, seed=3)
     train(data, tmp_path / "first", TINY, config)
-    first = load_checkpoint(tmp_path / "first" / LAST)
+    first = load_checkpoint(tmp_path / "first" / LAST, "ur5e")
     # a learning rate too small to move float32 weights: the run's network is the init's, exactly
     frozen = TrainConfig(**{**config.to_dict(), "lr": 1e-30, "seed": 9})
     train(data, tmp_path / "tuned", ModelConfig(arch="residual", hidden=32, layers=3), frozen, init=tmp_path / "first" / LAST)
-    tuned = load_checkpoint(tmp_path / "tuned" / LAST)
+    tuned = load_checkpoint(tmp_path / "tuned" / LAST, "ur5e")
     assert tuned["config"] == first["config"]  # width, depth and feature statistics are the init's
     for key, value in first["state_dict"].items():
         assert torch.equal(tuned["state_dict"][key], value), key
     assert tuned["init"] == {"path": str(tmp_path / "first" / LAST), "sha256": sha256_file(tmp_path / "first" / LAST)}
     # a resumed run keeps that record; --init with --resume is refused in one line
     train(data, tmp_path / "tuned", TINY, TrainConfig(**{**frozen.to_dict(), "epochs": 2}), resume=True)
-    assert load_checkpoint(tmp_path / "tuned" / LAST)["init"] == tuned["init"]
+    assert load_checkpoint(tmp_path / "tuned" / LAST, "ur5e")["init"] == tuned["init"]
     with pytest.raises(InputError, match="--init starts a run from another checkpoint"):
         train(data, tmp_path / "tuned", TINY, frozen, resume=True, init=tmp_path / "first" / LAST)
     assert first.get("init") is None

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kgp.robot import BASE_SHAPE, CAPSULES, JOINT_NAMES, LINK_NAMES, UR5E, link_frames
+from kgp.robot import BASE_SHAPE, CAPSULES, JOINT_NAMES, LINK_NAMES, UR5E
 
 from conftest import urdf_generator as generator
 
@@ -65,7 +65,7 @@ def test_each_capsule_is_a_cylinder_between_two_spheres_of_its_radius(urdf):
 def test_its_forward_kinematics_is_kgps(urdf, rng):
     for q in UR5E.sample(rng, 200):
         urdf.update_cfg(q)
-        frames = link_frames(q)
+        frames = UR5E.link_frames(q)
         for i, link in enumerate(LINK_NAMES):
             transform = urdf.get_transform(link, "base_link")
             assert np.abs(transform[:3, 3] - frames[i, :3, 3]).max() <= 1e-9

@@ -38,7 +38,7 @@ def main() -> int:
     from eval_planners import dataset_queries  # noqa: PLC0415 - the same problem selection as that tool
 
     workspaces, queries = dataset_queries(args.data, args.limit)
-    model = resolve_model(args.model)
+    model = resolve_model(args.model, "ur5e")
     checkers = {(name, b): CollisionChecker(w, backend=b) for name, w in workspaces.items() for b in BACKENDS}
     planners = {name: make_planner(name, model=model) if is_neural(name) else make_planner(name, simplify=True)
                 for name in args.planners}

@@ -111,7 +111,7 @@ def main() -> int:
     args = parser.parse_args()
     from kgp.planner.models import resolve_model
 
-    model = resolve_model(args.model)
+    model = resolve_model(args.model, "ur5e")
     if args.what == "micro":
         _micro(model, args.calls)
     else:

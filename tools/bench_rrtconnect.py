@@ -76,7 +76,7 @@ def main() -> int:
     else:
         workspaces, queries = dataset_queries(args.data, args.limit)
     checkers = {name: CollisionChecker(w).warm_up() for name, w in workspaces.items()}
-    model = resolve_model(args.model) if any(is_neural(spec.partition(":")[0]) for spec in args.planners) else None
+    model = resolve_model(args.model, "ur5e") if any(is_neural(spec.partition(":")[0]) for spec in args.planners) else None
     planners = {spec: _planner(spec, args.simplify, model) for spec in args.planners}
     w, a, b, _ = queries[0]
     for planner in planners.values():  # warm: OMPL, compiled kernels

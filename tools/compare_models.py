@@ -37,7 +37,7 @@ def main() -> int:
     parser.add_argument("--planners", nargs="+", default=["kg-b", "kg-b-paper", "kg-hybrid"])
     parser.add_argument("--time", type=float, default=0.2)
     args = parser.parse_args()
-    models = [resolve_model(m) for m in args.models]
+    models = [resolve_model(m, "ur5e") for m in args.models]
     workspaces, queries = dataset_queries(args.data, args.limit)
     checkers = {name: CollisionChecker(w) for name, w in workspaces.items()}
     print(f"{len(queries)} problems, time limit {args.time} s, backend {next(iter(checkers.values())).backend}", flush=True)

@@ -114,7 +114,7 @@ def main() -> int:
     for item in args.option:
         key, value = item.split("=", 1)
         options[key] = _value(value)
-    model = resolve_model(args.model)
+    model = resolve_model(args.model, "ur5e")
     if args.fresh:
         workspaces, queries = fresh_queries(args.fresh, args.per, args.seed, args.allow_trivial, args.backend, args.queries)
     else:

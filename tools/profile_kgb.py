@@ -144,7 +144,7 @@ def main() -> int:
     parser.add_argument("--model", default=None)
     parser.add_argument("--planner", default="kg-b")
     args = parser.parse_args()
-    model = resolve_model(args.model)
+    model = resolve_model(args.model, "ur5e")
     workspaces, queries = dataset_queries(args.data, args.limit)
     checkers = {name: CollisionChecker(w).warm_up() for name, w in workspaces.items()}
     planner = make_planner(args.planner, model=model)

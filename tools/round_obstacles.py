@@ -86,7 +86,7 @@ def main() -> int:
         return 0
     problems = fresh_problems(boxed, args.per, seed=args.seed).problems
     twin = {b.name: r for b, r in zip(boxed, rounds)}
-    model = resolve_model(None)
+    model = resolve_model(None, "ur5e")
     settings = {"boxed": (None, False), "round, bounding": ("bounding", True), "round, inscribed": ("inscribed", True)}
     results: dict[tuple[str, str], list] = {}
     trivial: dict[str, np.ndarray] = {}

@@ -42,7 +42,7 @@ def main() -> None:
 
 def run(tool_name: str, per: int, time_limit: float) -> dict:
     """(planner, 'bare' or 'tool') -> per workspace (valid with the tool, valid for its own checker, median time [s])."""
-    model = load_model(resources.files("kgp") / "assets" / "models" / "kg-general.pt")
+    model = load_model(resources.files("kgp") / "assets" / "models" / "kg-general.pt", "ur5e")
     planners = {name: make_planner(name, model=model) if name.startswith("kg") else make_planner(name)
                 for name in ("kg-b", "kg-hybrid", "rrtconnect")}
     rows = {}

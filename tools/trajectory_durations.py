@@ -34,7 +34,7 @@ def main() -> int:
     folder = Path(str(resources.files("kgp") / "assets" / "workspaces" / "train"))
     files = sorted(folder.glob("*.yaml"))[: args.workspaces]
     names = args.planners.split(",")
-    network = resolve_model(None) if any(is_neural(n) for n in names) else None
+    network = resolve_model(None, "ur5e") if any(is_neural(n) for n in names) else None
     planners = {n: make_planner(n, model=network) for n in names}
     variants = {"no jerk limit": Limits.ur5e(), "jerk 1000": Limits.ur5e(jerk=1000.0), "jerk 100": Limits.ur5e(jerk=100.0)}
     ratios = {(n, v): [] for n in names for v in variants}

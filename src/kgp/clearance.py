@@ -20,10 +20,10 @@ move: they have no spheres (the UR5e's base housing has none), since against an 
 add a constant no joint can change; the arm touching them is left to the checker. A robot with a box or
 a cylinder on a moving link is refused in one line (the fast checker refuses it too).
 
-Forward kinematics is :func:`kgp.robot.link_frames` written in torch for the UR robots (tested
-equal to it), and the URDF's joint origins and axes otherwise (:func:`chain_frames`).
+Forward kinematics (:func:`chain_frames`) is :meth:`kgp.robot.Robot.link_frames` written in torch:
+the DH product for the UR robots (tested equal to it), the URDF's joint origins and axes otherwise.
 The functions that place spheres take ``robot`` (a :class:`~kgp.robot.Robot`, its name or its
-:class:`SphereModel`; default the UR5e).
+:class:`SphereModel`), always given: no function here assumes a robot.
 """
 
 from __future__ import annotations
@@ -224,8 +224,8 @@ def _sphere_model(name: str, tool: Tool | None = None) -> SphereModel:
     return _dh_model(robot, model, tool) if robot.dh is not None else _urdf_model(robot, model)
 
 
-def sphere_model(robot: Robot | SphereModel | str | None = None, tool: Tool | None = None) -> SphereModel:
-    """The :class:`SphereModel` of ``robot`` (a Robot or its name; None: the UR5e; a SphereModel: itself)
+def sphere_model(robot: Robot | SphereModel | str, tool: Tool | None = None) -> SphereModel:
+    """The :class:`SphereModel` of ``robot`` (a Robot or its name; a SphereModel: itself)
     with ``tool``'s capsules on the tool frame where given (:mod:`kgp.backends.model`), built once per robot and tool.
 
     Raises:
@@ -233,11 +233,11 @@ def sphere_model(robot: Robot | SphereModel | str | None = None, tool: Tool | No
     """
     if isinstance(robot, SphereModel):
         return robot
-    return _sphere_model("ur5e" if robot is None else robot if isinstance(robot, str) else robot.name, tool)
+    return _sphere_model(robot if isinstance(robot, str) else robot.name, tool)
 
 
-def chain_frames(q: torch.Tensor, base: torch.Tensor | None = None,
-                 robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def chain_frames(q: torch.Tensor, base: torch.Tensor | None = None, *,
+                 robot: Robot | SphereModel | str) -> torch.Tensor:
     """The frames of :class:`SphereModel` (for the UR robots the URDF link frames), (B, 8, 4, 4), for
     configurations (B, 6) [rad]; base (B, 3) or (3,) [m]."""
     spheres = sphere_model(robot)
@@ -267,67 +267,62 @@ def chain_frames(q: torch.Tensor, base: torch.Tensor | None = None,
     return torch.stack(frames, dim=1)
 
 
-def link_frames(q: torch.Tensor, base: torch.Tensor | None = None) -> torch.Tensor:
-    """World poses of every URDF link of the UR5e, (B, 8, 4, 4), for configurations (B, 6) [rad]; base (B, 3) or (3,) [m]."""
-    return chain_frames(q, base)
-
-
-def sphere_centres(q: torch.Tensor, base: torch.Tensor | None = None,
-                   robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def sphere_centres(q: torch.Tensor, base: torch.Tensor | None = None, *,
+                   robot: Robot | SphereModel | str) -> torch.Tensor:
     """World centres [m] of the collision spheres, (B, P, 3)."""
     spheres = sphere_model(robot)
-    frames = chain_frames(q, base, robot)[:, torch.as_tensor(spheres.links)]  # (B, P, 4, 4)
+    frames = chain_frames(q, base, robot=robot)[:, torch.as_tensor(spheres.links)]  # (B, P, 4, 4)
     local = torch.as_tensor(spheres.centres, dtype=q.dtype, device=q.device)
     return (frames[..., :3, :3] @ local.unsqueeze(-1)).squeeze(-1) + frames[..., :3, 3]
 
 
-def sphere_radii(dtype=torch.float32, device=None, robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def sphere_radii(dtype=torch.float32, device=None, *, robot: Robot | SphereModel | str) -> torch.Tensor:
     """Radii [m] of the collision spheres, (P,)."""
     return torch.as_tensor(sphere_model(robot).radii, dtype=dtype, device=device)
 
 
 def penetration(q: torch.Tensor, base: torch.Tensor, centre: torch.Tensor, rotation: torch.Tensor, half: torch.Tensor,
-                mask: torch.Tensor, margin: float = 0.02, kind: torch.Tensor | None = None,
-                robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+                mask: torch.Tensor, margin: float = 0.02, kind: torch.Tensor | None = None, *,
+                robot: Robot | SphereModel | str) -> torch.Tensor:
     """The penalty per configuration, ``sum relu(r + margin - d)^2`` [m^2] over spheres and present obstacles, (B,).
 
     Shapes: q (B, 6) [rad], base (B, 3) [m]; obstacles as in :func:`obstacle_signed_distance` (``kind`` None:
     all boxes); mask (B, K) bool.
     """
-    points = sphere_centres(q, base, robot)
+    points = sphere_centres(q, base, robot=robot)
     distance = obstacle_signed_distance(points, centre, rotation, half, kind)  # (B, P, K)
-    reach = sphere_radii(q.dtype, q.device, robot)[None, :, None] + margin - distance
+    reach = sphere_radii(q.dtype, q.device, robot=robot)[None, :, None] + margin - distance
     return (reach.clamp(min=0.0) ** 2 * mask.unsqueeze(1).to(q.dtype)).sum(dim=(1, 2))
 
 
 def human_penetration(q: torch.Tensor, base: torch.Tensor, joints: torch.Tensor, radii: torch.Tensor,
-                      margin: float = 0.02, robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+                      margin: float = 0.02, *, robot: Robot | SphereModel | str) -> torch.Tensor:
     """The penalty of the worker's arm, ``sum relu(r + r_arm + margin - d)^2`` [m^2] over spheres and arm capsules, (B,).
 
     Shapes: q (B, 6) [rad], base (B, 3) [m], joints (B, 4, 3) [m] (shoulder, elbow,
     wrist, hand tip), radii (3,) or (B, 3) [m] of upper arm, forearm, hand.
     """
-    points = sphere_centres(q, base, robot)
+    points = sphere_centres(q, base, robot=robot)
     distance = segment_distance(points, joints[:, :-1], joints[:, 1:])  # (B, P, 3)
     arm = radii.to(q)
     arm = arm.unsqueeze(-2) if arm.dim() == 2 else arm[None, None, :]  # (B, 1, 3) or (1, 1, 3)
-    reach = sphere_radii(q.dtype, q.device, robot)[None, :, None] + arm + margin - distance
+    reach = sphere_radii(q.dtype, q.device, robot=robot)[None, :, None] + arm + margin - distance
     return (reach.clamp(min=0.0) ** 2).sum(dim=(1, 2))
 
 
-def self_penetration(q: torch.Tensor, margin: float = 0.0, robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def self_penetration(q: torch.Tensor, margin: float = 0.0, *, robot: Robot | SphereModel | str) -> torch.Tensor:
     """Self-collision penalty ``sum relu(r_i + r_j + margin - |c_i - c_j|)^2`` [m^2] over sphere pairs of
     links that are not parent and child (the pairs the checker tests), (B,). The spheres lie inside the
     capsules, so with ``margin`` 0 the penalty is positive only where the checker's capsules overlap."""
-    return self_penetration_of(sphere_centres(q, robot=robot), margin, robot)
+    return self_penetration_of(sphere_centres(q, robot=robot), margin, robot=robot)
 
 
-def self_penetration_of(centres: torch.Tensor, margin: float = 0.0, robot: Robot | SphereModel | str | None = None) -> torch.Tensor:
+def self_penetration_of(centres: torch.Tensor, margin: float = 0.0, *, robot: Robot | SphereModel | str) -> torch.Tensor:
     """:func:`self_penetration` from sphere centres (B, P, 3) [m] already computed (by
     :func:`sphere_centres`, any base), so one forward kinematics serves every term; (B,)."""
     spheres = sphere_model(robot)
     i, j = torch.as_tensor(spheres.pair_i), torch.as_tensor(spheres.pair_j)
     distance = (centres[:, i] - centres[:, j]).norm(dim=-1)
-    radii = sphere_radii(centres.dtype, centres.device, robot)
+    radii = sphere_radii(centres.dtype, centres.device, robot=robot)
     margins = torch.as_tensor(spheres.pair_margins(margin), dtype=centres.dtype, device=centres.device)
     return ((radii[i] + radii[j] + margins - distance).clamp(min=0.0) ** 2).sum(dim=1)

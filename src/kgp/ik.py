@@ -1,4 +1,4 @@
-"""Closed-form inverse kinematics of a UR-family arm (the UR5e by default, the UR5), from
+"""Closed-form inverse kinematics of a UR-family arm (the UR5e, the UR5; the robot is always given), from
 the robot's DH parameters (:attr:`kgp.robot.Robot.dh`).
 
 Poses are of ``tool0`` (DH frame 6, the flange) in the robot base frame (DH frame 0):
@@ -30,7 +30,7 @@ from itertools import product
 import numpy as np
 
 from kgp.errors import PoseError
-from kgp.robot import UR5E, Robot
+from kgp.robot import Robot
 
 #: A solution whose forward kinematics misses the pose by more than this [m] or [rad]
 #: is dropped (only near the edge of the workspace, where acos/asin arguments are clipped).
@@ -134,7 +134,7 @@ class Pose:
         return out
 
 
-def fk(q, robot: Robot = UR5E) -> np.ndarray:
+def fk(q, robot: Robot) -> np.ndarray:
     """Pose of tool0 in the base frame, (4, 4) (or (B, 4, 4) for (B, 6) configurations [rad])."""
     return robot.link_frames(q)[..., 7, :, :]
 
@@ -272,13 +272,13 @@ def _polish(q: np.ndarray, target: np.ndarray, table, steps: int = 3) -> np.ndar
     return q
 
 
-def ik(pose, lower=None, upper=None, robot: Robot = UR5E) -> np.ndarray:
+def ik(pose, robot: Robot, lower=None, upper=None) -> np.ndarray:
     """Every joint configuration [rad] that puts tool0 at ``pose``.
 
     Args:
         pose: a :class:`Pose` or a homogeneous transform (4, 4), tool0 in the base frame.
-        lower, upper: joint limits [rad], (6,) each (default: the robot's).
         robot: a UR-family arm (its :attr:`~kgp.robot.Robot.dh`); PoseError for one without.
+        lower, upper: joint limits [rad], (6,) each (default: the robot's).
             Each analytic angle and its 2 pi-equivalents within them are returned.
 
     Returns:
@@ -311,7 +311,7 @@ def ik(pose, lower=None, upper=None, robot: Robot = UR5E) -> np.ndarray:
     return np.array(solutions).reshape(-1, 6)
 
 
-def ik_unlimited(pose, robot: Robot = UR5E) -> np.ndarray:
+def ik_unlimited(pose, robot: Robot) -> np.ndarray:
     """The analytic solutions [rad] with every angle in [-pi, pi), ignoring joint limits: (K, 6), K <= 8."""
     full = np.full(6, math.pi)
-    return ik(pose, -full, np.nextafter(full, 0.0), robot)
+    return ik(pose, robot, -full, np.nextafter(full, 0.0))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kgp.robot import tool_positions
+from kgp.robot import Robot
 
 #: Joint step [rad] at which paths are densified before measuring their flange length.
 METRIC_RESOLUTION = 0.01
@@ -39,9 +39,9 @@ def joint_path_length(path: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0.0
 
 
-def ee_path_length(path: np.ndarray, base=None, resolution: float = METRIC_RESOLUTION, robot=None) -> float:
-    """Length [m] of the flange (tool0) trace along ``path`` (N, 6), densified at ``resolution``;
-    ``robot`` (:class:`kgp.robot.Robot`, default the UR5e) gives the kinematics.
+def ee_path_length(path: np.ndarray, base=None, resolution: float = METRIC_RESOLUTION, *, robot: Robot) -> float:
+    """Length [m] of the flange (tool0) trace along ``path`` (N, DoF), densified at ``resolution``;
+    ``robot`` gives the kinematics.
 
     This is the paper's "path cost": straight joint-space segments move the
     flange along curves, so the path is densified before the polyline length
@@ -50,5 +50,5 @@ def ee_path_length(path: np.ndarray, base=None, resolution: float = METRIC_RESOL
     dense = densify(path, resolution)
     if len(dense) < 2:
         return 0.0
-    points = tool_positions(dense, base) if robot is None else robot.tool_positions(dense, base)
+    points = robot.tool_positions(dense, base)
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))

@@ -8,9 +8,9 @@ the flange. Standard DH: ``F_i = F_{i-1} @ Rz(q_i) @ Tz(d_i) @ Tx(a_i) @ Rx(alph
 
 At ``q = 0`` the flange (tool0) is at (-0.8172, -0.2329, 0.0628) m.
 
-The module-level :func:`link_frames`, :func:`tool_positions` and :func:`joint_positions`
-are the UR5e's; :meth:`Robot.link_frames` is any robot's (the DH product for the UR
-robots, the URDF's joint origins and axes otherwise).
+Forward kinematics is one method, :meth:`Robot.link_frames`, for every robot (the DH product
+for the UR robots, the URDF's joint origins and axes otherwise); :meth:`Robot.tool_positions`
+and :meth:`Robot.joint_positions` read it. No function here assumes a robot.
 """
 
 from __future__ import annotations
@@ -164,20 +164,6 @@ def dh_fixed(d, a, alpha) -> np.ndarray:
 _FIXED = dh_fixed(DH_D, DH_A, DH_ALPHA)
 
 
-def link_frames(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
-    """World poses of every URDF link of the UR5e for a batch of configurations.
-
-    Args:
-        q: joint values [rad], shape (6,) or (B, 6).
-        base: robot base position in the world [m], shape (3,); default origin.
-
-    Returns:
-        Homogeneous transforms, shape (B, 8, 4, 4) (or (8, 4, 4) for one
-        configuration), in the order of :data:`LINK_NAMES`.
-    """
-    return _dh_frames(q, base, _FIXED)
-
-
 def _root_frames(q: np.ndarray, base) -> tuple[np.ndarray, bool, np.ndarray, np.ndarray]:
     """(q as (B, 6), whether it was one configuration, the link frames (B, 8, 4, 4) to fill, the
     root's frame (B, 4, 4) at ``base`` [m] (default the origin), already in slot 0)."""
@@ -192,7 +178,7 @@ def _root_frames(q: np.ndarray, base) -> tuple[np.ndarray, bool, np.ndarray, np.
 
 
 def _dh_frames(q: np.ndarray, base, fixed: np.ndarray) -> np.ndarray:
-    """:func:`link_frames` for the DH chain whose fixed parts are ``fixed`` (6, 4, 4)."""
+    """:meth:`Robot.link_frames` for the DH chain whose fixed parts are ``fixed`` (6, 4, 4)."""
     q, single, out, current = _root_frames(q, base)
     batch = q.shape[0]
     c, s = np.cos(q), np.sin(q)
@@ -209,18 +195,6 @@ def _dh_frames(q: np.ndarray, base, fixed: np.ndarray) -> np.ndarray:
         current = current @ fixed[i]
     out[:, 7] = current
     return out[0] if single else out
-
-
-def tool_positions(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
-    """Flange (tool0) positions [m], shape (B, 3) (or (3,) for one configuration)."""
-    frames = link_frames(q, base)
-    return frames[..., 7, :3, 3]
-
-
-def joint_positions(q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
-    """Positions of the six joint axes' DH origins plus the flange [m], shape (B, 7, 3)."""
-    frames = link_frames(q, base)
-    return frames[..., 1:, :3, 3]
 
 
 @dataclass(frozen=True)
@@ -290,6 +264,11 @@ class Robot:
     def tool_positions(self, q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
         """Tool-frame positions [m], (B, 3) (or (3,) for one configuration)."""
         return self.link_frames(q, base)[..., 7, :3, 3]
+
+    def joint_positions(self, q: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
+        """The origins of the six joints' child links plus the tool frame [m], (B, 7, 3) (or (7, 3));
+        for the UR robots the DH frames' origins."""
+        return self.link_frames(q, base)[..., 1:, :3, 3]
 
     @cached_property
     def lower_array(self) -> np.ndarray:

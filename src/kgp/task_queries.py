@@ -72,7 +72,7 @@ def task_goal(checker: CollisionChecker, rng: np.random.Generator, roadmap: Road
         raise InputError(f"{workspace.name}: no task regions; task-like queries need a template's scene (docs/workspaces.md)")
     for _ in range(MAX_TRIES):
         region = workspace.tasks[int(rng.integers(len(workspace.tasks)))]
-        solutions = ik(region.sample_pose(rng, workspace.base), robot.lower_array, robot.upper_array, robot)
+        solutions = ik(region.sample_pose(rng, workspace.base), robot)
         for row in rng.permutation(len(solutions)):
             if _reachable(solutions[row], checker, roadmap):
                 return solutions[row]

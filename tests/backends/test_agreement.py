@@ -89,9 +89,9 @@ def test_a_huge_box_is_never_dropped(backend, make_checker):
     towards, away = np.array([np.pi, -0.3, 0.0, 0.0, 0.0, 0.0]), np.array([0.0, -0.3, 0.0, 0.0, 0.0, 0.0])
     assert not wall.is_valid(towards) and wall.is_valid(away)
     assert not wall.is_motion_valid(away, towards)
-    from kgp.robot import tool_positions
+    from kgp.robot import UR5E
 
-    flange = tool_positions(away)
+    flange = UR5E.tool_positions(away)
     tiny = make_checker(Workspace("tiny", obstacles=(Box("grain", tuple(flange), (0.001, 0.001, 0.001)),)), backend=backend)
     assert not tiny.is_valid(away)
 
@@ -103,7 +103,7 @@ def test_paths_the_fast_backend_validates_are_valid_under_pybullet(name, pair):
     from kgp.planner.queries import random_query
 
     fast, bullet = pair(load_workspace(SHIPPED / "train" / "ws02.yaml"))
-    planner = make_planner(name, model=resolve_model(None) if is_neural(name) else None)
+    planner = make_planner(name, model=resolve_model(None, "ur5e") if is_neural(name) else None)
     rng = np.random.default_rng(11)
     solved = 0
     for seed in range(4):

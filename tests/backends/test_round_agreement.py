@@ -53,12 +53,12 @@ def test_motions_among_cylinders_and_spheres_agree(pair, rng):
 def test_round_shapes_at_the_size_limits_are_never_dropped(backend, make_checker):
     """A 100 m sphere whose surface stands 0.3 m from the base blocks the arm reaching past it; a 1 mm
     cylinder blocks the flange it sits on."""
-    from kgp.robot import tool_positions
+    from kgp.robot import UR5E
 
     towards, away = np.array([np.pi, -0.3, 0.0, 0.0, 0.0, 0.0]), np.array([0.0, -0.3, 0.0, 0.0, 0.0, 0.0])
     huge = make_checker(Workspace("huge", obstacles=(Sphere("planet", (50.3, 0.0, 0.0), 50.0),)), backend=backend)
     assert not huge.is_valid(towards) and huge.is_valid(away)
-    flange = tool_positions(away)
+    flange = UR5E.tool_positions(away)
     tiny = make_checker(Workspace("tiny", obstacles=(Cylinder("pin", tuple(flange), 0.001, 0.001, (0.4, 0.2, 0.0)),)), backend=backend)
     assert not tiny.is_valid(away)
 

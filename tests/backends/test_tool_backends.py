@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from kgp.backends.agreement import compare
-from kgp.robot import link_frames
+from kgp.robot import UR5E
 from kgp.rotations import matrix_rpy
 from kgp.scenes import TABLE
 from kgp.tool import get_tool
@@ -19,7 +19,7 @@ POSE = np.array([0.0, -1.0, 1.2, -0.2, 1.5708, 0.0])
 
 
 def tab_workspace(tool: str | None) -> Workspace:
-    frame = link_frames(POSE)[7]
+    frame = UR5E.link_frames(POSE)[7]
     tip = frame[:3, :3] @ np.array([0.0545, 0.0, 0.13]) + frame[:3, 3]
     tab = Box("tab", tuple(tip), (0.06, 0.06, 0.01), matrix_rpy(frame[:3, :3]))
     return Workspace("tab", obstacles=(tab,), tool=None if tool is None else get_tool(tool))

@@ -283,7 +283,7 @@ def accept_path(workspace_path: Path, path_json: Path):
     def accept(result: dict) -> None:
         from kgp.collision import CollisionChecker
         from kgp.metrics import densify
-        from kgp.robot import joint_positions
+        from kgp.robot import UR5E
 
         data = json.loads(path_json.read_text())
         waypoints = np.asarray(data["waypoints"], dtype=float)
@@ -291,7 +291,7 @@ def accept_path(workspace_path: Path, path_json: Path):
         dense = densify(waypoints, 0.01)
         with CollisionChecker(workspace) as checker:
             assert all(checker.is_valid(q) for q in dense)
-        points = joint_positions(dense, np.asarray(workspace.base))
+        points = UR5E.joint_positions(dense, np.asarray(workspace.base))
         for box in workspace.obstacles:  # and, independently of pybullet, no joint centre inside a box
             inside = box.contains(points.reshape(-1, 3)).reshape(points.shape[:2])
             assert not np.any(inside), (box, np.argwhere(inside)[:5].tolist(), points[np.nonzero(inside)][:3].tolist())

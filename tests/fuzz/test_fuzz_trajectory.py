@@ -191,12 +191,13 @@ def accept_pose_plan(out: Path, pose: str):
         from kgp.collision import CollisionChecker
         from kgp.ik import Pose, fk, pose_error
         from kgp.metrics import densify
+        from kgp.robot import UR5E
         from kgp.workspace import load_workspace
 
         waypoints = np.asarray(json.loads(out.read_text())["waypoints"], dtype=float)
         with CollisionChecker(load_workspace(WS01)) as checker:
             assert all(checker.is_valid(x) for x in densify(waypoints, checker.resolution))
-        position, angle = pose_error(fk(waypoints[-1]), Pose.from_text(pose).matrix())
+        position, angle = pose_error(fk(waypoints[-1], UR5E), Pose.from_text(pose).matrix())
         assert position <= 1e-4 and angle <= 1e-3, (position, angle)
 
     return accept

@@ -9,7 +9,7 @@ from kgp._quiet import import_pybullet
 from kgp.backends.bullet import load_robot
 from kgp.errors import FormatError
 from kgp.geometry import Scene, parse_urdf, read_urdf
-from kgp.robot import CAPSULES, LINK_NAMES, UR5E, link_frames
+from kgp.robot import CAPSULES, LINK_NAMES, UR5E
 from kgp.workspace import Box
 
 
@@ -51,7 +51,7 @@ def test_kinematics_equal_pybullet_link_frames(model):
                 state = p.getLinkState(body, link - 1, computeForwardKinematics=True, physicsClientId=client)
                 np.testing.assert_allclose(origins[link], state[4], atol=1e-7)  # pybullet rounds to ~1e-8
                 np.testing.assert_allclose(rotations[link], np.reshape(p.getMatrixFromQuaternion(state[5]), (3, 3)), atol=1e-6)  # its quaternions are single precision
-            np.testing.assert_allclose(origins, link_frames(q, np.asarray(base))[:, :3, 3], atol=1e-9)  # and the DH model
+            np.testing.assert_allclose(origins, UR5E.link_frames(q, np.asarray(base))[:, :3, 3], atol=1e-9)  # and the DH model
     finally:
         p.disconnect(physicsClientId=client)
 

@@ -147,7 +147,7 @@ def test_kgp_train_learns_human_nodes_from_such_a_file(human_run, tmp_path):
                  "--hidden", "8", "--layers", "2", "--step", "0.3", "--device", "cpu", "--threads", "1",
                  "--clearance", "100"]) == 0  # the penalty then includes the arm's capsules
     assert torch.load(out / LAST, weights_only=True)["config"]["human_nodes"] == 4
-    model = load_model(out / LAST)
+    model = load_model(out / LAST, "ur5e")
     corners = data.workspaces["ws01"].corners()
     step = model.predict(data.start[:2], data.goal[:2], corners, human=data.human[0])
     assert step.shape == (2, 6) and np.all(np.isfinite(step))

@@ -32,9 +32,9 @@ def test_both_shipped_models_load_by_name_and_their_commands_are_documented():
     from conftest import REPO
     from kgp.planner.models import model_file, resolve_model
 
-    assert resolve_model("kg-static").human_nodes == 0 and resolve_model(None).human_nodes == 0
+    assert resolve_model("kg-static", "ur5e").human_nodes == 0 and resolve_model(None, "ur5e").human_nodes == 0
     assert model_file(None) == shipped_model_path("kg-general")  # the default (issue 21)
-    assert resolve_model("kg-dynamic").human_nodes == 4
+    assert resolve_model("kg-dynamic", "ur5e").human_nodes == 4
     results = (REPO / "docs" / "results.md").read_text()
     for name in ("kg-general", "kg-static", "kg-dynamic"):
         saved = torch.load(shipped_model_path(name), weights_only=True)

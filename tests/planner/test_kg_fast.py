@@ -48,7 +48,7 @@ def _same_steps(checker, queries, model, **options):
 def test_compiled_loop_takes_the_python_loops_steps(cell, options):
     """Property (seeded): the same predictions, feasibility answers, repairs and connection, so the same path."""
     checker, _, queries = cell
-    results = _same_steps(checker, queries, resolve_model("kg-static"), **options)
+    results = _same_steps(checker, queries, resolve_model("kg-static", "ur5e"), **options)
     assert sum(r.repair_rounds for r in results) > 0  # the repair ran, not only clean steps
     assert any(r.success for r in results)
 
@@ -61,14 +61,14 @@ def test_compiled_loop_with_the_workers_arm():
         rng = np.random.default_rng(7)
         for t in np.linspace(motion.start, motion.end, 2):
             view = checker.with_human(motion.at(t))
-            _same_steps(view, [random_query(view, rng) for _ in range(3)], resolve_model("kg-dynamic"), max_steps=25)
+            _same_steps(view, [random_query(view, rng) for _ in range(3)], resolve_model("kg-dynamic", "ur5e"), max_steps=25)
     finally:
         checker.close()
 
 
 def test_paths_are_valid_by_the_reference_checker_exact_at_the_ends_and_seeded(cell):
     checker, reference, queries = cell
-    planner = make_planner("kg-b-fast", model=resolve_model(None))
+    planner = make_planner("kg-b-fast", model=resolve_model(None, "ur5e"))
     solved = 0
     for seed, (a, b) in enumerate(queries):
         result = planner.plan(checker, a, b, time_limit=5.0, seed=seed)
@@ -84,7 +84,7 @@ def test_paths_are_valid_by_the_reference_checker_exact_at_the_ends_and_seeded(c
 
 def test_the_pybullet_backend_runs_the_python_loop(cell):
     _, reference, queries = cell
-    model = resolve_model("kg-static")
+    model = resolve_model("kg-static", "ur5e")
     for a, b in queries[:3]:
         expected = make_planner("kg-b", model=model).plan(reference, a, b, time_limit=5.0, seed=3)
         got = make_planner("kg-b-fast", model=model).plan(reference, a, b, time_limit=5.0, seed=3)

@@ -14,7 +14,7 @@ from kgp.planner.pathfile import read_path
 from kgp.planner.poses import by_distance, pose_configurations, pose_queries
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.robot import Robot
+from kgp.robot import UR5E, Robot
 from kgp.workspace import load_workspace
 
 from conftest import SHIPPED
@@ -35,7 +35,7 @@ def test_100_random_reachable_poses_are_planned_to_exactly():
         roadmap = Roadmap(checker, RoadmapConfig(nodes=600, seed=1))
         for i in range(100):
             start, reachable = random_query(checker, rng, roadmap=roadmap)
-            pose = Pose.from_matrix(fk(reachable))
+            pose = Pose.from_matrix(fk(reachable, UR5E))
             pairs = pose_queries(checker, start, pose, rng)
             # the first goal is the valid solution nearest the start; all start at the start
             valid = pose_configurations(checker, pose)
@@ -47,7 +47,7 @@ def test_100_random_reachable_poses_are_planned_to_exactly():
                 if result.success:
                     break
             assert result.success, i
-            position, angle = pose_error(fk(result.waypoints[-1]), pose.matrix())
+            position, angle = pose_error(fk(result.waypoints[-1], UR5E), pose.matrix())
             assert position <= 1e-4 and angle <= 1e-3, (i, position, angle)
             assert checker.is_path_valid(result.waypoints)
 
@@ -68,7 +68,7 @@ def test_refusals_say_why(make_checker):
         contacts = staticmethod(checker.contacts)
 
     pose = Pose((0.0, 0.5, 0.4), (np.pi, 0.0, 0.0))  # needs the shoulder turned about a quarter turn
-    assert len(ik(pose)) > 0
+    assert len(ik(pose, UR5E)) > 0
     with pytest.raises(PoseError, match="within the joint limits"):
         pose_configurations(Narrow(), pose, "--goal-pose")
 
@@ -88,14 +88,14 @@ def test_cli_plans_to_a_pose_and_refuses_bad_ones_with_one_line(tmp_path, capsys
     rng = np.random.default_rng(11)
     with CollisionChecker(load_workspace(WS01)) as checker:
         start, goal = random_query(checker, rng)
-    pose = Pose.from_matrix(fk(goal))
+    pose = Pose.from_matrix(fk(goal, UR5E))
     out = tmp_path / "path.json"
     start_text = ",".join(repr(float(v)) for v in start)
     assert _run(["plan", "-w", str(WS01), "--planner", "rrtconnect", "--start", start_text, "--goal-pose", text(pose),
                  "--out", str(out), "--ik", "all"]) == 0, capsys.readouterr().err
     waypoints = read_path(out)["waypoints"]
     assert np.array_equal(waypoints[0], start)
-    assert max(pose_error(fk(waypoints[-1]), pose.matrix())) <= 1e-9
+    assert max(pose_error(fk(waypoints[-1], UR5E), pose.matrix())) <= 1e-9
     capsys.readouterr()
     inside_table = text(Pose((0.4, 0.3, -0.1), (np.pi, 0.0, 0.0)))
     for args, needle in (

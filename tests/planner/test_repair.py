@@ -139,7 +139,7 @@ def test_repairing_planners_solve_more_and_every_path_is_valid(test_problems, mo
         raise AssertionError("a pure-neural planner called OMPL")
 
     monkeypatch.setattr(kgp.planning.ompl, "plan_ompl", no_ompl)  # kg-hybrid looks it up at call time
-    model = resolve_model(None)
+    model = resolve_model(None, "ur5e")
     solved = {}
     for name in ("kg-b-paper", "kg-b", "kg-a"):
         planner = make_planner(name, model=model)

@@ -32,7 +32,7 @@ def round_scene():
 @pytest.mark.parametrize("name", planner_names())
 def test_every_planner_returns_valid_paths_among_cylinders_and_spheres(round_scene, name):
     checker, reference, queries = round_scene
-    planner = make_planner(name, model=resolve_model(None) if is_neural(name) else None)
+    planner = make_planner(name, model=resolve_model(None, "ur5e") if is_neural(name) else None)
     results = [planner.plan(checker, a, b, time_limit=0.5, seed=i) for i, (a, b) in enumerate(queries)]
     for (a, b), result in zip(queries, results):
         if result.success:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from kgp.human import HumanArm, HumanMotion, arm_poses, minimum_jerk
-from kgp.robot import joint_positions
+from kgp.robot import UR5E
 from kgp.scenes import TABLE
 from kgp.workspace import Workspace
 
@@ -21,7 +21,7 @@ WORKSPACE = Workspace(name="crossing", obstacles=(TABLE,), human=ARM)
 START = np.array([-np.pi / 2 - 1.0, -1.3, 1.6, -1.87, -1.57, 0.0])
 GOAL = START + np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 REST = np.array([0.25, 0.80, 0.05])  # the hand over the table, clear of the swing
-REACH = joint_positions((START + GOAL) / 2, WORKSPACE.base)[4]  # the robot's wrist at mid-swing
+REACH = UR5E.joint_positions((START + GOAL) / 2, WORKSPACE.base)[4]  # the robot's wrist at mid-swing
 
 
 def crossing_motion(leave_at: float | None = None, duration: float = 8.0) -> HumanMotion:

@@ -113,12 +113,12 @@ def random_crossing(rng) -> "HumanMotion":
     """The hand reaching, at a random time and speed, into a random point of the robot's swing (its
     wrist or its elbow there), staying a while or for good."""
     from kgp.human import HumanMotion, arm_poses, minimum_jerk
-    from kgp.robot import joint_positions
+    from kgp.robot import UR5E
 
     from scenario import ARM, REST
 
     where = START + rng.uniform(0.15, 0.85) * (GOAL - START)
-    target = joint_positions(where, WORKSPACE.base)[int(rng.choice([3, 4]))]
+    target = UR5E.joint_positions(where, WORKSPACE.base)[int(rng.choice([3, 4]))]
     t = np.arange(0.0, 8.0, 1 / 30)
     begin, reach = rng.uniform(0.0, 0.3), rng.uniform(0.3, 0.7)
     s = minimum_jerk((t - begin) / reach)

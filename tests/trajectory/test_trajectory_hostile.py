@@ -121,9 +121,9 @@ def test_plan_records_its_workspace_file_and_trajectory_finds_it(tmp_path, capsy
     with CollisionChecker(load_workspace(cell)) as checker:
         assert checker.is_path_valid(np.asarray(document["waypoints"]))
     mid = np.mean(document["waypoints"][:2], axis=0)
-    from kgp.robot import joint_positions
+    from kgp.robot import UR5E
 
-    elbow = joint_positions(mid)[2]
+    elbow = UR5E.joint_positions(mid)[2]
     blocker = f"\n- {{name: blocker, center: [{elbow[0]:.3f}, {elbow[1]:.3f}, {elbow[2]:.3f}], size: [0.2, 0.2, 0.2]}}\n"
     cell.write_text(cell.read_text().rstrip("\n") + blocker)
     load_workspace(cell)

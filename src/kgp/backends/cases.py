@@ -19,7 +19,7 @@ from kgp.arm import HumanArm
 from kgp.backends.model import collision_model
 from kgp.geometry import Scene, read_urdf
 from kgp.geometry.scene import pack_human
-from kgp.robot import UR5E, link_frames
+from kgp.robot import UR5E
 from kgp.scenes import TABLE
 from kgp.tool import get_tool
 from kgp.workspace import Box, Cylinder, Sphere, Workspace
@@ -64,7 +64,7 @@ def _solve(family: Callable[[float], tuple[Workspace, np.ndarray, np.ndarray | N
 
 
 def _forearm_point() -> np.ndarray:
-    frame = link_frames(UPRIGHT)[3]  # forearm_link
+    frame = UR5E.link_frames(UPRIGHT)[3]  # forearm_link
     return (frame @ np.array([-0.3922 / 2, 0.0, 0.007, 1.0]))[:3]
 
 
@@ -98,7 +98,7 @@ def _joint_family(start: np.ndarray, end: np.ndarray) -> Callable:
 
 
 def _arm_family() -> Callable:
-    flange = link_frames(UPRIGHT)[7, :3, 3]
+    flange = UR5E.link_frames(UPRIGHT)[7, :3, 3]
     shoulder = flange + np.array([0.0, -0.6, 0.0])
     joints = np.array([shoulder, shoulder + [0, 0.3, 0], shoulder + [0, 0.57, 0], shoulder + [0, 0.76, 0]])
     arm = HumanArm(shoulder=tuple(shoulder))
@@ -111,7 +111,7 @@ def _arm_family() -> Callable:
 
 def _tool_family(make: Callable[[tuple], object], local_point, direction) -> Callable:
     """``make(centre)`` moved from a point of the open 2F-85 along ``direction``, both in tool0's frame at :data:`UPRIGHT`."""
-    frame = link_frames(UPRIGHT)[7]
+    frame = UR5E.link_frames(UPRIGHT)[7]
     anchor = frame[:3, :3] @ np.asarray(local_point, dtype=float) + frame[:3, 3]
     direction = frame[:3, :3] @ (np.asarray(direction, dtype=float) / np.linalg.norm(direction))
     tool = get_tool("robotiq-2f85-open")

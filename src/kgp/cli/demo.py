@@ -36,12 +36,12 @@ def demo(
 
     for name in ("kgp-demo.gif", "kgp-demo.json", "kgp-demo-trajectory.csv"):  # before any planning, not after it
         refuse_overwrite(out / name, force)
-    network = resolve_model(model)
-    names = ("kg-b", "kg-hybrid", "rrt")
-    planners = {name: make_planner(name, model=network) for name in names}
     folder = resources.files("kgp") / "assets" / "workspaces"
     files = sorted((folder / "train").iterdir(), key=lambda p: p.name) + sorted((folder / "unseen").iterdir(), key=lambda p: p.name)
     files = [Path(str(f)) for f in files if f.name.endswith(".yaml")][:workspaces]
+    network = resolve_model(model, load_workspace(files[0]).robot)  # the shipped cells' robot
+    names = ("kg-b", "kg-hybrid", "rrt")
+    planners = {name: make_planner(name, model=network) for name in names}
     results: dict[str, list] = {name: [] for name in names}
     best = None
     rng = np.random.default_rng(seed)

@@ -122,7 +122,7 @@ def aggregate(
     from kgp.planner.models import resolve_model  # noqa: PLC0415
 
     check_backend(checker)
-    resolve_model(model_path)  # a bad checkpoint is one line here, not a worker's traceback
+    resolve_model(model_path, source.settings.robot)  # a bad checkpoint, or one for another robot, is one line here
     if jobs < 0:
         raise InputError(f"--jobs must be >= 0, got {jobs}")
     with output_lock(out):  # one writer per file
@@ -144,7 +144,7 @@ def _aggregate(source: OracleDataset, prior: list[dict], prior_number: np.ndarra
     output.save(None)
     journal = Journal(journal_file, source.settings, None, run=settings.to_attrs())
     payload = WorkerPayload({name: ws.to_yaml() for name, ws in source.workspaces.items()}, str(model_path), settings,
-                            source.settings.resolution_rad, source.settings.motion_check)
+                            source.settings.resolution_rad, source.settings.motion_check, source.settings.robot)
     outcomes, labelled_now = _collect(tasks, jobs, payload, output, journal, on_result, checkpoint_s)
     # a label of an earlier, interrupted run that this run's rollouts no longer choose cannot occur
     # (rollouts are deterministic), but never let one into the file unseen

@@ -57,14 +57,15 @@ class Outcome:
 @dataclass(frozen=True)
 class WorkerPayload:
     """What every worker of a round holds: the input's workspaces (name -> YAML), the model file,
-    the round's settings and the input's joint resolution [rad] and motion check (labels are checked
-    as the input's paths were)."""
+    the round's settings, the input's joint resolution [rad] and motion check (labels are checked
+    as the input's paths were) and the input's robot (the model must be trained for it)."""
 
     workspaces: dict[str, str]
     model_path: str
     settings: RoundSettings
     resolution: float
-    motion_check: str = "sampled"
+    motion_check: str
+    robot: str
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
@@ -77,7 +78,7 @@ def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
     _worker.update(
         payload=payload,
         workspaces={name: Workspace.from_yaml(text) for name, text in payload.workspaces.items()},
-        planner=make_planner(payload.settings.planner, model=resolve_model(payload.model_path)),
+        planner=make_planner(payload.settings.planner, model=resolve_model(payload.model_path, payload.robot)),
     )
 
 
@@ -116,7 +117,7 @@ def _label(checker: CollisionChecker, task: Task, slot: int, visit: Visit, setti
         workspace=task.workspace, index=task.first_index + slot, seed=label_seed(settings.seed, settings.round, task.problem, slot),
         start=visit.state, goal=visit.target, split="train", status=status_text(result.status),
         planning_time_s=float(result.planning_time_s),
-        cost_ee_m=ee_path_length(path, checker.workspace.base) if solved else math.nan,
+        cost_ee_m=ee_path_length(path, checker.workspace.base, robot=checker.robot) if solved else math.nan,
         cost_joint_rad=joint_path_length(path) if solved else math.nan,
         waypoints=path,
         human=task.human, human_time_s=task.human_time_s,

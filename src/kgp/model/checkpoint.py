@@ -20,6 +20,7 @@ from kgp.errors import FormatError, InputError
 from kgp.formats import CHECKPOINT_REQUIRED, MODEL_FORMAT
 from kgp.model.config import ModelConfig
 from kgp.model.net import KGNet
+from kgp.robot import Robot
 
 
 def sha256_file(path: str | os.PathLike) -> str:
@@ -53,13 +54,17 @@ def save_checkpoint(path: str | os.PathLike, model: KGNet, **fields: Any) -> Non
         torch.save(payload, tmp)
 
 
-def load_checkpoint(path: str | os.PathLike, robot: str | None = "ur5e") -> dict[str, Any]:
+def load_checkpoint(path: str | os.PathLike, robot: Robot | str | None) -> dict[str, Any]:
     """Read a checkpoint dict with ``torch.load(weights_only=True)``.
+
+    ``robot``: the robot the network must be trained for (a :class:`~kgp.robot.Robot` or its
+    :attr:`~kgp.robot.Robot.name`), or None, said explicitly, to read a checkpoint of any robot.
 
     Raises:
         FormatError: the file is missing, not a kgp checkpoint, truncated, or for
-            another robot than ``robot`` (None skips that check).
+            another robot than ``robot``.
     """
+    robot = robot.name if isinstance(robot, Robot) else robot
     path = Path(path)
     require_regular(path, "checkpoint", FormatError)
     try:
@@ -105,6 +110,7 @@ def model_from_checkpoint(data: dict[str, Any], source: str = "<checkpoint>") ->
     return model.eval()
 
 
-def load_model(path: str | os.PathLike, robot: str | None = "ur5e") -> KGNet:
-    """The trained :class:`KGNet` in ``path``, in eval mode on the CPU."""
+def load_model(path: str | os.PathLike, robot: Robot | str | None) -> KGNet:
+    """The trained :class:`KGNet` in ``path``, in eval mode on the CPU; trained for ``robot``
+    (:func:`load_checkpoint`)."""
     return model_from_checkpoint(load_checkpoint(path, robot), str(path))

@@ -6,6 +6,7 @@ from importlib import resources
 from pathlib import Path
 
 from kgp.errors import InputError
+from kgp.robot import Robot
 
 #: The shipped models by name (docs/results.md): ``kg-general`` (the default), ``kg-static`` fine-tuned on
 #: generated scenes of the five scene families beside the disassembly data; ``kg-static``, trained on the 12
@@ -21,9 +22,10 @@ def shipped_model_path(name: str = DEFAULT_MODEL) -> Path:
     return Path(str(resources.files("kgp") / "assets" / "models" / SHIPPED_MODELS[name]))
 
 
-def resolve_model(path: Path | str | None, robot: str = "ur5e"):
+def resolve_model(path: Path | str | None, robot: Robot | str):
     """Load ``path`` (a checkpoint file, a shipped model's name, or None for the default, ``kg-general``)
-    as a network with ``predict``.
+    as a network with ``predict``, refused unless it was trained for ``robot`` (a
+    :class:`~kgp.robot.Robot` or its name: the workspace's, the dataset's).
 
     Planning feeds the network batches of two graphs; one torch thread is
     fastest for that (more threads only add synchronisation), so it is set here.

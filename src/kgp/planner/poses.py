@@ -26,7 +26,7 @@ def pose_configurations(checker: CollisionChecker, pose: Pose, what: str = "pose
     if len(unlimited) == 0:
         aimed = "tool0" if tool is None else f"the TCP of {tool.name}"
         raise PoseError(f"{what} is out of reach: no {robot.name} joint configuration puts {aimed} there")
-    within = ik(pose, robot.lower_array, robot.upper_array, robot)
+    within = ik(pose, robot)
     if len(within) == 0:
         raise PoseError(f"{what}: none of its {len(unlimited)} joint solutions is within the joint limits")
     valid = within[checker.is_valid_batch(within)]

@@ -103,8 +103,8 @@ class Projector:
         """``sum relu(r + margin - d)^2`` [m^2] over spheres x (boxes, the arm's capsules), plus
         the self-penetration with its margin; q (B, 6) [rad] float64 -> (B,)."""
         batch = q.shape[0]
-        centres = sphere_centres(q, self._base.expand(batch, 3), self.spheres)
-        total = self_penetration_of(centres, self.options.self_margin_m, self.spheres)
+        centres = sphere_centres(q, self._base.expand(batch, 3), robot=self.spheres)
+        total = self_penetration_of(centres, self.options.self_margin_m, robot=self.spheres)
         reach_base = self._radii[None, :, None] + self.options.margin_m
         if self._mask.any():
             distance = obstacle_signed_distance(centres, self._centre.expand(batch, -1, -1), self._rotation.expand(batch, -1, -1, -1),

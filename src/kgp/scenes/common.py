@@ -123,7 +123,7 @@ def with_reachable_tasks(workspace: Workspace, rng: np.random.Generator, tries: 
         for region in workspace.tasks:
             hits = 0
             for _ in range(tries):
-                solutions = ik(region.sample_pose(rng, workspace.base), robot.lower_array, robot.upper_array, robot)
+                solutions = ik(region.sample_pose(rng, workspace.base), robot)
                 hits += any(roadmap.reachable(q) for q in solutions)
             if hits >= share * tries:
                 kept.append(region)
