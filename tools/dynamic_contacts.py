@@ -42,8 +42,7 @@ def main() -> int:
     config = SimulationConfig(timed=args.timed, retreat_rad=args.retreat, lookahead_s=args.lookahead,
                               velocity_scale=args.velocity_scale)
     row = make_rows([args.row])[0]
-    planner = make_planner(row.planner, model=resolve_model(None, scene.robot) if row.neural else None,
-                           **({} if row.neural else {"simplify": True}))
+    planner = make_planner(row.planner, model=resolve_model(None, scene.robot) if row.needs_model else None)
     statuses: dict[str, int] = {}
     ticks = {"moving": 0, "moving toward the arm": 0, "holding": 0}
     episodes_with = {"a contact while moving": 0, "contacts only while holding": 0}

@@ -115,8 +115,7 @@ def main() -> int:
         episodes = make_episodes(checker, motion, args.episodes, seed=args.seed, horizon_s=config.time_limit_s)
         scene = ArmScene(checker, motion)
         for row in rows:
-            planner = make_planner(row.planner, model=model if row.neural else None,
-                                   **({} if row.neural else {"simplify": True}))
+            planner = make_planner(row.planner, model=model)
             for episode in episodes:
                 for variant, (run, chosen) in loops.items():
                     start = time.perf_counter()

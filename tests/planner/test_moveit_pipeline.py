@@ -32,7 +32,7 @@ def around(checker):
 
 
 def test_it_is_registered_as_an_ompl_planner_that_always_simplifies():
-    assert "rrtconnect-simplify" in planner_names(neural=False)
+    assert "rrtconnect-simplify" in planner_names(needs_model=False)
     planner = make_planner("rrtconnect-simplify")
     assert planner.name == "rrtconnect-simplify" and planner.ompl_name == "rrtconnect" and planner.simplify
     assert make_planner("rrtconnect-simplify", simplify=True).simplify

@@ -227,7 +227,7 @@ def test_dynamic_row_is_there_when_named():
 
     assert "rrtconnect-fast-replan" not in [row.label for row in dynamic_rows()]
     (row,) = dynamic_rows(["rrtconnect-fast-replan"])
-    assert row.planner == "rrtconnect-fast" and row.replan and not row.neural
+    assert row.planner == "rrtconnect-fast-simplify" and row.replan and not row.needs_model
 
 
 @pytest.mark.parametrize("robot", ["ur5", "arm6"])

@@ -12,7 +12,7 @@ from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.planner.registry import is_neural, make_planner, planner_names
+from kgp.planner.registry import make_planner, planner_names
 from kgp.planning.ompl import seed_ompl
 from kgp.planning.result import PlanResult, PlanStatus, settle
 from kgp.workspace import load_workspace
@@ -20,8 +20,9 @@ from kgp.workspace import load_workspace
 from conftest import SHIPPED
 from standin import StepToward
 
-#: One of each kind: the neural planners share kg's code, OMPL's share plan_ompl's.
-KINDS = ["kg-a", "kg-b", "kg-hybrid", "rrtconnect", "rrt"]
+#: One of each kind: the neural planners share kg's code, OMPL's share plan_ompl's (simplified, as the straight
+#: path is there).
+KINDS = {"kg-a": {}, "kg-b": {}, "kg-hybrid": {}, "rrtconnect": {"simplify": True}, "rrt": {"simplify": True}}
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def straight_queries():
 
 
 def _planner(name: str):
-    return make_planner(name, model=StepToward()) if is_neural(name) else make_planner(name, simplify=True)
+    return make_planner(name, model=StepToward(), **KINDS[name])
 
 
 def test_statuses_keep_the_strings_files_hold():
@@ -108,7 +109,7 @@ def test_the_registry_refuses_unknown_options():
     assert make_planner("kg-b", model=StepToward(), max_steps=3).options.max_steps == 3
     # OMPL's planners, MoveIt's default pipeline over RRTConnect, and kgp's own RRTConnect
     assert {"rrtstar", "rrt", "rrtconnect", "bfmt", "bitstar", "informed-rrtstar", "rrtconnect-simplify"} <= set(
-        planner_names(neural=False))
+        planner_names(needs_model=False))
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import is_neural, make_planner
+from kgp.planner.registry import make_planner
 from kgp.planning.result import PlanStatus, query_problem
 from kgp.workspace import load_workspace
 
@@ -29,7 +29,7 @@ def endpoints():
 
 
 def _planner(name: str):
-    return make_planner(name, model=StepToward()) if is_neural(name) else make_planner(name)
+    return make_planner(name, model=StepToward())
 
 
 @pytest.mark.parametrize("name", KINDS)

@@ -10,7 +10,7 @@ from kgp.bench.ompldb import STATUS_ENUM, _value
 from kgp.bench.problems import fresh_problems
 from kgp.collision import CollisionChecker
 from kgp.planner import hybrid
-from kgp.planner.registry import is_neural, make_planner, planner_names
+from kgp.planner.registry import make_planner, planner_names
 from kgp.planner.rrtconnect import Search
 from kgp.planning.ompl import plan_ompl
 from kgp.planning.result import PlanResult, PlanStatus
@@ -63,7 +63,7 @@ def test_a_spent_time_limit_is_a_timeout_in_every_family(cell):
     """A limit too short for anything: never ``failed``, whichever planner (a quick one may still solve)."""
     checker, problem = cell
     for name in planner_names():
-        planner = make_planner(name, model=StepToward() if is_neural(name) else None)
+        planner = make_planner(name, model=StepToward())
         result = planner.plan(checker, problem.start, problem.goal, time_limit=1e-9, seed=0)
         assert result.status in ("timeout", "solved", "approximate"), (name, result.status, result.reason)
 

@@ -7,10 +7,10 @@ motion) through :func:`kgp.simulate.simulate`:
   collision is coming;
 - ``never-replan``: kg-b's first plan, followed blindly (the paper's
   baseline that "blindly pushes the human arm");
-- ``rrtconnect-replan``: RRTConnect (with OMPL's simplification) for the
-  plan and every re-plan;
-- ``rrtconnect-fast-replan`` (only when named): the same with rrtconnect-fast
-  (:mod:`kgp.planner.rrtconnect`, kgp's shortcuts).
+- ``rrtconnect-replan``: ``rrtconnect-simplify`` (RRTConnect, then OMPL's
+  simplification) for the plan and every re-plan;
+- ``rrtconnect-fast-replan`` (only when named): the same with
+  ``rrtconnect-fast-simplify`` (:mod:`kgp.planner.rrtconnect`, kgp's shortcuts).
 
 Episodes run one after another in this process, so re-planning latencies
 are measured without other workers competing for the cores. Outputs:
@@ -58,18 +58,18 @@ class DynamicRow:
     replan: bool
 
     @property
-    def neural(self) -> bool:
-        from kgp.planner.registry import is_neural
+    def needs_model(self) -> bool:
+        from kgp.planner.registry import needs_model
 
-        return is_neural(self.planner)
+        return needs_model(self.planner)
 
 
 ROWS = {
     "kg-b": DynamicRow("kg-b", "kg-b", True),
     "kg-hybrid": DynamicRow("kg-hybrid", "kg-hybrid", True),
     "never-replan": DynamicRow("never-replan", "kg-b", False),
-    "rrtconnect-replan": DynamicRow("rrtconnect-replan", "rrtconnect", True),
-    "rrtconnect-fast-replan": DynamicRow("rrtconnect-fast-replan", "rrtconnect-fast", True),
+    "rrtconnect-replan": DynamicRow("rrtconnect-replan", "rrtconnect-simplify", True),
+    "rrtconnect-fast-replan": DynamicRow("rrtconnect-fast-replan", "rrtconnect-fast-simplify", True),
 }
 #: The rows of a run that names none (rrtconnect-fast-replan only when asked for).
 DEFAULT_ROWS = ("kg-b", "kg-hybrid", "never-replan", "rrtconnect-replan")
@@ -164,14 +164,13 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
     """Run every row on every episode, sequentially, with the ``checker`` backend; returns (run records, re-plan records)."""
     if workspace.human is None:
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
-    if any(r.neural for r in rows) and model is None:
+    if any(r.needs_model for r in rows) and model is None:
         raise InputError("the neural rows need a model (--model)")
     seed_ompl(seed)
     runs, calls = [], []
     with CollisionChecker(workspace, backend=checker) as checking:
         for row in rows:
-            planner = make_planner(row.planner, model=model if row.neural else None,
-                                   **({} if row.neural else {"simplify": True}))
+            planner = make_planner(row.planner, model=model)
             row_config = replace(config, replan=row.replan)
             for episode in episodes:
                 began = time.perf_counter()

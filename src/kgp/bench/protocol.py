@@ -1,9 +1,9 @@
 """One benchmark row on one problem: the paper's protocol (section V-A), validated.
 
-Rows are planners with a stopping rule:
+Rows are planners with a stopping rule, read from the planner's registry entry (its family's contract):
 
-- neural planners (``kg-a``, ``kg-b``, ...) and first-solution planners
-  (``rrt``, ``rrtconnect``) run once, up to ``max_time``;
+- planners that need a model (``kg-a``, ``kg-b``, ...) and first-solution planners
+  (``rrt``, ``rrtconnect``, ``rrtconnect-fast``) run once, up to ``max_time``, with their defaults;
 - margin rows (``rrtstar@10%``, ``bfmt@30%``, ...) must reach an EE path cost
   [m] of at most ``(1 + margin) * reference`` (the reference is KG-Planner B's
   cost on the same problem) within ``max_time``; a run with no solution by
@@ -43,8 +43,7 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.metrics import ee_path_length
-from kgp.planner.registry import is_neural, make_planner, planner_names
-from kgp.planning.ompl import PLANNERS
+from kgp.planner.registry import entry, make_planner, needs_model, planner_names
 from kgp.planning.result import PlanResult, PlanStatus
 
 #: Status of a margin row whose best path stayed above the target cost.
@@ -76,8 +75,9 @@ class Row:
         return f"{self.planner}@{self.margin * 100:g}%"
 
     @property
-    def neural(self) -> bool:
-        return is_neural(self.planner)
+    def needs_model(self) -> bool:
+        """Whether the row's planner is built with the network (it then runs before the margin rows: their reference)."""
+        return needs_model(self.planner)
 
     @classmethod
     def parse(cls, label: str) -> "Row":
@@ -86,22 +86,26 @@ class Row:
 
 
 def margin_planner(name: str) -> bool:
-    """Whether ``name`` runs under the margin rule: the anytime OMPL planners and BFMT*."""
-    return name == "bfmt" or (name in PLANNERS and PLANNERS[name].anytime)
+    """Whether ``name`` runs under the margin rule: the anytime planners (their solve stopped once within the
+    target: they must take OMPL's hooks) and BFMT* (re-run with more samples)."""
+    chosen = entry(name)
+    return name == "bfmt" or (chosen.anytime and chosen.family.stoppable)
 
 
 def make_rows(planners: list[str], against: list[str], margins: list[float]) -> list[Row]:
-    """The rows of a benchmark: neural planners, then the baselines (one row per margin where it applies)."""
+    """The rows of a benchmark: the planners that need a model, then the baselines (one row per margin where it applies)."""
     known = planner_names()
     for name in [*planners, *against]:
         if name not in known:
             raise InputError(f"unknown planner {name!r}; allowed: {', '.join(known)}")
     for name in planners:
-        if not is_neural(name):
-            raise InputError(f"--planners takes neural planners ({', '.join(planner_names(True))}); put {name!r} in --against")
+        if not needs_model(name):
+            raise InputError(f"--planners takes neural planners ({', '.join(planner_names(needs_model=True))}); "
+                             f"put {name!r} in --against")
     for name in against:
-        if is_neural(name):
-            raise InputError(f"--against takes classical planners ({', '.join(planner_names(False))}); put {name!r} in --planners")
+        if needs_model(name):
+            raise InputError(f"--against takes classical planners ({', '.join(planner_names(needs_model=False))}); "
+                             f"put {name!r} in --planners")
     for m in margins:
         if not (m > 0 and math.isfinite(m)):
             raise InputError(f"margins must be positive fractions (0.1 = 10%), got {m}")
@@ -247,16 +251,16 @@ def run_row(row: Row, checker: CollisionChecker, start: np.ndarray, goal: np.nda
     Args:
         reference_cost: KG-Planner B's EE cost [m] on this problem (or the
             fallback reference); margin rows need it. NaN: no cost rule, any valid path counts.
-        model: the network (neural rows).
+        model: the network (the rows that need one; the others ignore it).
     """
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     target = (1.0 + row.margin) * reference_cost if row.margin is not None else math.nan
     rule = row.margin is not None and math.isfinite(target)
-    # OMPL rows plan without simplification (every OMPL factory's default); rrtconnect-simplify's
-    # simplification is what that planner is, so it keeps it here
-    planner = make_planner(row.planner, model=model) if row.neural else make_planner(row.planner)
+    # every row with its planner's defaults: the raw path (one simplify default for every family), the
+    # *-simplify pipelines simplified (that is what those planners are)
+    planner = make_planner(row.planner, model=model)
     attempts = 1
-    if row.neural or row.margin is None:
+    if row.margin is None:
         result = planner.plan(checker, start, goal, time_limit=max_time, seed=seed)
     elif row.planner == "bfmt":
         result, attempts = _bfmt_to_target(planner, checker, start, goal, target if rule else math.inf, max_time)

@@ -145,7 +145,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
     rows = settings.parsed_rows
     seed = int(np.random.SeedSequence([settings.seed, problem.index, zlib.crc32(problem.workspace.encode())]).generate_state(1)[0])
     done: dict[str, Any] = {}
-    for row in (r for r in rows if r.neural):
+    for row in (r for r in rows if r.needs_model):
         done[row.label] = run_row(row, checker, problem.start, problem.goal, settings.max_time_s, model=model, seed=seed)
     reference, source = math.nan, REFERENCE_NONE
     if any(r.margin is not None for r in rows):
@@ -160,7 +160,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
             long_run = plan_ompl(checker, problem.start, problem.goal, "rrtstar", settings.reference_time_s, simplify=True)
             if long_run.success:
                 reference, source = long_run.ee_path_length_m, REFERENCE_LONG_RRTSTAR
-    for row in (r for r in rows if not r.neural):
+    for row in (r for r in rows if not r.needs_model):
         done[row.label] = run_row(row, checker, problem.start, problem.goal, settings.max_time_s, reference_cost=reference)
     records = [_record(row, problem, done[row.label], reference, source) for row in rows]
     return ProblemOutcome(problem.workspace, problem.index, records, time.perf_counter() - t0)
@@ -282,7 +282,7 @@ def run_bench(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     journal = out / JOURNAL_NAME
-    if any(Row.parse(r).neural for r in settings.rows) and model_source is None:
+    if any(Row.parse(r).needs_model for r in settings.rows) and model_source is None:
         raise InputError("neural planners need a model (--model)")
     old_settings, old = read_journal(journal)
     if old_settings is not None:

@@ -10,6 +10,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from kgp.cli._common import Checker, Jobs, Seed, err_console
 from kgp.cli._tables import key_values, print_rows
+from kgp.planner.catalog import help_list
 from kgp.planner.models import DEFAULT_MODEL, SHIPPED_MODELS
 
 
@@ -17,7 +18,7 @@ def aggregate(
     data: Annotated[Path, typer.Option("--data", help="Oracle dataset (kgp-oracle/1), or an earlier round's output.")] = Path("data/oracle-800.h5"),
     model: Annotated[str, typer.Option("--model", help=f"Model checkpoint, or a shipped model's name ({', '.join(SHIPPED_MODELS)}).")] = DEFAULT_MODEL,
     out: Annotated[Path, typer.Option("--out", help="Augmented dataset to write or resume.")] = Path("data/aggregate.h5"),
-    planner: Annotated[str, typer.Option("--planner", help="Neural planner to roll out (kg-b, kg-a, kg-hybrid ...).")] = "kg-b",
+    planner: Annotated[str, typer.Option("--planner", help=f"Neural planner to roll out: {help_list(needs_model=True)}.")] = "kg-b",
     problems: Annotated[int, typer.Option("--problems", min=1, help="Train-split problems to roll out (a seeded choice).")] = 800,
     states: Annotated[int, typer.Option("--states", min=1, max=100, help="Most visited states labelled per rollout.")] = 3,
     label: Annotated[str, typer.Option("--label", help="Oracle of the labels: rrtconnect (with simplification) or rrtstar.")] = "rrtconnect",

@@ -12,6 +12,7 @@ from typer.core import TyperCommand
 from kgp._io import output_lock
 from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
 from kgp.cli.simulate import BodySpeed, HandSpeed, PredictionOption, SensingLatency, SensingNoise, prediction_settings
+from kgp.planner.catalog import help_list
 
 #: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
 GREEDY = ("--planners", "--against", "--margins", "--workspace", "-w")
@@ -50,8 +51,8 @@ def bench(
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="With --workspace: keep pairs joined by a valid straight motion (uniform reachable pairs, the paper-comparable protocol).")] = False,
     queries: Queries = "uniform",
     limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
-    planners: Annotated[Optional[List[str]], typer.Option("--planners", help="Neural planners (default: all of them; none: OMPL rows only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
-    against: Annotated[Optional[List[str]], typer.Option("--against", help="Classical baselines: OMPL's rrt rrtstar bfmt rrtconnect bitstar informed-rrtstar; rrtconnect-simplify (MoveIt's default pipeline); kgp's compiled rrtconnect-fast rrtconnect-fast-simplify.")] = None,
+    planners: Annotated[Optional[List[str]], typer.Option("--planners", help=f"Planners that need a model (default: all of them: {help_list(needs_model=True)}; none: the baselines only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
+    against: Annotated[Optional[List[str]], typer.Option("--against", help=f"Baselines: {help_list(needs_model=False)}; the anytime ones and bfmt get one row per --margins value (docs/bench.md, 'Planners').")] = None,
     margins: Annotated[Optional[List[float]], typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
     max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
     reference_time: Annotated[float, typer.Option("--reference-time", min=0.001, help="RRT* time [s] for the reference cost where kg-b and the oracle have none.")] = 8.0,
@@ -146,7 +147,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     from kgp.planner.registry import planner_names
 
     # `--planners none`: OMPL rows only (a robot no shipped model was trained for)
-    neural = [] if planners == ["none"] else planners if planners else planner_names(neural=True)
+    neural = [] if planners == ["none"] else planners if planners else planner_names(needs_model=True)
     rows = make_rows(neural, against if against is not None else ["rrt", "rrtstar", "bfmt"],
                      margins if margins is not None else [0.1, 0.3])
     problems = _static_problems(data, workspace, per, limit, split, resolution, seed, checker, allow_trivial, problems_dir,
@@ -212,7 +213,7 @@ def _static_problems(data, workspace, per, limit, split, resolution, seed, check
 def _bench_model(rows, problems, model) -> tuple[Any, str]:
     """(the checkpoint the workers load or None, its name with hash for the settings) for these rows."""
     robots = sorted({w.robot for w in problems.workspaces.values()})
-    neural = any(r.neural for r in rows)
+    neural = any(r.needs_model for r in rows)
     if not (neural or (any(r.margin is not None for r in rows) and _model_fits(model, robots))):
         return None, ""
     from kgp.errors import InputError
@@ -253,7 +254,7 @@ def _refuse_unrepairable(rows, workspaces: dict, network) -> None:
     from kgp.planner.registry import make_planner
     from kgp.planner.repair import Projector
 
-    names = {r.planner: r.planner for r in rows if r.neural}
+    names = {r.planner: r.planner for r in rows if r.needs_model}
     if any(r.margin is not None for r in rows):
         names.setdefault("kg-b", "kg-b (the margin rows' reference)")
     repairing = [label for name, label in names.items() if make_planner(name, model=network).options.repair]
@@ -296,7 +297,7 @@ def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episo
     scene, motion, motion_path = load_scene_with_arm(workspace[0], human)
     rows = make_rows(planners)
     network = None
-    if any(r.neural for r in rows):
+    if any(r.needs_model for r in rows):
         from kgp.model import sha256_file
         from kgp.planner.models import model_file, resolve_model
 

@@ -11,6 +11,7 @@ import typer
 from kgp._io import staged_outputs
 from kgp.cli._common import Checker, Force, ModelPath, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
+from kgp.planner.catalog import help_list
 
 HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
@@ -51,7 +52,7 @@ def simulate(
     stream_wait: Annotated[float, typer.Option("--stream-wait", min=0.0, max=3600.0, help="--stream CSV: the stream ends when the file has not grown for this long [s].")] = 1.0,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
-    planner: Annotated[str, typer.Option("--planner", help="Planner of the first plan and every re-plan: kg-b, kg-hybrid, rrtconnect, ...")] = "kg-b",
+    planner: Annotated[str, typer.Option("--planner", help=f"Planner of the first plan and every re-plan: {help_list()}.")] = "kg-b",
     no_replan: Annotated[bool, typer.Option("--no-replan", help="Follow the first plan blindly (the paper's baseline).")] = False,
     model: ModelPath = None,
     t0: Annotated[float, typer.Option("--t0", help="Motion time [s] at which the episode starts.")] = 0.0,
@@ -80,7 +81,7 @@ def simulate(
     from kgp.errors import InputError
     from kgp.human import load_scene_with_arm
     from kgp.human.loader import with_arm
-    from kgp.planner.registry import is_neural, make_planner
+    from kgp.planner.registry import make_planner, needs_model
     from kgp.planner.models import resolve_model
     from kgp.simulate import SimulationConfig
     from kgp.simulate.config import execution_defaults
@@ -99,8 +100,8 @@ def simulate(
     else:
         scene = with_arm(workspace)
         motion, motion_path = _streamed(stream, stream_wait)
-    network = resolve_model(model, scene.robot) if is_neural(planner) else None
-    chosen = make_planner(planner, model=network, **({} if is_neural(planner) else {"simplify": True}))
+    network = resolve_model(model, scene.robot) if needs_model(planner) else None
+    chosen = make_planner(planner, model=network)
     with CollisionChecker(scene, backend=checker) as checker:
         q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)

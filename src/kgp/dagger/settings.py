@@ -52,11 +52,11 @@ class RoundSettings:
     model: str
 
     def __post_init__(self) -> None:
-        from kgp.planner.registry import is_neural, planner_names  # noqa: PLC0415
+        from kgp.planner.registry import planner_names  # noqa: PLC0415
 
-        if not is_neural(self.planner):
+        if self.planner not in planner_names(needs_model=True):  # rolled out through the network's observer
             raise InputError(f"--planner {shown(self.planner)} is not a neural planner; allowed: "
-                             f"{', '.join(planner_names(neural=True))}")
+                             f"{', '.join(planner_names(needs_model=True))}")
         if self.label not in LABEL_PLANNERS:
             raise InputError(f"--label must be one of {', '.join(LABEL_PLANNERS)}, got {shown(self.label)}")
         if not 1 <= self.problems <= MAX_PROBLEMS:

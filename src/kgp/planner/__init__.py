@@ -5,11 +5,11 @@ one result type (:class:`~kgp.planning.result.PlanResult`) and one registry
 
 from kgp.planning.result import PlanResult, Planner, PlanStatus
 
-__all__ = ["PlanResult", "PlanStatus", "Planner", "is_neural", "make_planner", "planner_names"]
+__all__ = ["PlanResult", "PlanStatus", "Planner", "make_planner", "needs_model", "planner_names"]
 
 
 def __getattr__(name: str):
-    if name in ("is_neural", "make_planner", "planner_names"):
+    if name in ("make_planner", "needs_model", "planner_names"):
         from kgp.planner import registry  # noqa: PLC0415
 
         return getattr(registry, name)

@@ -107,12 +107,12 @@ def _setup(payload: tuple[Workspace, BatchSettings], pooled: bool) -> None:
     """A worker's checker (kept by :mod:`kgp.parallel.checkers`), network and planner, its kernels loaded."""
     global _worker
     from kgp.planner.models import resolve_model  # noqa: PLC0415
-    from kgp.planner.registry import is_neural, make_planner  # noqa: PLC0415
+    from kgp.planner.registry import make_planner, needs_model  # noqa: PLC0415
     from kgp.planner.warm import warm_up  # noqa: PLC0415
 
     workspace, settings = payload
     checker = worker_checker(workspace, settings.resolution, settings.backend, settings.motion_check)
-    network = resolve_model(settings.model, workspace.robot) if is_neural(settings.planner) else None
+    network = resolve_model(settings.model, workspace.robot) if needs_model(settings.planner) else None
     planner = make_planner(settings.planner, model=network, **settings.options)
     warm_up(checker, network)
     _worker = (checker, planner, settings)

@@ -15,7 +15,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.planner import rrtconnect
-from kgp.planner.kg import FAILED, SOLVED, TIMEOUT, _bidirectional, _Neural, _Tally, finish
+from kgp.planner.kg import FAILED, SOLVED, TIMEOUT, NeuralPlanner, Tally, bidirectional, finish
 from kgp.planner.shorten import contract
 from kgp.planning import ompl
 from kgp.planning.result import PlanResult, PlanStatus
@@ -24,24 +24,26 @@ from kgp.planning.result import PlanResult, PlanStatus
 REPAIR_SIMPLIFY_S = 0.02
 
 
-class KGHybrid(_Neural):
+class KGHybrid(NeuralPlanner):
     """Neural planning with a repair of the gap: neural first, RRTConnect for that stretch last."""
 
     name = "kg-hybrid"
+    # a stuck gap goes to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
+    defaults = {"max_steps": 50, "repair_budget": 10}
 
     def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
               seed: int | None, started: float, checks: int) -> PlanResult:
         steps = self.options.max_steps
         neural_limit = self.options.neural_share * time_limit  # the rest is RRTConnect's at the least
-        tally = _Tally(self._repairs_left())
-        forward, backward, connected, reason = _bidirectional(
+        tally = Tally(self._repairs_left())
+        forward, backward, connected, reason = bidirectional(
             self, checker, start, goal, started, neural_limit, self.options.targets, strict=False, max_steps=steps,
             tally=tally,
         )
         middle: list[np.ndarray] = []
         if not connected and time.perf_counter() - started < neural_limit:
             other = "fixed" if self.options.targets == "frontier" else "frontier"
-            a, b, connected, reason = _bidirectional(
+            a, b, connected, reason = bidirectional(
                 self, checker, forward[-1], backward[-1], started, neural_limit, other, strict=False, max_steps=steps,
                 tally=tally,
             )

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
@@ -151,17 +151,23 @@ def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarr
 Observer = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
 
-class _Neural:
+class NeuralPlanner:
+    """What every neural planner shares: the options, the network's predictions, the repair, and :meth:`plan`
+    (refused, the straight motion, then the planner's own search :meth:`_plan`)."""
+
     name = "kg"
     #: Called once per planning step, when set: the frontiers the network predicted from, the
     #: targets it aimed at, whether each prediction was feasible as predicted, and whether it
     #: was accepted (after repair, if any). A DAgger round (:mod:`kgp.dagger`) records the states
     #: the planner visits with it; planning itself never reads it.
     observer: Observer | None = None
+    #: This planner's :class:`KGOptions` values where they differ from the dataclass's (the paper's planners,
+    #: kg-hybrid's budgets); ``overrides`` go over them.
+    defaults: ClassVar[Mapping[str, Any]] = {}
 
     def __init__(self, model, options: KGOptions | None = None, **overrides) -> None:
         self.model = model
-        base = options or KGOptions()
+        base = options or KGOptions(**self.defaults)
         self.options = KGOptions(**{**base.__dict__, **overrides}) if overrides else base
         self._corner_cache: tuple | None = None
         self._projector: Projector | None = None
@@ -226,7 +232,7 @@ class _Neural:
         return np.asarray(self.model.predict(current, target, corners), dtype=float)
 
 
-class KGPlannerA(_Neural):
+class KGPlannerA(NeuralPlanner):
     name = "kg-a"
 
     def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
@@ -261,7 +267,7 @@ _BACKWARD = np.array([False, True])
 
 
 @dataclass
-class _Tally:
+class Tally:
     """What a query spent: network calls and repaired planning steps (of ``budget``)."""
 
     budget: int
@@ -271,8 +277,8 @@ class _Tally:
     streak: np.ndarray = field(default_factory=lambda: np.zeros(2, dtype=int))
 
 
-def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, started: float,
-                   time_limit: float, targets: str, strict: bool, max_steps: int, tally: _Tally):
+def bidirectional(planner: NeuralPlanner, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, started: float,
+                  time_limit: float, targets: str, strict: bool, max_steps: int, tally: Tally):
     """Grow both branches; returns (forward, backward, connected, reason); counts into ``tally``."""
     forward, backward = [start], [goal]
     for _ in range(max_steps):
@@ -316,13 +322,13 @@ def _bidirectional(planner: _Neural, checker: CollisionChecker, start: np.ndarra
     return forward, backward, False, "step budget spent"
 
 
-class KGPlannerB(_Neural):
+class KGPlannerB(NeuralPlanner):
     name = "kg-b"
 
     def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
               seed: int | None, started: float, checks: int) -> PlanResult:
-        tally = _Tally(self._repairs_left())
-        forward, backward, connected, reason = _bidirectional(
+        tally = Tally(self._repairs_left())
+        forward, backward, connected, reason = bidirectional(
             self, checker, start, goal, started, time_limit, self.options.targets, strict=not self.options.keep_branch,
             max_steps=self.options.max_steps, tally=tally,
         )
@@ -352,16 +358,25 @@ class KGPlannerB(_Neural):
 
 
 class KGPlannerBContracted(KGPlannerB):
+    """kg-b with lazy states contraction only: no shortcuts after a repaired step."""
+
     name = "kg-b-lsc"
+    defaults = {"shorten": "contract"}
+
+
+#: The step budget delta the paper's planners were measured with before repair (docs/results.md).
+PAPER_STEPS = 50
 
 
 class KGPlannerAPaper(KGPlannerA):
     """KG-Planner A exactly as the paper describes it: the first infeasible prediction ends the query."""
 
     name = "kg-a-paper"
+    defaults = {"repair": False, "max_steps": PAPER_STEPS}
 
 
 class KGPlannerBPaper(KGPlannerB):
-    """Algorithm 1 exactly as written: the first infeasible prediction ends the query."""
+    """Algorithm 1 exactly as written: the first infeasible prediction ends the query, the path is not shortened."""
 
     name = "kg-b-paper"
+    defaults = {"repair": False, "max_steps": PAPER_STEPS, "shorten": "none"}

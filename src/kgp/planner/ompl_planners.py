@@ -13,8 +13,21 @@ from kgp.errors import InputError
 from kgp.planning import ompl
 from kgp.planning.result import PlanResult
 
-#: The options an OMPL planner takes from :func:`kgp.planner.registry.make_planner`.
-OPTIONS = ("simplify",)
+@dataclass(frozen=True)
+class OmplOptions:
+    """The options an OMPL planner takes from :func:`kgp.planner.registry.make_planner`.
+
+    Attributes:
+        simplify: run OMPL's path simplification after the solve, within what it left of the time limit.
+            Off by default, as for every planner family (the raw path); ``rrtconnect-simplify`` is the
+            pipeline that simplifies.
+    """
+
+    simplify: bool = False
+
+
+#: The keywords of :class:`OmplOptions`.
+OPTIONS = tuple(f.name for f in dataclasses.fields(OmplOptions))
 
 
 @dataclass

@@ -1,56 +1,108 @@
-"""The planner registry: the one module that knows every planner, neural and OMPL.
+"""The planner registry: the one module that knows every planner, neural, OMPL and compiled.
 
 Planners never import it (the imports point one way: registry -> planners ->
 :mod:`kgp.planning`); the CLI, the benchmark and simulation pick planners by
-name here. A new planner is one :func:`register` call.
+name here. Each entry declares its family's contract (:class:`PlannerEntry`): the
+options dataclass whose fields are the keywords it takes, whether it needs a model,
+whether it is anytime or takes OMPL's stop hooks, and its defaults. Names, families and
+descriptions come from :mod:`kgp.planner.catalog` (which ``--help`` reads without
+importing any planner); a new planner is a line there and one :func:`register` call here.
+
+One simplify default for every family: a planner returns its path as it found it
+(``simplify=False``); the ``*-simplify`` entries are the simplified pipelines.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
-from typing import Callable
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
 
 from kgp.errors import InputError
-from kgp.planner import hybrid, kg, kg_fast
-from kgp.planner.ompl_planners import make_moveit_pipeline, make_ompl_planner
-from kgp.planner.rrtconnect import make_fast_rrtconnect, make_fast_rrtconnect_simplify
+from kgp.planner import catalog, hybrid, kg, kg_fast
+from kgp.planner.catalog import Family, PlannerInfo
+from kgp.planner.ompl_planners import OmplOptions, make_moveit_pipeline, make_ompl_planner
+from kgp.planner.rrtconnect import FastRRTConnect, make_fast_rrtconnect, make_fast_rrtconnect_simplify
 from kgp.planning.ompl import PLANNERS
 from kgp.planning.result import Planner
+
+#: Fields of an options dataclass that name the planner instead of setting it.
+_IDENTITY = ("name",)
 
 
 @dataclass(frozen=True)
 class PlannerEntry:
-    """A registered planner.
+    """A registered planner and its family's contract.
 
     Attributes:
-        name: the registry name (``kg-b``, ``rrtstar`` ...).
-        factory: builds the planner; neural factories take ``model`` first.
-        neural: whether it needs a model (the network).
-        help: one line for ``--help`` texts and docs.
+        info: its name, family, description (:class:`kgp.planner.catalog.PlannerInfo`).
+        factory: builds the planner: ``factory(model=..., **options)`` where the family needs a
+            model, else ``factory(**options)``; the entry's ``defaults`` come first.
+        options: the family's options dataclass (``KGOptions``, ``OmplOptions``, ``FastRRTConnect``):
+            its fields are the keywords :func:`make_planner` passes on; any other is refused.
+        defaults: this planner's option values where they differ from the dataclass's.
     """
 
-    name: str
+    info: PlannerInfo
     factory: Callable[..., Planner]
-    neural: bool
-    help: str = ""
+    options: type
+    defaults: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return self.info.name
+
+    @property
+    def family(self) -> Family:
+        return self.info.family
+
+    @property
+    def needs_model(self) -> bool:
+        return self.info.family.needs_model
+
+    @property
+    def anytime(self) -> bool:
+        return self.info.anytime
+
+    @property
+    def help(self) -> str:
+        return self.info.description
+
+    @property
+    def option_names(self) -> tuple[str, ...]:
+        """The keywords this planner takes, sorted (a neural planner also takes a whole ``options=KGOptions(...)``)."""
+        names = {f.name for f in dataclasses.fields(self.options)} - set(_IDENTITY)
+        return tuple(sorted(names | ({"options"} if self.needs_model else set())))
 
 
 _REGISTRY: dict[str, PlannerEntry] = {}
 
 
-def register(name: str, factory: Callable[..., Planner], neural: bool, help: str = "") -> None:
-    """Make ``factory`` available as ``name``; a neural factory is called as ``factory(model=..., **options)``."""
-    _REGISTRY[name] = PlannerEntry(name, factory, neural, help)
+def register(name: str, factory: Callable[..., Planner], options: type, defaults: Mapping[str, Any] | None = None) -> None:
+    """Make ``factory`` available as ``name``, a planner of :mod:`kgp.planner.catalog` (its family, description).
+
+    ``defaults`` (default: the factory's own ``defaults`` mapping, as the neural classes declare them) are passed
+    first, the caller's options over them."""
+    described = catalog.info(name)
+    if described is None:
+        raise ValueError(f"planner {name!r} is not in kgp.planner.catalog")
+    own = getattr(factory, "defaults", {}) if defaults is None else defaults
+    _REGISTRY[name] = PlannerEntry(described, factory, options, dict(own))
 
 
-def planner_names(neural: bool | None = None) -> list[str]:
-    """Registered names, in registration order (only the neural or only the OMPL ones when asked)."""
-    return [n for n, e in _REGISTRY.items() if neural is None or e.neural == neural]
+def planner_names(needs_model: bool | None = None) -> list[str]:
+    """Registered names, in registration order (only those that need a model, or only those that do not, when asked)."""
+    return [n for n, e in _REGISTRY.items() if needs_model is None or e.needs_model == needs_model]
 
 
-def is_neural(name: str) -> bool:
-    return name in _REGISTRY and _REGISTRY[name].neural
+def needs_model(name: str) -> bool:
+    """Whether planner ``name`` is built with a network (InputError for an unknown name)."""
+    return entry(name).needs_model
+
+
+#: The old name of :func:`needs_model`, kept only until the callers other engineers are editing now move
+#: (tests/backends/test_agreement.py, tests/planner/test_round_planning.py, tools/); then removed.
+is_neural = needs_model
 
 
 def entry(name: str) -> PlannerEntry:
@@ -62,50 +114,30 @@ def entry(name: str) -> PlannerEntry:
 
 
 def make_planner(name: str, model=None, **options) -> Planner:
-    """The planner registered as ``name``; neural planners need ``model``.
+    """The planner registered as ``name`` with ``options`` over its defaults; ``model`` is the network of a planner
+    that needs one (ignored by the others, so a caller need not ask which it builds).
 
     Raises:
-        InputError: an unknown name, a neural planner without a model, or an option the planner does not take.
+        InputError: an unknown name, a planner that needs a model without one, or an option it does not take.
     """
     chosen = entry(name)
-    if not chosen.neural:
-        return chosen.factory(**options)
+    unknown = sorted(set(options) - set(chosen.option_names))
+    if unknown:
+        raise InputError(f"planner {name!r} does not take {', '.join(unknown)}; allowed: {', '.join(chosen.option_names)}")
+    given = {**chosen.defaults, **options}
+    if not chosen.needs_model:
+        return chosen.factory(**given)
     if model is None:
         raise InputError(f"planner {name!r} needs a model (--model)")
-    allowed = {"options"} | {f.name for f in dataclasses.fields(kg.KGOptions)}
-    unknown = sorted(set(options) - allowed)
-    if unknown:
-        raise InputError(f"planner {name!r} does not take {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
-    return chosen.factory(model=model, **options)
+    return chosen.factory(model=model, **given)
 
 
-def _neural(cls, **defaults) -> Callable[..., Planner]:
-    def make(model, options: kg.KGOptions | None = None, **overrides) -> Planner:
-        return cls(model, options, **{**defaults, **overrides})
-
-    return make
-
-
-register("kg-a", _neural(kg.KGPlannerA), True, "KG-Planner A (single-directional) with repair of infeasible predictions")
-register("kg-b", _neural(kg.KGPlannerB), True,
-         "KG-Planner B (bi-directional) with repair of infeasible predictions, contraction and shortcuts")
-register("kg-b-fast", _neural(kg_fast.KGPlannerBFast), True,
-         "kg-b with its query loop compiled (numba, the fast checker's kernels; kg-b's Python loop elsewhere)")
-register("kg-b-lsc", _neural(kg.KGPlannerBContracted, shorten="contract"), True,
-         "kg-b with lazy states contraction only (no shortcuts)")
-# kg-hybrid hands a stuck gap to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
-register("kg-hybrid", _neural(hybrid.KGHybrid, max_steps=50, repair_budget=10), True,
-         "kg-b's expansion keeping either branch, RRTConnect for the gap, contraction")
-# the step budget delta the paper's planners were measured with before repair (docs/results.md)
-register("kg-a-paper", _neural(kg.KGPlannerAPaper, repair=False, max_steps=50), True,
-         "KG-Planner A as in the paper (no repair)")
-register("kg-b-paper", _neural(kg.KGPlannerBPaper, repair=False, max_steps=50, shorten="none"), True,
-         "KG-Planner B, the paper's Algorithm 1 as written (no repair)")
-for _name, _spec in PLANNERS.items():
-    register(_name, lambda n=_name, **options: make_ompl_planner(n, **options), False, f"OMPL {_spec.description}")
+for _cls in (kg.KGPlannerA, kg.KGPlannerB, kg_fast.KGPlannerBFast, kg.KGPlannerBContracted, hybrid.KGHybrid,
+             kg.KGPlannerAPaper, kg.KGPlannerBPaper):
+    register(_cls.name, _cls, kg.KGOptions)
+for _name in PLANNERS:
+    register(_name, lambda n=_name, **options: make_ompl_planner(n, **options), OmplOptions)
 register("rrtconnect-simplify", lambda **options: make_moveit_pipeline("rrtconnect-simplify", "rrtconnect", **options),
-         False, "OMPL RRTConnect, then OMPL's path simplification in the time left: MoveIt's default pipeline")
-register("rrtconnect-fast", make_fast_rrtconnect, False,
-         "RRTConnect compiled (numba, the fast checker's kernels): OMPL's algorithm, one call per query")
-register("rrtconnect-fast-simplify", make_fast_rrtconnect_simplify, False,
-         "rrtconnect-fast, then kgp's contraction and shortcuts, compiled: the like of rrtconnect-simplify")
+         OmplOptions, {"simplify": True})
+register("rrtconnect-fast", make_fast_rrtconnect, FastRRTConnect)
+register("rrtconnect-fast-simplify", make_fast_rrtconnect_simplify, FastRRTConnect, {"simplify": True})

@@ -247,7 +247,7 @@ def plan_ompl(
     goal: np.ndarray,
     planner: str = "rrtstar",
     time_limit: float = 1.0,
-    simplify: bool = True,
+    simplify: bool = False,
     stop: Callable[[], bool] | None = None,
     configure: Callable[[object], None] | None = None,
     simplify_time: float | None = None,
@@ -262,7 +262,8 @@ def plan_ompl(
         planner: a key of :data:`PLANNERS`.
         time_limit: wall-clock budget of the solve [s]; anytime planners use all of it
             unless ``stop`` or ``converge`` ends the solve sooner.
-        simplify: run OMPL's path simplification afterwards (as MoveIt does).
+        simplify: run OMPL's path simplification afterwards (as MoveIt does); off by default, as for every
+            planner (the oracle's settings, DAgger's labels and the benchmark's reference run ask for it).
         stop: polled during the solve; returning True ends it early (e.g. when
             an anytime planner's best cost reaches a target).
         configure: called with the fresh OMPL planner before solving (e.g.
