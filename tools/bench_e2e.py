@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from kgp.collision import BACKENDS, CollisionChecker
-from kgp.planner.registry import is_neural, make_planner
+from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
 
 
@@ -40,7 +40,7 @@ def main() -> int:
     workspaces, queries = dataset_queries(args.data, args.limit)
     model = resolve_model(args.model, "ur5e")
     checkers = {(name, b): CollisionChecker(w, backend=b) for name, w in workspaces.items() for b in BACKENDS}
-    planners = {name: make_planner(name, model=model) if is_neural(name) else make_planner(name, simplify=True)
+    planners = {name: make_planner(name, model=model) if needs_model(name) else make_planner(name, simplify=True)
                 for name in args.planners}
     w, a, b, _ = queries[0]
     for name, planner in planners.items():  # warm: compiled kernels, OMPL, torch

@@ -24,7 +24,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.planner.models import resolve_model
-from kgp.planner.registry import is_neural, make_planner
+from kgp.planner.registry import make_planner, needs_model
 
 sys.path.insert(0, os.path.dirname(__file__))
 from eval_planners import _value, dataset_queries, fresh_queries  # noqa: E402 - the same problems as that tool
@@ -34,7 +34,7 @@ def _planner(spec: str, simplify: bool, model):
     """``NAME[:KEY=VALUE,...]`` -> the planner (a neural one with ``model``, an OMPL-like one with ``simplify``)."""
     name, _, rest = spec.partition(":")
     options = {key: _value(value) for key, value in (pair.split("=", 1) for pair in rest.split(",") if pair)}
-    if is_neural(name):
+    if needs_model(name):
         return make_planner(name, model=model, **options)
     return make_planner(name, simplify=simplify, **options)
 
@@ -76,7 +76,7 @@ def main() -> int:
     else:
         workspaces, queries = dataset_queries(args.data, args.limit)
     checkers = {name: CollisionChecker(w).warm_up() for name, w in workspaces.items()}
-    model = resolve_model(args.model, "ur5e") if any(is_neural(spec.partition(":")[0]) for spec in args.planners) else None
+    model = resolve_model(args.model, "ur5e") if any(needs_model(spec.partition(":")[0]) for spec in args.planners) else None
     planners = {spec: _planner(spec, args.simplify, model) for spec in args.planners}
     w, a, b, _ = queries[0]
     for planner in planners.values():  # warm: OMPL, compiled kernels

@@ -29,7 +29,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.oracle.dataset import read_dataset
-from kgp.planner.registry import is_neural, make_planner
+from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
 
 
@@ -126,7 +126,7 @@ def main() -> int:
           flush=True)
     results = {}
     for name in args.planners:
-        planner = make_planner(name, model=model, **(options if is_neural(name) else {}))
+        planner = make_planner(name, model=model, **(options if needs_model(name) else {}))
         w, a, b, _ = queries[0]
         planner.plan(checkers[w], a, b, time_limit=args.time)  # warm: compiled kernels, caches
         t0 = time.perf_counter()

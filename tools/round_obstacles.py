@@ -38,7 +38,7 @@ import numpy as np
 import kgp.obstacles
 from kgp.bench.problems import fresh_problems
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import is_neural, make_planner
+from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
 from kgp.scenes import rounded
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
@@ -98,7 +98,7 @@ def main() -> int:
         trivial[label] = np.array([checkers[p.workspace].is_motion_valid(p.start, p.goal) for p in problems])
         print(f"\n{label}: {len(problems)} problems ({trivial[label].sum()} trivial here), time limit {args.time} s", flush=True)
         for name in args.planners:
-            planner = make_planner(name, model=model if is_neural(name) else None)
+            planner = make_planner(name, model=model if needs_model(name) else None)
             first = problems[0]
             planner.plan(checkers[first.workspace], first.start, first.goal, time_limit=args.time)  # warm
             t0 = time.perf_counter()

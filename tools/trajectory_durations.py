@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import is_neural, make_planner
+from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig
@@ -34,7 +34,7 @@ def main() -> int:
     folder = Path(str(resources.files("kgp") / "assets" / "workspaces" / "train"))
     files = sorted(folder.glob("*.yaml"))[: args.workspaces]
     names = args.planners.split(",")
-    network = resolve_model(None, "ur5e") if any(is_neural(n) for n in names) else None
+    network = resolve_model(None, "ur5e") if any(needs_model(n) for n in names) else None
     planners = {n: make_planner(n, model=network) for n in names}
     variants = {"no jerk limit": Limits.ur5e(), "jerk 1000": Limits.ur5e(jerk=1000.0), "jerk 100": Limits.ur5e(jerk=100.0)}
     ratios = {(n, v): [] for n in names for v in variants}

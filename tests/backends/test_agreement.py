@@ -98,12 +98,12 @@ def test_a_huge_box_is_never_dropped(backend, make_checker):
 
 @pytest.mark.parametrize("name", ["rrtconnect", "kg-hybrid"])
 def test_paths_the_fast_backend_validates_are_valid_under_pybullet(name, pair):
-    from kgp.planner.registry import is_neural, make_planner
+    from kgp.planner.registry import make_planner, needs_model
     from kgp.planner.models import resolve_model
     from kgp.planner.queries import random_query
 
     fast, bullet = pair(load_workspace(SHIPPED / "train" / "ws02.yaml"))
-    planner = make_planner(name, model=resolve_model(None, "ur5e") if is_neural(name) else None)
+    planner = make_planner(name, model=resolve_model(None, "ur5e") if needs_model(name) else None)
     rng = np.random.default_rng(11)
     solved = 0
     for seed in range(4):

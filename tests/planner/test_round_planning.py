@@ -10,7 +10,7 @@ from kgp.collision import CollisionChecker
 from kgp.metrics import densify
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
-from kgp.planner.registry import is_neural, make_planner, planner_names
+from kgp.planner.registry import make_planner, needs_model, planner_names
 from kgp.reachability import Roadmap, RoadmapConfig
 
 from round_workspace import round_workspace
@@ -32,7 +32,7 @@ def round_scene():
 @pytest.mark.parametrize("name", planner_names())
 def test_every_planner_returns_valid_paths_among_cylinders_and_spheres(round_scene, name):
     checker, reference, queries = round_scene
-    planner = make_planner(name, model=resolve_model(None, "ur5e") if is_neural(name) else None)
+    planner = make_planner(name, model=resolve_model(None, "ur5e") if needs_model(name) else None)
     results = [planner.plan(checker, a, b, time_limit=0.5, seed=i) for i, (a, b) in enumerate(queries)]
     for (a, b), result in zip(queries, results):
         if result.success:

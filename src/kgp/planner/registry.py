@@ -100,11 +100,6 @@ def needs_model(name: str) -> bool:
     return entry(name).needs_model
 
 
-#: The old name of :func:`needs_model`, kept only until the callers other engineers are editing now move
-#: (tests/backends/test_agreement.py, tests/planner/test_round_planning.py, tools/); then removed.
-is_neural = needs_model
-
-
 def entry(name: str) -> PlannerEntry:
     """The registered planner ``name``, or InputError listing the allowed names."""
     try:
