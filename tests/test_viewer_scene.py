@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kgp.robot import UR5E
 from kgp.scenes import make_workspace
 from kgp.viewer.scene import RobotShapes, capsule_mesh, clearances, timed_path, z_to
 
@@ -43,7 +44,7 @@ def test_capsule_poses_follow_the_checker():
 
 def test_a_timed_path_passes_its_waypoints_in_order():
     waypoints = np.array([[0, -1.6, 1.4, -1.2, -1.57, 0], [1.0, -1.2, 1.0, -1.4, -1.57, 0], [1.2, -1.0, 1.0, -1.4, -1.0, 0]])
-    motion = timed_path(waypoints)
+    motion = timed_path(waypoints, UR5E)
     assert np.all(np.diff(motion.times) > 0) and motion.times[0] == 0
     assert np.all(np.diff(motion.waypoint_times) > 0)
     for q, t in zip(waypoints, motion.waypoint_times):

@@ -15,7 +15,8 @@ and :meth:`Robot.joint_positions` read it. No function here assumes a robot.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+import math
 import os
 from functools import cached_property, lru_cache
 from importlib import resources
@@ -52,6 +53,15 @@ LINK_NAMES: tuple[str, ...] = (
 DH_D = np.array([0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996])
 DH_A = np.array([0.0, -0.425, -0.3922, 0.0, 0.0, 0.0])
 DH_ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
+
+#: UR5e and UR5 joint speed [rad/s]: 180 deg/s on every joint (Universal Robots' datasheets).
+UR_VELOCITY = math.pi
+#: UR5e and UR5 joint acceleration [rad/s^2]: the conservative value of Universal Robots' own
+#: MoveIt configuration (ur_description's joint_limits.yaml). The controller allows more.
+UR_ACCELERATION = 5.0
+#: A URDF carries no acceleration limit: a robot read from one gets this [rad/s^2] (the UR value
+#: above, scaled by ``--acceleration-scale``) until its file can say otherwise; its speeds are its own.
+URDF_ACCELERATION = UR_ACCELERATION
 
 
 @dataclass(frozen=True)
@@ -213,21 +223,34 @@ class Robot:
             URDF link ``i`` = ``F_{i-1} Rz(q_i)``): FK is then the DH product, and
             :mod:`kgp.ik` solves it in closed form. None: FK from the URDF's joints.
         base_shape: the static base cylinder (boxes may rest on it, not swallow it), or None.
+        max_velocity: joint speed limits [rad/s], one per joint (NaN: the URDF gives none); timed
+            trajectories keep them (:meth:`kgp.trajectory.Limits.of`).
+        max_acceleration: joint acceleration limits [rad/s^2], one per joint.
+
+    Every field is given: no robot is assumed (:data:`UR5E` and :data:`UR5` are the shipped values).
     """
 
-    name: str = "ur5e"
-    lower: tuple[float, ...] = (-np.pi,) * 6
-    upper: tuple[float, ...] = (np.pi,) * 6
-    urdf: str = ""
-    joint_names: tuple[str, ...] = JOINT_NAMES
-    link_names: tuple[str, ...] = LINK_NAMES
-    dh: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]] | None = (
-        tuple(DH_D.tolist()), tuple(DH_A.tolist()), tuple(DH_ALPHA.tolist()))
-    base_shape: Cylinder | None = BASE_SHAPE
+    name: str
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    urdf: str
+    joint_names: tuple[str, ...]
+    link_names: tuple[str, ...]
+    dh: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]] | None
+    base_shape: Cylinder | None
+    max_velocity: tuple[float, ...]
+    max_acceleration: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        per_joint = (self.lower, self.upper, self.joint_names, self.max_velocity, self.max_acceleration)
+        if len({len(values) for values in per_joint}) != 1 or len(self.link_names) != len(self.lower) + 2:
+            raise ConfigurationError(f"robot {self.name!r}: limits, joint names, speeds and accelerations need one value per "
+                                     "joint, and the link names one more than the joints at each end")
 
     @property
     def dof(self) -> int:
-        return 6
+        """The number of joints (6 for every robot kgp loads)."""
+        return len(self.lower)
 
     @property
     def shipped(self) -> bool:
@@ -290,22 +313,22 @@ class Robot:
         return np.all((q >= self.lower_array) & (q <= self.upper_array), axis=-1)
 
     def sample(self, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
-        """Uniform configurations within the limits, shape (n, 6) or (6,)."""
-        size = (6,) if n is None else (n, 6)
+        """Uniform configurations within the limits, shape (n, dof) or (dof,)."""
+        size = (self.dof,) if n is None else (n, self.dof)
         return rng.uniform(self.lower_array, self.upper_array, size=size)
 
     def validate(self, q, what: str = "configuration") -> np.ndarray:
-        """Return ``q`` as a float array of shape (6,), or raise ConfigurationError."""
+        """Return ``q`` as a float array of shape (dof,), or raise ConfigurationError."""
         try:
             arr = np.asarray(q, dtype=float)
         except (TypeError, ValueError) as exc:
-            raise ConfigurationError(f"{what} must be 6 numbers [rad]: {exc}") from None
-        if arr.shape != (6,):
-            raise ConfigurationError(f"{what} must have 6 joint values, got {arr.size}")
+            raise ConfigurationError(f"{what} must be {self.dof} numbers [rad]: {exc}") from None
+        if arr.shape != (self.dof,):
+            raise ConfigurationError(f"{what} must have {self.dof} joint values, got {arr.size}")
         if not np.all(np.isfinite(arr)):
             raise ConfigurationError(f"{what} has a NaN or infinite joint value")
         if not self.within_limits(arr):
-            bad = [i for i in range(6) if not (self.lower[i] <= arr[i] <= self.upper[i])]
+            bad = [i for i in range(self.dof) if not (self.lower[i] <= arr[i] <= self.upper[i])]
             raise ConfigurationError(
                 f"{what} is outside the joint limits at {', '.join(self.joint_names[i] for i in bad)} "
                 f"(allowed [{self.lower[bad[0]]:.4f}, {self.upper[bad[0]]:.4f}] rad)"
@@ -313,9 +336,11 @@ class Robot:
         return arr
 
 
-UR5E = Robot()
-UR5 = Robot(name="ur5", dh=(tuple(UR5_DH_D.tolist()), tuple(UR5_DH_A.tolist()), tuple(UR5_DH_ALPHA.tolist())),
-            base_shape=UR5_BASE_SHAPE)
+UR5E = Robot(name="ur5e", lower=(-np.pi,) * 6, upper=(np.pi,) * 6, urdf="", joint_names=JOINT_NAMES, link_names=LINK_NAMES,
+             dh=(tuple(DH_D.tolist()), tuple(DH_A.tolist()), tuple(DH_ALPHA.tolist())), base_shape=BASE_SHAPE,
+             max_velocity=(UR_VELOCITY,) * 6, max_acceleration=(UR_ACCELERATION,) * 6)
+UR5 = replace(UR5E, name="ur5", dh=(tuple(UR5_DH_D.tolist()), tuple(UR5_DH_A.tolist()), tuple(UR5_DH_ALPHA.tolist())),
+              base_shape=UR5_BASE_SHAPE)
 #: The shipped robots by name.
 SHIPPED: dict[str, Robot] = {"ur5e": UR5E, "ur5": UR5}
 
@@ -343,7 +368,9 @@ def load_urdf_robot(path: str, tool: str = "tool0") -> Robot:
     check_chain(model, moving, path)
     links = (model.links[0], *(model.links[j.child] for j in moving), tool)
     return Robot(name=path, lower=tuple(j.lower for j in moving), upper=tuple(j.upper for j in moving), urdf=path,
-                 joint_names=tuple(j.name for j in moving), link_names=links, dh=None, base_shape=None)
+                 joint_names=tuple(j.name for j in moving), link_names=links, dh=None, base_shape=None,
+                 max_velocity=tuple(j.velocity if j.velocity > 0 else math.nan for j in moving),
+                 max_acceleration=(URDF_ACCELERATION,) * len(moving))
 
 
 def get_robot(name: str, relative_to: str | os.PathLike | None = None) -> Robot:

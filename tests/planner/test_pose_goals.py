@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,7 @@ from kgp.planner.pathfile import read_path
 from kgp.planner.poses import by_distance, pose_configurations, pose_queries
 from kgp.planner.queries import random_query
 from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.robot import UR5E, Robot
+from kgp.robot import UR5E
 from kgp.workspace import load_workspace
 
 from conftest import SHIPPED
@@ -62,7 +64,7 @@ def test_refusals_say_why(make_checker):
     class Narrow:
         """The same checker, on a UR5e whose shoulder pan is limited to [-0.1, 0.1] rad."""
 
-        robot = Robot(lower=(-0.1,) + (-np.pi,) * 5, upper=(0.1,) + (np.pi,) * 5)
+        robot = replace(UR5E, lower=(-0.1,) + (-np.pi,) * 5, upper=(0.1,) + (np.pi,) * 5)
         workspace = checker.workspace  # its tool, if any, decides what the pose aims
         is_valid_batch = staticmethod(checker.is_valid_batch)
         contacts = staticmethod(checker.contacts)

@@ -45,7 +45,7 @@ def check_samples(t, q, dq, ddq, waypoints, limits: Limits) -> None:
 
 def test_csv_round_trips_every_number(tmp_path):
     path = planned_paths()[0]
-    trajectory = time_parameterise(path)
+    trajectory = time_parameterise(path, Limits.ur5e())
     write_trajectory(tmp_path / "t.csv", trajectory, checked=Checked("ur5e", "ws01"))  # planned and validated in ws01
     header = (tmp_path / "t.csv").read_text().splitlines()[0]
     assert header == "t," + ",".join(f"q{i}" for i in range(1, 7)) + "," + ",".join(f"dq{i}" for i in range(1, 7)) \
@@ -101,7 +101,7 @@ def urscript_blocks(text: str) -> list[str]:
 
 def test_urscript_is_one_program_with_one_servoj_per_sample():
     path = planned_paths()[2]
-    trajectory = time_parameterise(path)
+    trajectory = time_parameterise(path, Limits.ur5e())
     text = urscript_text(trajectory)
     lines = urscript_blocks(text)
     assert lines[0] == "def kgp_trajectory():" and lines[-1] == "end"
@@ -123,11 +123,11 @@ def test_urscript_is_one_program_with_one_servoj_per_sample():
 
 
 def test_urscript_refuses_a_rate_off_the_control_period():
-    trajectory = time_parameterise(planned_paths()[0], rate_hz=300.0)
+    trajectory = time_parameterise(planned_paths()[0], Limits.ur5e(), rate_hz=300.0)
     with pytest.raises(TrajectoryError, match="control period"):
         urscript_text(trajectory)
-    assert urscript_text(time_parameterise(planned_paths()[0], rate_hz=125.0)).count("t=0.008000") == \
-        len(time_parameterise(planned_paths()[0], rate_hz=125.0))
+    assert urscript_text(time_parameterise(planned_paths()[0], Limits.ur5e(), rate_hz=125.0)).count("t=0.008000") == \
+        len(time_parameterise(planned_paths()[0], Limits.ur5e(), rate_hz=125.0))
 
 
 def test_cli_writes_all_three_formats_and_refuses_bad_input(tmp_path, capsys):

@@ -257,7 +257,7 @@ def test_options_that_cannot_be_timed_are_one_line(tmp_path, capsys, option):
 def test_a_jerk_limit_too_high_to_bind_is_no_limit(tmp_path):
     source = path_file(tmp_path, planned_paths()[0])
     assert _run(["trajectory", str(source), "--out", str(tmp_path / "t.csv"), "--jerk", "1e300"]) == 0
-    free = time_parameterise(planned_paths()[0])
+    free = time_parameterise(planned_paths()[0], Limits.ur5e())
     assert len(read_trajectory_csv(tmp_path / "t.csv")) == len(free)
 
 

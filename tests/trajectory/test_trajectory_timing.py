@@ -104,7 +104,7 @@ def test_optimal_duration_takes_the_slowest_joint_of_each_segment():
 
 def test_a_single_point_is_one_sample_at_rest():
     q = np.full((3, 6), 0.25)
-    trajectory = time_parameterise(q)
+    trajectory = time_parameterise(q, Limits.ur5e())
     assert len(trajectory) == 1 and trajectory.duration_s == 0.0 and trajectory.duration_ratio == 1.0
 
 
@@ -115,7 +115,7 @@ def test_a_single_point_is_one_sample_at_rest():
 ])
 def test_bad_paths_are_refused(bad, needle):
     with pytest.raises(TrajectoryError, match=needle):
-        time_parameterise(bad)
+        time_parameterise(bad, Limits.ur5e())
 
 
 @pytest.mark.parametrize("kwargs, needle", [
@@ -132,7 +132,7 @@ def test_bad_limits_are_refused(kwargs, needle):
 @pytest.mark.parametrize("rate", [0.0, -5.0, 1e6, float("inf")])
 def test_bad_rates_are_refused(rate):
     with pytest.raises(TrajectoryError, match="--rate"):
-        time_parameterise(np.zeros((2, 6)) + [[0.0], [0.1]], rate_hz=rate)
+        time_parameterise(np.zeros((2, 6)) + [[0.0], [0.1]], Limits.ur5e(), rate_hz=rate)
 
 
 def test_segments_shorter_than_a_period_are_one_step_and_the_ends_stay_exact():
@@ -140,7 +140,7 @@ def test_segments_shorter_than_a_period_are_one_step_and_the_ends_stay_exact():
     b = a + 0.3
     for path in (np.stack([a, b, b + 1e-16]), np.stack([a, a + 1e-14, b]), np.stack([a, a + 1e-14]),
                  np.stack([a, b, b + 5e-13, b + 1e-12, b + 1e-10, b + 1e-8, b + 3e-6, b - 0.2])):
-        trajectory = time_parameterise(path)
+        trajectory = time_parameterise(path, Limits.ur5e())
         check_trajectory(trajectory, path, Limits.ur5e())
         assert np.array_equal(trajectory.positions[-1], path[-1])
 

@@ -76,12 +76,13 @@ def demo(
         _, scene, result, start, goal = best
         gif = out / "kgp-demo.gif"
         from kgp._io import staged_outputs
-        from kgp.trajectory import Checked, time_parameterise, write_trajectory
+        from kgp.robot import get_robot
+        from kgp.trajectory import Checked, Limits, time_parameterise, write_trajectory
 
         with staged_outputs([gif, out / "kgp-demo.json", out / "kgp-demo-trajectory.csv"]) as staged:  # all or none
             render_path(scene, result.waypoints, staged[0])
             write_path(staged[1], result, scene.name, start, goal, robot=scene.robot)  # shipped: found by name
-            timed = time_parameterise(result.waypoints)  # UR5e limits, 500 Hz: what a controller would run
+            timed = time_parameterise(result.waypoints, Limits.of(get_robot(scene.robot)))  # 500 Hz: what a controller runs
             write_trajectory(staged[2], timed, "csv", checked=Checked(scene.robot, scene.name))
         console.print(f"wrote {gif} ({result.planner} on {scene.name}), {out / 'kgp-demo.json'} and "
                       f"{out / 'kgp-demo-trajectory.csv'} ({timed.duration_s:.2f} s at 500 Hz)")

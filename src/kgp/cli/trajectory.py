@@ -1,10 +1,12 @@
-"""``kgp trajectory``: time a path file within the UR5e's joint limits and write it for a controller.
+"""``kgp trajectory``: time a path file within its robot's joint limits and write it for a controller.
 
 The path is re-checked first, in the workspace it was planned in: ``-w`` if given, else the
 workspace file the path names (``workspace_file``, written by ``kgp plan``), else the shipped
 workspace of its name (``kgp demo``'s paths); a path whose workspace cannot be found is
 refused. ``--unchecked`` is the only way to skip the collision check, and the files then say
-so. The joint limits are checked always.
+so. The joint limits are checked always. The timing keeps the limits of the path's robot (the
+workspace's; without a workspace, the one the path file names): its speeds and accelerations
+(:meth:`kgp.trajectory.Limits.of`), scaled by the options.
 """
 
 from __future__ import annotations
@@ -20,9 +22,10 @@ from kgp.cli._tables import Rows, key_values, print_rows
 FormatOption = Annotated[Optional[str], typer.Option("--format", help="csv, json (ROS JointTrajectory layout) or urscript (servoj stream); default: from the suffix (.csv, .json, .script/.urscript).")]
 
 
-def timed(waypoints, out: Path, fmt: str | None = None, rate: float = 500.0, velocity_scale: float = 1.0,
+def timed(waypoints, out: Path, robot, fmt: str | None = None, rate: float = 500.0, velocity_scale: float = 1.0,
           acceleration_scale: float = 1.0, jerk: float | None = None, source: dict | None = None, checked=None):
-    """Time ``waypoints`` and write them to ``out``; return (trajectory, format written).
+    """Time ``waypoints`` within ``robot``'s limits (a :class:`kgp.robot.Robot`) and write them to ``out``;
+    return (trajectory, format written).
 
     ``checked`` (a :class:`kgp.trajectory.Checked`): what the path was checked against; the files
     say it (none given: they say the path was not collision-checked).
@@ -30,7 +33,7 @@ def timed(waypoints, out: Path, fmt: str | None = None, rate: float = 500.0, vel
     from kgp.trajectory import Checked, Limits, format_for, time_parameterise, write_trajectory
 
     fmt = format_for(out, fmt)  # an unknown format is refused before any work
-    limits = Limits.ur5e(velocity_scale, acceleration_scale, jerk)
+    limits = Limits.of(robot, velocity_scale, acceleration_scale, jerk)
     trajectory = time_parameterise(waypoints, limits, rate)
     write_trajectory(out, trajectory, fmt, source, checked or Checked())
     return trajectory, fmt
@@ -56,8 +59,8 @@ def trajectory(
     out: Annotated[Path, typer.Option("--out", help="Trajectory file to write.")],
     fmt: FormatOption = None,
     rate: Annotated[float, typer.Option("--rate", help="Sample rate [Hz] (500: the UR e-Series control rate).")] = 500.0,
-    velocity_scale: Annotated[float, typer.Option("--velocity-scale", help="Fraction in (0, 1] of the joint speed limit (pi rad/s).")] = 1.0,
-    acceleration_scale: Annotated[float, typer.Option("--acceleration-scale", help="Fraction in (0, 1] of the joint acceleration limit (5 rad/s^2).")] = 1.0,
+    velocity_scale: Annotated[float, typer.Option("--velocity-scale", help="Fraction in (0, 1] of the robot's joint speed limits (the UR5e's: pi rad/s).")] = 1.0,
+    acceleration_scale: Annotated[float, typer.Option("--acceleration-scale", help="Fraction in (0, 1] of the robot's joint acceleration limits (the UR5e's: 5 rad/s^2).")] = 1.0,
     jerk: Annotated[Optional[float], typer.Option("--jerk", help="Joint jerk limit [rad/s^3]; default none (acceleration steps, as in the UR controller's own movej).")] = None,
     workspace: Annotated[Optional[Path], typer.Option("--workspace", "-w", help="Re-check the path in this workspace (default: the one the path file names).")] = None,
     unchecked: Annotated[bool, typer.Option("--unchecked", help="Skip the collision check (joint limits are still checked); the files say the path was not checked.")] = False,
@@ -68,13 +71,14 @@ def trajectory(
     from kgp.planner.pathfile import read_path, robot_waypoints
     from kgp.robot import get_robot
     from kgp.trajectory import Checked, Limits, format_for
+    from kgp.trajectory.limits import check_scales
     from kgp.trajectory.timing import check_length
 
     refuse_overwrite(out, force)
     if out.exists() and path.exists() and out.resolve() == path.resolve():
         raise TrajectoryError(f"--out {out} is the path file itself; the trajectory would replace the path")
     format_for(out, fmt)
-    limits = Limits.ur5e(velocity_scale, acceleration_scale, jerk)  # the options are refused before any file is read
+    check_scales(velocity_scale, acceleration_scale, jerk)  # the options are refused before any file is read
     data = read_path(path)
     if not data.get("success") or len(data["waypoints"]) == 0:
         said = f"success {str(data.get('success')).lower()}, status {data.get('status', '?')[:40]}, {len(data['waypoints'])} waypoints"
@@ -82,12 +86,13 @@ def trajectory(
     scene = None if unchecked and workspace is None else _workspace(data, workspace, path)
     robot = get_robot(scene.robot) if scene is not None else _path_robot(data, path)
     waypoints = robot_waypoints(data["waypoints"], robot, path)
+    limits = Limits.of(robot, velocity_scale, acceleration_scale, jerk)  # the path's robot's own limits
     check_length(waypoints, limits, rate)  # a trajectory over the sample cap is refused before the collision check
     if not unchecked:
         _recheck(waypoints, scene, path)
     checked = Checked(robot.name, None if unchecked else scene.name)
     source = {"path": str(path), "workspace": data.get("workspace"), "planner": data.get("planner")}
-    result, written = timed(waypoints, out, fmt, rate, velocity_scale, acceleration_scale, jerk, source, checked)
+    result, written = timed(waypoints, out, robot, fmt, rate, velocity_scale, acceleration_scale, jerk, source, checked)
     print_rows(summary_table(result, f"{path.name} -> {out.name} ({written})", checked))
     console.print(f"wrote {out}")
 

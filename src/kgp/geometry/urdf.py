@@ -44,6 +44,7 @@ class Joint:
         rotation: origin rotation (3, 3); translation: origin offset [m] (3,).
         axis: unit axis in the joint frame (3,).
         lower, upper: the ``<limit>`` [rad] or [m] (NaN where the URDF gives none).
+        velocity: the ``<limit velocity>`` [rad/s] or [m/s] (NaN where the URDF gives none).
     """
 
     name: str
@@ -55,6 +56,7 @@ class Joint:
     axis: np.ndarray
     lower: float = math.nan
     upper: float = math.nan
+    velocity: float = math.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,15 +153,16 @@ def _positive(element, name: str, what: str, allow_zero: bool = False) -> float:
     return float(value)
 
 
-def _limits(element, name: str, source: str) -> tuple[float, float]:
+def _limits(element, name: str, source: str) -> tuple[float, float, float]:
+    """(lower, upper, velocity) of a joint's ``<limit>``, NaN for each it does not give."""
     limit = element.find("limit")
     if limit is None:
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan
     values = []
-    for key in ("lower", "upper"):
+    for key in ("lower", "upper", "velocity"):
         text = limit.get(key)
         values.append(math.nan if text is None else float(_floats(text, 1, f"{source}: joint {name!r} limit {key}", "")[0]))
-    return values[0], values[1]
+    return values[0], values[1], values[2]
 
 
 def _link_names(root, source: str) -> list[str]:
@@ -219,8 +222,8 @@ def parse_urdf(text: str, source: str = "<urdf>", strict: bool = True) -> RobotM
             order.append(joint.child)
             joints.append(joint)
     remap = {old: new for new, old in enumerate(order)}
-    joints = [Joint(j.name, j.kind, remap[j.parent], remap[j.child], j.rotation, j.translation, j.axis, j.lower, j.upper)
-              for j in joints]
+    joints = [Joint(j.name, j.kind, remap[j.parent], remap[j.child], j.rotation, j.translation, j.axis, j.lower, j.upper,
+                    j.velocity) for j in joints]
     capsules, cylinders, others = [], [], []
     for element in root.findall("link"):
         link = remap[index[element.get("name")]]

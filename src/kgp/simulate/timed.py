@@ -49,7 +49,7 @@ class TimedScene:
     def __init__(self, scene, config) -> None:
         self.scene = scene
         self.config = config
-        self.limits = Limits.ur5e(config.velocity_scale, config.acceleration_scale)
+        self.limits = Limits.of(scene.checker.robot, config.velocity_scale, config.acceleration_scale)
         self.per_tick = max(1, math.ceil(SAMPLE_RATE_HZ / config.rate_hz - 1e-9))
         self.rate = config.rate_hz * self.per_tick
 
@@ -166,16 +166,7 @@ class TimedScene:
 
     def _valid_each(self, states: np.ndarray, times: np.ndarray) -> np.ndarray:
         """Validity of each of ``states`` (M, 6) with the arm at its own time (M,); (M,) bool."""
-        valid = np.ones(len(states), dtype=bool)
-        poses = self.scene.motion.at(times)
-        i = 0
-        while i < len(states):
-            bad = self.scene.checker.first_invalid_among(states[i:], poses[i:])
-            if bad is None:
-                break
-            valid[i + bad] = False
-            i += bad + 1
-        return valid
+        return self.scene.valid_each(states, times)
 
 
 def run_timed(scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: float, seed: int):
@@ -262,8 +253,8 @@ class _TimedRun:
         """``path`` timed from rest, at the velocity limit the prediction allows where the robot is now
         (the bounded prediction slows the robot near the arm; the known one never)."""
         scale = self.scene.speed_scale(self.motion.positions[self.k], self.timed.limits, self.config.dt)
-        limits = self.timed.limits if scale >= 1.0 else Limits.ur5e(self.config.velocity_scale * scale,
-                                                                   self.config.acceleration_scale)
+        limits = self.timed.limits if scale >= 1.0 else Limits.of(self.scene.checker.robot, self.config.velocity_scale * scale,
+                                                                  self.config.acceleration_scale)
         return Motion.of_path(path, limits, self.timed.rate)
 
     def _react(self, t: float) -> None:

@@ -1,4 +1,5 @@
-"""Joint velocity, acceleration and (optionally) jerk limits of a timed motion."""
+"""Joint velocity, acceleration and (optionally) jerk limits of a timed motion: the robot's own
+(:attr:`kgp.robot.Robot.max_velocity`, :attr:`~kgp.robot.Robot.max_acceleration`), scaled."""
 
 from __future__ import annotations
 
@@ -8,12 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.errors import TrajectoryError
-
-#: UR5e joint speed [rad/s]: 180 deg/s on every joint (Universal Robots' UR5e datasheet).
-UR5E_VELOCITY = math.pi
-#: UR5e joint acceleration [rad/s^2]: the conservative value of Universal Robots' own
-#: MoveIt configuration (ur_description's joint_limits.yaml). The controller allows more.
-UR5E_ACCELERATION = 5.0
+from kgp.robot import UR5E, Robot
 
 
 def _scale(value: float, what: str) -> float:
@@ -21,6 +17,18 @@ def _scale(value: float, what: str) -> float:
     if not (math.isfinite(value) and 0.0 < value <= 1.0):
         raise TrajectoryError(f"{what} must be in (0, 1], got {value:g}")
     return value
+
+
+def check_scales(velocity_scale: float, acceleration_scale: float, jerk: float | None) -> tuple[float, float, float | None]:
+    """The scales as floats in (0, 1] and the jerk [rad/s^3] as a positive float or None; TrajectoryError
+    (one line naming the option) otherwise. Callers refuse bad options with it before reading any file."""
+    v = _scale(velocity_scale, "--velocity-scale")
+    a = _scale(acceleration_scale, "--acceleration-scale")
+    if jerk is not None:
+        jerk = float(jerk)
+        if not (math.isfinite(jerk) and jerk > 0.0):
+            raise TrajectoryError(f"--jerk must be a positive number [rad/s^3], got {jerk:g}")
+    return v, a, jerk
 
 
 @dataclass(frozen=True)
@@ -43,26 +51,36 @@ class Limits:
     acceleration_scale: float = 1.0
 
     @classmethod
-    def ur5e(cls, velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
-             jerk: float | None = None) -> "Limits":
-        """The UR5e's limits scaled by ``velocity_scale`` and ``acceleration_scale``.
+    def of(cls, robot: Robot, velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
+           jerk: float | None = None) -> "Limits":
+        """``robot``'s limits scaled by ``velocity_scale`` and ``acceleration_scale``.
 
-        ``jerk`` [rad/s^3] is not scaled (Universal Robots publish none; it is the
+        ``jerk`` [rad/s^3] is not scaled (robot makers publish none; it is the
         caller's choice); None means no jerk limit.
+
+        Raises:
+            TrajectoryError: a scale or the jerk is out of range (:func:`check_scales`), or the
+                robot's URDF gives a joint no speed limit (``<limit velocity>``).
         """
-        v = _scale(velocity_scale, "--velocity-scale")
-        a = _scale(acceleration_scale, "--acceleration-scale")
-        if jerk is not None:
-            jerk = float(jerk)
-            if not (math.isfinite(jerk) and jerk > 0.0):
-                raise TrajectoryError(f"--jerk must be a positive number [rad/s^3], got {jerk:g}")
+        v, a, jerk = check_scales(velocity_scale, acceleration_scale, jerk)
+        unknown = [name for name, speed in zip(robot.joint_names, robot.max_velocity) if not speed > 0]
+        if unknown:
+            raise TrajectoryError(f"robot {robot.name[-80:]!r} gives joint {unknown[0]} no speed limit (a URDF's <limit "
+                                  "velocity>); a timed trajectory keeps the robot's own limits, so add them to its URDF")
         return cls(
-            velocity=(UR5E_VELOCITY * v,) * 6,
-            acceleration=(UR5E_ACCELERATION * a,) * 6,
-            jerk=None if jerk is None else (jerk,) * 6,
+            velocity=tuple(speed * v for speed in robot.max_velocity),
+            acceleration=tuple(limit * a for limit in robot.max_acceleration),
+            jerk=None if jerk is None else (jerk,) * robot.dof,
             velocity_scale=v,
             acceleration_scale=a,
         )
+
+    @classmethod
+    def ur5e(cls, velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
+             jerk: float | None = None) -> "Limits":
+        """:meth:`of` the UR5e (its datasheet's pi rad/s, 5 rad/s^2), named so: a caller that times a
+        known UR5e motion (tests, tools) says so; the library times the path's robot."""
+        return cls.of(UR5E, velocity_scale, acceleration_scale, jerk)
 
     @property
     def velocity_array(self) -> np.ndarray:

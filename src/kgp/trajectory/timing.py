@@ -126,13 +126,13 @@ def distance_to_polyline(points: np.ndarray, waypoints: np.ndarray) -> np.ndarra
     return best
 
 
-def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 500.0) -> Trajectory:
+def time_parameterise(waypoints, limits: Limits, rate_hz: float = 500.0) -> Trajectory:
     """Time a path so that it stops at each waypoint, within ``limits``, sampled at ``rate_hz``.
 
     Args:
         waypoints: the path [rad], (W, J), straight joint-space segments between rows; J the
             joints of ``limits``.
-        limits: joint limits (default: the UR5e's, unscaled, no jerk limit).
+        limits: joint limits (the path's robot's: :meth:`Limits.of`).
         rate_hz: sample rate [Hz], 1 to 10,000 (500: the UR e-Series control rate).
 
     Returns:
@@ -142,7 +142,6 @@ def time_parameterise(waypoints, limits: Limits | None = None, rate_hz: float = 
     Shapes:
         N = 1 + sum of the segments' sample counts.
     """
-    limits = limits or Limits.ur5e()
     rate = _check_rate(rate_hz)
     q = check_length(waypoints, limits, rate)
     otg = Ruckig(1, 1.0 / rate)

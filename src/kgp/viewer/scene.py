@@ -15,7 +15,7 @@ import numpy as np
 from kgp.backends.model import collision_model
 from kgp.geometry.scene import Scene
 from kgp.geometry.urdf import read_urdf
-from kgp.robot import get_robot
+from kgp.robot import Robot, get_robot
 from kgp.workspace import Workspace
 
 #: Densest step of an animated path [rad] (every joint): the slider's samples.
@@ -70,11 +70,11 @@ def load_motion(path: str | os.PathLike, workspace: Workspace) -> ViewMotion:
     waypoints = robot_waypoints(read_path(path)["waypoints"], robot, path)
     if not len(waypoints):
         raise FormatError(f"{path}: the path has no waypoints (a failed plan); nothing to play")
-    return timed_path(waypoints, str(path))
+    return timed_path(waypoints, robot, str(path))
 
 
-def timed_path(waypoints: np.ndarray, source: str = "") -> ViewMotion:
-    """``waypoints`` (W, 6) [rad] sampled every :data:`STEP_RAD` and timed at the UR5e's limits, stopping at each."""
+def timed_path(waypoints: np.ndarray, robot: Robot, source: str = "") -> ViewMotion:
+    """``waypoints`` (W, dof) [rad] sampled every :data:`STEP_RAD` and timed at ``robot``'s limits, stopping at each."""
     from kgp.metrics import densify
     from kgp.trajectory.limits import Limits, arrival_times
 
@@ -82,7 +82,7 @@ def timed_path(waypoints: np.ndarray, source: str = "") -> ViewMotion:
     states = densify(waypoints, STEP_RAD)
     arc = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(states, axis=0)).max(axis=1))])
     corners = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(waypoints, axis=0)).max(axis=1))])
-    limits = Limits.ur5e()
+    limits = Limits.of(robot)
     times = arrival_times(waypoints, arc, limits)
     times = np.maximum.accumulate(times) + np.arange(len(times)) * 1e-9  # strictly increasing for interpolation
     return ViewMotion(times, states, waypoints, arrival_times(waypoints, corners, limits), source)
