@@ -10,8 +10,9 @@ import typer
 
 from kgp.cli._common import Checker, Force, Jobs, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
+from kgp.planner.catalog import help_list
 
-PlannerName = Annotated[Optional[str], typer.Option("--planner", help="Default kg-b (kg-b-fast with --queries): kg-b, kg-a, kg-b-lsc, kg-hybrid, kg-b-fast (kg-b's loop compiled), kg-a-paper and kg-b-paper (the paper's Algorithm 1 as written), rrt, rrtstar, rrtconnect, bfmt, bitstar, informed-rrtstar, rrtconnect-simplify (RRTConnect then OMPL's simplification: MoveIt's default pipeline), rrtconnect-fast, rrtconnect-fast-simplify.")]
+PlannerName = Annotated[Optional[str], typer.Option("--planner", help=f"Default kg-b (kg-b-fast with --queries): {help_list()} (docs/bench.md, 'Planners', says what each is).")]
 def plan(
     workspace: Annotated[Optional[Path], typer.Option("--workspace", "-w", help="Workspace YAML.")] = None,
     problem: Annotated[Optional[Path], typer.Option("--problem", help="A problem file (kgp-problem/1: workspace, start, goal) instead of --workspace, --start and --goal.")] = None,
@@ -41,7 +42,7 @@ def plan(
 ) -> None:
     """Plan a collision-free motion and print a summary (or every query of --queries FILE.csv)."""
     from kgp.collision import CollisionChecker
-    from kgp.planner.registry import is_neural, make_planner
+    from kgp.planner.registry import make_planner, needs_model
     from kgp.planner.models import resolve_model
     from kgp.workspace import load_workspace
 
@@ -63,7 +64,7 @@ def plan(
         from kgp.trajectory import format_for
 
         trajectory_format = format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
-    network = resolve_model(model, scene.robot) if is_neural(planner) else None
+    network = resolve_model(model, scene.robot) if needs_model(planner) else None
     chosen = make_planner(planner, model=network)
     with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
         from kgp.planner.warm import warm_up
