@@ -8,6 +8,12 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.geometry.kernels import BALL
+from kgp.planner.rrtconnect_clearance import pair_floor
+
+#: Grid step [rad] of :func:`_never_touching`'s scan of one joint's range.
+SCAN_STEP = 5e-3
+#: How far apart [m] a pair must stay over the scan, after what it can close in between samples.
+SCAN_MARGIN = 1e-6
 
 _KEPT: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
@@ -61,6 +67,7 @@ def levers(checker: CollisionChecker, scene: tuple) -> tuple[np.ndarray, np.ndar
         first, second = pairs[:, 0], pairs[:, 1]
         relative = np.where(moves[first] & ~moves[second], table[first], 0.0) + np.where(
             moves[second] & ~moves[first], table[second], 0.0)
+        relative[_never_touching(checker, scene, relative)] = 0.0
         turning = table[scene[8][:, 1]].copy()
         axial = _axial_shapes(scene)
         turning[axial[scene[8][:, 0]], 0] = 0.0
@@ -83,3 +90,25 @@ def _axial_shapes(scene: tuple) -> np.ndarray:
     off_axis = np.linalg.norm(offset - np.outer(offset @ axis, axis), axis=1)
     along = np.linalg.norm(np.cross(shapes[:, 3:6], axis), axis=1)
     return (off_axis < 1e-12) & ((shapes[:, 15] == BALL) | (along < 1e-12))
+
+
+def _never_touching(checker: CollisionChecker, scene: tuple, relative: np.ndarray) -> np.ndarray:
+    """Which self pairs (P,) bool no motion inside the limits can bring into contact: pairs that one joint alone moves
+    relative to each other (one non-zero column of ``relative``), scanned over that joint's whole range every
+    :data:`SCAN_STEP` and found farther apart than their radii by :data:`SCAN_MARGIN` after what they can close in
+    between two samples (its relative lever x half a step). Their rate in the proofs is then 0: a stretch is never
+    cut short by them (they are still checked at every state)."""
+    pairs, capsules, robot = scene[6], scene[3], checker.robot
+    lower, upper = (np.ascontiguousarray(v, dtype=float) for v in (robot.lower, robot.upper))
+    work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((len(capsules), 4, 3)))
+    never = np.zeros(len(pairs), dtype=bool)
+    for p, (c, d) in enumerate(pairs):
+        (columns,) = np.nonzero(relative[p])
+        if len(columns) != 1 or not np.isfinite(upper[columns[0]] - lower[columns[0]]):
+            continue
+        joint = int(columns[0])
+        samples = max(2, int(np.ceil((upper[joint] - lower[joint]) / SCAN_STEP)) + 1)
+        half = (upper[joint] - lower[joint]) / (samples - 1) / 2
+        floor = pair_floor(int(c), int(d), joint, lower, upper, samples, work, scene) - relative[p, joint] * half
+        never[p] = floor > capsules[c, 6] + capsules[d, 6] + SCAN_MARGIN
+    return never

@@ -27,9 +27,9 @@ import math
 import numpy as np
 from numba import njit
 
-from kgp.geometry.kernels import capsule_segments, free_at, round_sq
+from kgp.geometry.kernels import capsule_segments, free_at
 from kgp.geometry.motions import order_into
-from kgp.geometry.primitives import segment_segment_sq
+from kgp.planner.rrtconnect_clearance import clear_steps
 
 RUNNING, SOLVED, FULL, CAPPED, REFUSED = 0, 1, 2, 3, 4
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
@@ -84,49 +84,16 @@ def motion(a, b, resolution, q, work, fifo, scene) -> int:
 
 
 @njit(cache=True)
-def _apart_grown(ends, half, scene, grown, spread) -> bool:
-    """Whether every state within ``half`` step indices of the one at ``ends`` is free: boxes and the arm against
-    each capsule grown by ``half`` times its reach per step (``grown[:, 8]``), each self pair ``p`` by ``half``
-    times its relative reach ``spread[p]`` (the joints that move one capsule of it and not the other), each
-    round-shape pair ``p`` by ``half`` times ``spread[P + p]`` (its capsule's reach without a joint that turns
-    about the shape's axis)."""
-    _, _, _, capsules, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
-    for p in range(pairs.shape[0]):
-        c, d = pairs[p, 0], pairs[p, 1]
-        reach = capsules[c, 6] + capsules[d, 6] + half * spread[p] + 1e-9
-        if (ends[c, 2, 0] - reach <= ends[d, 3, 0] and ends[c, 3, 0] + reach >= ends[d, 2, 0]
-                and ends[c, 2, 1] - reach <= ends[d, 3, 1] and ends[c, 3, 1] + reach >= ends[d, 2, 1]
-                and ends[c, 2, 2] - reach <= ends[d, 3, 2] and ends[c, 3, 2] + reach >= ends[d, 2, 2]):
-            sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1],
-                                    ends[c, 1, 2], ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0],
-                                    ends[d, 1, 1], ends[d, 1, 2])
-            if sq <= reach * reach:
-                return False
-    for p in range(cylinder_pairs.shape[0]):
-        y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
-        radius = capsules[c, 6] + pad + half * spread[pairs.shape[0] + p] + 1e-9
-        if (ends[c, 2, 0] - radius <= cylinders[y, 12] and ends[c, 3, 0] + radius >= cylinders[y, 9]
-                and ends[c, 2, 1] - radius <= cylinders[y, 13] and ends[c, 3, 1] + radius >= cylinders[y, 10]
-                and ends[c, 2, 2] - radius <= cylinders[y, 14] and ends[c, 3, 2] + radius >= cylinders[y, 11]):
-            if round_sq(ends, c, cylinders, y, radius * radius, radius * radius) <= radius * radius:
-                return False
-    # boxes and the arm last: a proof that fails mostly fails on a self pair or the base housing, and
-    # those are cheaper to test first
-    for c in range(capsules.shape[0]):
-        grown[c, 6] = capsules[c, 6] + half * grown[c, 8] + 1e-9
-    return free_at(ends, grown, moving, pairs[:0], cylinders, cylinder_pairs[:0], boxes, human, pad)
-
-
-@njit(cache=True)
 def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread) -> int:
-    """The answer of :func:`motion` for ``a -> b``, with fewer states evaluated: the states of the step indices
-    ``lo..hi`` are all free when, at the middle one, every pair is farther apart than its two ends can move
-    toward each other over the others (:func:`_apart_grown`; ``levers`` (C, dof) [m/rad]: how far a capsule's
-    points move per radian of each joint; ``relative`` (P + Q, dof): the same for a self pair, 0 for the joints that
-    move both; then (Q, dof) the same for each round-shape pair, 0 for a joint that turns about the shape's
-    axis; 1e-9 m more for rounding): a signed distance changes by at most the motion of its ends. The
-    intervals are split coarse to fine; where that fails the middle state is checked as it is (a collision
-    ends the test), and intervals of fewer than 3 states are checked state by state.
+    """The answer of :func:`motion` for ``a -> b``, with fewer states evaluated. The step indices ``1..n`` are
+    covered coarse to fine, one stretch ``lo..hi`` at a time: at its middle state the distances prove free every
+    state within ``k`` step indices (:func:`kgp.planner.rrtconnect_clearance.clear_steps`: no pair can close its
+    distance over them; ``levers`` (C, dof) [m/rad]: how far a capsule's points move per radian of each joint;
+    ``relative`` (P + Q, dof): the same for a self pair, 0 for the joints that move both, then for each
+    round-shape pair, 0 for a joint that turns about the shape's axis), and what is left on either side is
+    covered next. Where not even the middle state is clear by the rounding slack it is checked exactly (a
+    collision ends the test); stretches of fewer than 3 states are checked state by state. Every state is thus
+    checked or proved free: the answer is the checker's.
     ``grown`` (C, 9) and ``spread`` (P + Q,): scratch. The states evaluated, negative if one collides."""
     capsules = scene[3]
     dof = a.shape[0]
@@ -156,22 +123,22 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
         for j in range(dof):
             q[0, j] = b[j] if mid == n else a[j] + t * (b[j] - a[j])
         evaluated += 1
-        if hi - lo >= 2:  # the interval proved free (the middle state with it) or the middle state checked
+        clear = 0  # the step indices around ``mid`` proved free
+        if hi - lo >= 2:  # the stretch around the middle state its distances prove free, else that state checked
             rotations, translations, ends = work
             capsule_segments(q, 0, scene[0], scene[1], scene[2], capsules, scene[4], rotations, translations, ends)
-            if _apart_grown(ends, max(mid - lo, hi - mid), scene, grown, spread):
-                continue
-            if not free_at(ends, capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11]):
-                return -evaluated
+            clear = clear_steps(ends, max(mid - lo, hi - mid), scene, grown, spread)
+            if clear < 0:
+                if not free_at(ends, capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11]):
+                    return -evaluated
+                clear = 0
         elif not free(q, work, scene):
             return -evaluated
-        if lo == hi:
-            continue
-        if lo < mid:
-            lows[tail], highs[tail] = lo, mid - 1
+        if lo < mid - clear:
+            lows[tail], highs[tail] = lo, mid - clear - 1
             tail += 1
-        if mid < hi:
-            lows[tail], highs[tail] = mid + 1, hi
+        if mid + clear < hi:
+            lows[tail], highs[tail] = mid + clear + 1, hi
             tail += 1
     return evaluated
 

@@ -1,0 +1,142 @@
+"""How far a motion can go from one of its states before anything can touch (numba): the distances that let
+:func:`kgp.planner.rrtconnect_kernel.swept` prove stretches of a motion free.
+
+At a state (the capsules' world segments ``ends``, :func:`kgp.geometry.kernels.capsule_segments`), every tested
+pair ``p`` is ``d_p`` [m] apart and can close in by at most ``rate_p`` [m] per step index of the motion (the
+levers of :mod:`kgp.planner.rrtconnect_bounds` times the joints' steps); the states within ``k`` step indices are
+then free for every ``k`` with ``k rate_p + 1e-9 < d_p`` for all pairs (1e-9 m for rounding). The pairs are
+tested in the arithmetic of :func:`kgp.geometry.kernels.free_at` (squared distances against squared reaches), each
+behind its bounding-box test grown by the best ``k`` found so far, so far pairs cost a box test and a pair that
+already allows the whole stretch costs nothing more.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kgp.geometry.kernels import capsule_segments, round_sq
+from kgp.geometry.primitives import segment_box_sq, segment_segment_sq
+
+#: Rounding allowance [m] added to every reach (as :func:`kgp.planner.rrtconnect_kernel` has always added).
+SLACK = 1e-9
+
+
+@njit(cache=True, inline="always")
+def _fewer(sq, base, rate, best) -> int:
+    """The largest ``k <= best`` with ``sq > (base + k rate)^2`` (``base``: the pair's reach at the state, slack
+    included), -1 if none (not even the state itself is clear by the slack)."""
+    if sq <= base * base:
+        return -1
+    if rate <= 0.0:
+        return best
+    k = min(best, int((math.sqrt(sq) - base) / rate))
+    while k >= 0 and sq <= (base + k * rate) * (base + k * rate):
+        k -= 1
+    return k
+
+
+@njit(cache=True)
+def clear_steps(ends, need, scene, grown, spread) -> int:
+    """The most step indices ``k <= need`` around the state at ``ends`` (C, 4, 3) within which every state is free
+    (module docstring); -1 when the state itself is not clear by the slack (the caller then checks it exactly).
+    ``grown[:, 8]``: how far each capsule moves per step index [m] (against boxes and the worker's arm);
+    ``spread`` (P + Q,): the same for each self pair, then each round-shape pair (:func:`kgp.planner.rrtconnect_kernel.swept`)."""
+    _, _, _, capsules, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
+    best = need
+    for p in range(pairs.shape[0]):
+        c, d = pairs[p, 0], pairs[p, 1]
+        base = capsules[c, 6] + capsules[d, 6] + SLACK
+        reach = base + best * spread[p]
+        if (ends[c, 2, 0] - reach <= ends[d, 3, 0] and ends[c, 3, 0] + reach >= ends[d, 2, 0]
+                and ends[c, 2, 1] - reach <= ends[d, 3, 1] and ends[c, 3, 1] + reach >= ends[d, 2, 1]
+                and ends[c, 2, 2] - reach <= ends[d, 3, 2] and ends[c, 3, 2] + reach >= ends[d, 2, 2]):
+            sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1],
+                                    ends[c, 1, 2], ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0],
+                                    ends[d, 1, 1], ends[d, 1, 2])
+            if sq <= reach * reach:
+                best = _fewer(sq, base, spread[p], best)
+                if best < 0:
+                    return -1
+    count = pairs.shape[0]
+    for p in range(cylinder_pairs.shape[0]):
+        y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
+        base = capsules[c, 6] + pad + SLACK
+        radius = base + best * spread[count + p]
+        if (ends[c, 2, 0] - radius <= cylinders[y, 12] and ends[c, 3, 0] + radius >= cylinders[y, 9]
+                and ends[c, 2, 1] - radius <= cylinders[y, 13] and ends[c, 3, 1] + radius >= cylinders[y, 10]
+                and ends[c, 2, 2] - radius <= cylinders[y, 14] and ends[c, 3, 2] + radius >= cylinders[y, 11]):
+            sq = round_sq(ends, c, cylinders, y, base * base, radius * radius)
+            if sq <= radius * radius:
+                best = _fewer(sq, base, spread[count + p], best)
+                if best < 0:
+                    return -1
+    for c in range(capsules.shape[0]):
+        if moving[c]:
+            best = _against_boxes(ends, c, capsules, boxes, human, pad, grown[c, 8], best)
+            if best < 0:
+                return -1
+    return best
+
+
+@njit(cache=True)
+def _against_boxes(ends, c, capsules, boxes, human, pad, rate, best) -> int:
+    """:func:`clear_steps` for capsule ``c`` against the boxes and the worker's arm (``rate``: its motion per step)."""
+    a0, a1, a2, b0, b1, b2 = ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2]
+    base = capsules[c, 6] + pad + SLACK
+    for k in range(boxes.shape[0]):
+        radius = base + best * rate
+        if not (ends[c, 2, 0] - radius <= boxes[k, 19] and ends[c, 3, 0] + radius >= boxes[k, 16]
+                and ends[c, 2, 1] - radius <= boxes[k, 20] and ends[c, 3, 1] + radius >= boxes[k, 17]
+                and ends[c, 2, 2] - radius <= boxes[k, 21] and ends[c, 3, 2] + radius >= boxes[k, 18]):
+            continue
+        # the segment in the box's frame, as kgp.geometry.kernels._box_hit_at computes it
+        x, y, z = a0 - boxes[k, 0], a1 - boxes[k, 1], a2 - boxes[k, 2]
+        u0, u1, u2 = (boxes[k, 3] * x + boxes[k, 6] * y + boxes[k, 9] * z, boxes[k, 4] * x + boxes[k, 7] * y + boxes[k, 10] * z,
+                      boxes[k, 5] * x + boxes[k, 8] * y + boxes[k, 11] * z)
+        x, y, z = b0 - boxes[k, 0], b1 - boxes[k, 1], b2 - boxes[k, 2]
+        v0, v1, v2 = (boxes[k, 3] * x + boxes[k, 6] * y + boxes[k, 9] * z, boxes[k, 4] * x + boxes[k, 7] * y + boxes[k, 10] * z,
+                      boxes[k, 5] * x + boxes[k, 8] * y + boxes[k, 11] * z)
+        h0, h1, h2 = boxes[k, 12], boxes[k, 13], boxes[k, 14]
+        if ((u0 > h0 + radius and v0 > h0 + radius) or (u0 < -h0 - radius and v0 < -h0 - radius)
+                or (u1 > h1 + radius and v1 > h1 + radius) or (u1 < -h1 - radius and v1 < -h1 - radius)
+                or (u2 > h2 + radius and v2 > h2 + radius) or (u2 < -h2 - radius and v2 < -h2 - radius)):
+            continue  # both ends beyond one face plane by more than the reach
+        sq = segment_box_sq(u0, u1, u2, v0, v1, v2, h0, h1, h2)
+        if sq <= radius * radius:
+            best = _fewer(sq, base, rate, best)
+            if best < 0:
+                return -1
+    for k in range(human.shape[0]):
+        base_arm = capsules[c, 6] + human[k, 6] + SLACK
+        reach = base_arm + best * rate
+        if (ends[c, 2, 0] - reach <= human[k, 10] and ends[c, 3, 0] + reach >= human[k, 7]
+                and ends[c, 2, 1] - reach <= human[k, 11] and ends[c, 3, 1] + reach >= human[k, 8]
+                and ends[c, 2, 2] - reach <= human[k, 12] and ends[c, 3, 2] + reach >= human[k, 9]):
+            sq = segment_segment_sq(a0, a1, a2, b0, b1, b2, human[k, 0], human[k, 1], human[k, 2], human[k, 3],
+                                    human[k, 4], human[k, 5])
+            if sq <= reach * reach:
+                best = _fewer(sq, base_arm, rate, best)
+                if best < 0:
+                    return -1
+    return best
+
+
+@njit(cache=True)
+def pair_floor(c, d, joint, lower, upper, samples, work, scene) -> float:
+    """A lower bound [m] on the distance of the capsule segments ``c`` and ``d`` (radii not taken off) over
+    ``joint``'s whole range [``lower``, ``upper``] [rad], the other joints at 0: the least of ``samples`` evenly
+    spaced states (at least 2). Only the distance is returned; the caller takes off what the pair can close in
+    between two samples (a pair that only ``joint`` moves apart or together depends on it alone)."""
+    rotations, translations, ends = work
+    q = np.zeros((1, lower.shape[0]))
+    least = math.inf
+    for i in range(samples):
+        q[0, joint] = lower[joint] + (upper[joint] - lower[joint]) * i / (samples - 1)
+        capsule_segments(q, 0, scene[0], scene[1], scene[2], scene[3], scene[4], rotations, translations, ends)
+        sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2],
+                                ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0], ends[d, 1, 1], ends[d, 1, 2])
+        least = min(least, math.sqrt(sq))
+    return least

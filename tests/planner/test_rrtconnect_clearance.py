@@ -1,0 +1,87 @@
+"""The distances behind rrtconnect-fast's proved stretches: what they call free is free (seeded properties, real scenes)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SHIPPED
+
+from kgp.collision import CollisionChecker
+from kgp.geometry.kernels import capsule_segments, signed_distances
+from kgp.planner import rrtconnect_bounds as bounds
+from kgp.planner import rrtconnect_kernel as kernel
+from kgp.planner.rrtconnect_clearance import clear_steps
+from kgp.workspace import load_workspace
+
+
+@pytest.fixture(scope="module", params=["train/ws04.yaml", "dynamic/ws01-worker.yaml"])
+def checker(request):
+    checker = CollisionChecker(load_workspace(SHIPPED / request.param))
+    yield checker
+    checker.close()
+
+
+def _self_distances(checker, qs):
+    """Every self pair's signed distance [m] at each of ``qs`` (N, dof): (N, P)."""
+    scene = checker.kernel_scene()
+    capsules, count = scene[3], len(scene[3])
+    work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((count, 4, 3)))
+    out = np.empty((len(qs), len(scene[6])))
+    for i in range(len(qs)):
+        capsule_segments(qs, i, scene[0], scene[1], scene[2], capsules, scene[4], *work)
+        signed_distances(work[2], capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11],
+                         np.empty((count, len(scene[9]))), np.empty((count, len(scene[10]))), out[i],
+                         np.empty(len(scene[8])))
+    return out
+
+
+def test_pairs_called_never_touching_stay_apart_and_depend_on_one_joint(checker):
+    """Property (seeded): a self pair whose proofs ignore it keeps its distance above 0 on random states, and that
+    distance does not change when every joint but its own moves."""
+    scene = checker.kernel_scene()
+    _, relative = bounds.levers(checker, scene)
+    table = bounds.segment_levers(scene, checker.robot.dof)
+    pairs = scene[6]
+    moves = checker.kernel_levers() > 0
+    raw = np.where(moves[pairs[:, 0]] & ~moves[pairs[:, 1]], table[pairs[:, 0]], 0.0) + np.where(
+        moves[pairs[:, 1]] & ~moves[pairs[:, 0]], table[pairs[:, 1]], 0.0)
+    ignored = np.flatnonzero(~relative[: len(pairs)].any(axis=1) & raw.any(axis=1))
+    assert len(ignored) > 0  # the UR5e's wrist pairs: the scan found some
+    rng = np.random.default_rng(31)
+    qs = checker.robot.sample(rng, 2000)
+    distances = _self_distances(checker, qs)
+    assert np.all(distances[:, ignored] > 0)
+    for p in ignored:
+        (joint,) = np.flatnonzero(raw[p])
+        others = qs.copy()
+        others[:, [j for j in range(qs.shape[1]) if j != joint]] = checker.robot.sample(rng, len(qs))[:, :qs.shape[1] - 1]
+        np.testing.assert_allclose(_self_distances(checker, others)[:, p], distances[:, p], atol=1e-9)
+
+
+def test_states_within_the_clear_steps_are_free(checker):
+    """Property (seeded): around a free state on a random motion, every state within the steps ``clear_steps``
+    returns is free by the checker; -1 only where the state is within the slack of a contact or in one."""
+    scene = checker.kernel_scene()
+    levers, relative = bounds.levers(checker, scene)
+    lower, upper = np.asarray(checker.robot.lower), np.asarray(checker.robot.upper)
+    q, work, _, grown, spread = kernel.scratch(lower, upper, checker.resolution, relative, scene)
+    rng = np.random.default_rng(5)
+    starts = checker.robot.sample(rng, 300)
+    ends_of = checker.robot.sample(rng, 300)
+    proved = 0
+    for a, b in zip(starts, ends_of):
+        n = max(1, int(np.ceil(np.max(np.abs(b - a)) / checker.resolution - 1e-9)))
+        grown[:, 8] = (levers * np.abs(b - a)).sum(axis=1) / n
+        spread[:] = (relative * np.abs(b - a)).sum(axis=1) / n
+        mid = int(rng.integers(1, n + 1))
+        q[0] = a + mid / n * (b - a)
+        capsule_segments(q, 0, scene[0], scene[1], scene[2], scene[3], scene[4], *work)
+        k = clear_steps(work[2], n, scene, grown, spread)
+        if k < 0:
+            continue
+        assert checker.is_valid(q[0])
+        around = np.arange(max(0, mid - k), min(n, mid + k) + 1)
+        states = a + (around / n)[:, None] * (b - a)
+        assert checker.is_valid_batch(states).all()
+        proved += k
+    assert proved > 0
