@@ -54,7 +54,7 @@ def make_hard_dataset(folder, per: int = 8, seed: int = 0):
                     waypoints=result.waypoints,
                 ))
     out = folder / "oracle.h5"
-    write_dataset(out, build_dataset(OracleSettings(seed=seed, planner="rrtconnect"), workspaces, records))
+    write_dataset(out, build_dataset(OracleSettings(seed=seed, planner="rrtconnect", robot="ur5e"), workspaces, records))
     return out
 
 

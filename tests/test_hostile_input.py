@@ -349,7 +349,7 @@ def test_7_oracle_recovers_from_a_torn_first_record(tmp_path):
     from kgp.oracle.run import resolve_workspaces, run_oracle
 
     out = tmp_path / "o.h5"
-    settings = OracleSettings(time_limit_s=0.2)
+    settings = OracleSettings(time_limit_s=0.2, robot="ur5e")
     workspaces = resolve_workspaces(["1"])
     run_oracle(out, workspaces, 1, settings, jobs=1)
     record = json.dumps(read_dataset(out).records()[0].to_json())

@@ -24,7 +24,6 @@ NONE_MEANS_UNRECORDED = {
 FILE_VALUES = {
     "kgp.workspace.Workspace.__init__",
     "kgp.model.config.ModelConfig.__init__",
-    "kgp.oracle.dataset.settings.OracleSettings.__init__",
 }
 
 

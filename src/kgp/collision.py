@@ -128,6 +128,7 @@ class CollisionChecker:
         self._owner = True  # views share the backend; only the checker that made it closes it
         # plain floats: OMPL asks about one state at a time, and numpy's overhead is most of a fast check
         self._lower, self._upper = [float(v) for v in self.robot.lower], [float(v) for v in self.robot.upper]
+        self._shape = (self.robot.dof,)  # one configuration's shape: the robot's joints
         self._steps, self._offsets = np.ones(1, dtype=np.int64), np.zeros(2, dtype=np.int64)
         self._backend = None
         self._backend = make_backend(backend, workspace, self.robot)
@@ -229,13 +230,13 @@ class CollisionChecker:
     # -- single configurations ---------------------------------------------------
     def _within(self, q: np.ndarray) -> bool:
         """Within the (finite) joint limits; NaN fails every comparison, so it is outside."""
-        return q.shape == (6,) and all(lo <= v <= hi for v, lo, hi in zip(q.tolist(), self._lower, self._upper))
+        return q.shape == self._shape and all(lo <= v <= hi for v, lo, hi in zip(q.tolist(), self._lower, self._upper))
 
     def is_valid(self, q) -> bool:
         """Whether ``q`` [rad] (6,) is within the joint limits and collision-free."""
         if self._state_kernel is not None:
             q = np.ascontiguousarray(q, dtype=float)
-            if q.shape != (6,):
+            if q.shape != self._shape:
                 return False
             answer = self._state_kernel(q, self._limits, self._arm_pose)
             self.checks += answer != 0
@@ -250,7 +251,7 @@ class CollisionChecker:
         """Index of the first of ``qs`` (M, 6) [rad] that is invalid with the arm at its own pose, ``poses``
         (M, 4, 3) [m] (the arm in motion: ``poses[i]`` where it is when the robot is at ``qs[i]``); None if
         every one is valid. Checked in order, up to the first invalid one, each as :meth:`is_valid` would."""
-        qs = np.asarray(qs, dtype=float).reshape(-1, 6)
+        qs = np.asarray(qs, dtype=float).reshape(-1, self.robot.dof)
         poses = np.asarray(poses, dtype=float)
         if poses.shape != (len(qs), 4, 3):
             raise InputError(f"one arm pose (4, 3) per configuration: {len(qs)} configurations, poses of shape {poses.shape}")
@@ -291,7 +292,7 @@ class CollisionChecker:
         """
         q0 = np.ascontiguousarray(q0, dtype=float)
         q1 = np.ascontiguousarray(q1, dtype=float)
-        if q0.shape != (6,) or q1.shape != (6,):
+        if q0.shape != self._shape or q1.shape != self._shape:
             return False
         if self._motion_kernel is not None:
             count = self._motion_kernel(q0, q1, self._limits, self.resolution, self._arm_pose)
@@ -299,7 +300,7 @@ class CollisionChecker:
             return count > 0
         a, b = q0.tolist(), q1.tolist()
         lower, upper = self._lower, self._upper
-        if not all(lower[i] <= a[i] <= upper[i] and lower[i] <= b[i] <= upper[i] for i in range(6)):
+        if not all(lower[i] <= a[i] <= upper[i] and lower[i] <= b[i] <= upper[i] for i in range(len(a))):
             return False  # NaN fails every comparison
         if self.motion_check == "certified":
             ok, counts = self._backend.motions_certified(q0[None], q1[None], self._arm_pose)
@@ -338,7 +339,7 @@ class CollisionChecker:
         """Index ``i`` of the first segment ``path[i] -> path[i+1]`` that is invalid, ``-1``
         if the first state is invalid, or ``None`` if the whole path is valid."""
         path = np.atleast_2d(np.asarray(path, dtype=float))
-        if path.shape[-1] != 6 or len(path) == 0 or not self.is_valid(path[0]):
+        if path.shape[-1] != self.robot.dof or len(path) == 0 or not self.is_valid(path[0]):
             return -1
         if len(path) == 1:
             return None

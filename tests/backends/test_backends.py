@@ -23,13 +23,13 @@ def kgp(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_oracle_settings_record_the_backend_and_refuse_another_on_resume():
-    assert OracleSettings().checker == "fast"
-    attrs = OracleSettings().to_attrs()
+    assert OracleSettings(robot="ur5e").checker == "fast"
+    attrs = OracleSettings(robot="ur5e").to_attrs()
     del attrs["checker"]  # a file written before the choice existed was planned with pybullet
     old = OracleSettings.from_attrs(attrs, "old.h5")
     assert old.checker == "pybullet"
     with pytest.raises(SettingsMismatchError, match="checker 'pybullet' there, 'fast' now"):
-        old.check_same(OracleSettings(), "old.h5")
+        old.check_same(OracleSettings(robot="ur5e"), "old.h5")
 
 
 def test_bench_settings_record_the_backend_and_refuse_another_on_resume():
@@ -84,11 +84,11 @@ def test_plan_with_certified_motion_checks_and_its_refusal_with_pybullet():
 
 
 def test_the_motion_check_is_a_setting_too():
-    attrs = OracleSettings().to_attrs()
+    attrs = OracleSettings(robot="ur5e").to_attrs()
     del attrs["motion_check"]
     assert OracleSettings.from_attrs(attrs, "old.h5").motion_check == "sampled"
     with pytest.raises(SettingsMismatchError, match="motion_check 'sampled' there, 'certified' now"):
-        OracleSettings().check_same(OracleSettings(motion_check="certified"), "data.h5")
+        OracleSettings(robot="ur5e").check_same(OracleSettings(motion_check="certified", robot="ur5e"), "data.h5")
     data = BenchSettings(rows=("rrt",)).to_json()
     del data["motion_check"]
     assert BenchSettings.from_json(data).motion_check == "sampled"

@@ -11,7 +11,7 @@ import pytest
 from kgp.oracle.dataset import OracleSettings
 
 #: Short budgets keep the suite quick; RRT* still solves most problems in 0.3 s.
-FAST = OracleSettings(time_limit_s=0.3)
+FAST = OracleSettings(time_limit_s=0.3, robot="ur5e")
 
 
 @pytest.fixture

@@ -41,7 +41,7 @@ def make_records():
 def test_round_trip_keeps_every_value(tmp_path, shipped, make_records, rng):
     workspaces = {w.name: w for w in shipped[:2]}
     records = make_records("ws02", 4, rng) + make_records("ws01", 5, rng)
-    settings = OracleSettings(time_limit_s=0.25, seed=5)
+    settings = OracleSettings(time_limit_s=0.25, seed=5, robot="ur5e")
     write_dataset(tmp_path / "o.h5", build_dataset(settings, workspaces, records))
     data = read_dataset(tmp_path / "o.h5")
     assert data.settings == settings and data.attrs["format"] == ORACLE_FORMAT and data.human is None
@@ -59,7 +59,7 @@ def test_the_file_holds_the_arrays_kgp_formats_declares(tmp_path, shipped, make_
     """/problems holds exactly the arrays of kgp.formats.ORACLE_PROBLEM_ARRAYS, each of its kind and shape,
     and /paths the two of ORACLE_PATH_KEYS: the key table the reader and writer share is the file's."""
     records = make_records("ws01", 7, rng)
-    write_dataset(tmp_path / "o.h5", build_dataset(OracleSettings(), {"ws01": shipped[0]}, records))
+    write_dataset(tmp_path / "o.h5", build_dataset(OracleSettings(robot="ur5e"), {"ws01": shipped[0]}, records))
     kinds = {"text": "OSU", "int": "i", "float": "f"}
     with h5py.File(tmp_path / "o.h5", "r") as f:
         problems = f[ORACLE_PROBLEMS]
@@ -82,7 +82,7 @@ def test_not_an_oracle_file_is_one_clear_error(tmp_path):
 
 
 def test_truncated_file_is_a_format_error(tmp_path, shipped, make_records, rng):
-    write_dataset(tmp_path / "o.h5", build_dataset(OracleSettings(), {"ws01": shipped[0]}, make_records("ws01", 3, rng)))
+    write_dataset(tmp_path / "o.h5", build_dataset(OracleSettings(robot="ur5e"), {"ws01": shipped[0]}, make_records("ws01", 3, rng)))
     data = (tmp_path / "o.h5").read_bytes()
     (tmp_path / "cut.h5").write_bytes(data[: len(data) // 2])
     with pytest.raises(FormatError):
@@ -90,7 +90,7 @@ def test_truncated_file_is_a_format_error(tmp_path, shipped, make_records, rng):
 
 
 def test_journal_replays_and_ignores_a_torn_last_line(tmp_path, make_records, rng):
-    settings = OracleSettings(seed=3)
+    settings = OracleSettings(seed=3, robot="ur5e")
     path = journal_path(tmp_path / "o.h5")
     journal = Journal(path, settings)
     records = make_records("ws01", 4, rng)
@@ -107,4 +107,4 @@ def test_journal_replays_and_ignores_a_torn_last_line(tmp_path, make_records, rn
 
 def test_settings_mismatch_names_each_difference():
     with pytest.raises(SettingsMismatchError, match=r"time_limit_s 1.0 there, 2.0 now; seed 0 there, 4 now"):
-        OracleSettings().check_same(OracleSettings(time_limit_s=2.0, seed=4), "data/oracle.h5")
+        OracleSettings(robot="ur5e").check_same(OracleSettings(time_limit_s=2.0, seed=4, robot="ur5e"), "data/oracle.h5")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 from typing import Annotated, Optional
@@ -98,15 +97,16 @@ def oracle(
         from kgp.oracle.human import OracleMotion
 
         motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
-    settings = OracleSettings(
-        planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
-        checker=checker, motion_check=check_motion_check(motion_check, checker), converge=converge, queries=queries,
-    )
+    motion_check = check_motion_check(motion_check, checker)
+    parse_convergence(converge)  # a bad rule is refused before any workspace is read, as the settings would
     chosen = resolve_workspaces(workspaces)
     robots = sorted({w.robot for w in chosen})
     if len(robots) > 1:
         raise InputError(f"the workspaces are for robots {', '.join(robots)}; one dataset holds one robot's problems")
-    settings = dataclasses.replace(settings, robot=robots[0])
+    settings = OracleSettings(
+        planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
+        checker=checker, motion_check=motion_check, converge=converge, queries=queries, robot=robots[0],
+    )
     counts = {"solved": 0, "failed": 0}
     # The bar starts once the file is opened and its settings checked, so an error stays one line.
     progress = _progress()

@@ -112,7 +112,7 @@ def _label(checker: CollisionChecker, task: Task, slot: int, visit: Visit, setti
     """Step 3: the oracle's path from ``visit``'s state to its target, as the new problem of ``slot``."""
     result = plan_ompl(checker, visit.state, visit.target, settings.label, settings.time_limit_s, simplify=True)
     solved = bool(result.success)  # exact, starts and ends bit for bit at the state and target, re-validated
-    path = np.asarray(result.waypoints, dtype=float) if solved else np.zeros((0, 6))
+    path = np.asarray(result.waypoints, dtype=float) if solved else np.zeros((0, checker.robot.dof))
     return OracleRecord(
         workspace=task.workspace, index=task.first_index + slot, seed=label_seed(settings.seed, settings.round, task.problem, slot),
         start=visit.state, goal=visit.target, split="train", status=status_text(result.status),

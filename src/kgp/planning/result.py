@@ -135,8 +135,8 @@ class Planner(Protocol):
 
 def endpoint_problem(waypoints: np.ndarray, start: np.ndarray, goal: np.ndarray) -> str:
     """Why ``waypoints`` does not run exactly from ``start`` to ``goal`` (bit for bit); ``""`` if it does."""
-    if waypoints.ndim != 2 or waypoints.shape[1] != 6 or len(waypoints) < 2:
-        return f"a path needs at least 2 waypoints of 6 joints, got shape {waypoints.shape}"
+    if waypoints.ndim != 2 or waypoints.shape[1] != len(start) or len(waypoints) < 2:
+        return f"a path needs at least 2 waypoints of {len(start)} joints, got shape {waypoints.shape}"
     if not np.array_equal(waypoints[0], start):
         return "the path does not start exactly at the start"
     if not np.array_equal(waypoints[-1], goal):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,7 @@ class OracleSettings:
         seed: run seed; problem seeds derive from it.
         resolution_rad: joint step [rad] of motion validation.
         allow_trivial: whether start/goal pairs joined by a valid straight motion were kept.
-        robot: robot model name.
+        robot: the robot's name (:attr:`kgp.robot.Robot.name`), the workspaces'; always given.
         checker: the collision checker backend (``fast`` or ``pybullet``); a file without the
             attribute was made before there was a choice, with pybullet.
         motion_check: ``sampled`` or ``certified`` (see :class:`kgp.collision.CollisionChecker`);
@@ -47,7 +47,7 @@ class OracleSettings:
     seed: int = 0
     resolution_rad: float = 0.01
     allow_trivial: bool = False
-    robot: str = "ur5e"
+    robot: str = field(kw_only=True)  # always given: the workspaces' robot, never assumed
     checker: str = "fast"
     motion_check: str = "sampled"
     converge: str = OFF
