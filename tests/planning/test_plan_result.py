@@ -129,17 +129,15 @@ def bent_paths(straight_queries):
 
 def test_the_same_bent_path_counts_the_same_through_a_neural_and_an_ompl_planner(bent_paths):
     """A path with several segments, accepted once as OMPL's result and once as a neural planner's claim
-    (kgp.planner.kg.finish, which every neural planner returns through): the same validation_checks, the same
-    costs; the claim made no planning checks of its own, and nothing is counted twice."""
-    import time
-
-    from kgp.planner.kg import finish
+    (kgp.planning.query.plan_query, which every family plans through; its ends not asked again here): the same
+    validation_checks, the same costs; the claim made no planning checks of its own, and nothing is counted twice."""
+    from kgp.planning.query import Claim, plan_query
 
     checker, found = bent_paths
     for start, goal, ompl in found:
         before = checker.checks
-        neural = finish("kg-b", checker, start, goal, ompl.waypoints.copy(), started=time.perf_counter(),
-                        checks_before=checker.checks)
+        neural = plan_query("kg-b", checker, start, goal, 1.0, lambda query, path=ompl.waypoints.copy(): Claim(waypoints=path),
+                            ends_checked=False)
         assert neural.success and np.array_equal(neural.waypoints, ompl.waypoints)
         assert neural.validation_checks == ompl.validation_checks > len(ompl.waypoints)
         assert neural.collision_checks == 0 and checker.checks - before == neural.validation_checks

@@ -15,10 +15,11 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.planner import rrtconnect
-from kgp.planner.kg import FAILED, SOLVED, TIMEOUT, NeuralPlanner, Tally, bidirectional, finish
+from kgp.planner.kg import FAILED, SOLVED, TIMEOUT, NeuralPlanner, Tally, bidirectional
 from kgp.planner.shorten import contract
 from kgp.planning import ompl
-from kgp.planning.result import PlanResult, PlanStatus
+from kgp.planning.query import Claim, Query
+from kgp.planning.result import PlanStatus
 
 #: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair (at most a quarter of what is left).
 REPAIR_SIMPLIFY_S = 0.02
@@ -31,8 +32,8 @@ class KGHybrid(NeuralPlanner):
     # a stuck gap goes to RRTConnect early: a long neural slide along a box costs more (docs/results.md)
     defaults = {"max_steps": 50, "repair_budget": 10}
 
-    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
-              seed: int | None, started: float, checks: int) -> PlanResult:
+    def _plan(self, query: Query) -> Claim:
+        checker, start, goal, started, time_limit = query.checker, query.start, query.goal, query.started, query.time_limit
         steps = self.options.max_steps
         neural_limit = self.options.neural_share * time_limit  # the rest is RRTConnect's at the least
         tally = Tally(self._repairs_left())
@@ -55,15 +56,12 @@ class KGHybrid(NeuralPlanner):
         if not connected:
             remaining = time_limit - (time.perf_counter() - started)
             if remaining <= 0:
-                return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=TIMEOUT,
-                              reason="time limit", repair_rounds=tally.rounds)
-            gap, failure, gap_shortened = self._gap(checker, forward[-1], backward[-1], remaining, seed)
+                return Claim(TIMEOUT, network_calls=tally.calls, repair_rounds=tally.rounds)
+            gap, failure, gap_shortened = self._gap(checker, forward[-1], backward[-1], remaining, query.seed)
             if gap is None:  # the gap's RRTConnect had the query's remaining time: its timeout is the query's
                 timeout = failure == TIMEOUT
-                return finish(self.name, checker, start, goal, None, started, checks, tally.calls,
-                              status=TIMEOUT if timeout else FAILED,
-                              reason="time limit (in the gap's RRTConnect)" if timeout else f"repair failed: {failure}",
-                              repair_rounds=tally.rounds)
+                return Claim(TIMEOUT if timeout else FAILED, network_calls=tally.calls, repair_rounds=tally.rounds,
+                             reason="time limit (in the gap's RRTConnect)" if timeout else f"repair failed: {failure}")
             middle = list(gap[1:-1])
             repaired_from = len(forward) - 1
         path = np.stack(forward + middle + backward[::-1])
@@ -71,11 +69,11 @@ class KGHybrid(NeuralPlanner):
         if repaired_from is not None:
             flags[repaired_from + 1: repaired_from + 1 + len(middle)] = True
         t0 = time.perf_counter()
-        contracted = contract(checker, path, deadline=started + time_limit)
+        contracted = contract(checker, path, deadline=query.deadline)
         shortened = time.perf_counter() - t0 + (gap_shortened if repaired_from is not None else 0.0)
         repaired = _repaired_ranges(path, flags, contracted)
-        return finish(self.name, checker, start, goal, contracted, started, checks, tally.calls, repaired=repaired,
-                      status=SOLVED, repair_rounds=tally.rounds, simplification_time_s=shortened)
+        return Claim(SOLVED, contracted, network_calls=tally.calls, repaired=tuple(repaired), repair_rounds=tally.rounds,
+                     simplification_time_s=shortened)
 
     def _gap(self, checker: CollisionChecker, a: np.ndarray, b: np.ndarray, remaining: float,
              seed: int | None) -> tuple[np.ndarray | None, str, float]:

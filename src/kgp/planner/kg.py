@@ -43,7 +43,8 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.planner.shorten import contract, shortcut
-from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
+from kgp.planning.query import TIME_LIMIT, Claim, Query, plan_query
+from kgp.planning.result import PlanResult, PlanStatus
 
 SOLVED, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.FAILED, PlanStatus.TIMEOUT
 
@@ -124,17 +125,6 @@ class KGOptions:
         return RepairOptions(steps=self.repair_steps, step_rad=self.repair_step_rad, gauss_newton=bool(self.gauss_newton))
 
 
-def finish(name: str, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, waypoints: np.ndarray | None,
-           started: float, checks_before: int, network_calls: int = 0, repaired=(), status: str = SOLVED,
-           reason: str = "", repair_rounds: int = 0, simplification_time_s: float = 0.0) -> PlanResult:
-    """The neural planners' result: time and checks since ``started`` / ``checks_before``, then
-    :func:`kgp.planning.result.settle` (which re-validates a solved path, outside the planning time)."""
-    return settle(name, checker, start, goal, waypoints, status=status, reason=reason,
-                  planning_time_s=time.perf_counter() - started, simplification_time_s=simplification_time_s,
-                  collision_checks=checker.checks - checks_before, network_calls=network_calls, repaired=repaired,
-                  repair_rounds=repair_rounds)
-
-
 def _feasible(checker: CollisionChecker, current: np.ndarray, proposal: np.ndarray, backward: bool = False) -> bool:
     """Whether ``proposal`` and the motion between it and ``current`` are valid.
 
@@ -173,30 +163,20 @@ class NeuralPlanner:
         self._projector: Projector | None = None
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        """One query from ``start`` to ``goal`` ((6,) [rad]) within ``time_limit`` [s]: refused, the
-        straight motion, or the planner's own search (:meth:`_plan`); every path re-validated."""
-        started, checks = time.perf_counter(), checker.checks
-        start, goal = np.asarray(start, float), np.asarray(goal, float)
-        direct = self._direct(checker, start, goal, started, checks)
-        if direct is not None:
-            return direct
-        return self._plan(checker, start, goal, time_limit, seed, started, checks)
+        """One query from ``start`` to ``goal`` ((dof,) [rad]) within ``time_limit`` [s], in the steps every
+        family shares (:func:`kgp.planning.query.plan_query`: refused ends, the time limit, settle): the
+        straight motion when it is valid, else the planner's own search (:meth:`_plan`)."""
+        return plan_query(self.name, checker, start, goal, time_limit, self._solve, seed)
 
-    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
-              seed: int | None, started: float, checks: int) -> PlanResult:
-        """The search, once the query is neither refused nor straight; ``started``/``checks`` as ``plan`` took them."""
+    def _solve(self, query: Query) -> Claim:
+        """The straight motion needs no network; any other query goes to :meth:`_plan`."""
+        if query.checker.is_motion_valid(query.start, query.goal):
+            return Claim(waypoints=np.stack([query.start, query.goal]))
+        return self._plan(query)
+
+    def _plan(self, query: Query) -> Claim:
+        """The search, once the query is neither refused nor straight."""
         raise NotImplementedError
-
-    def _direct(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, started: float,
-                checks: int) -> PlanResult | None:
-        """The answer that needs no network: ``refused`` for an endpoint outside the limits or in
-        collision, the straight motion when it is valid; None when the query needs planning."""
-        refusal = query_problem(checker, start, goal)
-        if refusal:
-            return finish(self.name, checker, start, goal, None, started, checks, status=PlanStatus.REFUSED, reason=refusal)
-        if checker.is_motion_valid(start, goal):
-            return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
-        return None
 
     def _repairs_left(self) -> int:
         """The repair budget of one query (0 with repair off)."""
@@ -235,13 +215,12 @@ class NeuralPlanner:
 class KGPlannerA(NeuralPlanner):
     name = "kg-a"
 
-    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
-              seed: int | None, started: float, checks: int) -> PlanResult:
+    def _plan(self, query: Query) -> Claim:
+        checker, start, goal, started, time_limit = query.checker, query.start, query.goal, query.started, query.time_limit
         path, calls, left, rounds = [start], 0, self._repairs_left(), 0
         for _ in range(self.options.max_steps):
             if time.perf_counter() - started > time_limit:
-                return finish(self.name, checker, start, goal, None, started, checks, calls, status=TIMEOUT, reason="time limit",
-                              repair_rounds=rounds)
+                return Claim(TIMEOUT, network_calls=calls, repair_rounds=rounds)
             proposal = self._predict(checker, path[-1][None], goal[None])[0]
             calls += 1
             ok = plain = _feasible(checker, path[-1], proposal)
@@ -252,14 +231,13 @@ class KGPlannerA(NeuralPlanner):
             if self.observer is not None:
                 self.observer(path[-1][None], goal[None], np.array([plain]), np.array([ok]))
             if not ok:
-                return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
-                              reason=f"infeasible prediction at step {calls}", repair_rounds=rounds)
+                return Claim(FAILED, reason=f"infeasible prediction at step {calls}", network_calls=calls,
+                             repair_rounds=rounds)
             path.append(proposal)
             if checker.is_motion_valid(proposal, goal):
                 path.append(goal)
-                return finish(self.name, checker, start, goal, np.stack(path), started, checks, calls, repair_rounds=rounds)
-        return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED, reason="step budget spent",
-                      repair_rounds=rounds)
+                return Claim(waypoints=np.stack(path), network_calls=calls, repair_rounds=rounds)
+        return Claim(FAILED, reason="step budget spent", network_calls=calls, repair_rounds=rounds)
 
 
 #: Which rows of a bi-directional step belong to the backward branch.
@@ -283,7 +261,7 @@ def bidirectional(planner: NeuralPlanner, checker: CollisionChecker, start: np.n
     forward, backward = [start], [goal]
     for _ in range(max_steps):
         if time.perf_counter() - started > time_limit:
-            return forward, backward, False, "time limit"
+            return forward, backward, False, TIME_LIMIT
         qa, qb = forward[-1], backward[-1]
         frontiers = np.stack([qa, qb])
         aims = np.stack([qb, qa]) if targets == "frontier" else np.stack([goal, start])
@@ -325,23 +303,20 @@ def bidirectional(planner: NeuralPlanner, checker: CollisionChecker, start: np.n
 class KGPlannerB(NeuralPlanner):
     name = "kg-b"
 
-    def _plan(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_limit: float,
-              seed: int | None, started: float, checks: int) -> PlanResult:
-        tally = Tally(self._repairs_left())
+    def _plan(self, query: Query) -> Claim:
+        checker, tally = query.checker, Tally(self._repairs_left())
         forward, backward, connected, reason = bidirectional(
-            self, checker, start, goal, started, time_limit, self.options.targets, strict=not self.options.keep_branch,
-            max_steps=self.options.max_steps, tally=tally,
+            self, checker, query.start, query.goal, query.started, query.time_limit, self.options.targets,
+            strict=not self.options.keep_branch, max_steps=self.options.max_steps, tally=tally,
         )
         if not connected:
-            status = TIMEOUT if reason == "time limit" else FAILED
-            return finish(self.name, checker, start, goal, None, started, checks, tally.calls, status=status, reason=reason,
-                          repair_rounds=tally.rounds)
+            status = TIMEOUT if reason == TIME_LIMIT else FAILED
+            return Claim(status, reason=reason, network_calls=tally.calls, repair_rounds=tally.rounds)
         path = np.stack(forward + backward[::-1])
         t0 = time.perf_counter()
-        path = self._shorten(checker, path, tally.rounds, seed, deadline=started + time_limit)
-        shortened = time.perf_counter() - t0
-        return finish(self.name, checker, start, goal, path, started, checks, tally.calls, repair_rounds=tally.rounds,
-                      simplification_time_s=shortened)
+        path = self._shorten(checker, path, tally.rounds, query.seed, deadline=query.deadline)
+        return Claim(waypoints=path, network_calls=tally.calls, repair_rounds=tally.rounds,
+                     simplification_time_s=time.perf_counter() - t0)
 
 
     def _shorten(self, checker: CollisionChecker, path: np.ndarray, repaired_steps: int, seed: int | None,

@@ -26,9 +26,10 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner import kg_kernel as kernel, rrtconnect_bounds as bounds
-from kgp.planner.kg import FAILED, TIMEOUT, KGPlannerB, finish
+from kgp.planner.kg import FAILED, TIMEOUT, KGPlannerB
 from kgp.planner.repair import Projector
 from kgp.planner.rrtconnect import _limits
+from kgp.planning.query import Claim, Query, plan_query
 from kgp.planning.result import PlanResult, PlanStatus, query_problem
 
 #: Units of work (checked states; a forward pass or a gradient call is :data:`kgp.planner.kg_kernel.COSTLY`) one
@@ -52,52 +53,53 @@ class KGPlannerBFast(KGPlannerB):
         self._step_rad, self._fractions = projection.step_rad, np.asarray(projection.fractions, dtype=float)
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        """:meth:`kgp.planner.kg._Neural.plan`, the refusal and the straight motion asked by the kernel too.
+        """:meth:`kgp.planner.kg.NeuralPlanner.plan` (:func:`kgp.planning.query.plan_query`'s steps), the refusal
+        and the straight motion asked by the kernel too.
 
         The first query of a process loads the kernels (:func:`warm`) before its clock starts: numba compiles them
         once per install (~35 s on a loaded 2-core machine), then loads them from its cache (~0.1 s)."""
         global _warmed
         if not _warmed:
             _warmed = warm(checker, self.model, np.stack([checker.robot.lower_array, checker.robot.upper_array]))
-        started, checks = time.perf_counter(), checker.checks
-        start, goal = np.asarray(start, float), np.asarray(goal, float)
-        arrays = None if self.observer is not None or start.shape != (6,) or goal.shape != (6,) else self._arrays(checker)
-        if arrays is None:
+        if self.observer is not None or np.shape(start) != (6,) or np.shape(goal) != (6,):
             return super().plan(checker, start, goal, time_limit, seed)
+        return plan_query(self.name, checker, start, goal, time_limit, self._compiled, seed, ends_checked=False)
+
+    def _compiled(self, query: Query) -> Claim:
+        """The search in kernel calls, the time limit looked at between them; kg-b's Python loop (its ends asked
+        first, as :func:`~kgp.planning.query.plan_query` asks them) where it cannot run compiled."""
+        checker = query.checker
+        arrays = self._arrays(checker)
+        if arrays is None:
+            return Claim(PlanStatus.REFUSED) if query_problem(checker, query.start, query.goal) else self._solve(query)
         scene, network, penalty, geometry = arrays
         rows = self.options.max_steps + 1
         forward, backward, state = np.empty((rows, 6)), np.empty((rows, 6)), np.zeros(8, dtype=np.int64)
-        start, goal = np.ascontiguousarray(start), np.ascontiguousarray(goal)
+        start, goal = np.ascontiguousarray(query.start), np.ascontiguousarray(query.goal)
         while True:
             counted = kernel.search(start, goal, forward, backward, state, self._ints, self._step_rad, self._fractions, SLICE,
                                     *geometry, *network, *penalty, *scene)
             checker.checks += int(counted)
             if state[0] != kernel.RUNNING:
                 break
-            if time.perf_counter() - started > time_limit:
-                return finish(self.name, checker, start, goal, None, started, checks, int(state[3]), status=TIMEOUT,
-                              reason="time limit", repair_rounds=int(state[4]))
-        return self._ended(checker, start, goal, forward, backward, state, started, checks, time_limit, seed, geometry, scene)
+            if query.elapsed() > query.time_limit:
+                return Claim(TIMEOUT, network_calls=int(state[3]), repair_rounds=int(state[4]))
+        return self._ended(query, forward, backward, state, geometry, scene)
 
-    def _ended(self, checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, forward: np.ndarray,
-               backward: np.ndarray, state: np.ndarray, started: float, checks: int, time_limit: float, seed: int | None,
-               geometry: tuple, scene: tuple) -> PlanResult:
-        """The result of a search that has ended (``state[0]``), shortened and settled."""
+    def _ended(self, query: Query, forward: np.ndarray, backward: np.ndarray, state: np.ndarray, geometry: tuple,
+               scene: tuple) -> Claim:
+        """The claim of a search that has ended (``state[0]``), shortened."""
         calls, rounds, code = int(state[3]), int(state[4]), int(state[0])
-        if code == kernel.REFUSED:
-            checker.checks = checks  # query_problem counts the ends' checks again
-            return finish(self.name, checker, start, goal, None, started, checks, status=PlanStatus.REFUSED,
-                          reason=query_problem(checker, start, goal) or "an end is outside the limits or in collision")
+        if code == kernel.REFUSED:  # plan_query names the end (query_problem) and counts its checks
+            return Claim(PlanStatus.REFUSED, reason="an end is outside the limits or in collision")
         if code == kernel.STRAIGHT:
-            return finish(self.name, checker, start, goal, np.stack([start, goal]), started, checks)
+            return Claim(waypoints=np.stack([query.start, query.goal]))
         if code != kernel.CONNECTED:
-            return finish(self.name, checker, start, goal, None, started, checks, calls, status=FAILED,
-                          reason=_REASONS[code].format(calls), repair_rounds=rounds)
+            return Claim(FAILED, reason=_REASONS[code].format(calls), network_calls=calls, repair_rounds=rounds)
         path = np.concatenate([forward[:state[1]], backward[:state[2]][::-1]])
         t0 = time.perf_counter()
-        path = self._shortened(checker, path, rounds, seed, started + time_limit, geometry, scene)
-        return finish(self.name, checker, start, goal, path, started, checks, calls, repair_rounds=rounds,
-                      simplification_time_s=time.perf_counter() - t0)
+        path = self._shortened(query.checker, path, rounds, query.seed, query.deadline, geometry, scene)
+        return Claim(waypoints=path, network_calls=calls, repair_rounds=rounds, simplification_time_s=time.perf_counter() - t0)
 
     def _shortened(self, checker: CollisionChecker, path: np.ndarray, rounds: int, seed: int | None, deadline: float,
                    geometry: tuple, scene: tuple) -> np.ndarray:

@@ -25,7 +25,8 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner import rrtconnect_bounds as bounds, rrtconnect_kernel as kernel, rrtconnect_shorten as compiled
-from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
+from kgp.planning.query import Claim, Query, plan_query
+from kgp.planning.result import PlanResult, PlanStatus
 
 #: States one kernel call evaluates before it returns for the clock: ~0.5-1.5 ms of work (a re-plan budget is
 #: 16 ms: a slice of 4,096 ran a loaded machine's re-plans 9 ms past it).
@@ -165,35 +166,26 @@ class FastRRTConnect:
     swept: bool = True
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        """Plan within ``time_limit`` [s], shortening included; refused endpoints as every planner refuses them."""
-        if not (time_limit > 0 and math.isfinite(time_limit)):
-            raise InputError(f"time limit must be a positive number of seconds, got {time_limit}")
-        started, before = time.perf_counter(), checker.checks
+        """Plan within ``time_limit`` [s], shortening included, in :func:`kgp.planning.query.plan_query`'s steps;
+        the kernel checks both ends first (query_problem's two checks, without two calls from Python)."""
+        return plan_query(self.name, checker, start, goal, time_limit, self._solve, seed, ends_checked=False)
+
+    def _solve(self, query: Query) -> Claim:
+        checker = query.checker
         scene = needs_kernels(checker)
-        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        seed = 0 if seed is None else int(seed)
-
-        def result(path, status=PlanStatus.SOLVED, reason="", simplified=0.0) -> PlanResult:
-            return settle(self.name, checker, start, goal, path, status=status, reason=reason,
-                          planning_time_s=time.perf_counter() - started, simplification_time_s=simplified,
-                          collision_checks=checker.checks - before)
-
+        seed = 0 if query.seed is None else int(query.seed)
         dof = checker.robot.dof
-        if start.shape != (dof,) or goal.shape != (dof,):
-            return result(None, PlanStatus.REFUSED, query_problem(checker, start, goal))
-        # the kernel checks both ends first (query_problem's two checks, without two calls from Python)
-        found = search(checker, start, goal, time_limit - (time.perf_counter() - started), seed, self.reach, self.iterations,
-                       self.swept, scene)
-        if found.status == PlanStatus.REFUSED:
-            checker.checks -= found.checks  # query_problem counts the ends' checks again
-            return result(None, PlanStatus.REFUSED, query_problem(checker, start, goal) or found.reason)
-        if found.waypoints is None:
-            return result(None, found.status, found.reason)
+        if query.start.shape != (dof,) or query.goal.shape != (dof,):
+            return Claim(PlanStatus.REFUSED)  # plan_query names the end (query_problem)
+        found = search(checker, query.start, query.goal, query.time_limit - query.elapsed(), seed, self.reach,
+                       self.iterations, self.swept, scene)
+        if found.waypoints is None:  # refused: plan_query names the end and counts query_problem's checks instead
+            return Claim(found.status, reason=found.reason)
         if not self.simplify:
-            return result(found.waypoints)
+            return Claim(waypoints=found.waypoints)
         t0 = time.perf_counter()
-        path = shorten(checker, found.waypoints, seed, started + time_limit)
-        return result(path, simplified=time.perf_counter() - t0)
+        path = shorten(checker, found.waypoints, seed, query.deadline)
+        return Claim(waypoints=path, simplification_time_s=time.perf_counter() - t0)
 
 
 def make_fast_rrtconnect(simplify: bool = False, reach: float | None = None, iterations: int = 0, swept: bool = True,

@@ -23,7 +23,6 @@ checker re-validates every densified segment. Anything else keeps its status
 from __future__ import annotations
 
 import logging
-import math
 import os
 import time
 from dataclasses import dataclass, field
@@ -34,7 +33,8 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planning.convergence import Convergence, ConvergenceWatch
-from kgp.planning.result import PlanResult, PlanStatus, query_problem, settle
+from kgp.planning.query import Claim, Query, plan_query
+from kgp.planning.result import PlanResult, PlanStatus
 
 log = logging.getLogger(__name__)
 
@@ -289,44 +289,45 @@ def plan_ompl(
         re-validated path that starts at ``start`` and ends at ``goal`` exactly.
     """
     spec = get_planner(planner)
-    if not (time_limit > 0 and math.isfinite(time_limit)):
-        raise InputError(f"time limit must be a positive number of seconds, got {time_limit}")
-    start = np.asarray(start, dtype=float)
-    goal = np.asarray(goal, dtype=float)
-    dof = checker.robot.dof
-    checks_before = checker.checks
-    refusal = query_problem(checker, start, goal)
-    if refusal:  # OMPL would spend the whole time limit failing to sample a valid start or goal tree
-        return settle(planner, checker, start, goal, None, status=PlanStatus.REFUSED, reason=refusal, planning_time_s=0.0,
-                      collision_checks=checker.checks - checks_before)
+
+    def solve(query: Query) -> Claim:
+        return _solve_query(query, spec, simplify, stop, configure, simplify_time, within_limit, validate, converge)
+
+    result = plan_query(planner, checker, start, goal, time_limit, solve)
+    if result.status == PlanStatus.INVALID:
+        log.warning("planner %s returned an invalid path: %s", planner, result.reason)
+    return result
+
+
+def _solve_query(query: Query, spec: PlannerSpec, simplify: bool, stop: Callable[[], bool] | None,
+                 configure: Callable[[object], None] | None, simplify_time: float | None, within_limit: bool,
+                 validate: bool, converge: Convergence | ConvergenceWatch | None) -> Claim:
+    """:func:`plan_ompl`'s solve of a query whose ends are valid: OMPL's status as the planning statuses say it
+    (docs/formats.md, "Planning statuses"); the planning time is the solve's and the simplification's."""
     if converge is not None:
         if not spec.anytime:
             raise InputError(f"a convergence stop needs an anytime planner "
-                             f"({', '.join(n for n, p in PLANNERS.items() if p.anytime)}); {planner} stops at its first solution")
+                             f"({', '.join(n for n, p in PLANNERS.items() if p.anytime)}); {spec.name} stops at its first solution")
         stop, configure = _with_watch(converge if isinstance(converge, ConvergenceWatch) else converge.watch(), stop, configure)
-    bound = _prepared(checker, spec, start, goal, configure)
-    setup = bound.setup
+    bound = _prepared(query.checker, spec, query.start, query.goal, configure)
+    setup, dof = bound.setup, query.checker.robot.dof
+    time_limit = query.time_limit
     solve_time, ompl_status, ran_out = _solve(bound, time_limit, stop, within_limit)
 
-    def result(state: PlanStatus, waypoints: np.ndarray, simplify_time: float = 0.0, reason: str = "") -> PlanResult:
-        return settle(planner, checker, start, goal, waypoints, status=state, reason=reason,
-                      planning_time_s=solve_time + simplify_time, simplification_time_s=simplify_time,
-                      collision_checks=checker.checks - checks_before, ompl_status=ompl_status, validate=validate)
+    def claim(state: PlanStatus, waypoints: np.ndarray | None, simplified: float = 0.0, reason: str = "") -> Claim:
+        return Claim(state, waypoints, reason=reason, planning_time_s=solve_time + simplified,
+                     simplification_time_s=simplified, ompl_status=ompl_status, validate=validate)
 
-    if not setup.haveSolutionPath():  # the same statuses as every family's (docs/formats.md, "Planning statuses")
+    if not setup.haveSolutionPath():
         if ran_out:
-            return result(PlanStatus.TIMEOUT, None, reason="time limit")
-        return result(PlanStatus.FAILED, None, reason=f"no path: the solve ended before the time limit ({ompl_status})")
+            return claim(PlanStatus.TIMEOUT, None)
+        return claim(PlanStatus.FAILED, None, reason=f"no path: the solve ended before the time limit ({ompl_status})")
     if not setup.haveExactSolutionPath():
-        return result(PlanStatus.APPROXIMATE, _path_array(setup.getSolutionPath(), dof),
-                      reason="the path stops short of the goal")
-
+        return claim(PlanStatus.APPROXIMATE, _path_array(setup.getSolutionPath(), dof),
+                     reason="the path stops short of the goal")
     budget = float(time_limit if simplify_time is None else simplify_time)
     if within_limit:
         budget = min(budget, time_limit - solve_time)
     simplified_s = _simplify(setup, budget) if simplify else 0.0
     bound.deadline = None
-    solved = result(PlanStatus.SOLVED, _path_array(setup.getSolutionPath(), dof), simplified_s)
-    if not solved.success:
-        log.warning("planner %s returned an invalid path: %s", planner, solved.reason)
-    return solved
+    return claim(PlanStatus.SOLVED, _path_array(setup.getSolutionPath(), dof), simplified_s)
