@@ -21,41 +21,43 @@ def checker(request):
     checker.close()
 
 
-def _self_distances(checker, qs):
-    """Every self pair's signed distance [m] at each of ``qs`` (N, dof): (N, P)."""
+def _distances(checker, qs):
+    """Every self pair's and every round-shape pair's signed distance [m] at each of ``qs`` (N, dof): (N, P + Q)."""
     scene = checker.kernel_scene()
-    capsules, count = scene[3], len(scene[3])
+    capsules, count, pairs = scene[3], len(scene[3]), len(scene[6])
     work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((count, 4, 3)))
-    out = np.empty((len(qs), len(scene[6])))
+    out = np.empty((len(qs), pairs + len(scene[8])))
     for i in range(len(qs)):
         capsule_segments(qs, i, scene[0], scene[1], scene[2], capsules, scene[4], *work)
         signed_distances(work[2], capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11],
-                         np.empty((count, len(scene[9]))), np.empty((count, len(scene[10]))), out[i],
-                         np.empty(len(scene[8])))
+                         np.empty((count, len(scene[9]))), np.empty((count, len(scene[10]))), out[i, :pairs],
+                         out[i, pairs:])
     return out
 
 
-def test_pairs_called_never_touching_stay_apart_and_depend_on_one_joint(checker):
-    """Property (seeded): a self pair whose proofs ignore it keeps its distance above 0 on random states, and that
-    distance does not change when every joint but its own moves."""
+def test_pairs_left_out_of_the_proofs_stay_apart_and_depend_on_one_joint(checker):
+    """Property (seeded): a self or round-shape pair whose rate the scan set to 0 keeps its distance above 0 on
+    random states, and that distance does not change when every joint but its main one moves."""
     scene = checker.kernel_scene()
     _, relative = bounds.levers(checker, scene)
     table = bounds.segment_levers(scene, checker.robot.dof)
     pairs = scene[6]
     moves = checker.kernel_levers() > 0
-    raw = np.where(moves[pairs[:, 0]] & ~moves[pairs[:, 1]], table[pairs[:, 0]], 0.0) + np.where(
-        moves[pairs[:, 1]] & ~moves[pairs[:, 0]], table[pairs[:, 1]], 0.0)
-    ignored = np.flatnonzero(~relative[: len(pairs)].any(axis=1) & raw.any(axis=1))
-    assert len(ignored) > 0  # the UR5e's wrist pairs: the scan found some
+    turning = table[scene[8][:, 1]].copy()
+    turning[bounds._axial_shapes(scene)[scene[8][:, 0]], 0] = 0.0  # the base housing ignores the first joint
+    raw = np.vstack([np.where(moves[pairs[:, 0]] & ~moves[pairs[:, 1]], table[pairs[:, 0]], 0.0) + np.where(
+        moves[pairs[:, 1]] & ~moves[pairs[:, 0]], table[pairs[:, 1]], 0.0), turning])
+    left_out = np.flatnonzero(~relative.any(axis=1) & raw.any(axis=1))
+    assert np.any(left_out < len(pairs)) and np.any(left_out >= len(pairs))  # the UR5e's wrist, the base housing
     rng = np.random.default_rng(31)
     qs = checker.robot.sample(rng, 2000)
-    distances = _self_distances(checker, qs)
-    assert np.all(distances[:, ignored] > 0)
-    for p in ignored:
-        (joint,) = np.flatnonzero(raw[p])
-        others = qs.copy()
-        others[:, [j for j in range(qs.shape[1]) if j != joint]] = checker.robot.sample(rng, len(qs))[:, :qs.shape[1] - 1]
-        np.testing.assert_allclose(_self_distances(checker, others)[:, p], distances[:, p], atol=1e-9)
+    distances = _distances(checker, qs)
+    assert np.all(distances[:, left_out] > 0)
+    for p in left_out:
+        joint = int(np.argmax(raw[p]))
+        others = checker.robot.sample(rng, len(qs))
+        others[:, joint] = qs[:, joint]
+        np.testing.assert_allclose(_distances(checker, others)[:, p], distances[:, p], atol=1e-6)
 
 
 def test_states_within_the_clear_steps_are_free(checker):

@@ -14,6 +14,9 @@ from kgp.planner.rrtconnect_clearance import pair_floor
 SCAN_STEP = 5e-3
 #: How far apart [m] a pair must stay over the scan, after what it can close in between samples.
 SCAN_MARGIN = 1e-6
+#: The most [m] the joints other than the scanned one may move a scanned pair (rounding-size levers: a segment
+#: that lies on a joint's axis up to the last digits); a pair that more joints move is not scanned.
+SCAN_OTHERS = 1e-6
 
 _KEPT: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
@@ -67,10 +70,11 @@ def levers(checker: CollisionChecker, scene: tuple) -> tuple[np.ndarray, np.ndar
         first, second = pairs[:, 0], pairs[:, 1]
         relative = np.where(moves[first] & ~moves[second], table[first], 0.0) + np.where(
             moves[second] & ~moves[first], table[second], 0.0)
-        relative[_never_touching(checker, scene, relative)] = 0.0
         turning = table[scene[8][:, 1]].copy()
         axial = _axial_shapes(scene)
         turning[axial[scene[8][:, 0]], 0] = 0.0
+        relative, turning = (np.where(_never_touching(checker, scene, rows, shapes)[:, None], 0.0, rows)
+                             for rows, shapes in ((relative, False), (turning, True)))
         kept = _KEPT[id(key)] = (key, np.ascontiguousarray(table), np.ascontiguousarray(np.vstack([relative, turning])))
     return kept[1], kept[2]
 
@@ -92,23 +96,26 @@ def _axial_shapes(scene: tuple) -> np.ndarray:
     return (off_axis < 1e-12) & ((shapes[:, 15] == BALL) | (along < 1e-12))
 
 
-def _never_touching(checker: CollisionChecker, scene: tuple, relative: np.ndarray) -> np.ndarray:
-    """Which self pairs (P,) bool no motion inside the limits can bring into contact: pairs that one joint alone moves
-    relative to each other (one non-zero column of ``relative``), scanned over that joint's whole range every
+def _never_touching(checker: CollisionChecker, scene: tuple, rates: np.ndarray, round_shapes: bool) -> np.ndarray:
+    """Which pairs no motion inside the limits can bring into contact, (P,) bool for the self pairs (``scene[6]``), or
+    with ``round_shapes`` (Q,) for the round-shape pairs (``scene[8]``): pairs that one joint alone moves relative to
+    each other (one column of their ``rates`` above rounding), scanned over that joint's whole range every
     :data:`SCAN_STEP` and found farther apart than their radii by :data:`SCAN_MARGIN` after what they can close in
-    between two samples (its relative lever x half a step). Their rate in the proofs is then 0: a stretch is never
-    cut short by them (they are still checked at every state)."""
-    pairs, capsules, robot = scene[6], scene[3], checker.robot
+    between two samples (the rate x half a step) and what the other joints can (at most :data:`SCAN_OTHERS`). Their rate in the proofs is then 0: a stretch is never cut short
+    by them (they are still checked at every state that is checked)."""
+    pairs, capsules, robot, pad = (scene[8] if round_shapes else scene[6]), scene[3], checker.robot, scene[11]
     lower, upper = (np.ascontiguousarray(v, dtype=float) for v in (robot.lower, robot.upper))
     work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((len(capsules), 4, 3)))
     never = np.zeros(len(pairs), dtype=bool)
-    for p, (c, d) in enumerate(pairs):
-        (columns,) = np.nonzero(relative[p])
-        if len(columns) != 1 or not np.isfinite(upper[columns[0]] - lower[columns[0]]):
+    for p, (first, second) in enumerate(pairs):
+        joint = int(np.argmax(rates[p]))
+        # the other joints are held at 0 in the scan: away from it they move the pair by at most their rate x |q|
+        others = float(np.sum(np.delete(rates[p] * np.maximum(np.abs(lower), np.abs(upper)), joint)))
+        if not (rates[p, joint] > 0 and others < SCAN_OTHERS and np.isfinite(upper[joint] - lower[joint])):
             continue
-        joint = int(columns[0])
         samples = max(2, int(np.ceil((upper[joint] - lower[joint]) / SCAN_STEP)) + 1)
         half = (upper[joint] - lower[joint]) / (samples - 1) / 2
-        floor = pair_floor(int(c), int(d), joint, lower, upper, samples, work, scene) - relative[p, joint] * half
-        never[p] = floor > capsules[c, 6] + capsules[d, 6] + SCAN_MARGIN
+        floor = pair_floor(int(first), int(second), round_shapes, joint, lower, upper, samples, work, scene)
+        radii = capsules[second, 6] + (pad if round_shapes else capsules[first, 6])
+        never[p] = floor - rates[p, joint] * half - others > radii + SCAN_MARGIN
     return never

@@ -125,18 +125,25 @@ def _against_boxes(ends, c, capsules, boxes, human, pad, rate, best) -> int:
 
 
 @njit(cache=True)
-def pair_floor(c, d, joint, lower, upper, samples, work, scene) -> float:
-    """A lower bound [m] on the distance of the capsule segments ``c`` and ``d`` (radii not taken off) over
-    ``joint``'s whole range [``lower``, ``upper``] [rad], the other joints at 0: the least of ``samples`` evenly
-    spaced states (at least 2). Only the distance is returned; the caller takes off what the pair can close in
-    between two samples (a pair that only ``joint`` moves apart or together depends on it alone)."""
+def pair_floor(first, second, round_shape, joint, lower, upper, samples, work, scene) -> float:
+    """A lower bound [m] on the distance over ``joint``'s whole range [``lower``, ``upper``] [rad] (the other joints
+    at 0) of the capsule segments ``first`` and ``second`` (a self pair), or with ``round_shape`` of the round shape
+    ``first`` and the capsule segment ``second`` (radii not taken off): the least of ``samples`` evenly spaced states
+    (at least 2). The caller takes off what the pair can close in between two samples (for a pair that only
+    ``joint`` moves apart or together, the distance depends on it alone)."""
     rotations, translations, ends = work
+    cylinders = scene[7]
     q = np.zeros((1, lower.shape[0]))
     least = math.inf
+    c, d = first, second
     for i in range(samples):
         q[0, joint] = lower[joint] + (upper[joint] - lower[joint]) * i / (samples - 1)
         capsule_segments(q, 0, scene[0], scene[1], scene[2], scene[3], scene[4], rotations, translations, ends)
-        sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2],
-                                ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0], ends[d, 1, 1], ends[d, 1, 2])
+        if round_shape:
+            sq = round_sq(ends, d, cylinders, c, -1.0)
+        else:
+            sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1],
+                                    ends[c, 1, 2], ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0],
+                                    ends[d, 1, 1], ends[d, 1, 2])
         least = min(least, math.sqrt(sq))
     return least
