@@ -32,6 +32,7 @@ def train(
     schedule: Annotated[str, typer.Option("--schedule", help="Learning-rate schedule: constant or cosine (to 0 by the last epoch).")] = "constant",
     clearance: Annotated[float, typer.Option("--clearance", min=0.0, max=1e6, help="Weight of the clearance penalty on predicted configurations (0: the paper's loss alone).")] = 0.0,
     clearance_margin: Annotated[float, typer.Option("--clearance-margin", min=0.0, max=0.2, help="Clearance [m] below which the penalty starts.")] = 0.02,
+    clearance_relative: Annotated[bool, typer.Option("--clearance-relative/--clearance-absolute", help="Penalise only what a prediction's clearance penalty adds over its own target's (labels that pass a board closely cost nothing where followed); absolute: the penalty itself.")] = False,
     self_clearance: Annotated[float, typer.Option("--self-clearance", min=0.0, max=1e6, help="Weight of the self-collision penalty on predicted configurations (0: off).")] = 0.0,
     resampling: Annotated[str, typer.Option("--resampling", help="Targets from an oracle path: arc (equal arc length, cuts corners) or vertices (each segment on its own, the path's vertices kept).")] = "arc",
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
@@ -55,7 +56,7 @@ def train(
     config = TrainConfig(epochs=epochs, batch_size=batch_size, lr=lr, seed=seed, device=device, threads=threads, reverse=reverse,
                          subgoals=subgoals, noise=noise, schedule=schedule,
                          clearance=clearance, clearance_margin=clearance_margin,
-                         self_clearance=self_clearance, resampling=resampling)
+                         self_clearance=self_clearance, resampling=resampling, clearance_relative=clearance_relative)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),

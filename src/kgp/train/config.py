@@ -15,7 +15,7 @@ SCHEDULES = ("constant", "cosine")
 #: and ``threads`` may differ). ``resampling`` changes the targets themselves; a checkpoint
 #: written before the option existed reads as ``arc``, the only resampling there was.
 RESUME_KEYS = ("batch_size", "lr", "val_fraction", "seed", "reverse", "subgoals", "noise", "schedule", "clearance",
-               "clearance_margin", "self_clearance", "resampling")
+               "clearance_margin", "self_clearance", "resampling", "clearance_relative")
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,10 @@ class TrainConfig:
             configuration (:mod:`kgp.clearance`): how deep the robot's collision
             spheres come within ``clearance_margin`` of a box; 0: the paper's loss alone.
         clearance_margin: the clearance [m] below which the penalty starts.
+        clearance_relative: measure each prediction's penalty against its own target's: only
+            what the prediction adds over the label, ``relu(penalty(pred) - penalty(target))``.
+            A label that passes a board closer than the margin (a DAgger label out of a pocket)
+            then costs nothing where the prediction follows it; False: the penalty itself.
         self_clearance: weight of the self-collision penalty
             (:func:`kgp.clearance.self_penetration`, no margin) on every prediction; 0: off.
         resampling: how an oracle path becomes targets: ``arc`` (equal arc length over the
@@ -73,6 +77,7 @@ class TrainConfig:
     clearance_margin: float = 0.02
     self_clearance: float = 0.0
     resampling: str = "arc"
+    clearance_relative: bool = False
 
     def __post_init__(self) -> None:
         if self.resampling not in RESAMPLINGS:

@@ -164,7 +164,8 @@ def _epoch(epoch: int, tensors: MotionTensors, optimizer: torch.optim.Optimizer,
     order = train_idx[rng.permutation(len(train_idx))]
     phase = f"epoch {epoch}/{config.epochs}"
     train_loss, seen = _fit(tensors, optimizer, order, config, phase, progress)
-    val_loss, val_step, val_clear = evaluate(tensors, val_idx, margin=config.clearance_margin)
+    val_loss, val_step, val_clear = evaluate(tensors, val_idx, margin=config.clearance_margin,
+                                             relative=config.clearance_relative)
     objective = val_loss + config.clearance * val_clear if config.clearance > 0 else val_loss
     if not math.isfinite(objective):
         raise InputError(f"{phase}: the validation loss is not finite; the data or --lr is at fault "
@@ -182,7 +183,8 @@ def _fit(tensors: MotionTensors, optimizer: torch.optim.Optimizer, order: np.nda
         motions = order[b * config.batch_size : (b + 1) * config.batch_size]
         loss = tensors.squared_error(motions, noise=config.noise, clearance=config.clearance,
                                      margin=config.clearance_margin,
-                                     self_clearance=config.self_clearance).sum() / len(motions)
+                                     self_clearance=config.self_clearance,
+                                     relative=config.clearance_relative).sum() / len(motions)
         if not torch.isfinite(loss):  # stop before a NaN step ruins the weights and reaches a checkpoint
             raise InputError(f"{phase}, batch {b + 1}: the training loss is not finite; the data or --lr is at fault "
                              f"(last.pt keeps the last finite epoch, if any)")

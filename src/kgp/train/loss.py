@@ -4,7 +4,8 @@ The paper's loss over a batch of whole motions,
 
     l = 1/N_p * sum_p sum_t || theta_{p,t+1} - theta_hat_{p,t+1} ||^2,
 
-plus, when asked, a weighted clearance penalty on every prediction (:mod:`kgp.clearance`).
+plus, when asked, a weighted clearance penalty on every prediction (:mod:`kgp.clearance`), either
+the penalty itself or only what a prediction adds over its own target's (``relative``).
 """
 
 from __future__ import annotations
@@ -14,10 +15,11 @@ import math
 import numpy as np
 import torch
 
-from kgp.clearance import human_penetration, penetration, self_penetration
+from kgp.clearance import human_penetration, self_penetration
 from kgp.graph import CORNERS, JOINTS, node_mask
 from kgp.model import KGNet
 from kgp.train.motions import MotionSet
+from kgp.train.penalty import ObstaclePenalty
 
 
 class MotionTensors:
@@ -39,6 +41,8 @@ class MotionTensors:
         self.offsets = data.offsets
         self.human_radii = torch.as_tensor(data.human_radii, dtype=f32, device=device)
         self.boxes = tuple(torch.as_tensor(a, dtype=torch.bool if a.dtype == bool else f32, device=device) for a in data.boxes)
+        self._target_penalty: dict[float, torch.Tensor] = {}
+        self.obstacle_penalty = ObstaclePenalty(self.boxes, self.robot)
 
     def forward(self, motions: np.ndarray, noise: float = 0.0) -> tuple[torch.Tensor, torch.Tensor]:
         """(predicted next states (S, 6), sample indices (S,)) for the given motions' samples.
@@ -63,31 +67,50 @@ class MotionTensors:
         return self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal), idx
 
     def squared_error(self, motions: np.ndarray, noise: float = 0.0, clearance: float = 0.0,
-                      margin: float = 0.02, self_clearance: float = 0.0) -> torch.Tensor:
+                      margin: float = 0.02, self_clearance: float = 0.0, relative: bool = False) -> torch.Tensor:
         """Per-sample squared error ||theta - theta_hat||^2 of the given motions' samples, (S,),
-        plus ``clearance`` times each prediction's clearance penalty (:meth:`penalty`)."""
+        plus ``clearance`` times each prediction's clearance penalty (:meth:`penalty`; with
+        ``relative``, :meth:`excess_penalty`)."""
         pred, idx = self.forward(motions, noise)
         error = ((pred - self.target[idx]) ** 2).sum(dim=1)
         if clearance > 0:
-            error = error + clearance * self.penalty(pred, idx, margin)
+            value = self.excess_penalty(pred, idx, margin) if relative else self.penalty(pred, idx, margin)
+            error = error + clearance * value
         if self_clearance > 0:
             error = error + self_clearance * self_penetration(pred, robot=self.robot)
         return error
 
     def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
-        """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`) of predictions (S, 6) of samples ``idx``, (S,)."""
-        base, centre, rotation, half, mask, kind = (a[self.workspace[idx]] for a in self.boxes)
-        value = penetration(pred, base, centre, rotation, half, mask, margin, kind=kind, robot=self.robot)
+        """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`, evaluated sparsely by
+        :class:`kgp.train.penalty.ObstaclePenalty`) of predictions (S, 6) of samples ``idx``, (S,)."""
+        value = self.obstacle_penalty(pred, self.workspace[idx], margin)
         if self.human is not None:
+            base = self.boxes[0][self.workspace[idx]]
             value = value + human_penetration(pred, base, self.human[idx], self.human_radii[self.workspace[idx]], margin,
                                               robot=self.robot)
         return value
 
+    def target_penalty(self, margin: float, chunk: int = 4096) -> torch.Tensor:
+        """:meth:`penalty` of every sample's target, (S,), computed once per margin."""
+        if margin not in self._target_penalty:
+            with torch.no_grad():
+                parts = [self.penalty(self.target[i : i + chunk], torch.arange(i, min(i + chunk, len(self.target)),
+                                                                                device=self.target.device), margin)
+                         for i in range(0, len(self.target), chunk)]
+            self._target_penalty[margin] = torch.cat(parts) if parts else self.target.new_zeros(0)
+        return self._target_penalty[margin]
+
+    def excess_penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
+        """What each prediction's penalty adds over its target's, ``relu(penalty(pred) - penalty(target))`` [m^2], (S,):
+        a prediction as near a board as the label it imitates costs nothing, one nearer costs the difference."""
+        return (self.penalty(pred, idx, margin) - self.target_penalty(margin)[idx]).clamp(min=0.0)
+
 
 def evaluate(tensors: MotionTensors, motions: np.ndarray, chunk: int = 256,
-             margin: float = 0.02) -> tuple[float, float, float]:
+             margin: float = 0.02, relative: bool = False) -> tuple[float, float, float]:
     """(paper loss averaged over ``motions``, mean per-step error norm [rad],
-    clearance penalty [m^2] with ``margin`` summed over a motion's predictions, averaged over ``motions``)."""
+    clearance penalty [m^2] with ``margin`` summed over a motion's predictions, averaged over ``motions``;
+    with ``relative`` the penalty over the targets', as trained)."""
     if len(motions) == 0:
         return math.nan, math.nan, math.nan
     was_training = tensors.model.training
@@ -100,6 +123,7 @@ def evaluate(tensors: MotionTensors, motions: np.ndarray, chunk: int = 256,
             total += float(err.sum())
             norm_sum += float(err.sqrt().sum())
             count += len(err)
-            clear += float(tensors.penalty(pred, idx, margin).sum())
+            value = tensors.excess_penalty(pred, idx, margin) if relative else tensors.penalty(pred, idx, margin)
+            clear += float(value.sum())
     tensors.model.train(was_training)
     return total / len(motions), norm_sum / max(count, 1), clear / len(motions)
