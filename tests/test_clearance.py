@@ -6,13 +6,12 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import SHIPPED
 from kgp.clearance import chain_frames, penetration, sphere_centres, sphere_radii
-from kgp.distances import box_arrays, box_signed_distance
 from kgp.collision import CollisionChecker
+from kgp.distances import box_arrays, box_signed_distance
 from kgp.robot import CAPSULES, LINK_NAMES, UR5E
 from kgp.workspace import Box, load_workspace
-
-from conftest import SHIPPED
 
 
 def test_torch_kinematics_equal_the_numpy_ones(rng):

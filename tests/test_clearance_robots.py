@@ -11,15 +11,14 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import REPO, SHIPPED
 from kgp.clearance import penetration, self_penetration, sphere_centres, sphere_model, sphere_radii
-from kgp.distances import obstacle_arrays
 from kgp.collision import CollisionChecker
+from kgp.distances import obstacle_arrays
 from kgp.errors import InputError
 from kgp.geometry.urdf import read_urdf
 from kgp.robot import _FIXED, CAPSULES, LINK_NAMES, UR5E, get_robot
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace
-
-from conftest import REPO, SHIPPED
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
 

@@ -8,13 +8,12 @@ import pytest
 import torch
 
 from kgp.clearance import penetration
-from kgp.distances import box_arrays, obstacle_arrays, obstacle_signed_distance
 from kgp.collision import CollisionChecker
+from kgp.distances import box_arrays, obstacle_arrays, obstacle_signed_distance
 from kgp.errors import InputError
 from kgp.geometry import kernels
 from kgp.geometry.scene import pack_round
 from kgp.workspace import Cylinder, Sphere
-
 from round_workspace import round_workspace
 
 

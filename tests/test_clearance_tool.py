@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from backends.test_tool_backends import POSE, tab_workspace
 from kgp.clearance import sphere_centres, sphere_model
 from kgp.planner.repair import Projector, RepairOptions
 from kgp.robot import UR5E
 from kgp.tool import get_tool
-
-from backends.test_tool_backends import POSE, tab_workspace
 
 
 def test_the_tool_spheres_ride_on_tool0_inside_its_capsules():

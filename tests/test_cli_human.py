@@ -8,9 +8,8 @@ import sys
 import pytest
 import yaml
 
-from kgp.human import read_motion_csv, segment_lengths
-
 from conftest import SHIPPED
+from kgp.human import read_motion_csv, segment_lengths
 
 WS = str(SHIPPED / "train" / "ws01.yaml")
 

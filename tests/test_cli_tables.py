@@ -18,9 +18,8 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from kgp.cli._tables import key_values, print_rows, print_table
-
 from conftest import SHIPPED
+from kgp.cli._tables import key_values, print_rows, print_table
 from learning_data import make_dataset
 
 WS02 = str(SHIPPED / "train" / "ws02.yaml")

@@ -7,9 +7,8 @@ import sys
 
 import pytest
 
-from kgp.workspace import load_workspace
-
 from conftest import SHIPPED
+from kgp.workspace import load_workspace
 
 
 def kgp(*args: str, cwd=None) -> subprocess.CompletedProcess:

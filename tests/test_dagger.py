@@ -13,13 +13,12 @@ import time
 import numpy as np
 import pytest
 
-from learning_data import REPO, small_workspace
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
 from kgp.dagger import Rollout, Visit, aggregate, choose_states, read_rounds, roll_out
 from kgp.errors import SettingsMismatchError
-from kgp.model import ModelConfig, load_checkpoint, sha256_file
 from kgp.metrics import ee_path_length, joint_path_length
+from kgp.model import ModelConfig, load_checkpoint, sha256_file
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.journal import journal_path, read_journal
 from kgp.oracle.problems import sample_pair
@@ -29,6 +28,7 @@ from kgp.planning.ompl import plan_ompl
 from kgp.planning.result import validate_path
 from kgp.train import LAST, TrainConfig, train
 from kgp.workspace import load_workspace
+from learning_data import REPO, small_workspace
 
 TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
 

@@ -8,7 +8,16 @@ import pytest
 import torch
 
 from kgp.archs import ARCHS
-from kgp.graph import CORNERS, FEATURES, FIRST_OBSTACLE, JOINTS, build_graph, node_count, normalized_adjacency, structure
+from kgp.graph import (
+    CORNERS,
+    FEATURES,
+    FIRST_OBSTACLE,
+    JOINTS,
+    build_graph,
+    node_count,
+    normalized_adjacency,
+    structure,
+)
 from kgp.model import KGNet, ModelConfig
 
 ARCH_NAMES = sorted(ARCHS)

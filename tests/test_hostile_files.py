@@ -21,9 +21,8 @@ import numpy as np
 import pytest
 import yaml
 
-from kgp.errors import FormatError, MotionError, OutputError
-
 from conftest import REPO, SHIPPED
+from kgp.errors import FormatError, MotionError, OutputError
 from learning_data import make_dataset
 from test_hostile_input import TABLE_YAML, WS01, kgp, refused
 

@@ -22,6 +22,7 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, WorkspaceError
@@ -29,8 +30,6 @@ from kgp.oracle.dataset import read_dataset
 from kgp.oracle.journal import journal_path
 from kgp.robot import UR5E
 from kgp.workspace import MAX_OBSTACLES, Box, Workspace, load_workspace
-
-from conftest import SHIPPED
 from learning_data import make_dataset
 
 WS01 = SHIPPED / "train" / "ws01.yaml"

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import SHIPPED
 from kgp._quiet import import_pybullet
 from kgp.errors import MotionError, WorkspaceError
 from kgp.formats import MOTION_COLUMNS
@@ -26,8 +27,6 @@ from kgp.human import (
     write_motion_csv,
 )
 from kgp.workspace import Workspace, load_workspace, save_workspace
-
-from conftest import SHIPPED
 
 SEEDS = (0, 1, 2, 3, 4)
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
+from kgp.archs import ARCHS
 from kgp.errors import FormatError, InputError
 from kgp.formats import MODEL_FORMAT
 from kgp.graph import CORNERS
-from kgp.archs import ARCHS
 from kgp.model import GraphConvolution, KGNet, ModelConfig, load_checkpoint, load_model, save_checkpoint
 
 

@@ -14,10 +14,9 @@ import pytest
 import yaml
 from scipy.spatial.transform import Rotation
 
+from conftest import REPO
 from kgp.errors import SceneError
 from kgp.moveit import import_scene, sanitized
-
-from conftest import REPO
 from moveit_mutations import import_every_mutation
 
 ASSETS = REPO / "tests" / "assets" / "moveit"

@@ -7,10 +7,9 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
+from conftest import REPO
 from kgp.moveit import import_scene
 from kgp.robot import get_robot
-
-from conftest import REPO
 
 SCENE = REPO / "tests" / "assets" / "moveit" / "cell_scene.yaml"
 BASE = "1.0,0.5,0.75,0.007882237934,0.023722144247,0.948688077107,0.315223829289"

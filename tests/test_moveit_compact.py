@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
+from conftest import REPO
 from kgp.errors import SceneError
 from kgp.moveit import import_scene, parse_base, scene_obstacles
-
-from conftest import REPO
 from moveit_mutations import import_every_mutation
 
 ASSETS = REPO / "tests" / "assets" / "moveit"

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.planner.registry import make_planner
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 
 @pytest.fixture(scope="module")

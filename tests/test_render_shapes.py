@@ -6,7 +6,6 @@ import numpy as np
 
 from kgp.render import SceneRenderer
 from kgp.workspace import Workspace
-
 from round_workspace import round_workspace
 
 

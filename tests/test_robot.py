@@ -8,11 +8,10 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import REPO
 from kgp._quiet import import_pybullet, quiet
 from kgp.errors import ConfigurationError
 from kgp.robot import DH_A, DH_ALPHA, DH_D, JOINT_NAMES, LINK_NAMES, UR5E
-
-from conftest import REPO
 
 
 def dh_tool(q: np.ndarray) -> np.ndarray:

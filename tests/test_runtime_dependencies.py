@@ -9,8 +9,8 @@ this test names the kernel at fault before that."""
 from __future__ import annotations
 
 import ast
+
 import tomllib
-from pathlib import Path
 
 from conftest import REPO
 

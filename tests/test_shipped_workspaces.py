@@ -11,11 +11,10 @@ import re
 import numpy as np
 import pytest
 
+from conftest import REPO, SHIPPED
 from kgp.collision import CollisionChecker, workspace_stats
 from kgp.render import SceneRenderer
 from kgp.workspace import load_workspace
-
-from conftest import REPO, SHIPPED
 
 FILES = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/*.yaml"))
 

@@ -8,9 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kgp.robot import BASE_SHAPE, CAPSULES, JOINT_NAMES, LINK_NAMES, UR5E
-
 from conftest import urdf_generator as generator
+from kgp.robot import BASE_SHAPE, CAPSULES, JOINT_NAMES, LINK_NAMES, UR5E
 
 yourdfpy = pytest.importorskip("yourdfpy")  # the test extra
 

@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from kgp.errors import WorkspaceError
-from kgp.scenes import TEMPLATES, make_workspace
 from kgp.rotations import rpy_matrix
+from kgp.scenes import TEMPLATES, make_workspace
 from kgp.workspace import Box, Workspace, load_workspace, save_workspace
 
 GOOD = {

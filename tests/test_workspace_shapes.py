@@ -10,12 +10,11 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import SHIPPED
 from kgp.errors import WorkspaceError
 from kgp.formats import WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3
 from kgp.human import HumanArm
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
-
-from conftest import SHIPPED
 
 TABLE = {"name": "table", "center": [0.2, 0.0, -0.03], "size": [1.8, 1.6, 0.06]}
 GOOD = {

@@ -20,8 +20,8 @@ import time
 import numpy as np
 
 from kgp.collision import BACKENDS, CollisionChecker
-from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner, needs_model
 
 
 def main() -> int:
@@ -35,7 +35,7 @@ def main() -> int:
     import sys
 
     sys.path.insert(0, os.path.dirname(__file__))
-    from eval_planners import dataset_queries  # noqa: PLC0415 - the same problem selection as that tool
+    from eval_planners import dataset_queries  # the same problem selection as that tool
 
     workspaces, queries = dataset_queries(args.data, args.limit)
     model = resolve_model(args.model, "ur5e")

@@ -60,8 +60,7 @@ def _micro(model, calls: int) -> None:
 
 def _e2e(model, data: str, limit: int, planners: list[str], time_limit: float) -> None:
     sys.path.insert(0, os.path.dirname(__file__))
-    from eval_planners import dataset_queries  # noqa: PLC0415 - the same problem selection as that tool
-
+    from eval_planners import dataset_queries  # the same problem selection as that tool
     from kgp.collision import CollisionChecker
     from kgp.planner.registry import make_planner
 

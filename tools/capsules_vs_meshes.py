@@ -93,7 +93,7 @@ def main() -> None:
         bvh.endModel()
         models[link] = bvh
     checker = CollisionChecker(Workspace("arm", robot="ur5"))
-    scene = checker._backend.scene  # noqa: SLF001 - the pairs the checker tests, by link name
+    scene = checker._backend.scene  # the pairs the checker tests, by link name
     names = scene.model.links
     tested = sorted({tuple(sorted((names[a], names[b]))) for a, b in scene.model.self_pairs()})
     qs = checker.robot.sample(np.random.default_rng(args.seed), args.samples)

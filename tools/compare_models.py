@@ -22,11 +22,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from eval_planners import dataset_queries  # noqa: E402
-
-from kgp.collision import CollisionChecker  # noqa: E402
-from kgp.planner.registry import make_planner  # noqa: E402
-from kgp.planner.models import resolve_model  # noqa: E402
+from eval_planners import dataset_queries
+from kgp.collision import CollisionChecker
+from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner
 
 
 def main() -> int:

@@ -22,8 +22,8 @@ import numpy as np
 from kgp.bench.dynamic import make_episodes, make_rows
 from kgp.collision import CollisionChecker
 from kgp.human import load_scene_with_arm
-from kgp.planner.registry import make_planner
 from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 
 

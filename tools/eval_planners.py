@@ -29,8 +29,8 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.oracle.dataset import read_dataset
-from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner, needs_model
 
 
 def _value(text: str):

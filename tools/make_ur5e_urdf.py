@@ -22,8 +22,19 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp.robot import (BASE_SHAPE, CAPSULES, DH_A, DH_ALPHA, DH_D, JOINT_NAMES, LINK_NAMES, UR5, UR5_BASE_SHAPE,
-                       UR5_CAPSULES, UR5E)
+from kgp.robot import (
+    BASE_SHAPE,
+    CAPSULES,
+    DH_A,
+    DH_ALPHA,
+    DH_D,
+    JOINT_NAMES,
+    LINK_NAMES,
+    UR5,
+    UR5_BASE_SHAPE,
+    UR5_CAPSULES,
+    UR5E,
+)
 
 COLOURS = {
     "base_link": "0.25 0.25 0.28 1",

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner
 from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
 

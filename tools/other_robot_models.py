@@ -28,7 +28,7 @@ from kgp.planner.registry import make_planner
 from kgp.workspace import load_workspace
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from other_robot_baselines import UNSEEN, queries  # noqa: E402 - the same queries as the baselines' table
+from other_robot_baselines import UNSEEN, queries  # the same queries as the baselines' table
 
 #: The rows: (label, registry name, options).
 ROWS = (("rrtconnect", "rrtconnect", {}), ("kg-b-paper", "kg-b-paper", {}), ("kg-b", "kg-b", {}),

@@ -44,7 +44,7 @@ from kgp.planner.registry import make_planner
 from kgp.planner.repair import Projector, RepairOptions
 
 sys.path.insert(0, os.path.dirname(__file__))
-from eval_planners import dataset_queries  # noqa: E402 - the same problems as that tool
+from eval_planners import dataset_queries  # the same problems as that tool
 
 
 class Timers:

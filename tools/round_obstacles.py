@@ -38,8 +38,8 @@ import numpy as np
 import kgp.obstacles
 from kgp.bench.problems import fresh_problems
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner, needs_model
 from kgp.scenes import rounded
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
 

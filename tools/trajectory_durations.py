@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner, needs_model
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner, needs_model
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.trajectory import Limits, time_parameterise
 from kgp.workspace import load_workspace

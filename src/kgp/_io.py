@@ -19,8 +19,8 @@ def check_destination(path: str | os.PathLike, what: str = "") -> None:
     """Refuse (:class:`kgp.errors.OutputError`, one line) an output ``path`` that exists and is not a regular
     file (a device, a FIFO, a socket, a directory): kgp writes only regular files or new paths, so that a
     rename never replaces ``/dev/null`` or a folder. ``what`` names the option ("--out") in the message."""
-    from kgp._read import kind_of  # noqa: PLC0415
-    from kgp.errors import OutputError  # noqa: PLC0415
+    from kgp._read import kind_of
+    from kgp.errors import OutputError
 
     try:
         mode = os.stat(path).st_mode
@@ -72,7 +72,7 @@ def staged_outputs(paths):
     Raises:
         OutputError: an output is not a regular file or a new path, or cannot be written (names the output).
     """
-    from kgp.errors import OutputError  # noqa: PLC0415
+    from kgp.errors import OutputError
 
     paths = [Path(p) for p in paths]
     temporaries: list[Path] = []
@@ -125,9 +125,9 @@ def output_lock(target: str | os.PathLike, folder: bool = False):
     cannot be written (a file where a folder is wanted, a read-only folder) fails
     here, before any work, with :class:`kgp.errors.InputError`.
     """
-    import fcntl  # noqa: PLC0415 - POSIX only, like the rest of kgp's process handling
+    import fcntl  # POSIX only, like the rest of kgp's process handling
 
-    from kgp.errors import InputError, OutputBusyError  # noqa: PLC0415
+    from kgp.errors import InputError, OutputBusyError
 
     target = Path(target)
     if not folder:

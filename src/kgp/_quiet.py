@@ -59,7 +59,7 @@ def import_pybullet():
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
     with quiet(1, 2):
-        import pybullet  # noqa: PLC0415
+        import pybullet
 
     return pybullet
 

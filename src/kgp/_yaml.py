@@ -99,7 +99,7 @@ StrictLoader.add_constructor("tag:yaml.org,2002:int", StrictLoader.construct_yam
 class NoAliasDumper(yaml.SafeDumper):
     """Writes a value twice rather than as an alias, so that kgp's own files stay readable by :class:`StrictLoader`."""
 
-    def ignore_aliases(self, data) -> bool:  # noqa: ARG002 - PyYAML's signature
+    def ignore_aliases(self, data) -> bool:  # PyYAML's signature
         return True
 
 

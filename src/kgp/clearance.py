@@ -211,13 +211,13 @@ def _with_gaps(spheres: SphereModel, robot: Robot) -> SphereModel:
 
 @lru_cache(maxsize=32)
 def _sphere_model(name: str, tool: Tool | None = None) -> SphereModel:
-    from kgp.geometry.urdf import read_urdf  # noqa: PLC0415 - only on first use
+    from kgp.geometry.urdf import read_urdf  # only on first use
 
     robot = get_robot(name)
     if tool is None:
         model = read_urdf(robot.urdf_path, strict=False)
     else:  # the checkers' model: the tool's capsules on the tool frame's link
-        from kgp.backends.model import tool_urdf  # noqa: PLC0415
+        from kgp.backends.model import tool_urdf
 
         model = read_urdf(tool_urdf(robot, tool), strict=False)
     _refuse_others(robot, model)

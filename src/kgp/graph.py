@@ -124,7 +124,7 @@ class FeatureStats:
     std: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     @classmethod
-    def from_corners(cls, corners: np.ndarray) -> "FeatureStats":
+    def from_corners(cls, corners: np.ndarray) -> FeatureStats:
         """Stats of corner positions (..., 3) [m]."""
         points = np.asarray(corners, dtype=float).reshape(-1, 3)
         if len(points) == 0:

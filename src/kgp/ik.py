@@ -105,7 +105,7 @@ class Pose:
                             f"{math.hypot(*self.rotation_vector):.6g}")
 
     @classmethod
-    def from_text(cls, text: str, what: str = "pose") -> "Pose":
+    def from_text(cls, text: str, what: str = "pose") -> Pose:
         """``"x,y,z,rx,ry,rz"`` [m, rad] -> Pose."""
         parts = [p for p in str(text).replace(" ", ",").split(",") if p]
         try:
@@ -122,7 +122,7 @@ class Pose:
             raise PoseError(f"{what}: {exc}") from None
 
     @classmethod
-    def from_matrix(cls, matrix) -> "Pose":
+    def from_matrix(cls, matrix) -> Pose:
         m = np.asarray(matrix, dtype=float)
         return cls(tuple(m[:3, 3]), tuple(rotation_vector(m[:3, :3])))
 

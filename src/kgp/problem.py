@@ -63,7 +63,7 @@ class Problem:
 
     @property
     def robot(self):
-        from kgp.robot import get_robot  # noqa: PLC0415
+        from kgp.robot import get_robot
 
         return get_robot(self.workspace.robot)
 
@@ -164,7 +164,7 @@ def problem_from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> P
         workspace = load_workspace(path)
     except InputError as exc:
         raise ProblemError(f"workspace: {exc}") from None
-    from kgp.robot import get_robot  # noqa: PLC0415
+    from kgp.robot import get_robot
 
     robot = get_robot(workspace.robot)
     names = _joint_names(data.get("joint_names"), robot)

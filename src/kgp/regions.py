@@ -78,7 +78,7 @@ class TaskRegion:
                 "approach": list(self.approach), "tilt": self.tilt}
 
     @classmethod
-    def from_dict(cls, raw: Any, label: str) -> "TaskRegion":
+    def from_dict(cls, raw: Any, label: str) -> TaskRegion:
         if not isinstance(raw, dict):
             raise WorkspaceError(f"{label} must be a mapping with keys {', '.join(TASK_KEYS)}")
         unknown = sorted(set(raw) - set(TASK_KEYS), key=str)

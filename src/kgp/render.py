@@ -102,7 +102,7 @@ class SceneRenderer:
             self._p.disconnect(physicsClientId=self._client)
             self._client = None
 
-    def __enter__(self) -> "SceneRenderer":
+    def __enter__(self) -> SceneRenderer:
         return self
 
     def __exit__(self, *exc) -> None:

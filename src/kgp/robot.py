@@ -15,9 +15,9 @@ and :meth:`Robot.joint_positions` read it. No function here assumes a robot.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
 import math
 import os
+from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
 from importlib import resources
 from pathlib import Path
@@ -264,7 +264,7 @@ class Robot:
     @cached_property
     def _chain(self) -> list[tuple[np.ndarray, np.ndarray | None]]:
         """(origin (4, 4), revolute axis (3,) or None for a fixed joint) from the root to the tool."""
-        from kgp.geometry.urdf import read_urdf  # noqa: PLC0415 - numba-free; only robots without DH need it
+        from kgp.geometry.urdf import read_urdf  # numba-free; only robots without DH need it
 
         return chain_of(read_urdf(self.urdf_path, strict=False), self.link_names[-1])[0]
 
@@ -353,7 +353,7 @@ def load_urdf_robot(path: str, tool: str = "tool0") -> Robot:
         ConfigurationError: the chain or the shapes are not what kgp supports (:data:`SUPPORTED`).
         FormatError: the file cannot be read or is not a URDF.
     """
-    from kgp.geometry.urdf import read_urdf  # noqa: PLC0415
+    from kgp.geometry.urdf import read_urdf
 
     model = read_urdf(path, strict=False)
     _, joints = chain_of(model, tool)

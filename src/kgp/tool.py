@@ -212,7 +212,7 @@ class Tool:
                 "shapes": [shape.to_dict() for shape in self.shapes]}
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "") -> "Tool":
+    def from_dict(cls, data: Any, source: str = "") -> Tool:
         """A tool from its mapping (a tool file's, or a workspace's inline ``tool:``, where ``format`` may be left out)."""
         if not isinstance(data, dict):
             raise WorkspaceError(f"a tool must be a mapping with keys {', '.join(TOOL_KEYS)}")

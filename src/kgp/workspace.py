@@ -17,16 +17,17 @@ import yaml
 
 from kgp._io import atomic_write_text
 from kgp._yaml import NoAliasDumper, load_yaml, read_yaml_text
+from kgp.arm import HumanArm
 from kgp.errors import KgpError, WorkspaceError, shown
 from kgp.formats import (
     BOX_KEYS,
     BOX_REQUIRED,
     HUMAN_KEYS,
     HUMAN_REQUIRED,
-    WORKSPACE_FORMAT,
     OBSTACLE_SHAPES,
     SHAPE_KEYS,
     SHAPE_REQUIRED,
+    WORKSPACE_FORMAT,
     WORKSPACE_FORMAT_V2,
     WORKSPACE_FORMAT_V3,
     WORKSPACE_FORMAT_V4,
@@ -35,7 +36,6 @@ from kgp.formats import (
     WORKSPACE_KEYS_V3,
     WORKSPACE_KEYS_V4,
 )
-from kgp.arm import HumanArm
 from kgp.obstacles import (  # noqa: F401 - Box, Cylinder, Sphere, Obstacle, check_name, NAME_PATTERN are also kgp.workspace's names
     MAX_COORDINATE_M,
     NAME_PATTERN,
@@ -173,7 +173,7 @@ class Workspace:
         return yaml.dump(self.to_dict(relative_to), Dumper=NoAliasDumper, sort_keys=False, default_flow_style=None)
 
     @classmethod
-    def from_dict(cls, data: Any, source: str = "<workspace>", base_dir: str | os.PathLike | None = None) -> "Workspace":
+    def from_dict(cls, data: Any, source: str = "<workspace>", base_dir: str | os.PathLike | None = None) -> Workspace:
         """Build and validate a workspace; errors start with ``source``.
 
         A relative ``human.motion`` is resolved against ``base_dir`` (the YAML
@@ -185,7 +185,7 @@ class Workspace:
             raise WorkspaceError(f"{source}: {exc}") from None
 
     @classmethod
-    def from_yaml(cls, text: str, source: str = "<workspace>", base_dir: str | os.PathLike | None = None) -> "Workspace":
+    def from_yaml(cls, text: str, source: str = "<workspace>", base_dir: str | os.PathLike | None = None) -> Workspace:
         data = load_yaml(text, source, WorkspaceError)  # no aliases, no duplicate keys, bounded size
         return cls.from_dict(data, source, base_dir)
 

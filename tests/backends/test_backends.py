@@ -9,11 +9,10 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.bench.runner import BenchSettings
 from kgp.errors import SettingsMismatchError
 from kgp.oracle.dataset import OracleSettings
-
-from conftest import SHIPPED
 
 WS01 = str(SHIPPED / "train" / "ws01.yaml")
 

@@ -14,6 +14,7 @@ import sqlite3
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.bench.ompldb import write_ompl_db
 from kgp.bench.problems import dataset_problems, fresh_problems
 from kgp.bench.protocol import OVER_MARGIN, Row, make_rows, run_row
@@ -24,8 +25,6 @@ from kgp.errors import InputError, SettingsMismatchError
 from kgp.formats import BENCH_RUN_COLUMNS
 from kgp.planning.result import settle
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from learning_data import make_dataset
 from standin import StepToward
 

@@ -41,11 +41,10 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import SHIPPED
 from kgp.errors import WorkspaceError
 from kgp.obstacles import MAX_ANGLE_RAD, MAX_COORDINATE_M, SIZE_RANGE_M
 from kgp.workspace import Workspace, load_workspace
-
-from conftest import SHIPPED
 from learning_data import make_dataset
 
 EXAMPLES = int(os.environ.get("KGP_FUZZ_EXAMPLES", "40"))

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from test_fuzz import EXAMPLES, ODD_NAMES, SEED, check, digest, mutate_yaml, run_driver
 
 from conftest import REPO, SHIPPED
-from test_fuzz import EXAMPLES, ODD_NAMES, SEED, check, digest, mutate_yaml, run_driver
 
 #: Bound of every run [s], and of the driver's peak memory over what it held before the first case [MiB].
 TIME_BOUND_S = 5.0

@@ -30,9 +30,9 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from test_fuzz import EXAMPLES, SEED, check, digest, run_driver
 
 from conftest import SHIPPED
-from test_fuzz import EXAMPLES, SEED, check, digest, run_driver
 
 #: Bound of every run [s], and of the driver's peak memory over what it held after the warm-up [MiB].
 TIME_BOUND_S = 5.0

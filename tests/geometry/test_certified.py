@@ -18,7 +18,7 @@ WORKSPACES = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/
 @pytest.mark.parametrize("path", WORKSPACES, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_no_certified_motion_has_a_state_inside_a_box_at_1e4_rad(path, make_checker):
     checker = make_checker(load_workspace(path), motion_check="certified")
-    scene = checker._backend.scene  # noqa: SLF001 - its exact check of the dense states
+    scene = checker._backend.scene  # its exact check of the dense states
     rng = np.random.default_rng(sum(map(ord, path.stem)))
     qs = checker.robot.sample(rng, 600)
     free = qs[checker.is_valid_batch(qs)]

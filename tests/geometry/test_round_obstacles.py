@@ -13,7 +13,6 @@ from kgp.geometry import Scene, read_urdf
 from kgp.geometry.primitives import segment_point_sq
 from kgp.robot import UR5E
 from kgp.workspace import Cylinder, Sphere, Workspace
-
 from round_workspace import round_workspace
 
 SAMPLES = np.linspace(0.0, 1.0, 20001)
@@ -98,7 +97,7 @@ def test_a_sphere_and_a_cylinder_cut_by_a_capsule_are_reported_by_name():
 
 def test_no_certified_motion_among_cylinders_and_spheres_has_a_state_in_collision(make_checker, rng):
     checker = make_checker(round_workspace(), motion_check="certified")
-    scene = checker._backend.scene  # noqa: SLF001 - its exact check of the dense states
+    scene = checker._backend.scene  # its exact check of the dense states
     qs = checker.robot.sample(rng, 800)
     free = qs[checker.is_valid_batch(qs)]
     a = np.concatenate([free[:15], free[15:30]])

@@ -7,9 +7,9 @@ import pytest
 
 from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
+from kgp.oracle.problems import make_problem
 from kgp.planning.ompl import PLANNERS, get_planner, plan_ompl
 from kgp.planning.result import PlanStatus, validate_path
-from kgp.oracle.problems import make_problem
 
 SOLVED, APPROXIMATE, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanStatus.TIMEOUT
 

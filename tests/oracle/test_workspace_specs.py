@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import SHIPPED
 from kgp.errors import InputError
 from kgp.oracle.run import resolve_workspaces
 from kgp.workspace import load_workspace, save_workspace
-
-from conftest import SHIPPED
 
 
 @pytest.fixture

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import SHIPPED
 from kgp.oracle.human import with_arm
 from kgp.parallel import checkers
 from kgp.parallel.checkers import KEPT, close_checkers, open_checkers, worker_checker
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 
 @pytest.fixture

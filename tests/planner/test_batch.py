@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
@@ -16,8 +17,6 @@ from kgp.planner.queries import random_query
 from kgp.planner.queryfile import journal_path, read_plans, read_queries
 from kgp.planning.result import validate_path
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 WS05 = SHIPPED / "train" / "ws05.yaml"
 

@@ -9,13 +9,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from standin import StepToward
 
 from kgp.errors import InputError
 from kgp.planner import catalog
 from kgp.planner.kg import KGOptions
 from kgp.planner.registry import entry, make_planner, needs_model, planner_names
 from kgp.planning.ompl import PLANNERS
+from standin import StepToward
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 

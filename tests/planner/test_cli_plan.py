@@ -8,12 +8,11 @@ import sys
 
 import numpy as np
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.planner.models import shipped_model_path
 from kgp.planner.pathfile import read_path
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 WS01 = str(SHIPPED / "train" / "ws01.yaml")
 

@@ -7,6 +7,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.kg import KGOptions
@@ -15,8 +16,6 @@ from kgp.planner.registry import make_planner
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.scenes import make_workspace
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 

@@ -14,8 +14,8 @@ from kgp.errors import InputError
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner, planner_names
 from kgp.workspace import save_workspace
-
 from test_problem import cell
+
 
 @pytest.fixture(scope="module")
 def checker():

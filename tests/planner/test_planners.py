@@ -6,16 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.metrics import densify
-from kgp.planner.registry import make_planner, planner_names
 from kgp.planner.kg import KGOptions
-from kgp.planner.shorten import contract
 from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner, planner_names
+from kgp.planner.shorten import contract
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 

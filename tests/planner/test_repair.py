@@ -9,16 +9,15 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
 from kgp.oracle.dataset import read_dataset
-from kgp.planner.registry import make_planner
 from kgp.planner.kg import KGOptions
 from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner
 from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from repair_cases import assert_repaired_or_untouched, near_misses
 from standin import StepToward
 

@@ -10,13 +10,12 @@ import numpy as np
 import pytest
 import torch
 
+from conftest import REPO, SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
 from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.workspace import load_workspace
-
 from repair_cases import assert_repaired_or_untouched, near_misses
-from conftest import REPO, SHIPPED
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
 ROBOTS = ["ur5", ARM6]

@@ -9,7 +9,6 @@ import torch
 
 from kgp.collision import CollisionChecker
 from kgp.planner.repair import Projector, RepairOptions, repair
-
 from repair_cases import assert_repaired_or_untouched, near_misses
 from round_workspace import round_workspace
 

@@ -12,7 +12,6 @@ from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner, needs_model, planner_names
 from kgp.reachability import Roadmap, RoadmapConfig
-
 from round_workspace import round_workspace
 
 
@@ -42,7 +41,7 @@ def test_every_planner_returns_valid_paths_among_cylinders_and_spheres(round_sce
             assert checker.is_valid_batch(dense).all()
             # pybullet may differ only within its 1 mm margin: the fast checker's clearance there is under 1.1 mm
             refused = dense[~reference.is_valid_batch(dense)]
-            scene = checker._backend.scene  # noqa: SLF001 - the exact clearance of the states pybullet refuses
+            scene = checker._backend.scene  # the exact clearance of the states pybullet refuses
             assert all(scene.clearance(q) < 0.0011 for q in refused)
         else:
             assert len(result.waypoints) == 0 and result.reason

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.metrics import densify, joint_path_length
 from kgp.planner.kg import KGOptions
@@ -13,8 +14,6 @@ from kgp.planner.registry import make_planner
 from kgp.planner.shorten import contract, shortcut
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 

@@ -7,14 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.oracle.problems import make_problem
 from kgp.planning.convergence import Convergence, ConvergenceError, convergence_spec, parse_convergence
 from kgp.planning.ompl import PLANNERS, plan_ompl
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 ANYTIME = [name for name, spec in PLANNERS.items() if spec.anytime]
 

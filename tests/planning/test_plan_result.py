@@ -8,16 +8,15 @@ import math
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
 from kgp.planner.queries import random_query
-from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.planner.registry import make_planner, planner_names
 from kgp.planning.ompl import seed_ompl
 from kgp.planning.result import PlanResult, PlanStatus, settle
+from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 #: One of each kind: the neural planners share kg's code, OMPL's share plan_ompl's (simplified, as the straight

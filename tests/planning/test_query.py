@@ -7,14 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.registry import make_planner, planner_names
 from kgp.planning.query import TIME_LIMIT, Claim, plan_query
 from kgp.planning.result import PlanStatus
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 

@@ -5,12 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.planner.registry import make_planner
 from kgp.planning.result import PlanStatus, query_problem
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 KINDS = ["kg-a", "kg-b", "kg-b-paper", "kg-hybrid", "rrtconnect", "rrtstar"]

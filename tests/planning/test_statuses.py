@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.bench.ompldb import STATUS_ENUM, _value
 from kgp.bench.problems import fresh_problems
 from kgp.collision import CollisionChecker
@@ -15,8 +16,6 @@ from kgp.planner.rrtconnect import Search
 from kgp.planning.ompl import plan_ompl
 from kgp.planning.result import PlanResult, PlanStatus
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 from standin import StepToward
 
 

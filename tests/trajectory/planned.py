@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
-from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner
-from kgp.planner.queries import random_query
-from kgp.workspace import load_workspace
-
 from conftest import SHIPPED
+from kgp.collision import CollisionChecker
+from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner
+from kgp.workspace import load_workspace
 
 WS01 = SHIPPED / "train" / "ws01.yaml"
 
 
-@lru_cache(maxsize=None)
+@cache
 def planned_paths(count: int = 4, seed: int = 7) -> tuple[np.ndarray, ...]:
     """``count`` solved, re-validated paths (W, 6) [rad] in the shipped ws01."""
     rng = np.random.default_rng(seed)

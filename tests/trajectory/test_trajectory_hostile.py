@@ -15,6 +15,7 @@ import warnings
 
 import numpy as np
 import pytest
+from planned import WS01, planned_paths
 
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
@@ -24,8 +25,6 @@ from kgp.planning.result import PlanResult
 from kgp.trajectory import Limits, time_parameterise
 from kgp.trajectory.export import read_trajectory_csv
 from kgp.workspace import load_workspace
-
-from planned import WS01, planned_paths
 
 START = [-1.0, -1.2, 1.0, -1.4, -1.57, 0.0]
 

@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import REPO
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
 from kgp.errors import TrajectoryError
@@ -19,8 +20,6 @@ from kgp.robot import UR5, UR5E, URDF_ACCELERATION, get_robot
 from kgp.trajectory import Limits, time_parameterise
 from kgp.trajectory.export import read_trajectory_csv
 from kgp.workspace import Box, Workspace, save_workspace
-
-from conftest import REPO
 
 ARM6 = REPO / "tests" / "assets" / "arm6.urdf"  # every joint: <limit velocity="3">
 

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ruckig import InputParameter, Result, Ruckig, Synchronization
+from planned import planned_paths
+from ruckig import InputParameter, Result, Ruckig
 from ruckig import Trajectory as RuckigTrajectory
 
 from kgp.errors import TrajectoryError
 from kgp.trajectory import Limits, distance_to_polyline, optimal_duration, rest_to_rest_time, time_parameterise
-
-from planned import planned_paths
 
 TOLERANCE = 1e-6  # the tolerance on the limits
 

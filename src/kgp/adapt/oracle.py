@@ -13,10 +13,17 @@ from __future__ import annotations
 import logging
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
-from kgp.adapt.settings import DEFAULT_QUERIES, ORACLE_CONVERGE, ORACLE_PLANNER, ORACLE_TIME_S, AdaptProgress, AdaptSettings
+from kgp.adapt.settings import (
+    DEFAULT_QUERIES,
+    ORACLE_CONVERGE,
+    ORACLE_PLANNER,
+    ORACLE_TIME_S,
+    AdaptProgress,
+    AdaptSettings,
+)
 from kgp.adapt.work import AdaptState
 from kgp.oracle.dataset import OracleSettings, read_dataset
 from kgp.oracle.run import MAX_PER_WORKSPACE, run_oracle

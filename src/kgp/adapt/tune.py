@@ -10,9 +10,10 @@ resumes from its ``last.pt``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import fields
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from kgp.adapt.settings import MAX_EPOCHS, AdaptProgress, AdaptSettings
 from kgp.adapt.work import AdaptState

@@ -10,8 +10,8 @@ for a gap of +1 mm (apart), 0 (touching) or -1 mm (inside).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -43,7 +43,7 @@ class Case:
 
 
 def _clearance(workspace: Workspace, q: np.ndarray, human: np.ndarray | None) -> float:
-    from kgp.backends.fast import arm_segments  # noqa: PLC0415
+    from kgp.backends.fast import arm_segments
 
     model = collision_model(workspace, UR5E)  # the workspace's tool and allowed pairs, as the checkers build them
     robot = read_urdf(model.urdf)

@@ -77,7 +77,7 @@ class Agreement:
     def differing(self) -> int:
         return self.surface + self.rounding + self.history + self.outside
 
-    def add(self, other: "Agreement") -> None:
+    def add(self, other: Agreement) -> None:
         for name in ("configurations", "fast_free", "pybullet_free", "surface", "rounding", "history", "outside"):
             setattr(self, name, getattr(self, name) + getattr(other, name))
         self.differences.extend(other.differences)
@@ -102,9 +102,9 @@ def compare(fast, bullet, qs: np.ndarray) -> Agreement:
     result = Agreement(configurations=len(qs), fast_free=int(a.sum()), pybullet_free=int(b.sum()))
     differing = np.flatnonzero(a != b)
     if len(differing):
-        from kgp.collision import CollisionChecker  # noqa: PLC0415 - the checker module imports this package
+        from kgp.collision import CollisionChecker  # the checker module imports this package
 
-        backend = fast._backend  # noqa: SLF001 - the exact distances of the very scene checked
+        backend = fast._backend  # the exact distances of the very scene checked
         exact_scene: Scene = backend.scene
         rounded = Scene(exact_scene.model, fast.workspace.base, fast.workspace.obstacles, margin=PYBULLET_MARGIN,
                         allowed=exact_scene.allowed)

@@ -24,9 +24,10 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -37,8 +38,8 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
 from kgp.human import HumanMotion
-from kgp.planner.registry import make_planner
 from kgp.planner.queries import random_query
+from kgp.planner.registry import make_planner
 from kgp.planning.ompl import seed_ompl
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.simulate.episode import EpisodeResult, SimulationConfig, simulate

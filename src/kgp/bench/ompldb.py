@@ -104,7 +104,7 @@ def write_ompl_db(out: Path, records: list[dict[str, Any]], rows: list[str], met
 
     OMPL's importer reads one experiment per log file, hence one file per workspace.
     """
-    from ompl.tools import computeViews, readBenchmarkLog  # noqa: PLC0415
+    from ompl.tools import computeViews, readBenchmarkLog
 
     out = Path(out)
     folder, db_path = out / LOG_FOLDER, out / "ompl.db"

@@ -20,11 +20,11 @@ from kgp._read import MAX_URDF_BYTES, read_bounded
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError
 from kgp.oracle.dataset import read_dataset
-from kgp.planning.result import query_problem
 from kgp.planner.queries import random_query
-from kgp.task_queries import check_queries, is_task_query, task_pair
+from kgp.planning.result import query_problem
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.robot import get_robot
+from kgp.task_queries import check_queries, is_task_query, task_pair
 from kgp.workspace import Workspace
 
 #: Tag that keeps the fresh problems' random stream apart from others seeded alike.
@@ -169,9 +169,9 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
     source names the folder and a hash of every problem and workspace, so that a resumed
     run refuses a folder whose problems changed instead of mixing old rows with new ones.
     """
-    import hashlib  # noqa: PLC0415
+    import hashlib
 
-    from kgp.problem import load_problem, problem_files  # noqa: PLC0415
+    from kgp.problem import load_problem, problem_files
 
     digest = hashlib.sha256()
     workspaces: dict[str, Workspace] = {}

@@ -80,7 +80,7 @@ class Row:
         return needs_model(self.planner)
 
     @classmethod
-    def parse(cls, label: str) -> "Row":
+    def parse(cls, label: str) -> Row:
         match = re.fullmatch(r"(.+)@([0-9.]+)%", label)
         return cls(match.group(1), float(match.group(2)) / 100) if match else cls(label)
 
@@ -174,7 +174,7 @@ class _BestPathWatch:
         self.instance = instance
 
     def best_path(self) -> np.ndarray | None:
-        from ompl import base as ob  # noqa: PLC0415
+        from ompl import base as ob
 
         data = ob.PlannerData(self.instance.getSpaceInformation())
         self.instance.getPlannerData(data)

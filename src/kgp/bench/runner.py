@@ -22,9 +22,10 @@ import math
 import os
 import time
 import zlib
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -37,7 +38,7 @@ from kgp.formats import BENCH_JOURNAL_FORMAT
 from kgp.parallel.checkers import worker_checker
 from kgp.parallel.journal import JournalWriter, read_lines
 from kgp.parallel.pool import open_workers, run_all
-from kgp.planning.ompl import import_ompl, plan_ompl, seed_ompl
+from kgp.planning.ompl import plan_ompl, seed_ompl
 from kgp.workspace import Workspace
 
 log = logging.getLogger(__name__)
@@ -91,13 +92,13 @@ class BenchSettings:
         return out
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> "BenchSettings":
+    def from_json(cls, data: dict[str, Any]) -> BenchSettings:
         values = {k: (tuple(v) if k == "rows" else v) for k, v in data.items()}
         values.setdefault("checker", "pybullet")  # written before the fast backend existed
         values.setdefault("motion_check", "sampled")  # written before certified motion checks existed
         return cls(**values)
 
-    def check_same(self, other: "BenchSettings", source: str) -> None:
+    def check_same(self, other: BenchSettings, source: str) -> None:
         diffs = [f"{k} {v!r} there, {getattr(other, k)!r} now" for k, v in self.to_json().items()
                  if (list(getattr(other, k)) if k == "rows" else getattr(other, k)) != v]
         if diffs:
@@ -186,7 +187,7 @@ def _model(source, workspaces: dict[str, Workspace]):
     robot = next(iter(workspaces.values())).robot  # kgp bench checked that the model was trained for every one
     models = _state["models"]
     if (source, robot) not in models:
-        from kgp.planner.models import resolve_model  # noqa: PLC0415
+        from kgp.planner.models import resolve_model
 
         models[(source, robot)] = resolve_model(Path(source), robot)
     return models[(source, robot)]
@@ -194,7 +195,7 @@ def _model(source, workspaces: dict[str, Workspace]):
 
 def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
     """Every kernel, the network and OMPL loaded before the first timed query (:func:`kgp.planner.warm.warm_up`)."""
-    from kgp.planner.warm import warm_up  # noqa: PLC0415
+    from kgp.planner.warm import warm_up
 
     warm_up(worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check), model)
 
@@ -202,7 +203,7 @@ def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
     """Load the model, seed OMPL and warm both up in this worker process (:data:`kgp.parallel.pool.Setup`)."""
     if pooled:
-        import torch  # noqa: PLC0415
+        import torch
 
         torch.set_num_threads(1)  # one core per worker: torch's own threads would fight the other workers
     _state["run"] = payload

@@ -17,8 +17,8 @@ from kgp.cli import adapt as adapt_cli
 from kgp.cli import aggregate as aggregate_cli
 from kgp.cli import bench as bench_cli
 from kgp.cli import demo as demo_cli
-from kgp.cli import oracle as oracle_cli
 from kgp.cli import human as human_cli
+from kgp.cli import oracle as oracle_cli
 from kgp.cli import plan as plan_cli
 from kgp.cli import simulate as simulate_cli
 from kgp.cli import train as train_cli
@@ -154,7 +154,7 @@ def _run(argv: list[str] | None) -> int:
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
         print(_line(f"kgp: error: {exc.strerror or exc}{where}"), file=sys.stderr)
         return 1
-    except Exception as exc:  # noqa: BLE001 - the one place that catches everything
+    except Exception as exc:  # the one place that catches everything
         if debug:
             raise
         print(_line(f"kgp: internal error: {exc.__class__.__name__}: {exc}") + " (run with KGP_DEBUG=1 for the traceback)", file=sys.stderr)

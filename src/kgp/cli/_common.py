@@ -6,7 +6,7 @@ import math
 import os
 import typing
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -29,7 +29,7 @@ Jobs = Annotated[int, typer.Option("--jobs", "-j", help="Worker processes (defau
 
 
 def _backend(name: str) -> str:
-    from kgp.backends import check_backend  # noqa: PLC0415
+    from kgp.backends import check_backend
 
     return check_backend(name)
 
@@ -38,10 +38,10 @@ Checker = Annotated[str, typer.Option("--checker", callback=_backend, help="Coll
 
 
 def _motion_check(name: str) -> str:
-    from kgp.collision import MOTION_CHECKS  # noqa: PLC0415
+    from kgp.collision import MOTION_CHECKS
 
     if name not in MOTION_CHECKS:
-        from kgp.errors import InputError  # noqa: PLC0415
+        from kgp.errors import InputError
 
         raise InputError(f"unknown motion check {name!r}; allowed: {', '.join(MOTION_CHECKS)}")
     return name
@@ -141,7 +141,7 @@ def parse_configuration(text: str, degrees: bool = False, what: str = "configura
     return np.radians(values) if degrees else values
 
 
-ModelPath = Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint, or a shipped model: kg-general (the default: the scene families and the disassembly cell), kg-static (the paper's disassembly cell) or kg-dynamic (trained with the worker's arm).")]
+ModelPath = Annotated[Path | None, typer.Option("--model", help="Model checkpoint, or a shipped model: kg-general (the default: the scene families and the disassembly cell), kg-static (the paper's disassembly cell) or kg-dynamic (trained with the worker's arm).")]
 
 
 def query_configuration(text: str, what: str, degrees: bool, checker) -> np.ndarray | None:

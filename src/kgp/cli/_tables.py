@@ -17,8 +17,8 @@ that fills its table row by row builds a :class:`Rows` (``add_row`` as on a rich
 
 from __future__ import annotations
 
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
-from typing import Collection, Sequence
 
 from rich.console import Console
 from rich.table import Table

@@ -6,7 +6,7 @@ import shlex
 import sys
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -18,11 +18,11 @@ from kgp.cli._tables import Rows, key_values, print_rows
 def adapt(
     workspace: Annotated[Path, typer.Option("--workspace", "-w", help="The cell: a workspace YAML (e.g. from kgp workspace import).")],
     out: Annotated[Path, typer.Option("--out", help="The adapted model to write; its work folder OUT.adapt/ sits beside it.")],
-    model: Annotated[Optional[str], typer.Option("--model", help="The model to start from: a checkpoint or a shipped model's name (default: the shipped default).")] = None,
+    model: Annotated[str | None, typer.Option("--model", help="The model to start from: a checkpoint or a shipped model's name (default: the shipped default).")] = None,
     minutes: Annotated[float, typer.Option("--minutes", min=0.01, max=1440.0, help="Whole budget [min], oracle (60%) and training (the rest) together.")] = 15.0,
-    problems: Annotated[Optional[int], typer.Option("--problems", min=1, max=100_000, help="Most oracle problems (default: as many as the oracle's share of the budget allows).")] = None,
-    epochs: Annotated[Optional[int], typer.Option("--epochs", min=1, max=1_000, help="Most training epochs (default: as many as the budget allows).")] = None,
-    queries: Annotated[Optional[str], typer.Option("--queries", help="The oracle's problems: uniform, task (stow start -> a pose in the cell's task regions, by IK) or mixed (every second one task-like); task and mixed need a cell with task regions. Default: uniform (docs/model.md).")] = None,
+    problems: Annotated[int | None, typer.Option("--problems", min=1, max=100_000, help="Most oracle problems (default: as many as the oracle's share of the budget allows).")] = None,
+    epochs: Annotated[int | None, typer.Option("--epochs", min=1, max=1_000, help="Most training epochs (default: as many as the budget allows).")] = None,
+    queries: Annotated[str | None, typer.Option("--queries", help="The oracle's problems: uniform, task (stow start -> a pose in the cell's task regions, by IK) or mixed (every second one task-like); task and mixed need a cell with task regions. Default: uniform (docs/model.md).")] = None,
     jobs: Jobs = 0,
     seed: Seed = 0,
     device: Annotated[str, typer.Option("--device", help="Training device: auto, cpu or cuda.")] = "auto",

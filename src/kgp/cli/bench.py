@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Annotated, Any, List, Optional
+from typing import Annotated, Any
 
 import typer
 from typer.core import TyperCommand
@@ -45,21 +45,21 @@ def _number(token: str) -> bool:
 
 def bench(
     data: Annotated[Path, typer.Option("--data", help="Oracle dataset whose test split is benchmarked.")] = Path("data/oracle-800.h5"),
-    workspace: Annotated[Optional[List[Path]], typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
-    problems_dir: Annotated[Optional[Path], typer.Option("--problems", help="A folder of problem files (kgp-problem/1, *.yaml; workspace files there are skipped) instead of --data.")] = None,
+    workspace: Annotated[list[Path] | None, typer.Option("--workspace", "-w", help="Fresh problems on these workspace YAML files instead of --data.")] = None,
+    problems_dir: Annotated[Path | None, typer.Option("--problems", help="A folder of problem files (kgp-problem/1, *.yaml; workspace files there are skipped) instead of --data.")] = None,
     per: Annotated[int, typer.Option("--per", min=1, help="Fresh problems per --workspace.")] = 400,
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="With --workspace: keep pairs joined by a valid straight motion (uniform reachable pairs, the paper-comparable protocol).")] = False,
     queries: Queries = "uniform",
-    limit: Annotated[Optional[int], typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
-    planners: Annotated[Optional[List[str]], typer.Option("--planners", help=f"Planners that need a model (default: all of them: {help_list(needs_model=True)}; none: the baselines only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
-    against: Annotated[Optional[List[str]], typer.Option("--against", help=f"Baselines: {help_list(needs_model=False)}; the anytime ones and bfmt get one row per --margins value (docs/bench.md, 'Planners').")] = None,
-    margins: Annotated[Optional[List[float]], typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
+    limit: Annotated[int | None, typer.Option("--limit", min=0, help="Only the first N problems (spread over the workspaces).")] = None,
+    planners: Annotated[list[str] | None, typer.Option("--planners", help=f"Planners that need a model (default: all of them: {help_list(needs_model=True)}; none: the baselines only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
+    against: Annotated[list[str] | None, typer.Option("--against", help=f"Baselines: {help_list(needs_model=False)}; the anytime ones and bfmt get one row per --margins value (docs/bench.md, 'Planners').")] = None,
+    margins: Annotated[list[float] | None, typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
     max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
     reference_time: Annotated[float, typer.Option("--reference-time", min=0.001, help="RRT* time [s] for the reference cost where kg-b and the oracle have none.")] = 8.0,
-    model: Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
-    out: Annotated[Optional[Path], typer.Option("--out", help="Output folder (default: bench, or bench-dynamic with --dynamic); rerunning the same static command resumes it.")] = None,
+    model: Annotated[Path | None, typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: bench, or bench-dynamic with --dynamic); rerunning the same static command resumes it.")] = None,
     split: Annotated[str, typer.Option("--split", help="Dataset split: test, train or all.")] = "test",
-    resolution: Annotated[Optional[float], typer.Option("--resolution", min=1e-6, help="Motion-check resolution [rad] (default: the dataset's, else 0.01).")] = None,
+    resolution: Annotated[float | None, typer.Option("--resolution", min=1e-6, help="Motion-check resolution [rad] (default: the dataset's, else 0.01).")] = None,
     seed: Seed = 0,
     jobs: Jobs = 0,
     checker: Checker = "fast",
@@ -69,13 +69,13 @@ def bench(
     fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Overwrite the reports in --out even though no journal there says this command made them.")] = False,
     dynamic: Annotated[bool, typer.Option("--dynamic", help="Execute plans among the worker's moving arm (--human) with re-planning; rows kg-b kg-hybrid never-replan rrtconnect-replan.")] = False,
-    human: Annotated[Optional[Path], typer.Option("--human", help="--dynamic: motion CSV of the worker's arm (default: the workspace's human.motion).")] = None,
+    human: Annotated[Path | None, typer.Option("--human", help="--dynamic: motion CSV of the worker's arm (default: the workspace's human.motion).")] = None,
     episodes: Annotated[int, typer.Option("--episodes", min=1, help="--dynamic: seeded episodes (start, goal, start time in the motion).")] = 100,
     rate: Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="--dynamic: control rate [Hz].")] = 30.0,
     speed: Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="--dynamic: largest joint speed [rad/s].")] = 1.0,
-    lookahead: Annotated[Optional[float], typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")] = None,
+    lookahead: Annotated[float | None, typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")] = None,
     time_limit: Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s].")] = 30.0,
-    replan_time: Annotated[Optional[float], typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")] = None,
+    replan_time: Annotated[float | None, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")] = None,
     rejoin: Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="--dynamic: re-plan locally first, to the path past the blocked stretch; then to the goal.")] = True,
     timed: Annotated[bool, typer.Option("--timed", help="--dynamic: follow timed trajectories (UR5e limits; see kgp simulate --timed) instead of --speed.")] = False,
     prediction: PredictionOption = "known",
@@ -137,7 +137,14 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                   motion_check: str = "sampled", allow_trivial: bool = False, problems_dir: Path | None = None,
                   queries: str = "uniform") -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from kgp.bench.ompldb import write_ompl_db
     from kgp.bench.protocol import make_rows
@@ -269,7 +276,7 @@ def _refuse_unrepairable(rows, workspaces: dict, network) -> None:
                                  "or none, and no margin rows beside a neural row)") from None
 
 
-def _model_fits(model: Optional[Path], robots: list[str]) -> bool:
+def _model_fits(model: Path | None, robots: list[str]) -> bool:
     """Whether the model was trained for every robot of the problems: margin rows alone then take kg-b's cost
     as their reference; otherwise they fall back to the oracle's or a long RRT* run's (kgp.bench.runner)."""
     from kgp.model import load_checkpoint
@@ -279,18 +286,18 @@ def _model_fits(model: Optional[Path], robots: list[str]) -> bool:
     return all(robot == trained_for for robot in robots)
 
 
-def _bench_dynamic(workspace: Optional[List[Path]], human: Optional[Path], episodes: int, planners: Optional[List[str]],
-                   model: Optional[Path], out: Path, config, seed: int, checker: str = "fast") -> None:
+def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: int, planners: list[str] | None,
+                   model: Path | None, out: Path, config, seed: int, checker: str = "fast") -> None:
     """``kgp bench --dynamic``: every row on the same seeded episodes, one after another in this process."""
     import time
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from kgp.bench.dynamic import TABLE_HEADER, make_episodes, make_rows, run_dynamic, table_rows, write_dynamic_report
-    from kgp.human import load_scene_with_arm
-    from kgp.collision import CollisionChecker
     from kgp.cli._tables import print_table
+    from kgp.collision import CollisionChecker
     from kgp.errors import InputError
+    from kgp.human import load_scene_with_arm
 
     if not workspace or len(workspace) != 1:
         raise InputError("--dynamic needs exactly one --workspace")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -16,7 +16,7 @@ def demo(
     out: Annotated[Path, typer.Option("--out", help="Folder for the GIF and the path files.")] = Path("."),
     queries: Annotated[int, typer.Option("--queries", min=1, max=200, help="Random queries per workspace.")] = 5,
     workspaces: Annotated[int, typer.Option("--workspaces", min=1, max=15, help="How many shipped workspaces (training ones first, then unseen).")] = 2,
-    model: Annotated[Optional[Path], typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
+    model: Annotated[Path | None, typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
     time_limit: Annotated[float, typer.Option("--time", min=0.01, help="Per-query limit [s].")] = 2.0,
     seed: Seed = 0,
     force: Force = False,
@@ -25,10 +25,10 @@ def demo(
     from importlib import resources
 
     from kgp.collision import CollisionChecker
-    from kgp.planner.registry import make_planner
     from kgp.planner.models import resolve_model
     from kgp.planner.pathfile import write_path
     from kgp.planner.queries import random_query
+    from kgp.planner.registry import make_planner
     from kgp.planner.warm import warm_up
     from kgp.reachability import Roadmap, RoadmapConfig
     from kgp.render import render_path

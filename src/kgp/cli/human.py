@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -52,9 +52,9 @@ def new(
 @app.command("show")
 def show(
     workspace: WorkspaceOption,
-    motion_path: Annotated[Optional[Path], typer.Argument(help="Motion CSV (default: the workspace's human.motion).")] = None,
+    motion_path: Annotated[Path | None, typer.Argument(help="Motion CSV (default: the workspace's human.motion).")] = None,
     out: Annotated[Path, typer.Option("--out", help="GIF to write.")] = Path("arm.gif"),
-    robot_config: Annotated[Optional[str], typer.Option("--robot-config", help="Robot configuration q1,...,q6 [rad] (default: upright home).")] = None,
+    robot_config: Annotated[str | None, typer.Option("--robot-config", help="Robot configuration q1,...,q6 [rad] (default: upright home).")] = None,
     degrees: Annotated[bool, typer.Option("--degrees", help="--robot-config is in degrees.")] = False,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of motion time.")] = 10.0,
     max_frames: Annotated[int, typer.Option("--max-frames", min=1, help="At most this many frames (the GIF then shows the motion's start).")] = 300,

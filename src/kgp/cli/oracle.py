@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -43,7 +43,7 @@ def oracle(
     out: Annotated[Path, typer.Option("--out", help="HDF5 dataset to write or resume.")] = Path("data/oracle.h5"),
     planner: Annotated[str, typer.Option("--planner", help="rrtstar, rrt, rrtconnect, bfmt, bitstar or informed-rrtstar.")] = "rrtstar",
     time_limit: Annotated[
-        Optional[float],
+        float | None,
         typer.Option(
             "--time",
             min=0.001,
@@ -52,7 +52,7 @@ def oracle(
         ),
     ] = None,
     converge: Annotated[
-        Optional[str],
+        str | None,
         typer.Option(
             "--converge",
             help=f"REL:WINDOW: stop an anytime planner once its best cost fell by at most REL (a fraction) in the last "
@@ -63,9 +63,9 @@ def oracle(
     no_simplify: Annotated[bool, typer.Option("--no-simplify", help="Skip OMPL's path simplification.")] = False,
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="Keep pairs whose straight motion is already valid.")] = False,
     jobs: Jobs = 0,
-    ray: Annotated[Optional[str], typer.Option("--ray", help="Run as Ray tasks on this cluster: 'auto' or HOST:PORT (pip install 'kgp\\[ray]').")] = None,
+    ray: Annotated[str | None, typer.Option("--ray", help="Run as Ray tasks on this cluster: 'auto' or HOST:PORT (pip install 'kgp\\[ray]').")] = None,
     human: Annotated[
-        Optional[Path],
+        Path | None,
         typer.Option(
             "--human",
             help="Worker's motion CSV (kgp human new): each problem sees the arm at a seeded time of it, as an obstacle.",
@@ -82,9 +82,9 @@ def oracle(
     from kgp.collision import check_motion_check
     from kgp.errors import InputError
     from kgp.oracle.dataset import OracleSettings
+    from kgp.oracle.run import resolve_workspaces, run_oracle
     from kgp.planning.convergence import parse_convergence
     from kgp.planning.ompl import get_planner
-    from kgp.oracle.run import resolve_workspaces, run_oracle
 
     spec = get_planner(planner)
     if converge is None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -12,38 +12,38 @@ from kgp.cli._common import Checker, Force, Jobs, ModelPath, MotionCheck, Port, 
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
-PlannerName = Annotated[Optional[str], typer.Option("--planner", help=f"Default kg-b (kg-b-fast with --queries): {help_list()} (docs/bench.md, 'Planners', says what each is).")]
+PlannerName = Annotated[str | None, typer.Option("--planner", help=f"Default kg-b (kg-b-fast with --queries): {help_list()} (docs/bench.md, 'Planners', says what each is).")]
 def plan(
-    workspace: Annotated[Optional[Path], typer.Option("--workspace", "-w", help="Workspace YAML.")] = None,
-    problem: Annotated[Optional[Path], typer.Option("--problem", help="A problem file (kgp-problem/1: workspace, start, goal) instead of --workspace, --start and --goal.")] = None,
+    workspace: Annotated[Path | None, typer.Option("--workspace", "-w", help="Workspace YAML.")] = None,
+    problem: Annotated[Path | None, typer.Option("--problem", help="A problem file (kgp-problem/1: workspace, start, goal) instead of --workspace, --start and --goal.")] = None,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
-    start_pose: Annotated[Optional[str], typer.Option("--start-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 (the TCP where the workspace has a tool) in the robot base frame (the pendant's rotation vector); instead of --start.")] = None,
-    goal_pose: Annotated[Optional[str], typer.Option("--goal-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 (the TCP where the workspace has a tool) in the robot base frame; instead of --goal.")] = None,
+    start_pose: Annotated[str | None, typer.Option("--start-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 (the TCP where the workspace has a tool) in the robot base frame (the pendant's rotation vector); instead of --start.")] = None,
+    goal_pose: Annotated[str | None, typer.Option("--goal-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 (the TCP where the workspace has a tool) in the robot base frame; instead of --goal.")] = None,
     ik_mode: Annotated[str, typer.Option("--ik", help="closest: plan to the valid IK solution nearest the start; all: try every one, nearest first, each with --time, until one plans.")] = "closest",
     planner: PlannerName = None,
     model: ModelPath = None,
     time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Wall-clock limit [s].")] = 2.0,
-    out: Annotated[Optional[Path], typer.Option("--out", help="Write the path JSON here.")] = None,
-    render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the motion here.")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="Write the path JSON here.")] = None,
+    render: Annotated[Path | None, typer.Option("--render", help="Write a GIF of the motion here.")] = None,
     render_view: Annotated[str, typer.Option("--render-view", help="The GIF's view: auto, front, side, top or iso (kgp workspace show --view).")] = "auto",
     render_size: Annotated[str, typer.Option("--render-size", help="The GIF's WIDTHxHEIGHT [px].")] = "480x360",
     view: Annotated[bool, typer.Option("--view", help="Open a solved plan in kgp view's browser page (the view extra) until Ctrl-C.")] = False,
     port: Port = 8080,
-    trajectory: Annotated[Optional[Path], typer.Option("--trajectory", help="Also time the path (UR5e limits, 500 Hz) and write it here: .csv, .json or .script (see kgp trajectory).")] = None,
-    trajectory_format: Annotated[Optional[str], typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
+    trajectory: Annotated[Path | None, typer.Option("--trajectory", help="Also time the path (UR5e limits, 500 Hz) and write it here: .csv, .json or .script (see kgp trajectory).")] = None,
+    trajectory_format: Annotated[str | None, typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
     seed: Seed = 0,
     checker: Checker = "fast",
     motion_check: MotionCheck = "sampled",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal (and --queries) are in degrees.")] = False,
-    queries: Annotated[Optional[Path], typer.Option("--queries", help="A CSV of queries (start_q1..start_q6,goal_q1..goal_q6 [rad]) planned on all cores into --out, one JSON line per query (kgp-plans/1); a stopped run resumes.")] = None,
+    queries: Annotated[Path | None, typer.Option("--queries", help="A CSV of queries (start_q1..start_q6,goal_q1..goal_q6 [rad]) planned on all cores into --out, one JSON line per query (kgp-plans/1); a stopped run resumes.")] = None,
     jobs: Jobs = 0,
     force: Force = False,
 ) -> None:
     """Plan a collision-free motion and print a summary (or every query of --queries FILE.csv)."""
     from kgp.collision import CollisionChecker
-    from kgp.planner.registry import make_planner, needs_model
     from kgp.planner.models import resolve_model
+    from kgp.planner.registry import make_planner, needs_model
     from kgp.workspace import load_workspace
 
     if queries is not None:

@@ -16,13 +16,13 @@ def plan_queries(queries: Path, workspace: Path | None, out: Path | None, planne
                  others: dict[str, bool]) -> None:
     """Plan every row of ``queries`` in ``workspace`` into ``out`` (docs/formats.md "Batch planning"), resuming what
     ``out``'s journal holds; ``others``: the single-query options given (each refused here)."""
+    from kgp.cli._common import check_outputs
     from kgp.errors import InputError
+    from kgp.parallel.journal import JournalWriter
     from kgp.planner.batch import BatchSettings, plan_batch
     from kgp.planner.pathfile import path_document
     from kgp.planner.queryfile import journal_path, plans_header, read_queries, resumed, write_plans
-    from kgp.parallel.journal import JournalWriter
     from kgp.workspace import load_workspace
-    from kgp.cli._common import check_outputs
 
     given = [name for name, value in others.items() if value]
     if given:

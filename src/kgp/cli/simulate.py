@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -13,12 +13,12 @@ from kgp.cli._common import Checker, Force, ModelPath, Seed, check_outputs, cons
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
-HumanOption = Annotated[Optional[Path], typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
+HumanOption = Annotated[Path | None, typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
 Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Largest joint speed [rad/s].")]
-Lookahead = Annotated[Optional[float], typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")]
+Lookahead = Annotated[float | None, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")]
 TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
-ReplanTime = Annotated[Optional[float], typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")]
+ReplanTime = Annotated[float | None, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")]
 Rejoin = Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="Re-plan locally first, to the path past the blocked stretch; then to the goal.")]
 PredictionOption = Annotated[str, typer.Option("--prediction", help="With --timed, what the robot knows of the arm: known (its motion, the future included) or bounded (the sensed pose, and where it can reach at --body-speed / --hand-speed).")]
 BodySpeed = Annotated[float, typer.Option("--body-speed", min=0.0, max=10.0, help="bounded: largest speed of the upper arm and forearm [m/s] (ISO/TS 15066, ISO 13855: 1.6).")]
@@ -48,7 +48,7 @@ def _streamed(stream: Path, wait: float):
 def simulate(
     workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML (its human: section gives the arm; else the default worker).")],
     human: HumanOption = None,
-    stream: Annotated[Optional[Path], typer.Option("--stream", help="The arm as a sensor streams it, instead of --human: a motion CSV tailed as it grows, or - for JSON lines on standard input (docs/formats.md).")] = None,
+    stream: Annotated[Path | None, typer.Option("--stream", help="The arm as a sensor streams it, instead of --human: a motion CSV tailed as it grows, or - for JSON lines on standard input (docs/formats.md).")] = None,
     stream_wait: Annotated[float, typer.Option("--stream-wait", min=0.0, max=3600.0, help="--stream CSV: the stream ends when the file has not grown for this long [s].")] = 1.0,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
@@ -68,8 +68,8 @@ def simulate(
     hand_speed: HandSpeed = 2.0,
     sensing_noise: SensingNoise = 0.0,
     sensing_latency: SensingLatency = 0.0,
-    out: Annotated[Optional[Path], typer.Option("--out", help="Write the episode JSON (kgp-episode/1) here.")] = None,
-    render: Annotated[Optional[Path], typer.Option("--render", help="Write a GIF of the episode here.")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="Write the episode JSON (kgp-episode/1) here.")] = None,
+    render: Annotated[Path | None, typer.Option("--render", help="Write a GIF of the episode here.")] = None,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
     seed: Seed = 0,
     checker: Checker = "fast",
@@ -81,11 +81,11 @@ def simulate(
     from kgp.errors import InputError
     from kgp.human import load_scene_with_arm
     from kgp.human.loader import with_arm
-    from kgp.planner.registry import make_planner, needs_model
     from kgp.planner.models import resolve_model
+    from kgp.planner.registry import make_planner, needs_model
     from kgp.simulate import SimulationConfig
-    from kgp.simulate.config import execution_defaults
     from kgp.simulate import simulate as run_episode
+    from kgp.simulate.config import execution_defaults
     from kgp.simulate.episodefile import write_episode
 
     if stream is not None and human is not None:

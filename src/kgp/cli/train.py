@@ -5,12 +5,12 @@ from __future__ import annotations
 import shlex
 import sys
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
-from kgp.cli._common import Seed, console, err_console
 from kgp.archs import ARCHS, DEFAULT_ARCH
+from kgp.cli._common import Seed, console, err_console
 
 
 def train(
@@ -37,7 +37,7 @@ def train(
     resampling: Annotated[str, typer.Option("--resampling", help="Targets from an oracle path: arc (equal arc length, cuts corners) or vertices (each segment on its own, the path's vertices kept).")] = "arc",
     resume: Annotated[bool, typer.Option("--resume", help="Continue the run in --out from its last.pt.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Start afresh even if --out holds a run.")] = False,
-    init: Annotated[Optional[Path], typer.Option("--init", help="Start from this checkpoint's network (fine-tuning; --arch, --hidden, --layers, --step are then its own).")] = None,
+    init: Annotated[Path | None, typer.Option("--init", help="Start from this checkpoint's network (fine-tuning; --arch, --hidden, --layers, --step are then its own).")] = None,
 ) -> None:
     """Train KG-Planner's motion generator; writes checkpoints every epoch."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn

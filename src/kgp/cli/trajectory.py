@@ -12,14 +12,14 @@ workspace's; without a workspace, the one the path file names): its speeds and a
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
 from kgp.cli._common import Force, console, refuse_overwrite
 from kgp.cli._tables import Rows, key_values, print_rows
 
-FormatOption = Annotated[Optional[str], typer.Option("--format", help="csv, json (ROS JointTrajectory layout) or urscript (servoj stream); default: from the suffix (.csv, .json, .script/.urscript).")]
+FormatOption = Annotated[str | None, typer.Option("--format", help="csv, json (ROS JointTrajectory layout) or urscript (servoj stream); default: from the suffix (.csv, .json, .script/.urscript).")]
 
 
 def timed(waypoints, out: Path, robot, fmt: str | None = None, rate: float = 500.0, velocity_scale: float = 1.0,
@@ -61,8 +61,8 @@ def trajectory(
     rate: Annotated[float, typer.Option("--rate", help="Sample rate [Hz] (500: the UR e-Series control rate).")] = 500.0,
     velocity_scale: Annotated[float, typer.Option("--velocity-scale", help="Fraction in (0, 1] of the robot's joint speed limits (the UR5e's: pi rad/s).")] = 1.0,
     acceleration_scale: Annotated[float, typer.Option("--acceleration-scale", help="Fraction in (0, 1] of the robot's joint acceleration limits (the UR5e's: 5 rad/s^2).")] = 1.0,
-    jerk: Annotated[Optional[float], typer.Option("--jerk", help="Joint jerk limit [rad/s^3]; default none (acceleration steps, as in the UR controller's own movej).")] = None,
-    workspace: Annotated[Optional[Path], typer.Option("--workspace", "-w", help="Re-check the path in this workspace (default: the one the path file names).")] = None,
+    jerk: Annotated[float | None, typer.Option("--jerk", help="Joint jerk limit [rad/s^3]; default none (acceleration steps, as in the UR controller's own movej).")] = None,
+    workspace: Annotated[Path | None, typer.Option("--workspace", "-w", help="Re-check the path in this workspace (default: the one the path file names).")] = None,
     unchecked: Annotated[bool, typer.Option("--unchecked", help="Skip the collision check (joint limits are still checked); the files say the path was not checked.")] = False,
     force: Force = False,
 ) -> None:

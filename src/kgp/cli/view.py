@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -15,9 +15,9 @@ DEFAULT_PORT = 8080
 
 def view(
     workspace: Annotated[Path, typer.Argument(help="Workspace YAML.")],
-    motion: Annotated[Optional[Path], typer.Argument(help="A path JSON (kgp plan --out) or a trajectory CSV (kgp trajectory) to play.")] = None,
+    motion: Annotated[Path | None, typer.Argument(help="A path JSON (kgp plan --out) or a trajectory CSV (kgp trajectory) to play.")] = None,
     port: Port = DEFAULT_PORT,
-    seconds: Annotated[Optional[float], typer.Option("--seconds", min=0.1, max=1e7, help="Stop serving after this long [s] (default: until Ctrl-C).")] = None,
+    seconds: Annotated[float | None, typer.Option("--seconds", min=0.1, max=1e7, help="Stop serving after this long [s] (default: until Ctrl-C).")] = None,
 ) -> None:
     """Serve a page showing the obstacles, the robot's collision capsules, the start and goal as ghosts and the motion
     with a time slider and each waypoint's clearance; prints its URL. Ctrl-C stops it."""

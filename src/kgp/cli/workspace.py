@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import numpy as np
 import typer
@@ -13,8 +13,8 @@ from kgp.cli._tables import Rows, print_rows
 
 app = typer.Typer(rich_markup_mode=None, help="Write, check and render workspace YAML files.", no_args_is_help=True)
 
-ToolOption = Annotated[Optional[str], typer.Option("--tool", help="The tool on the flange: robotiq-2f85-open, robotiq-2f85-closed, ft300-plate, ft300-2f85-open, vacuum-cup, or a tool file (kgp-tool/1; docs/robot.md, \"Tools\").")]
-SrdfOption = Annotated[Optional[Path], typer.Option("--srdf", help="An SRDF whose disable_collisions pairs between the robot's links are not checked.")]
+ToolOption = Annotated[str | None, typer.Option("--tool", help="The tool on the flange: robotiq-2f85-open, robotiq-2f85-closed, ft300-plate, ft300-2f85-open, vacuum-cup, or a tool file (kgp-tool/1; docs/robot.md, \"Tools\").")]
+SrdfOption = Annotated[Path | None, typer.Option("--srdf", help="An SRDF whose disable_collisions pairs between the robot's links are not checked.")]
 
 
 def _srdf_pairs(srdf: Path | None, robot) -> tuple[tuple[tuple[str, str], ...], str]:
@@ -34,9 +34,9 @@ def new(
     path: Annotated[Path, typer.Argument(help="Where to write the workspace YAML.")],
     template: Annotated[str, typer.Option("--template", help="disassembly (the paper's cell), random, round (the cell with its bin and screwdriver box as cylinders), or a scene family: shelf, bin, cage, table, table-under (docs/workspaces.md).")] = "disassembly",
     seed: Seed = 0,
-    name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the file's stem).")] = None,
+    name: Annotated[str | None, typer.Option("--name", help="Workspace name (default: the file's stem).")] = None,
     robot: Annotated[str, typer.Option("--robot", help="ur5e, ur5, or a URDF file (docs/robot.md, \"Robots\").")] = "ur5e",
-    mount: Annotated[Optional[str], typer.Option("--mount", help="A scene family's mount: table or pedestal, optionally :HEIGHT of the base above the floor [m] (default: drawn by the seed).")] = None,
+    mount: Annotated[str | None, typer.Option("--mount", help="A scene family's mount: table or pedestal, optionally :HEIGHT of the base above the floor [m] (default: drawn by the seed).")] = None,
     tool: ToolOption = None,
     srdf: SrdfOption = None,
     force: Force = False,
@@ -71,10 +71,10 @@ def import_(
     out: Annotated[Path, typer.Option("--out", help="Where to write the workspace YAML.")],
     robot: Annotated[str, typer.Option("--robot", help="ur5e, ur5, or a URDF file (docs/robot.md, \"Robots\").")],
     base: Annotated[str, typer.Option("--base", help="x,y,z[,qx,qy,qz,qw]: the robot's base frame in the scene's planning frame [m].")],
-    request: Annotated[Optional[Path], typer.Option("--request", help="MoveIt motion plan request YAML: its start state and joint goal.")] = None,
-    problem: Annotated[Optional[Path], typer.Option("--problem", help="With --request: write the query here as a problem file (kgp-problem/1).")] = None,
-    name: Annotated[Optional[str], typer.Option("--name", help="Workspace name (default: the --out file's stem).")] = None,
-    tool: Annotated[Optional[str], typer.Option("--tool", help="The tool on the flange (a shipped name or a tool file, as for kgp workspace new) instead of the objects attached to tool0 or wrist_3_link.")] = None,
+    request: Annotated[Path | None, typer.Option("--request", help="MoveIt motion plan request YAML: its start state and joint goal.")] = None,
+    problem: Annotated[Path | None, typer.Option("--problem", help="With --request: write the query here as a problem file (kgp-problem/1).")] = None,
+    name: Annotated[str | None, typer.Option("--name", help="Workspace name (default: the --out file's stem).")] = None,
+    tool: Annotated[str | None, typer.Option("--tool", help="The tool on the flange (a shipped name or a tool file, as for kgp workspace new) instead of the objects attached to tool0 or wrist_3_link.")] = None,
     srdf: SrdfOption = None,
     force: Force = False,
 ) -> None:
@@ -146,12 +146,12 @@ def check(
 def show(
     path: Annotated[Path, typer.Argument(help="Workspace YAML file.")],
     out: Annotated[Path, typer.Option("--out", help="PNG to write.")] = Path("scene.png"),
-    config: Annotated[Optional[str], typer.Option("--config", help="Robot configuration q1,...,q6 [rad] (default: the start, else zeros).")] = None,
-    goal: Annotated[Optional[str], typer.Option("--goal", help="A goal q1,...,q6 [rad], drawn as a ghost.")] = None,
-    problem: Annotated[Optional[Path], typer.Option("--problem", help="A problem file (kgp-problem/1): its start and goal drawn as ghosts.")] = None,
-    path_file: Annotated[Optional[Path], typer.Option("--path", help="A path JSON (kgp plan --out): its start and goal as ghosts, the flange's trace.")] = None,
+    config: Annotated[str | None, typer.Option("--config", help="Robot configuration q1,...,q6 [rad] (default: the start, else zeros).")] = None,
+    goal: Annotated[str | None, typer.Option("--goal", help="A goal q1,...,q6 [rad], drawn as a ghost.")] = None,
+    problem: Annotated[Path | None, typer.Option("--problem", help="A problem file (kgp-problem/1): its start and goal drawn as ghosts.")] = None,
+    path_file: Annotated[Path | None, typer.Option("--path", help="A path JSON (kgp plan --out): its start and goal as ghosts, the flange's trace.")] = None,
     view: Annotated[str, typer.Option("--view", help="auto (the side that hides the least of the robot), front (at the work from behind the robot), side, top or iso.")] = "auto",
-    size: Annotated[Optional[str], typer.Option("--size", help="WIDTHxHEIGHT [px], e.g. 800x600 (instead of --width/--height).")] = None,
+    size: Annotated[str | None, typer.Option("--size", help="WIDTHxHEIGHT [px], e.g. 800x600 (instead of --width/--height).")] = None,
     degrees: Annotated[bool, typer.Option("--degrees", help="--config and --goal are in degrees.")] = False,
     width: Annotated[int, typer.Option("--width", min=16, max=4096)] = 640,
     height: Annotated[int, typer.Option("--height", min=16, max=4096)] = 480,

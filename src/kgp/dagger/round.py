@@ -10,10 +10,10 @@ import logging
 import math
 import os
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -63,7 +63,7 @@ class RoundSummary:
     wall_s: float
 
     @classmethod
-    def from_entry(cls, entry: dict, total: int, wall_s: float) -> "RoundSummary":
+    def from_entry(cls, entry: dict, total: int, wall_s: float) -> RoundSummary:
         """The summary a finished round stored in its ``rounds`` entry (nothing labelled now)."""
         return cls(int(entry["round"]), int(entry["rollouts"]), int(entry["rollouts_solved"]), float(entry["repair_rounds_mean"]),
                    int(entry["rollouts_labelled"]), int(entry["labelled"]), int(entry["labels_solved"]), labelled_now=0,
@@ -103,7 +103,7 @@ def aggregate(
         InputError: bad settings, ``out`` is ``data``. FormatError: a bad input file.
         SettingsMismatchError: ``out`` (or its journal) belongs to another round.
     """
-    from kgp.planner.models import model_file  # noqa: PLC0415
+    from kgp.planner.models import model_file
 
     data, out = Path(data), Path(out)
     model_path = model_file(model)
@@ -118,8 +118,8 @@ def aggregate(
         label=label, time_limit_s=float(time_limit_s), rollout_time_s=float(rollout_time_s), seed=seed, checker=checker,
         data_sha256=sha256_file(data), model_sha256=sha256_file(model_path), data=str(data), model=str(model_path),
     )
-    from kgp.backends import check_backend  # noqa: PLC0415
-    from kgp.planner.models import resolve_model  # noqa: PLC0415
+    from kgp.backends import check_backend
+    from kgp.planner.models import resolve_model
 
     check_backend(checker)
     resolve_model(model_path, source.settings.robot)  # a bad checkpoint, or one for another robot, is one line here

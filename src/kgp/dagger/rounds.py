@@ -20,7 +20,7 @@ def read_rounds(path: str | os.PathLike, dataset: OracleDataset | None = None) -
 
     A file without them is an oracle file: every problem is round 0.
     """
-    import h5py  # noqa: PLC0415
+    import h5py
 
     dataset = dataset if dataset is not None else read_dataset(path)
     rounds = round_entries(dataset, str(path))
@@ -40,7 +40,7 @@ def read_rounds(path: str | os.PathLike, dataset: OracleDataset | None = None) -
 
 def write_augmented(path: str | os.PathLike, dataset: OracleDataset, number: np.ndarray, rounds: list[dict]) -> None:
     """``dataset`` via :func:`write_dataset`, plus ``/problems/round`` and the ``rounds`` attribute, atomically."""
-    import h5py  # noqa: PLC0415
+    import h5py
 
     with atomic_path(path) as tmp:
         write_dataset(tmp, dataset)

@@ -52,7 +52,7 @@ class RoundSettings:
     model: str
 
     def __post_init__(self) -> None:
-        from kgp.planner.registry import planner_names  # noqa: PLC0415
+        from kgp.planner.registry import planner_names
 
         if self.planner not in planner_names(needs_model=True):  # rolled out through the network's observer
             raise InputError(f"--planner {shown(self.planner)} is not a neural planner; allowed: "

@@ -8,8 +8,8 @@ chooses its states and labels those no earlier run saved.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 
@@ -70,8 +70,8 @@ class WorkerPayload:
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
     """Seed OMPL, build the workspaces and the planner in this worker process (:data:`kgp.parallel.pool.Setup`)."""
-    from kgp.planner.models import resolve_model  # noqa: PLC0415
-    from kgp.planner.registry import make_planner  # noqa: PLC0415
+    from kgp.planner.models import resolve_model
+    from kgp.planner.registry import make_planner
 
     seed_ompl(payload.settings.seed)
     _worker.clear()

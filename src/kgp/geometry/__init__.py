@@ -16,7 +16,7 @@ import os
 # Read when numba's OpenMP pool starts, so it must be set before the first parallel call.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from kgp.geometry.scene import Contact, Scene  # noqa: E402 - after the OpenMP setting
-from kgp.geometry.urdf import RobotModel, parse_urdf, read_urdf  # noqa: E402
+from kgp.geometry.scene import Contact, Scene  # after the OpenMP setting
+from kgp.geometry.urdf import RobotModel, parse_urdf, read_urdf
 
 __all__ = ["Contact", "RobotModel", "Scene", "parse_urdf", "read_urdf"]

@@ -22,7 +22,6 @@ import math
 import numpy as np
 from numba import njit
 
-
 # sin and cos of one angle at once (:func:`sin_cos`): pi/2 in three parts of 33, 33 and 53 bits (Cody and
 # Waite's reduction: k * part is exact for |k| < 2^20), and the Taylor coefficients of sin (x^3 .. x^17) and
 # cos (x^4 .. x^18), whose first omitted terms are below 1e-19 on [-pi/4, pi/4].

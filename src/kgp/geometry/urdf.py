@@ -17,10 +17,10 @@ pybullet checks but the exact checker does not), recording them in
 from __future__ import annotations
 
 import math
-from collections import Counter
 import xml.etree.ElementTree as ET
+from collections import Counter
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -257,7 +257,7 @@ def parse_urdf(text: str, source: str = "<urdf>", strict: bool = True) -> RobotM
                       tuple(others))
 
 
-@lru_cache(maxsize=None)
+@cache
 def read_urdf(path: str | Path, strict: bool = True) -> RobotModel:
     """:func:`parse_urdf` of a file (cached per path: the model is read-only)."""
     path = Path(path)

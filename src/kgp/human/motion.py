@@ -24,7 +24,6 @@ from kgp._read import MAX_MOTION_CSV_BYTES, read_bounded_text
 from kgp.errors import MotionError
 from kgp.formats import MOTION_COLUMNS
 
-
 #: Most samples :func:`kgp.human.synthesize_motion` makes (``kgp human new``): kgp writes about 200 bytes a
 #: sample, so every motion it writes reads back within :data:`kgp._read.MAX_MOTION_CSV_BYTES`.
 MAX_MOTION_SAMPLES = 1_000_000

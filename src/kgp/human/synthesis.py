@@ -18,7 +18,7 @@ import numpy as np
 from kgp.arm import HumanArm
 from kgp.errors import MotionError
 from kgp.human.motion import HumanMotion
-from kgp.human.poses import facing_direction, arm_poses, minimum_jerk
+from kgp.human.poses import arm_poses, facing_direction, minimum_jerk
 from kgp.robot import get_robot
 
 if TYPE_CHECKING:
@@ -94,7 +94,7 @@ class _Surroundings:
     halves: np.ndarray  # (K, 3)
 
     @classmethod
-    def of(cls, workspace: Workspace) -> "_Surroundings":
+    def of(cls, workspace: Workspace) -> _Surroundings:
         boxes = workspace.obstacles
         return cls(
             floor=table_top(workspace),

@@ -12,7 +12,15 @@ if-chain); ``paper`` is the paper's network, the others are measured in docs/mod
 - :mod:`~kgp.model.checkpoint`: ``kgp-model/1`` files: :func:`save_checkpoint`, :func:`load_checkpoint`, :func:`load_model`.
 """
 
-from kgp.model.checkpoint import MAX_HIDDEN, MAX_LAYERS, load_checkpoint, load_model, model_from_checkpoint, save_checkpoint, sha256_file
+from kgp.model.checkpoint import (
+    MAX_HIDDEN,
+    MAX_LAYERS,
+    load_checkpoint,
+    load_model,
+    model_from_checkpoint,
+    save_checkpoint,
+    sha256_file,
+)
 from kgp.model.config import ModelConfig
 from kgp.model.layers import GraphConvolution, straight_step
 from kgp.model.net import KGNet

@@ -89,7 +89,7 @@ def import_scene(scene_path: str | os.PathLike, robot: str, base: str, name: str
     Raises:
         SceneError: one line naming the file, the object and what is wrong.
     """
-    from kgp.robot import get_robot  # noqa: PLC0415
+    from kgp.robot import get_robot
 
     model = get_robot(robot)  # a refused URDF: its own one line
     pose = parse_base(base)
@@ -104,13 +104,13 @@ def import_scene(scene_path: str | os.PathLike, robot: str, base: str, name: str
         raise SceneError(f"{scene_path}: {exc}") from None
     notes = list(notes)
     if tool is not None:
-        from kgp.tool import get_tool  # noqa: PLC0415
+        from kgp.tool import get_tool
 
         notes += [f"--tool {tool} replaces the attached object(s) {', '.join(ids)}"] if ids else []
         carried = get_tool(tool)
     if srdf is not None:
-        from kgp.geometry.urdf import read_urdf  # noqa: PLC0415
-        from kgp.moveit.srdf import read_srdf, robot_pairs  # noqa: PLC0415
+        from kgp.geometry.urdf import read_urdf
+        from kgp.moveit.srdf import read_srdf, robot_pairs
 
         kept, dropped = robot_pairs(read_srdf(srdf), read_urdf(model.urdf_path, strict=False).links)
         pairs += kept

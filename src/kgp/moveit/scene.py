@@ -9,7 +9,16 @@ from typing import Any
 import numpy as np
 
 from kgp.errors import InputError, SceneError, shown
-from kgp.moveit.fields import pose_matrix, read_field, read_list, read_mapping, read_number, read_rotation, read_vector, transform_matrix
+from kgp.moveit.fields import (
+    pose_matrix,
+    read_field,
+    read_list,
+    read_mapping,
+    read_number,
+    read_rotation,
+    read_vector,
+    transform_matrix,
+)
 from kgp.rotations import matrix_rpy
 from kgp.workspace import NAME_PATTERN, Box, Cylinder, Obstacle, Sphere
 

@@ -20,11 +20,11 @@ import logging
 import math
 import os
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from importlib import resources
 from pathlib import Path
-from typing import Callable, Iterable
 
 from kgp._io import output_lock
 from kgp.collision import CollisionChecker
@@ -234,7 +234,7 @@ def _remove_if_empty(out: Path) -> None:
     try:
         if out.exists() and not journal_path(out).exists() and len(read_dataset(out)) == 0:
             out.unlink()
-    except Exception:  # noqa: BLE001 - cleanup must not hide the error being raised
+    except Exception:  # cleanup must not hide the error being raised
         log.debug("could not check %s for removal", out, exc_info=True)
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import collections
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 from kgp.oracle.dataset import OracleRecord, OracleSettings
 from kgp.oracle.human import OracleMotion

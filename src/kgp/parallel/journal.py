@@ -16,8 +16,9 @@ from __future__ import annotations
 import json
 import logging
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any, Callable, TypeVar
+from typing import IO, Any, TypeVar
 
 from kgp._io import atomic_write_text
 from kgp._read import require_regular
@@ -129,7 +130,7 @@ class JournalWriter:
         self.close()
         self.path.unlink(missing_ok=True)
 
-    def __enter__(self) -> "JournalWriter":
+    def __enter__(self) -> JournalWriter:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -23,7 +23,8 @@ import os
 import queue
 import signal
 import uuid
-from typing import Any, Callable, Iterable, Iterator, Protocol
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any, Protocol
 
 from kgp.errors import InputError, KgpError
 
@@ -89,7 +90,7 @@ def open_workers(setup: Setup, payload: Any, jobs: int = 0, tasks: int | None = 
 
 def _one_core() -> None:
     """Keep a worker to one core: the fast checker's threads would fight the other workers."""
-    from kgp.geometry.scene import set_threads  # noqa: PLC0415 - numba loads with the checker anyway
+    from kgp.geometry.scene import set_threads  # numba loads with the checker anyway
 
     set_threads(1)
 
@@ -181,7 +182,7 @@ def _ray_task(run: str, payload_ref: list, setup: Setup, function: Callable[[Any
     """Ray task body: set this worker process up for ``run`` (once), then run ``function(item)``."""
     global _ray_run
     if _ray_run != run:
-        import ray  # noqa: PLC0415
+        import ray
 
         _one_core()  # each task holds one CPU of the cluster
         setup(ray.get(payload_ref[0]), True)
@@ -194,7 +195,7 @@ class RayWorkers:
 
     def __init__(self, setup: Setup, payload: Any, address: str) -> None:
         try:
-            import ray  # noqa: PLC0415
+            import ray
         except ImportError:
             raise InputError("--ray needs the optional Ray extra: pip install 'kgp[ray]'") from None
         self._ray = ray

@@ -3,14 +3,14 @@ OMPL planners, all behind one interface (:class:`~kgp.planning.result.Planner`),
 one result type (:class:`~kgp.planning.result.PlanResult`) and one registry
 (:mod:`kgp.planner.registry`, which loads torch: imported on first use)."""
 
-from kgp.planning.result import PlanResult, Planner, PlanStatus
+from kgp.planning.result import Planner, PlanResult, PlanStatus
 
 __all__ = ["PlanResult", "PlanStatus", "Planner", "make_planner", "needs_model", "planner_names"]
 
 
 def __getattr__(name: str):
     if name in ("make_planner", "needs_model", "planner_names"):
-        from kgp.planner import registry  # noqa: PLC0415
+        from kgp.planner import registry
 
         return getattr(registry, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

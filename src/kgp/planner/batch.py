@@ -11,8 +11,9 @@ the same paths with any number of workers (for the planners whose paths a seed f
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ class BatchSettings:
     resolution: float = DEFAULT_RESOLUTION
 
     def __post_init__(self) -> None:
-        from kgp.planner.registry import entry  # noqa: PLC0415 - the registry imports every planner
+        from kgp.planner.registry import entry  # the registry imports every planner
 
         entry(self.planner)  # an unknown name: InputError listing the allowed ones
         if not (self.time_limit > 0 and math.isfinite(self.time_limit)):
@@ -106,9 +107,9 @@ _worker: tuple | None = None
 def _setup(payload: tuple[Workspace, BatchSettings], pooled: bool) -> None:
     """A worker's checker (kept by :mod:`kgp.parallel.checkers`), network and planner, its kernels loaded."""
     global _worker
-    from kgp.planner.models import resolve_model  # noqa: PLC0415
-    from kgp.planner.registry import make_planner, needs_model  # noqa: PLC0415
-    from kgp.planner.warm import warm_up  # noqa: PLC0415
+    from kgp.planner.models import resolve_model
+    from kgp.planner.registry import make_planner, needs_model
+    from kgp.planner.warm import warm_up
 
     workspace, settings = payload
     checker = worker_checker(workspace, settings.resolution, settings.backend, settings.motion_check)

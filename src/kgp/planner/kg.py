@@ -34,8 +34,9 @@ problems, kg-hybrid 100% either way); with the earlier imitation-only model
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar, Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 

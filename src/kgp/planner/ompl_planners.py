@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -12,6 +12,7 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planning import ompl
 from kgp.planning.result import PlanResult
+
 
 @dataclass(frozen=True)
 class OmplOptions:

@@ -9,12 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from kgp._io import atomic_write_text
-from kgp._read import MAX_PATH_JSON_BYTES, read_bounded_text
 from kgp._json import json_number
+from kgp._read import MAX_PATH_JSON_BYTES, read_bounded_text
 from kgp.errors import ConfigurationError, FormatError, shown
 from kgp.formats import PATH_FORMAT
 from kgp.planning.result import PlanResult
-
 
 #: Most waypoints a path file may hold; planned paths have tens (every waypoint is also a
 #: trajectory sample, so a path longer than this could not be timed anyway).

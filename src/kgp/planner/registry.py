@@ -15,8 +15,9 @@ One simplify default for every family: a planner returns its path as it found it
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from kgp.errors import InputError
 from kgp.planner import catalog, hybrid, kg, kg_fast

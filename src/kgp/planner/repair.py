@@ -30,8 +30,8 @@ import torch
 from numba import njit
 
 from kgp.clearance import self_penetration_of, sphere_centres, sphere_model, sphere_radii
-from kgp.distances import CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance
 from kgp.collision import CollisionChecker
+from kgp.distances import CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance
 from kgp.errors import InputError
 
 

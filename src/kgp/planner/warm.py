@@ -28,7 +28,7 @@ def warm_up(checker: CollisionChecker, model=None) -> CollisionChecker:
     checker.is_motion_valid(q[0], q[1])
     checker.is_motion_valid_batch(q, q[::-1])
     if checker.kernel_scene() is not None:  # rrtconnect-fast's search kernel
-        from kgp.planner.rrtconnect import search  # noqa: PLC0415
+        from kgp.planner.rrtconnect import search
 
         search(checker, q[0], q[1], 1.0, iterations=1)
     if model is not None:
@@ -38,7 +38,7 @@ def warm_up(checker: CollisionChecker, model=None) -> CollisionChecker:
             model.predict(q, q, corners, human=np.zeros((humans, 3)))
         else:
             model.predict(q, q, corners)
-        from kgp.planner.repair import Projector, RepairOptions  # noqa: PLC0415
+        from kgp.planner.repair import Projector, RepairOptions
 
         try:  # the repair's kernels; a robot the repair refuses never gets a repairing planner
             Projector(checker, RepairOptions()).penalty_and_gradient(q)

@@ -9,6 +9,6 @@
 Nothing here imports :mod:`kgp.oracle`, :mod:`kgp.planner` or :mod:`kgp.bench`.
 """
 
-from kgp.planning.result import PlanResult, PlanStatus, Planner, settle, validate_path
+from kgp.planning.result import Planner, PlanResult, PlanStatus, settle, validate_path
 
 __all__ = ["PlanResult", "PlanStatus", "Planner", "settle", "validate_path"]

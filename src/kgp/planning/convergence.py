@@ -81,7 +81,7 @@ class Convergence:
         """``REL:WINDOW`` exactly (shortest round-tripping floats): what files store and :func:`parse_convergence` reads."""
         return f"{self.rel!r}:{self.window_s!r}"
 
-    def watch(self) -> "ConvergenceWatch":
+    def watch(self) -> ConvergenceWatch:
         """A fresh watch for one solve."""
         return ConvergenceWatch(self)
 

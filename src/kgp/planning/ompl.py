@@ -25,8 +25,8 @@ from __future__ import annotations
 import logging
 import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -54,7 +54,9 @@ def _log_level(ou):
 def import_ompl():
     """Import OMPL once, with its console logging off (:func:`_log_level`)."""
     global _ompl_ready
-    from ompl import base as ob, geometric as og, util as ou  # noqa: PLC0415 - heavy, optional at import
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou  # heavy, optional at import
 
     if not _ompl_ready:
         ou.setLogLevel(_log_level(ou))
@@ -70,7 +72,7 @@ def seed_ompl(seed: int) -> None:
     global _seeded
     if _seeded:
         return
-    from ompl import util as ou  # noqa: PLC0415 - heavy, optional at import
+    from ompl import util as ou
 
     import_ompl()
     ou.setLogLevel(ou.LogLevel.LOG_NONE)  # a second seed in one process would log an error; it is harmless

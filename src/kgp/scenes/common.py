@@ -46,7 +46,7 @@ class Mount:
         object.__setattr__(self, "height", float(self.height))
 
     @classmethod
-    def parse(cls, text: str) -> "Mount":
+    def parse(cls, text: str) -> Mount:
         """``table``, ``pedestal``, ``table:H`` or ``pedestal:H`` (H: base above the floor [m])."""
         kind, _, height = str(text).partition(":")
         if not height:
@@ -58,7 +58,7 @@ class Mount:
         return cls(kind, value)
 
     @classmethod
-    def draw(cls, rng: np.random.Generator, kinds: tuple[str, ...] = MOUNT_KINDS) -> "Mount":
+    def draw(cls, rng: np.random.Generator, kinds: tuple[str, ...] = MOUNT_KINDS) -> Mount:
         return cls(kinds[int(rng.integers(len(kinds)))], round(float(rng.uniform(*MOUNT_HEIGHTS)), 3))
 
     @property
@@ -83,7 +83,7 @@ class Frame:
     yaw: float
 
     @classmethod
-    def facing(cls, distance: float, azimuth: float, turn: float, z: float = 0.0) -> "Frame":
+    def facing(cls, distance: float, azimuth: float, turn: float, z: float = 0.0) -> Frame:
         """``distance`` [m] from the base at ``azimuth`` [rad], facing the base, then turned by ``turn`` [rad]."""
         return cls((distance * math.cos(azimuth), distance * math.sin(azimuth), z), azimuth + turn)
 

@@ -52,7 +52,7 @@ class Limits:
 
     @classmethod
     def of(cls, robot: Robot, velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
-           jerk: float | None = None) -> "Limits":
+           jerk: float | None = None) -> Limits:
         """``robot``'s limits scaled by ``velocity_scale`` and ``acceleration_scale``.
 
         ``jerk`` [rad/s^3] is not scaled (robot makers publish none; it is the
@@ -77,7 +77,7 @@ class Limits:
 
     @classmethod
     def ur5e(cls, velocity_scale: float = 1.0, acceleration_scale: float = 1.0,
-             jerk: float | None = None) -> "Limits":
+             jerk: float | None = None) -> Limits:
         """:meth:`of` the UR5e (its datasheet's pi rad/s, 5 rad/s^2), named so: a caller that times a
         known UR5e motion (tests, tools) says so; the library times the path's robot."""
         return cls.of(UR5E, velocity_scale, acceleration_scale, jerk)

@@ -46,7 +46,7 @@ class PathLimits:
     jerk: float  # inf: no jerk limit
 
     @classmethod
-    def of(cls, d: np.ndarray, limits: Limits) -> "PathLimits":
+    def of(cls, d: np.ndarray, limits: Limits) -> PathLimits:
         moving = np.abs(d)
         moving = np.where(moving > 0.0, moving, np.nan)  # a joint that does not move imposes nothing
         with np.errstate(over="ignore"):

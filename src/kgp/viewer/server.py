@@ -138,7 +138,7 @@ def serve(workspace: Workspace, motion: ViewMotion | None, port: int, seconds: f
         server.stop()
 
 
-def _populate(server, workspace: Workspace, shapes: RobotShapes, motion: ViewMotion | None) -> "Player":
+def _populate(server, workspace: Workspace, shapes: RobotShapes, motion: ViewMotion | None) -> Player:
     """Draw the scene and the motion's ghosts and trace; the GUI; the camera looking at the robot."""
     from kgp.camera import frame_camera, robot_points
 

@@ -7,12 +7,20 @@ keys duplicate benchmark rows, a NaN start crashes a planner.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from kgp.errors import FormatError, InputError, shown
-from kgp.formats import ORACLE_HUMAN, ORACLE_HUMAN_ARRAYS, ORACLE_HUMAN_TIME, ORACLE_PATH_KEYS, ORACLE_PATHS, ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS
+from kgp.formats import (
+    ORACLE_HUMAN,
+    ORACLE_HUMAN_ARRAYS,
+    ORACLE_HUMAN_TIME,
+    ORACLE_PATH_KEYS,
+    ORACLE_PATHS,
+    ORACLE_PROBLEM_ARRAYS,
+    ORACLE_PROBLEMS,
+)
 from kgp.oracle.dataset.records import OracleDataset
 from kgp.oracle.dataset.settings import OracleSettings
 
@@ -55,7 +63,7 @@ def check_dataset(dataset: OracleDataset, source: str) -> None:
 
 def _check_settings(s: OracleSettings, source: str, bad: Callable[[str], FormatError]):
     """The root attributes' ranges; returns the robot they name."""
-    from kgp.robot import get_robot  # noqa: PLC0415
+    from kgp.robot import get_robot
 
     if not (isinstance(s.time_limit_s, float) and 0 < s.time_limit_s <= 3600):
         raise bad(f"time_limit_s is {shown(s.time_limit_s)}, expected a number in (0, 3600] s")

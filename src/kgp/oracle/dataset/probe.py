@@ -7,8 +7,8 @@ only a child process can be stopped then (:func:`probe`).
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from kgp.errors import FormatError
 
@@ -46,10 +46,10 @@ def probe(path: Path, read: Callable[[Path], object]) -> None:
     may crash or deadlock on a lock another thread held, so it starts a fresh
     interpreter that only reads the file with h5py (about 0.3 s).
     """
-    import signal  # noqa: PLC0415
-    import subprocess  # noqa: PLC0415
-    import sys  # noqa: PLC0415
-    import time  # noqa: PLC0415
+    import signal
+    import subprocess
+    import sys
+    import time
 
     deadline = float(os.environ.get("KGP_HDF5_DEADLINE_S", READ_DEADLINE_S)) + path.stat().st_size / 50e6
     try:

@@ -14,10 +14,23 @@ import numpy as np
 
 from kgp._read import require_regular
 from kgp.errors import FormatError, shown
-from kgp.formats import (ORACLE_FORMAT, ORACLE_HUMAN_ARRAYS, ORACLE_MOTION, ORACLE_MOTION_JOINTS, ORACLE_MOTION_SHA256,
-                         ORACLE_MOTION_SOURCE, ORACLE_MOTION_TIMES, ORACLE_PATH_KEYS, ORACLE_PATHS,
-                         ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS, ORACLE_ROUNDS, ORACLE_WORKSPACE_INDEX, ORACLE_WORKSPACE_YAML,
-                         ORACLE_WORKSPACES)
+from kgp.formats import (
+    ORACLE_FORMAT,
+    ORACLE_HUMAN_ARRAYS,
+    ORACLE_MOTION,
+    ORACLE_MOTION_JOINTS,
+    ORACLE_MOTION_SHA256,
+    ORACLE_MOTION_SOURCE,
+    ORACLE_MOTION_TIMES,
+    ORACLE_PATH_KEYS,
+    ORACLE_PATHS,
+    ORACLE_PROBLEM_ARRAYS,
+    ORACLE_PROBLEMS,
+    ORACLE_ROUNDS,
+    ORACLE_WORKSPACE_INDEX,
+    ORACLE_WORKSPACE_YAML,
+    ORACLE_WORKSPACES,
+)
 from kgp.human import HumanMotion
 from kgp.oracle.dataset.invariants import check_dataset
 from kgp.oracle.dataset.probe import probe
@@ -38,7 +51,7 @@ def read_dataset(path: str | os.PathLike) -> OracleDataset:
 
 
 def _read_dataset(path: Path) -> OracleDataset:
-    import h5py  # noqa: PLC0415
+    import h5py
 
     try:
         handle = h5py.File(path, "r")
@@ -113,7 +126,7 @@ def _array(group, key: str, kind: str, path: Path) -> np.ndarray:
 
 def _check_sizes(f, path: Path) -> None:
     """Refuse a file whose datasets claim more bytes than it holds (a damaged shape would make the reader allocate them)."""
-    import h5py  # noqa: PLC0415
+    import h5py
 
     budget = path.stat().st_size + (1 << 20)
     found: list[str] = []

@@ -4,8 +4,9 @@ as arrays (:class:`OracleDataset`), and :func:`build_dataset` from records."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -73,7 +74,7 @@ class OracleRecord:
         return out
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> "OracleRecord":
+    def from_json(cls, data: dict[str, Any]) -> OracleRecord:
         return cls(
             workspace=str(data["workspace"]),
             index=int(data["index"]),

@@ -65,7 +65,7 @@ class OracleSettings:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
-    def from_attrs(cls, attrs: dict[str, Any], source: str) -> "OracleSettings":
+    def from_attrs(cls, attrs: dict[str, Any], source: str) -> OracleSettings:
         values = {}
         for f in fields(cls):
             if f.name == "checker" and f.name not in attrs:
@@ -89,7 +89,7 @@ class OracleSettings:
         except ConvergenceError as error:
             raise FormatError(f"{source}: root attribute 'converge': {error}") from None
 
-    def check_same(self, other: "OracleSettings", source: str) -> None:
+    def check_same(self, other: OracleSettings, source: str) -> None:
         """Raise SettingsMismatchError naming every setting where ``other`` (now) differs from self (file)."""
         diffs = []
         for f in fields(self):

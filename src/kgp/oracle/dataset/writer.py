@@ -9,16 +9,28 @@ import numpy as np
 
 from kgp import __version__
 from kgp._io import atomic_path
-from kgp.formats import (ORACLE_FORMAT, ORACLE_HUMAN_ARRAYS, ORACLE_MOTION, ORACLE_MOTION_JOINTS, ORACLE_MOTION_SHA256,
-                         ORACLE_MOTION_SOURCE, ORACLE_MOTION_TIMES, ORACLE_PATH_KEYS, ORACLE_PATHS,
-                         ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS, ORACLE_WORKSPACE_INDEX, ORACLE_WORKSPACE_YAML,
-                         ORACLE_WORKSPACES)
+from kgp.formats import (
+    ORACLE_FORMAT,
+    ORACLE_HUMAN_ARRAYS,
+    ORACLE_MOTION,
+    ORACLE_MOTION_JOINTS,
+    ORACLE_MOTION_SHA256,
+    ORACLE_MOTION_SOURCE,
+    ORACLE_MOTION_TIMES,
+    ORACLE_PATH_KEYS,
+    ORACLE_PATHS,
+    ORACLE_PROBLEM_ARRAYS,
+    ORACLE_PROBLEMS,
+    ORACLE_WORKSPACE_INDEX,
+    ORACLE_WORKSPACE_YAML,
+    ORACLE_WORKSPACES,
+)
 from kgp.oracle.dataset.records import DTYPES, OracleDataset
 
 
 def write_dataset(path: str | os.PathLike, dataset: OracleDataset) -> None:
     """Write ``dataset`` to ``path`` as a whole, atomically (old file or new, never half)."""
-    import h5py  # noqa: PLC0415
+    import h5py
 
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
@@ -53,7 +65,7 @@ def write_dataset(path: str | os.PathLike, dataset: OracleDataset) -> None:
 
 def _store(group, key: str, values, kind: str) -> None:
     """``values`` as the dataset ``key`` of ``group``: UTF-8 strings, int64 or float64 (``kind``)."""
-    import h5py  # noqa: PLC0415
+    import h5py
 
     if kind == "text":
         group.create_dataset(key, data=np.asarray(values, dtype=object), dtype=h5py.string_dtype())
