@@ -7,8 +7,8 @@ the dynamic cell (dynamic/ws01-worker.yaml) gets ``--n`` configurations
 spread over ``--poses`` poses of the worker's arm from its motion CSV; the two
 cells with cylinders and spheres (docs/results/round/*-round.yaml, written by
 tools/round_obstacles.py) ``--n`` each; then the hand-built contact cases
-(kgp.backends.cases). ``--only`` runs some of these sets. Differences are classed as in
-kgp.backends.agreement (surface: within 0.1 mm of an exact surface;
+(kgp.agreement.cases). ``--only`` runs some of these sets. Differences are classed as in
+kgp.agreement (surface: within 0.1 mm of an exact surface;
 rounding: pybullet's 1 mm collision margin; history: pybullet's answer
 depended on the state checked before it; outside: anything else). The exit
 status is 1 if any difference is ``outside``.
@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp.backends.agreement import Agreement, compare
-from kgp.backends.cases import contact_cases
+from kgp.agreement import Agreement, compare
+from kgp.agreement.cases import contact_cases
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
 from kgp.workspace import load_workspace

@@ -23,7 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from kgp.backends import BACKENDS, DEFAULT_BACKEND, make_backend
+from kgp.backends import BACKENDS, DEFAULT_BACKEND, REGISTRY, backend_class, certified_backends, make_backend
 from kgp.backends.bullet import add_box, load_robot
 from kgp.errors import InputError, WorkspaceError
 from kgp.robot import Robot, get_robot
@@ -66,10 +66,12 @@ def _bisection_order(n: int) -> np.ndarray:
 
 
 def check_motion_check(motion_check: str, backend: str) -> str:
-    """``motion_check`` if the ``backend`` offers it, else InputError saying what is allowed."""
-    if motion_check not in MOTION_CHECKS or (motion_check == "certified" and backend != "fast"):
+    """``motion_check`` if the ``backend`` offers it (``certified``: :attr:`kgp.backends.Backend.certified`),
+    else InputError saying what is allowed."""
+    if motion_check not in MOTION_CHECKS or (
+            motion_check == "certified" and (backend not in REGISTRY or not backend_class(backend).certified)):
         raise InputError(f"motion check {motion_check!r} with the {backend!r} checker; allowed: sampled, "
-                         "or certified with the fast checker")
+                         f"or certified with the {' or '.join(certified_backends())} checker")
     return motion_check
 
 
@@ -136,9 +138,11 @@ class CollisionChecker:
         # a backend's whole-motion kernel (limits and step count inside it: OMPL asks one motion per call,
         # and the checks in Python cost as much as a short motion's states)
         self._limits = np.stack([self.robot.lower, self.robot.upper]).astype(float)
-        self._motion_kernel = getattr(self._backend, "motion_one", None) if self.motion_check == "sampled" else None
-        self._batch_kernel = getattr(self._backend, "free_within", None)  # limits checked with the states
-        self._state_kernel = getattr(self._backend, "free_one", None)
+        self._kernels = self._backend.kernels()  # None: the backend has none, its free() answers
+        sampled = self._kernels is not None and self.motion_check == "sampled"
+        self._motion_kernel = self._kernels.motion_one if sampled else None
+        self._batch_kernel = None if self._kernels is None else self._kernels.free_within  # limits checked with the states
+        self._state_kernel = None if self._kernels is None else self._kernels.free_one
         try:
             self._check_base()
         except WorkspaceError:
@@ -209,9 +213,7 @@ class CollisionChecker:
         """Load every compiled kernel this checker's backend may call (seconds the first time after an
         install, while numba compiles them; ~0.1 s from its disk cache), so that the first timed query
         does not pay for it. Counts no checks; returns this checker."""
-        warm = getattr(self._backend, "warm_up", None)
-        if warm is not None:
-            warm(self._limits, self.resolution, self.motion_check == "certified")
+        self._backend.warm_up(self._limits, self.resolution, self.motion_check == "certified")
         return self
 
     def kernel_scene(self) -> tuple | None:
@@ -219,13 +221,16 @@ class CollisionChecker:
         the configurations, :mod:`kgp.geometry.kernels`), for compiled code that checks states and motions as
         this checker does (:mod:`kgp.planner.rrtconnect`); None for a backend without kernels (pybullet) or
         ``certified`` motion checks. Checks made with it are not counted in ``checks`` unless the caller adds them."""
-        packed = getattr(self._backend, "packed", None)
-        return None if packed is None or self.motion_check != "sampled" else packed(self._arm_pose)
+        if self._kernels is None or self.motion_check != "sampled":
+            return None
+        return self._kernels.packed(self._arm_pose)
 
     def kernel_levers(self) -> np.ndarray:
         """With :meth:`kernel_scene`: how far [m] any point of each of its capsules can move per radian of each joint,
         (C, dof) (a bound along the kinematic chain), to prove stretches of a motion free."""
-        return self._backend.levers()
+        if self._kernels is None:
+            raise InputError(f"the {self.backend} checker has no compiled kernels; their levers need the fast checker")
+        return self._kernels.levers()
 
     # -- single configurations ---------------------------------------------------
     def _within(self, q: np.ndarray) -> bool:

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kgp.backends.agreement import BAND, compare
-from kgp.backends.cases import contact_cases
+from kgp.agreement import BAND, compare
+from kgp.agreement.cases import contact_cases
 from kgp.collision import CollisionChecker, interpolate
 from kgp.human import read_motion_csv
 from kgp.workspace import Box, Workspace, load_workspace

@@ -1,14 +1,14 @@
 """The fast backend against pybullet among cylinders and spheres: random configurations, motions, shapes at
 the limits, and how deep a round obstacle cuts into the robot's base. The hand-built contacts (touching,
 1 mm apart, 1 mm inside; a cylinder's side, flat face, rim, a rotated cylinder, a sphere) are cases of
-kgp.backends.cases, run by test_agreement.py."""
+kgp.agreement.cases, run by test_agreement.py."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from kgp.backends.agreement import BAND, compare
+from kgp.agreement import BAND, compare
 from kgp.collision import interpolate
 from kgp.errors import WorkspaceError
 from kgp.workspace import Cylinder, Sphere, Workspace

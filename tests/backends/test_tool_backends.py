@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kgp.backends.agreement import compare
+from kgp.agreement import compare
 from kgp.robot import UR5E
 from kgp.rotations import matrix_rpy
 from kgp.scenes import TABLE

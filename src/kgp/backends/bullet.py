@@ -14,6 +14,7 @@ import numpy as np
 
 from kgp._quiet import import_pybullet, quiet
 from kgp.backends.model import CollisionModel, collision_model
+from kgp.errors import InputError
 from kgp.robot import Robot
 from kgp.workspace import Obstacle, Workspace
 
@@ -71,6 +72,7 @@ class PybulletBackend:
     """The reference backend; one pybullet query per configuration."""
 
     name = "pybullet"
+    certified = False  # pybullet's contacts carry no exact distance to advance by
 
     def __init__(self, workspace: Workspace, robot: Robot, model: CollisionModel | None = None) -> None:
         self.workspace = workspace
@@ -119,6 +121,16 @@ class PybulletBackend:
             except Exception:  # noqa: BLE001 - already gone at interpreter exit
                 pass
             self._client = None
+
+    def kernels(self) -> None:
+        """None: no compiled one-call checks; the checker asks :meth:`free` and :meth:`motions_free`."""
+        return None
+
+    def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
+        """Nothing to compile."""
+
+    def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        raise InputError("the pybullet checker offers no certified motion check; use --checker fast")
 
     def base_depths(self) -> list[tuple[str, float]]:
         out = []

@@ -32,9 +32,11 @@ def arm_segments(arm, joints) -> np.ndarray:
 
 
 class FastBackend:
-    """The default backend; every state costs well under a microsecond."""
+    """The default backend; every state costs well under a microsecond. Its own :class:`~kgp.backends.Kernels`,
+    and certified motion checks."""
 
     name = "fast"
+    certified = True
 
     def __init__(self, workspace: Workspace, robot: Robot, model: CollisionModel | None = None) -> None:
         self.workspace = workspace
@@ -69,6 +71,10 @@ class FastBackend:
 
     def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
         self.scene.warm_up(limits, resolution, certified)
+
+    def kernels(self) -> "FastBackend":
+        """This backend: it is its own compiled one-call checks (:class:`kgp.backends.Kernels`)."""
+        return self
 
     def free_one(self, q: np.ndarray, limits: np.ndarray, pose: np.ndarray | None = None) -> int:
         return self.scene.free_one(q, limits, self.arm_capsules(pose))

@@ -137,7 +137,7 @@ class Scene:
             obstacle is shrunk by ``margin`` and swept by a ball of that radius (same faces,
             rounded edges), a sphere stays exact, the root's static cylinder is swept by the
             ball (1 mm larger all round for pybullet's 0.001 m). 0 (the default) gives the exact shapes;
-            :mod:`kgp.backends.agreement` uses pybullet's to explain where the two
+            :mod:`kgp.agreement` uses pybullet's to explain where the two
             backends differ.
         allowed: pairs of link indices (each sorted) whose shapes are not tested against each other
             (a workspace's allowed collisions, a tool and the link it is bolted to).
