@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -43,7 +43,7 @@ BASE_PENETRATION_TOLERANCE = 0.001
 MOTION_CHECKS = ("sampled", "certified")
 
 
-@lru_cache(maxsize=None)  # n <= 2 pi / resolution distinct values: a few hundred small arrays
+@cache  # n <= 2 pi / resolution distinct values: a few hundred small arrays
 def _bisection_order(n: int) -> np.ndarray:
     """Indices 1..n ordered coarse-to-fine (n first, then midpoints), to find collisions early."""
     order = [n]
@@ -171,7 +171,7 @@ class CollisionChecker:
         pose.setflags(write=False)
         return pose
 
-    def with_human(self, joints) -> "CollisionChecker":
+    def with_human(self, joints) -> CollisionChecker:
         """This checker with the worker's arm at ``joints`` (4, 3) [m] (shoulder, elbow, wrist, hand), or with
         no arm (None): a view that shares the backend (valid while this checker is open) and counts its own
         ``checks`` from 0. Nothing of this checker changes. WorkspaceError for a pose in a workspace without
@@ -191,7 +191,7 @@ class CollisionChecker:
         if self._backend is not None and self._owner:
             self._backend.close()
 
-    def __enter__(self) -> "CollisionChecker":
+    def __enter__(self) -> CollisionChecker:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -209,7 +209,7 @@ class CollisionChecker:
                     f"at most {BASE_PENETRATION_TOLERANCE * 1000:.0f} mm (the base resting on it) is allowed"
                 )
 
-    def warm_up(self) -> "CollisionChecker":
+    def warm_up(self) -> CollisionChecker:
         """Load every compiled kernel this checker's backend may call (seconds the first time after an
         install, while numba compiles them; ~0.1 s from its disk cache), so that the first timed query
         does not pay for it. Counts no checks; returns this checker."""

@@ -51,9 +51,9 @@ def test_every_backend_implements_the_whole_protocol(name):
 def test_each_backend_declares_what_it_offers(make_workspace):
     workspace = make_workspace()
     with CollisionChecker(workspace, backend="fast") as fast, CollisionChecker(workspace, backend="pybullet") as bullet:
-        kernels = fast._backend.kernels()  # noqa: SLF001 - the declaration itself
+        kernels = fast._backend.kernels()  # the declaration itself
         assert kernels is not None and all(hasattr(kernels, member) for member in _members(Kernels))
-        assert bullet._backend.kernels() is None  # noqa: SLF001
+        assert bullet._backend.kernels() is None
         assert fast.kernel_scene() is not None and bullet.kernel_scene() is None
     assert FastBackend.certified and not PybulletBackend.certified
 

@@ -120,6 +120,6 @@ def make_backend(name: str, workspace, robot) -> Backend:
     """The backend called ``name`` for ``workspace`` (its robot with the workspace's tool and allowed collisions,
     :func:`kgp.backends.model.collision_model`); InputError names the allowed ones."""
     cls = backend_class(name)
-    from kgp.backends.model import collision_model  # noqa: PLC0415
+    from kgp.backends.model import collision_model
 
     return cls(workspace, robot, collision_model(workspace, robot))

@@ -93,7 +93,7 @@ class PybulletBackend:
                                            physicsClientId=self._client)
         self._arm_ids: tuple[int, ...] = ()
         if workspace.human is not None:
-            from kgp.human.bodies import add_arm  # noqa: PLC0415 - only cells with a worker need it
+            from kgp.human.bodies import add_arm  # only cells with a worker need it
 
             self._arm_ids = add_arm(self._client, workspace.human, joints=self._parked_arm())
         self._placed: np.ndarray | None = None  # the arm's pose now: parked (None) or a read-only (4, 3) pose
@@ -109,7 +109,7 @@ class PybulletBackend:
         """Move the arm's bodies to ``joints`` (4, 3) [m] (None: parked) unless they are there already."""
         if not self._arm_ids or (joints is self._placed and (joints is None or not joints.flags.writeable)):
             return
-        from kgp.human.bodies import set_arm_pose  # noqa: PLC0415
+        from kgp.human.bodies import set_arm_pose
 
         set_arm_pose(self._client, self._arm_ids, self._parked_arm() if joints is None else joints)
         self._placed = joints

@@ -72,7 +72,7 @@ class FastBackend:
     def warm_up(self, limits: np.ndarray, resolution: float, certified: bool = False) -> None:
         self.scene.warm_up(limits, resolution, certified)
 
-    def kernels(self) -> "FastBackend":
+    def kernels(self) -> FastBackend:
         """This backend: it is its own compiled one-call checks (:class:`kgp.backends.Kernels`)."""
         return self
 
