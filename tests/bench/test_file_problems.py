@@ -102,6 +102,9 @@ def test_cli_benchmarks_the_folder_and_resumes(folder, tmp_path, capsys):
     capsys.readouterr()
     assert _run(argv) == 0  # resumed: nothing left to plan
     assert "0 run now" in capsys.readouterr().out
+    renamed = ["--time" if arg == "--max-time" else arg for arg in argv]
+    assert _run(renamed) == 0  # --time is the planning budget's name in every command; --max-time its alias here
+    assert "0 run now" in capsys.readouterr().out
     problem(folder, "c", "pcell.yaml", AROUND[1], AROUND[0])  # a changed problem is not mixed in
     assert _run(argv) == 2
     assert "other settings" in capsys.readouterr().err

@@ -54,7 +54,7 @@ def bench(
     planners: Annotated[list[str] | None, typer.Option("--planners", help=f"Planners that need a model (default: all of them: {help_list(needs_model=True)}; none: the baselines only); with --dynamic the rows (default: kg-b kg-hybrid never-replan rrtconnect-replan).")] = None,
     against: Annotated[list[str] | None, typer.Option("--against", help=f"Baselines: {help_list(needs_model=False)}; the anytime ones and bfmt get one row per --margins value (docs/bench.md, 'Planners').")] = None,
     margins: Annotated[list[float] | None, typer.Option("--margins", help="Cost margins of the anytime rows and BFMT* over kg-b's cost (0.1 = 10%).")] = None,
-    max_time: Annotated[float, typer.Option("--max-time", min=0.001, help="Time limit of every row on every problem [s].")] = 8.0,
+    max_time: Annotated[float, typer.Option("--time", "--max-time", min=0.001, help="Planning time limit of every row on every problem [s], as kgp plan's --time (--max-time: the former name, still taken).")] = 8.0,
     reference_time: Annotated[float, typer.Option("--reference-time", min=0.001, help="RRT* time [s] for the reference cost where kg-b and the oracle have none.")] = 8.0,
     model: Annotated[Path | None, typer.Option("--model", help="Model checkpoint (default: the shipped one).")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: bench, or bench-dynamic with --dynamic); rerunning the same static command resumes it.")] = None,
