@@ -44,8 +44,9 @@ MAX_TRIES = 100_000
 
 
 @dataclass(frozen=True, eq=False)
-class Problem:
-    """One planning query.
+class OracleProblem:
+    """One generated oracle query: where it came from (its seed, its split) and what it asks. A query as a
+    file, posed in a workspace value, is :class:`kgp.problem.Problem`.
 
     Attributes:
         workspace: workspace name.
@@ -138,7 +139,7 @@ def make_problem(
     roadmap: Roadmap | None = None,
     motion: HumanMotion | None = None,
     queries: str = "uniform",
-) -> Problem:
+) -> OracleProblem:
     """Problem ``index`` of the workspace at ``workspace_index`` (the checker's) for run ``seed``.
 
     The oracle passes ``problem_roadmap(checker, seed)``; without a roadmap the
@@ -155,7 +156,7 @@ def make_problem(
         checker = checker.with_human(pose)
     draw = task_pair if is_task_query(queries, index) else sample_pair
     start, goal = draw(checker, np.random.default_rng(own_seed), allow_trivial, roadmap)
-    return Problem(
+    return OracleProblem(
         workspace=checker.workspace.name,
         workspace_index=workspace_index,
         index=index,

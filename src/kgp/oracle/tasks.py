@@ -3,7 +3,7 @@
 Workers are set up once per process with the run's workspaces, settings and
 motion (:func:`setup_worker`, through :mod:`kgp.parallel.pool`); a task then carries
 only its item: ``(workspace position, problem indices)`` to generate, or a
-:class:`~kgp.oracle.problems.Problem` to plan. Checkers come from the worker's cache
+:class:`~kgp.oracle.problems.OracleProblem` to plan. Checkers come from the worker's cache
 (:func:`kgp.parallel.checkers.worker_checker`).
 """
 
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from kgp.oracle.dataset import OracleRecord, OracleSettings
 from kgp.oracle.human import OracleMotion
-from kgp.oracle.problems import Problem, make_problem, problem_roadmap
+from kgp.oracle.problems import OracleProblem, make_problem, problem_roadmap
 from kgp.parallel.checkers import worker_checker
 from kgp.parallel.pool import Workers, window
 from kgp.planning.ompl import plan_ompl
@@ -56,7 +56,7 @@ def _payload() -> WorkerPayload:
     return _run
 
 
-def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
+def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[OracleProblem]:
     """Worker task: the problems ``indices`` of workspace number ``workspace_index``.
 
     Each workspace's roadmap is built once here, not once per problem.
@@ -71,7 +71,7 @@ def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[Problem]:
             for i in indices]
 
 
-def solve_problem(problem: Problem) -> Outcome:
+def solve_problem(problem: OracleProblem) -> Outcome:
     """Worker task: plan ``problem`` with the run's oracle settings."""
     run = _payload()
     settings = run.settings
@@ -110,7 +110,7 @@ def schedule(workers: Workers, pending: dict[int, list[int]]) -> Iterator[Outcom
     """
     generate = [(w, tuple(indices)) for w, indices in pending.items()]
     generate.reverse()
-    problems: collections.deque[Problem] = collections.deque()
+    problems: collections.deque[OracleProblem] = collections.deque()
     limit = window(workers)
     in_flight = generating = 0
     while generate or problems or in_flight:
