@@ -124,7 +124,7 @@ def test_arm_poses_keep_lengths_for_any_hand(rng, cell):
 
 
 def test_natural_swivel_puts_the_elbow_below_the_shoulder_hand_line(motions):
-    for arm, motion in motions.values():
+    for _arm, motion in motions.values():
         shoulder, elbow, hand = motion.joints[:, 0], motion.joints[:, 1], motion.joints[:, 3]
         s = np.sum((elbow - shoulder) * (hand - shoulder), axis=1) / np.sum((hand - shoulder) ** 2, axis=1)
         on_line = shoulder + s[:, None] * (hand - shoulder)

@@ -37,7 +37,7 @@ def test_capsule_poses_follow_the_checker():
     q = np.array([0.3, -1.2, 1.1, -0.5, 0.4, 0.2])
     centres, orientations = shapes.poses(q)
     ends = shapes._scene.segments(q)
-    for centre, wxyz, (a, b), length in zip(centres, orientations, ends, shapes.lengths):
+    for centre, wxyz, (_start, b), length in zip(centres, orientations, ends, shapes.lengths):
         tip = centre + rotate(wxyz, np.array([0, 0, length / 2]))
         assert np.allclose(tip, b, atol=1e-9)
 

@@ -60,7 +60,7 @@ def main() -> int:
         rows.setdefault(row, {}).setdefault(column, []).append(rates[0])
         rows[row].setdefault(column + ", per CPU-s", []).append(rates[1])
 
-    for repeat in range(args.repeats):
+    for _ in range(args.repeats):
         for name, checker in checkers.items():
             fast = name == "fast"
             for used in ((threads, 1) if fast else (None,)):

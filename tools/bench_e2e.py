@@ -43,7 +43,7 @@ def main() -> int:
     planners = {name: make_planner(name, model=model) if needs_model(name) else make_planner(name, simplify=True)
                 for name in args.planners}
     w, a, b, _ = queries[0]
-    for name, planner in planners.items():  # warm: compiled kernels, OMPL, torch
+    for planner in planners.values():  # warm: compiled kernels, OMPL, torch
         for backend in BACKENDS:
             planner.plan(checkers[(w, backend)], a, b, time_limit=args.time)
     results: dict[tuple[str, str], list] = {}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Any, ClassVar, Union
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -246,7 +246,7 @@ class Sphere:
 
 
 #: Any obstacle of a workspace.
-Obstacle = Union[Box, Cylinder, Sphere]
+Obstacle = Box | Cylinder | Sphere
 SHAPES = {"box": Box, "cylinder": Cylinder, "sphere": Sphere}
 
 

@@ -65,9 +65,9 @@ def mutate_document(document: dict, r: random.Random, blocked: list) -> dict:
                 table = np.zeros((2, 6))
             flat = table.ravel()
             document["waypoints"] = r.choice([
-                lambda: flat[: flat.size // 7 * 7].reshape(-1, 7).tolist(), lambda: flat[:12].reshape(2, -1).tolist() if flat.size >= 12 else [],
-                lambda: flat.tolist(), lambda: [[list(row)] for row in table.tolist()], lambda: table.T.tolist(),
-                lambda: [], lambda: [[]], lambda: {"a": rows}, lambda: 7, lambda: "waypoints"])()
+                lambda: flat[: flat.size // 7 * 7].reshape(-1, 7).tolist(), lambda: flat[:12].reshape(2, -1).tolist() if flat.size >= 12 else [],  # noqa: B023 - called at once, in this iteration
+                lambda: flat.tolist(), lambda: [[list(row)] for row in table.tolist()], lambda: table.T.tolist(),  # noqa: B023 - called at once, in this iteration
+                lambda: [], lambda: [[]], lambda: {"a": rows}, lambda: 7, lambda: "waypoints"])()  # noqa: B023 - called at once, in this iteration
         elif kind == "ragged" and rows and all(isinstance(row, list) for row in rows):
             i = r.randrange(len(rows))
             rows[i] = list(rows[i])[:-1] if r.random() < 0.5 else list(rows[i]) + [0.0]

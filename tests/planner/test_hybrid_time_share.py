@@ -47,7 +47,7 @@ def test_slow_neural_steps_leave_the_repair_its_share(queries):
         model = SlowStepToward(0.3, delay=0.05)  # 20 steps fill the neural share; 50 would run past the limit
         planner = make_planner("kg-hybrid", model=model, neural_share=share)
         seen: list[float] = []
-        planner.observer = lambda *args: seen.append(time.perf_counter())
+        planner.observer = lambda *args, seen=seen: seen.append(time.perf_counter())
         t0 = time.perf_counter()
         result = planner.plan(checker, start, goal, time_limit=limit)
         assert result.success, result.reason

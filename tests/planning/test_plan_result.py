@@ -135,7 +135,7 @@ def test_the_same_bent_path_counts_the_same_through_a_neural_and_an_ompl_planner
     checker, found = bent_paths
     for start, goal, ompl in found:
         before = checker.checks
-        neural = plan_query("kg-b", checker, start, goal, 1.0, lambda query, path=ompl.waypoints.copy(): Claim(waypoints=path),
+        neural = plan_query("kg-b", checker, start, goal, 1.0, lambda query, path=ompl.waypoints: Claim(waypoints=path.copy()),
                             ends_checked=False)
         assert neural.success and np.array_equal(neural.waypoints, ompl.waypoints)
         assert neural.validation_checks == ompl.validation_checks > len(ompl.waypoints)

@@ -52,7 +52,11 @@ def test_an_ompl_solve_that_ends_before_its_limit_failed(stuck):
     """OMPL says Timeout here too; the time limit was not what ended these solves."""
     stopped = plan_ompl(*stuck, "rrtconnect", time_limit=30.0, stop=lambda: True)
     assert stopped.status == PlanStatus.FAILED and stopped.planning_time_s < 5.0
-    batch = (lambda bfmt: (bfmt.setNumSamples(50), bfmt.setExtendedFMT(False)))  # no new samples once spent
+
+    def batch(bfmt) -> None:  # no new samples once spent
+        bfmt.setNumSamples(50)
+        bfmt.setExtendedFMT(False)
+
     spent = plan_ompl(*stuck, "bfmt", time_limit=30.0, configure=batch)
     assert spent.status == PlanStatus.FAILED and spent.planning_time_s < 5.0  # its sample batch spent
     assert "before the time limit" in spent.reason

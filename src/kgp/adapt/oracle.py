@@ -92,7 +92,7 @@ def run_oracle_phase(cell: Workspace, path: Path, state: AdaptState, settings: A
         started, spent_before = time.perf_counter(), state.oracle_s
         tally = {"done": have, "solved": solved}
 
-        def on_result(outcome) -> None:
+        def on_result(outcome, tally=tally, started=started, spent_before=spent_before) -> None:  # this chunk's
             tally["done"] += 1
             tally["solved"] += outcome.record.status == PlanStatus.SOLVED
             elapsed = spent_before + time.perf_counter() - started

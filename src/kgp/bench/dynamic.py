@@ -225,11 +225,13 @@ TABLE_HEADER = ["Planner", "Success rate", "Collisions", "Contact ticks: moving 
 
 
 def table_rows(summary: dict[str, Any]) -> list[list[str]]:
+    def ms(v) -> str:
+        return "-" if v is None else f"{v * 1000:.1f}"
+
     out = []
     for label, s in summary["planners"].items():
         rate = "-" if s["success_rate"] is None else f"{s['success_rate'] * 100:.1f}% ({s['successes']}/{s['episodes']})"
         lat = s["replan_latency_s"]
-        ms = (lambda v: "-" if v is None else f"{v * 1000:.1f}")
         cost = s["path_cost_m"]
         out.append([label, rate, f"{s['collision_episodes']}/{s['episodes']}",
                     f"{s['contact_ticks_moving']} / {s['contact_ticks_holding']}", _num(s["replans_per_episode"]["mean"], 1),

@@ -75,7 +75,7 @@ def plan(
             pairs = [(posed.start.copy(), posed.goal.copy())]
         else:
             pairs = _queries(checker, start, goal, start_pose, goal_pose, ik_mode, degrees, seed)
-        for attempt, (q_start, q_goal) in enumerate(pairs if ik_mode == "all" else pairs[:1], 1):
+        for attempt, (q_start, q_goal) in enumerate(pairs if ik_mode == "all" else pairs[:1], 1):  # noqa: B007 - read after the loop
             result = chosen.plan(checker, q_start, q_goal, time_limit=time_limit, seed=seed)
             if result.success:
                 break

@@ -119,7 +119,7 @@ class KGOptions:
             raise InputError(f"targets must be one of {', '.join(TARGET_MODES)}, got {self.targets!r}")
         if self.repair_budget < 0:
             raise InputError(f"repair_budget must be >= 0, got {self.repair_budget}")
-        self.repair_options  # validates the projection's settings
+        _ = self.repair_options  # building it validates the projection's settings
 
     @property
     def repair_options(self) -> RepairOptions:
