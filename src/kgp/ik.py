@@ -159,7 +159,7 @@ def pose_error(a, b) -> tuple[float, float]:
 
 def _dh(i: int, theta: float, table) -> np.ndarray:
     """DH transform of joint ``i`` at angle ``theta``: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
-    DH_D, DH_A, DH_ALPHA = table  # noqa: N806
+    DH_D, DH_A, DH_ALPHA = table  # noqa: N806 - the DH table's names, as the robot module spells them
     ct, st = math.cos(theta), math.sin(theta)
     ca, sa = math.cos(DH_ALPHA[i]), math.sin(DH_ALPHA[i])
     return np.array([

@@ -85,7 +85,7 @@ class Projector:
         self.spheres = sphere_model(checker.robot, checker.workspace.tool)  # the tool's spheres too
         self._pair_margins = np.ascontiguousarray(self.spheres.pair_margins(options.self_margin_m))
         base, centre, rotation, half, mask, kind = obstacle_arrays([checker.workspace])
-        as64 = lambda a: torch.as_tensor(a, dtype=torch.float64)  # noqa: E731
+        as64 = lambda a: torch.as_tensor(a, dtype=torch.float64)  # noqa: E731 - a one-line cast, named for the line below
         self._base, self._centre, self._rotation, self._half = as64(base), as64(centre), as64(rotation), as64(half)
         self._mask = torch.as_tensor(mask)
         self._kind = torch.as_tensor(kind)

@@ -62,7 +62,7 @@ def probe(path: Path, read: Callable[[Path], object]) -> None:
             code = 0
             try:
                 read(path)
-            except BaseException:  # noqa: BLE001
+            except BaseException:  # noqa: BLE001 - any failure is the parent's to report; the child only exits
                 code = 3
             os._exit(code)
     else:
