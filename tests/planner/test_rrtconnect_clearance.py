@@ -36,7 +36,7 @@ def _distances(checker, qs):
 
 
 def test_pairs_left_out_of_the_proofs_stay_apart_and_depend_on_one_joint(checker):
-    """Property (seeded): a self or round-shape pair whose rate the scan set to 0 keeps its distance above 0 on
+    """Property (seeded): a self or round-shape pair the scan left out of the proofs (NEVER) keeps its distance above 0 on
     random states, and that distance does not change when every joint but its main one moves."""
     scene = checker.kernel_scene()
     _, relative = bounds.levers(checker, scene)
@@ -47,7 +47,7 @@ def test_pairs_left_out_of_the_proofs_stay_apart_and_depend_on_one_joint(checker
     turning[bounds._axial_shapes(scene)[scene[8][:, 0]], 0] = 0.0  # the base housing ignores the first joint
     raw = np.vstack([np.where(moves[pairs[:, 0]] & ~moves[pairs[:, 1]], table[pairs[:, 0]], 0.0) + np.where(
         moves[pairs[:, 1]] & ~moves[pairs[:, 0]], table[pairs[:, 1]], 0.0), turning])
-    left_out = np.flatnonzero(~relative.any(axis=1) & raw.any(axis=1))
+    left_out = np.flatnonzero((relative == bounds.NEVER).all(axis=1))
     assert np.any(left_out < len(pairs)) and np.any(left_out >= len(pairs))  # the UR5e's wrist, the base housing
     rng = np.random.default_rng(31)
     qs = checker.robot.sample(rng, 2000)

@@ -10,6 +10,9 @@ from kgp.collision import CollisionChecker
 from kgp.geometry.kernels import BALL
 from kgp.planner.rrtconnect_clearance import pair_floor
 
+#: The rate of a pair no motion inside the limits can bring into contact (:func:`_never_touching`): every column
+#: negative, so its rate over any motion is; :func:`kgp.planner.rrtconnect_clearance.clear_steps` skips it.
+NEVER = -1.0
 #: Grid step [rad] of :func:`_never_touching`'s scan of one joint's range.
 SCAN_STEP = 5e-3
 #: How far apart [m] a pair must stay over the scan, after what it can close in between samples.
@@ -73,7 +76,7 @@ def levers(checker: CollisionChecker, scene: tuple) -> tuple[np.ndarray, np.ndar
         turning = table[scene[8][:, 1]].copy()
         axial = _axial_shapes(scene)
         turning[axial[scene[8][:, 0]], 0] = 0.0
-        relative, turning = (np.where(_never_touching(checker, scene, rows, shapes)[:, None], 0.0, rows)
+        relative, turning = (np.where(_never_touching(checker, scene, rows, shapes)[:, None], NEVER, rows)
                              for rows, shapes in ((relative, False), (turning, True)))
         kept = _KEPT[id(key)] = (key, np.ascontiguousarray(table), np.ascontiguousarray(np.vstack([relative, turning])))
     return kept[1], kept[2]
@@ -101,8 +104,8 @@ def _never_touching(checker: CollisionChecker, scene: tuple, rates: np.ndarray, 
     with ``round_shapes`` (Q,) for the round-shape pairs (``scene[8]``): pairs that one joint alone moves relative to
     each other (one column of their ``rates`` above rounding), scanned over that joint's whole range every
     :data:`SCAN_STEP` and found farther apart than their radii by :data:`SCAN_MARGIN` after what they can close in
-    between two samples (the rate x half a step) and what the other joints can (at most :data:`SCAN_OTHERS`). Their rate in the proofs is then 0: a stretch is never cut short
-    by them (they are still checked at every state that is checked)."""
+    between two samples (the rate x half a step) and what the other joints can (at most :data:`SCAN_OTHERS`). Their
+    rates become :data:`NEVER`: the proofs skip them (the states checked exactly still test them, as the checker does)."""
     pairs, capsules, robot, pad = (scene[8] if round_shapes else scene[6]), scene[3], checker.robot, scene[11]
     lower, upper = (np.ascontiguousarray(v, dtype=float) for v in (robot.lower, robot.upper))
     work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((len(capsules), 4, 3)))

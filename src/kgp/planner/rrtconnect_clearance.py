@@ -43,10 +43,13 @@ def clear_steps(ends, need, scene, grown, spread) -> int:
     """The most step indices ``k <= need`` around the state at ``ends`` (C, 4, 3) within which every state is free
     (module docstring); -1 when the state itself is not clear by the slack (the caller then checks it exactly).
     ``grown[:, 8]``: how far each capsule moves per step index [m] (against boxes and the worker's arm);
-    ``spread`` (P + Q,): the same for each self pair, then each round-shape pair (:func:`kgp.planner.rrtconnect_kernel.swept`)."""
+    ``spread`` (P + Q,): the same for each self pair, then each round-shape pair (:func:`kgp.planner.rrtconnect_kernel.swept`);
+    negative for a pair no motion can bring into contact (skipped)."""
     _, _, _, capsules, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
     best = need
     for p in range(pairs.shape[0]):
+        if spread[p] < 0.0:  # a pair no motion can bring into contact (kgp.planner.rrtconnect_bounds.NEVER)
+            continue
         c, d = pairs[p, 0], pairs[p, 1]
         base = capsules[c, 6] + capsules[d, 6] + SLACK
         reach = base + best * spread[p]
@@ -62,6 +65,8 @@ def clear_steps(ends, need, scene, grown, spread) -> int:
                     return -1
     count = pairs.shape[0]
     for p in range(cylinder_pairs.shape[0]):
+        if spread[count + p] < 0.0:
+            continue
         y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
         base = capsules[c, 6] + pad + SLACK
         radius = base + best * spread[count + p]
