@@ -11,6 +11,12 @@ the same machine load (the first planner is the reference of the ratios). ``--si
 contraction and shortcuts for rrtconnect-fast). Every solved path was re-validated end to end
 (``settle``). Prints success, planning time median / p95, the ratio of the medians and the median of
 the per-problem time ratios, joint-space and flange path lengths, checks per query and the load average.
+
+Two clocks: *planning* is each planner's ``planning_time_s`` (OMPL's: its solve and simplification, as
+``kgp.planning.ompl`` measures them; the compiled planners': the whole query from ``plan_query``'s start, their
+setup and the ends' checks included); *call* is the wall time of the whole ``plan()`` call less its final
+``settle()`` (the re-validation and the path's costs, the same work for every planner), measured here the same
+way for every planner: OMPL's space setup, ``query_problem`` and path copy count there.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import time
 
 import numpy as np
 
+import kgp.planning.query as query  # the tool times the one call site of settle
 from kgp.collision import CollisionChecker
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner, needs_model
@@ -39,7 +46,23 @@ def _planner(spec: str, simplify: bool, model):
     return make_planner(name, simplify=simplify, **options)
 
 
-def _summary(name: str, rows: list, base: list | None) -> str:
+class _SettleClock:
+    """The seconds the last ``settle()`` of a ``plan()`` call took (the outer one: a planner that plans its gaps with
+    another planner settles those first), patched into :mod:`kgp.planning.query` while the tool runs."""
+
+    def __init__(self) -> None:
+        self.last, self._settle = 0.0, query.settle
+        query.settle = self._timed
+
+    def _timed(self, *args, **options):
+        began = time.perf_counter()
+        try:
+            return self._settle(*args, **options)
+        finally:
+            self.last = time.perf_counter() - began
+
+
+def _summary(name: str, rows: list, base: list | None, calls: dict) -> str:
     runs = [r for r in rows if r.status != "refused"]
     ok = [r for r in runs if r.success]
     times = np.array([r.planning_time_s for r in runs]) * 1000
@@ -48,13 +71,16 @@ def _summary(name: str, rows: list, base: list | None) -> str:
     text = (f"| {name} | {len(ok)}/{len(runs)} ({len(ok) / max(1, len(runs)):.1%}) | {np.median(times):.3f} | "
             f"{np.percentile(times, 95):.3f} | {np.median(joint):.2f} / {np.mean(joint):.2f} | "
             f"{np.median(flange):.2f} / {np.mean(flange):.2f} | {np.median([r.collision_checks for r in runs]):.0f} |")
+    call = np.median([t for r, t in zip(rows, calls[name]) if r.status != "refused"]) * 1000
+    text += f" {call:.3f} |"
     if base is not None:
         pairs = [(b.planning_time_s, r.planning_time_s) for b, r in zip(base, rows) if b.status != "refused"]
         ratio = np.median([b / r for b, r in pairs if r > 0])
         reference = np.median([b.planning_time_s for b in base if b.status != "refused"]) * 1000
-        text += f" {reference / np.median(times):.1f}x | {ratio:.1f}x |"
+        base_call = np.median([t for b, t in zip(base, calls["__base__"]) if b.status != "refused"]) * 1000
+        text += f" {reference / np.median(times):.1f}x | {ratio:.1f}x | {base_call / call:.1f}x |"
     else:
-        text += " | |"
+        text += " | | |"
     return text
 
 
@@ -84,20 +110,25 @@ def main() -> int:
     load = os.getloadavg()
     began = time.perf_counter()
     results: dict[str, list] = {n: [] for n in planners}
+    calls: dict[str, list] = {n: [] for n in planners}
+    clock = _SettleClock()
     for k, (w, a, b, _) in enumerate(queries):
         names = list(planners) if k % 2 == 0 else list(planners)[::-1]
         for name in names:
+            called = time.perf_counter()
             results[name].append(planners[name].plan(checkers[w], a, b, time_limit=args.time, seed=args.seed + k))
+            calls[name].append(time.perf_counter() - called - clock.last)
     wall = time.perf_counter() - began
     source = f"--fresh {' '.join(args.fresh)} --per {args.per}" if args.fresh else f"{args.data} test split"
     print(f"{len(queries)} problems ({source}), time limit {args.time} s, simplify {args.simplify}, {wall:.0f} s; "
           f"load average {load[0]:.2f} before, {os.getloadavg()[0]:.2f} after ({os.cpu_count()} cores)")
     print("| planner | success | median [ms] | p95 [ms] | joint length median / mean [rad] | flange length median / mean [m] "
-          "| checks (median) | ratio of medians | median per-problem ratio |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| checks (median) | call median [ms] | ratio of medians | median per-problem ratio | ratio of call medians |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     base = results[args.planners[0]]
+    calls["__base__"] = calls[args.planners[0]]
     for name, rows in results.items():
-        print(_summary(name, rows, None if rows is base else base))
+        print(_summary(name, rows, None if rows is base else base, calls))
     both = [(x, y) for x, y in zip(base, results[args.planners[-1]]) if x.success and y.success]
     if both:
         ratio = np.median([y.joint_path_length_rad / x.joint_path_length_rad for x, y in both])
