@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SHIPPED
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.geometry.kernels import capsule_segments, signed_distances
 from kgp.planner import rrtconnect_bounds as bounds
