@@ -35,8 +35,8 @@ from kgp.bench.protocol import Row, run_row
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError, InputError, SettingsMismatchError
 from kgp.formats import BENCH_JOURNAL_FORMAT
-from kgp.parallel.checkers import worker_checker
 from kgp.parallel.journal import JournalWriter, read_lines
+from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import open_workers, run_all
 from kgp.planning.ompl import plan_ompl, seed_ompl
 from kgp.workspace import Workspace
@@ -168,23 +168,20 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
 
 
 # -- the worker side ----------------------------------------------------------------------
-@dataclass(frozen=True)
-class WorkerPayload:
-    """What every worker of a run holds: the workspaces by name, the settings and the model (a path or an object)."""
-
-    workspaces: dict[str, Workspace]
-    settings: BenchSettings
-    model_source: Any = None
+def run_payload(workspaces: dict[str, Workspace], settings: BenchSettings, model_source) -> WorkerPayload:
+    """The benchmark's :class:`~kgp.parallel.payload.WorkerPayload`: the workspaces by name, the settings, the
+    model (a checkpoint path or the network itself)."""
+    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.checker, settings.motion_check),
+                         model=model_source)
 
 
 _state: dict[str, Any] = {"models": {}}
 
 
-def _model(source, workspaces: dict[str, Workspace]):
+def _model(source, robot: str):
     """A model from a checkpoint path (loaded once per process, for the workspaces' robot) or the object itself."""
     if source is None or hasattr(source, "predict"):
         return source
-    robot = next(iter(workspaces.values())).robot  # kgp bench checked that the model was trained for every one
     models = _state["models"]
     if (source, robot) not in models:
         from kgp.planner.models import resolve_model
@@ -193,11 +190,11 @@ def _model(source, workspaces: dict[str, Workspace]):
     return models[(source, robot)]
 
 
-def _warm_up(model, workspace: Workspace, settings: BenchSettings) -> None:
+def _warm_up(model, payload: WorkerPayload) -> None:
     """Every kernel, the network and OMPL loaded before the first timed query (:func:`kgp.planner.warm.warm_up`)."""
     from kgp.planner.warm import warm_up
 
-    warm_up(worker_checker(workspace, settings.resolution_rad, settings.checker, settings.motion_check), model)
+    warm_up(payload.checker(next(iter(payload.workspaces))), model)
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
@@ -207,17 +204,15 @@ def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
 
         torch.set_num_threads(1)  # one core per worker: torch's own threads would fight the other workers
     _state["run"] = payload
-    _state["model"] = _model(payload.model_source, payload.workspaces)
+    _state["model"] = _model(payload.model, payload.robot)  # kgp bench checked the model was trained for it
     seed_ompl(payload.settings.seed)
-    _warm_up(_state["model"], next(iter(payload.workspaces.values())), payload.settings)
+    _warm_up(_state["model"], payload)
 
 
 def _solve(problem: BenchProblem) -> ProblemOutcome:
     """Worker task: every row of the run on ``problem``."""
     run: WorkerPayload = _state["run"]
-    settings = run.settings
-    checker = worker_checker(run.workspaces[problem.workspace], settings.resolution_rad, settings.checker, settings.motion_check)
-    return bench_problem(problem, checker, settings, _state["model"])
+    return bench_problem(problem, run.checker(problem.workspace), run.settings, _state["model"])
 
 
 # -- the journal ---------------------------------------------------------------------------
@@ -301,7 +296,7 @@ def run_bench(
     # middle line for every later run.
     with JournalWriter(journal, header, keep=old_settings is not None) as lines:
         if todo:
-            workers = open_workers(setup_worker, WorkerPayload(dict(problems.workspaces), settings, model_source),
+            workers = open_workers(setup_worker, run_payload(problems.workspaces, settings, model_source),
                                    jobs, len(todo), ray_address)
             try:
                 for outcome in run_all(workers, _solve, todo):

@@ -22,11 +22,12 @@ from kgp._io import output_lock
 from kgp.dagger.rollout import rollout_problems
 from kgp.dagger.rounds import read_rounds, write_augmented
 from kgp.dagger.settings import RoundSettings
-from kgp.dagger.worker import Outcome, Task, WorkerPayload, results
+from kgp.dagger.worker import Outcome, Task, results, round_payload
 from kgp.errors import InputError, SettingsMismatchError
 from kgp.model import sha256_file
 from kgp.oracle.dataset import OracleDataset, OracleRecord, build_dataset, read_dataset
 from kgp.oracle.journal import Journal, journal_header, journal_path, read_journal
+from kgp.parallel.payload import WorkerPayload
 
 log = logging.getLogger(__name__)
 
@@ -143,8 +144,7 @@ def _aggregate(source: OracleDataset, prior: list[dict], prior_number: np.ndarra
     output = _Output(out, source, prior, prior_number, settings, created, dict(known))
     output.save(None)
     journal = Journal(journal_file, source.settings, None, run=settings.to_attrs())
-    payload = WorkerPayload({name: ws.to_yaml() for name, ws in source.workspaces.items()}, str(model_path), settings,
-                            source.settings.resolution_rad, source.settings.motion_check, source.settings.robot)
+    payload = round_payload(source, settings, str(model_path))
     outcomes, labelled_now = _collect(tasks, jobs, payload, output, journal, on_result, checkpoint_s)
     # a label of an earlier, interrupted run that this run's rollouts no longer choose cannot occur
     # (rollouts are deterministic), but never let one into the file unseen

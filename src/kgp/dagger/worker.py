@@ -18,13 +18,12 @@ from kgp.dagger.rollout import STREAM, Visit, choose_states, label_seed, roll_ou
 from kgp.dagger.settings import RoundSettings
 from kgp.errors import SettingsMismatchError
 from kgp.metrics import ee_path_length, joint_path_length
-from kgp.oracle.dataset import OracleRecord
-from kgp.parallel.checkers import worker_checker
+from kgp.oracle.dataset import OracleDataset, OracleRecord
+from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import open_workers, run_all
 from kgp.planning.ompl import plan_ompl, seed_ompl
-from kgp.workspace import Workspace
 
-#: This worker process's round: its payload, workspaces and planner (:func:`setup_worker`).
+#: This worker process's round: its payload and planner (:func:`setup_worker`).
 _worker: dict = {}
 
 
@@ -54,22 +53,15 @@ class Outcome:
     new: tuple[OracleRecord, ...]
 
 
-@dataclass(frozen=True)
-class WorkerPayload:
-    """What every worker of a round holds: the input's workspaces (name -> YAML), the model file,
-    the round's settings, the input's joint resolution [rad] and motion check (labels are checked
-    as the input's paths were) and the input's robot (the model must be trained for it)."""
-
-    workspaces: dict[str, str]
-    model_path: str
-    settings: RoundSettings
-    resolution: float
-    motion_check: str
-    robot: str
+def round_payload(source: OracleDataset, settings: RoundSettings, model_path: str) -> WorkerPayload:
+    """A round's :class:`~kgp.parallel.payload.WorkerPayload`: the input's workspaces, the round's settings, the
+    input's joint resolution [rad] and motion check (labels are checked as the input's paths were), the model file."""
+    checking = Checking(source.settings.resolution_rad, settings.checker, source.settings.motion_check)
+    return WorkerPayload(dict(source.workspaces), settings, checking, model=model_path)
 
 
 def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
-    """Seed OMPL, build the workspaces and the planner in this worker process (:data:`kgp.parallel.pool.Setup`)."""
+    """Seed OMPL and build the planner in this worker process (:data:`kgp.parallel.pool.Setup`)."""
     from kgp.planner.models import resolve_model
     from kgp.planner.registry import make_planner
 
@@ -77,8 +69,7 @@ def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
     _worker.clear()
     _worker.update(
         payload=payload,
-        workspaces={name: Workspace.from_yaml(text) for name, text in payload.workspaces.items()},
-        planner=make_planner(payload.settings.planner, model=resolve_model(payload.model_path, payload.robot)),
+        planner=make_planner(payload.settings.planner, model=resolve_model(payload.model, payload.robot)),
     )
 
 
@@ -86,8 +77,7 @@ def run_task(task: Task) -> Outcome:
     """Worker task: roll ``task``'s problem out, choose its states, label those not already known."""
     payload: WorkerPayload = _worker["payload"]
     settings = payload.settings
-    checker = worker_checker(_worker["workspaces"][task.workspace], payload.resolution, settings.checker,
-                             payload.motion_check)
+    checker = payload.checker(task.workspace)
     if checker.workspace.human is not None:
         checker = checker.with_human(task.human)  # the arm at the problem's pose (None: a static problem)
     rollout = roll_out(_worker["planner"], checker, task.start, task.goal, settings.rollout_time_s)

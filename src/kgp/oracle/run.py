@@ -32,7 +32,7 @@ from kgp.errors import InputError, SettingsMismatchError
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.human import OracleMotion, with_arm
 from kgp.oracle.journal import Journal, journal_motion, journal_path, read_journal
-from kgp.oracle.tasks import Outcome, WorkerPayload, schedule, setup_worker
+from kgp.oracle.tasks import Outcome, run_payload, schedule, setup_worker
 from kgp.parallel.pool import open_workers
 from kgp.planning.ompl import PLANNERS, get_planner
 from kgp.planning.result import PlanStatus
@@ -302,7 +302,7 @@ def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_
         journal_file.unlink(missing_ok=True)
         return RunSummary(len(records), 0, _solved(records), 0.0, 0.0, 0.0, 0)
     journal = Journal(journal_file, settings, None if human is None else {"sha256": human.sha256, "source": human.source})
-    workers = open_workers(setup_worker, WorkerPayload(tuple(merged.values()), settings, human), jobs, planning, ray_address)
+    workers = open_workers(setup_worker, run_payload(merged, settings, human), jobs, planning, ray_address)
     planned, planning_time, task_time = 0, 0.0, 0.0
     t0 = last_checkpoint = time.perf_counter()
     try:

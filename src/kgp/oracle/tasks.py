@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from kgp.oracle.dataset import OracleRecord, OracleSettings
 from kgp.oracle.human import OracleMotion
 from kgp.oracle.problems import OracleProblem, make_problem, problem_roadmap
-from kgp.parallel.checkers import worker_checker
+from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import Workers, window
 from kgp.planning.ompl import plan_ompl
 from kgp.workspace import Workspace
@@ -32,13 +32,10 @@ class Outcome:
     task_time_s: float
 
 
-@dataclass(frozen=True)
-class WorkerPayload:
-    """What every worker of a run holds: the run's workspaces (in run order), settings and motion."""
-
-    workspaces: tuple[Workspace, ...]
-    settings: OracleSettings
-    motion: OracleMotion | None = None
+def run_payload(workspaces: dict[str, Workspace], settings: OracleSettings, motion: OracleMotion | None) -> WorkerPayload:
+    """The oracle run's :class:`~kgp.parallel.payload.WorkerPayload`: its workspaces in run order, settings, arm motion."""
+    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.checker, settings.motion_check),
+                         motion=motion)
 
 
 _run: WorkerPayload | None = None
@@ -64,7 +61,7 @@ def generate_problems(item: tuple[int, tuple[int, ...]]) -> list[OracleProblem]:
     workspace_index, indices = item
     run = _payload()
     settings = run.settings
-    checker = worker_checker(run.workspaces[workspace_index], settings.resolution_rad, settings.checker)
+    checker = run.checker(list(run.workspaces)[workspace_index], motion_check="sampled")  # problems alike either way
     roadmap = problem_roadmap(checker, settings.seed)
     motion = None if run.motion is None else run.motion.motion
     return [make_problem(checker, settings.seed, workspace_index, i, settings.allow_trivial, roadmap, motion, settings.queries)
@@ -76,8 +73,7 @@ def solve_problem(problem: OracleProblem) -> Outcome:
     run = _payload()
     settings = run.settings
     t0 = time.perf_counter()
-    checker = worker_checker(run.workspaces[problem.workspace_index], settings.resolution_rad, settings.checker,
-                             settings.motion_check)
+    checker = run.checker(problem.workspace)
     if checker.workspace.human is not None:
         checker = checker.with_human(problem.human)  # None: a static problem in a workspace with an arm
     checks_before = checker.checks

@@ -5,6 +5,8 @@
   of completion).
 - :mod:`kgp.parallel.checkers`: each worker process's collision checkers, built once and kept,
   keyed by everything that changes what a checker answers.
+- :mod:`kgp.parallel.payload`: :class:`WorkerPayload`, what every worker of a run holds (its workspaces,
+  settings, :class:`Checking`, model and arm motion), one shape for the oracle, the benchmark and DAgger.
 - :mod:`kgp.parallel.journal`: append-only JSON-lines journals (a header, one flushed line per
   finished task) that a rerun resumes from and that tolerate a torn last line.
 
