@@ -46,7 +46,7 @@ def test_kinematics_equal_pybullet_link_frames(model):
         rng = np.random.default_rng(0)
         for q in UR5E.sample(rng, 50):
             p.resetJointStatesMultiDof(body, list(range(6)), [[v] for v in q], physicsClientId=client)
-            rotations, origins = scene.link_frames(q)
+            rotations, origins = scene.link_poses(q)
             for link in range(1, 7):
                 state = p.getLinkState(body, link - 1, computeForwardKinematics=True, physicsClientId=client)
                 np.testing.assert_allclose(origins[link], state[4], atol=1e-7)  # pybullet rounds to ~1e-8

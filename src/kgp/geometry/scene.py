@@ -339,8 +339,9 @@ class Scene:
                                  self._capsule_link, np.empty((self._links, 3, 3)), np.empty((self._links, 3)), ends)
         return ends[:, :2]
 
-    def link_frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World rotations (L, 3, 3) and origins (L, 3) [m] of every link at ``q`` (dof,), in model link order."""
+    def link_poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (L, 3, 3) and origins (L, 3) [m] of every link of the model at ``q`` (dof,),
+        in model link order; the robot's own frames, as 4 x 4 transforms, are :meth:`kgp.robot.Robot.link_frames`."""
         rotations, translations = np.empty((self._links, 3, 3)), np.empty((self._links, 3))
         kernels.forward(np.asarray(q, dtype=float).reshape(1, -1), 0, self._joints_int, self._joints, self._base, rotations, translations)
         return rotations, translations
