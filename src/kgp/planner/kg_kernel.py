@@ -238,15 +238,17 @@ def search(start, goal, forward, backward, state, ints, step_rad, fractions, bud
 def shorten(path, shortcuts, seed, lower, upper, resolution, levers, relative, *scene):
     """``kg-b``'s shortening of ``path`` (N, dof), valid: contracted, then, with ``shortcuts`` > 0, that many
     seeded shortcuts and contracted again (:mod:`kgp.planner.rrtconnect_shorten`'s kernels, the rules of
-    :mod:`kgp.planner.shorten`); (the path (M, dof), same ends, the states evaluated)."""
+    :mod:`kgp.planner.shorten`); (the path (M, dof), same ends, the states evaluated). The path is a connected
+    search's (:data:`CONNECTED`): its straight motion from start to goal was found blocked by :func:`_begin` in the
+    same arithmetic, so the contractions do not ask it again (the same answers, fewer states)."""
     work = scratch(lower, upper, resolution, relative, scene)
     buffer = np.empty((path.shape[0] + 2 * shortcuts, path.shape[1]))
     buffer[:path.shape[0]] = path
     counted = np.zeros(1, dtype=np.int64)
-    count = _contract(buffer, path.shape[0], resolution, work, scene, levers, relative, counted)
+    count = _contract(buffer, path.shape[0], resolution, work, scene, levers, relative, counted, True)
     if shortcuts > 0:
         rng = np.empty(1, dtype=np.uint64)
         rng[0] = seed
         count = _shortcut(buffer, count, shortcuts, rng, resolution, work, scene, levers, relative, counted)
-        count = _contract(buffer, count, resolution, work, scene, levers, relative, counted)
+        count = _contract(buffer, count, resolution, work, scene, levers, relative, counted, True)
     return buffer[:count].copy(), counted[0]

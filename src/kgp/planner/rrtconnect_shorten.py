@@ -13,14 +13,18 @@ from kgp.planner.rrtconnect_kernel import check_motion, scratch, uniform
 
 
 @njit(cache=True)
-def _contract(path, count, resolution, work, scene, levers, relative, counted) -> int:
+def _contract(path, count, resolution, work, scene, levers, relative, counted, ends_blocked=False) -> int:
     """Lazy states contraction of ``path[:count]`` in place (from each kept waypoint to the farthest it
-    reaches straight); the new count."""
+    reaches straight); the new count. ``ends_blocked``: the caller knows the straight motion from the first
+    waypoint to the last is not valid (asked in the same arithmetic), so it is not asked again."""
     q, scratch_arrays, fifo, grown, spread = work
     kept, i, last = 1, 0, count - 1
     while i < last:
         j = last
         while j > i + 1:
+            if ends_blocked and i == 0 and j == last:
+                j -= 1
+                continue
             checked = check_motion(path[i], path[j], resolution, q, scratch_arrays, fifo, scene, levers, grown,
                                    relative, spread)
             counted[0] += abs(checked)
