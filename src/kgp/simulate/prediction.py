@@ -23,7 +23,7 @@ from collections import deque
 
 import numpy as np
 
-from kgp.simulate.separation import Separation, arm_axes
+from kgp.simulate.separation import Separation, arm_axes, first_invalid, valid_among
 
 #: Baseline [s] of the sensed velocity: the difference of two sensed poses this far apart.
 VELOCITY_WINDOW_S = 0.1
@@ -113,11 +113,15 @@ class BoundedPrediction:
         """The checker with the arm where it is heading at ``t`` [s]."""
         return self.checker.with_human(self.motion.at(t))
 
+    def valid_each(self, states: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """Whether each of ``states`` (M, 6) is clear of the heading at its time (``times`` (M,)); (M,) bool."""
+        return valid_among(self.checker, self.separation, states, self.motion.at(np.asarray(times, dtype=float)))
+
     def first_blocked(self, states: np.ndarray, times: np.ndarray) -> int | None:
         """Index of the first of ``states`` (M, 6) in collision with the heading at ``times`` (M,); None if none."""
         if len(states) == 0:
             return None
-        return self.checker.first_invalid_among(states, self.motion.at(times))
+        return first_invalid(self.valid_each(states, times))
 
     # -- where the arm can be -----------------------------------------------------------------
     def growth(self, times: np.ndarray) -> np.ndarray:

@@ -35,18 +35,30 @@ class ArmScene:
     """
 
     def __init__(self, checker: CollisionChecker, motion: HumanMotion) -> None:
+        from kgp.simulate.separation import Separation
+
         self.checker = checker
         self.motion = motion
+        # the fast checker's distances answer a state against its own pose in one batch (valid_among)
+        self.separation = Separation(checker) if checker.kernel_scene() is not None else None
 
     def at(self, t: float) -> CollisionChecker:
         """The checker with the arm where it is at motion time ``t`` [s]."""
         return self.checker.with_human(self.motion.at(t))
 
+    def valid_each(self, states: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """Whether each of ``states`` (M, 6) is valid with the arm where it is at its time (``times`` (M,)); (M,) bool."""
+        from kgp.simulate.separation import valid_among
+
+        return valid_among(self.checker, self.separation, states, self.motion.at(np.asarray(times, dtype=float)))
+
     def first_blocked(self, states: np.ndarray, times: np.ndarray) -> int | None:
         """Index of the first of ``states`` (M, 6) in collision with the arm at ``times`` (M,); None if all are clear."""
+        from kgp.simulate.separation import first_invalid
+
         if len(states) == 0:
             return None
-        return self.checker.first_invalid_among(states, self.motion.at(times))
+        return first_invalid(self.valid_each(states, times))
 
     def first_reached(self, states: np.ndarray, times: np.ndarray) -> int | None:
         """Where the arm can be is where it is: :meth:`first_blocked` (the known prediction,

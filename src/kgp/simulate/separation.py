@@ -91,3 +91,38 @@ class Separation:
     def to_poses(self, qs: np.ndarray, poses: np.ndarray) -> np.ndarray:
         """:meth:`to_axes` with the arm at joints ``poses`` (M, 4, 3) [m], one per state; (M, 3)."""
         return self.to_axes(qs, arm_axes(self.lengths, poses))
+
+
+def valid_among(checker, separation: Separation | None, states: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """Whether each of ``states`` (M, 6) [rad] is valid with the arm at its own pose, ``poses`` (M, 4, 3) [m];
+    (M,) bool: as :meth:`kgp.collision.CollisionChecker.first_invalid_among` decides each state, in one batch.
+
+    With ``separation`` (the fast checker's), the limits, the boxes and the robot's own links are one
+    batch check of ``checker`` without the arm, and the arm is a distance > 0 to each of its capsules (the
+    checker's own test, ``tests/simulate/test_prediction.py``): two compiled calls, where the checker
+    packs the arm's capsules again for every state (about 0.1 ms each). Without it (pybullet), state by state.
+    """
+    states = np.asarray(states, dtype=float).reshape(-1, 6)
+    poses = np.asarray(poses, dtype=float).reshape(len(states), 4, 3)
+    if separation is None:
+        valid = np.ones(len(states), dtype=bool)
+        i = 0
+        while i < len(states):
+            bad = checker.first_invalid_among(states[i:], poses[i:])
+            if bad is None:
+                break
+            valid[i + bad] = False
+            i += bad + 1
+        return valid
+    valid = checker.with_human(None).is_valid_batch(states)
+    inside = np.flatnonzero(valid)
+    if len(inside):
+        valid[inside] = separation.to_poses(states[inside], poses[inside]).min(axis=1) > 0
+    return valid
+
+
+def first_invalid(valid: np.ndarray) -> int | None:
+    """Index of the first False of ``valid`` (M,) bool; None if there is none."""
+    bad = np.flatnonzero(~valid)
+    return int(bad[0]) if len(bad) else None
+
