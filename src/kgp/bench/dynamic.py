@@ -167,12 +167,14 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
     if any(r.needs_model for r in rows) and model is None:
         raise InputError("the neural rows need a model (--model)")
-    seed_ompl(seed)
     runs, calls = [], []
     with CollisionChecker(workspace, backend=checker) as checking:
         for row in rows:
             planner = make_planner(row.planner, model=model)
             row_config = replace(config, replan=row.replan)
+            if episodes:
+                _warm_up(checking, motion, episodes[0], planner, row_config, model)
+            seed_ompl(seed)  # after the warm-up: each row's episodes see OMPL's generator from the seed
             for episode in episodes:
                 began = time.perf_counter()
                 result = simulate(checking, motion, episode.start, episode.goal, planner, row_config, t0=episode.t0,
@@ -183,6 +185,19 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
                 if on_result is not None:
                     on_result(runs[-1])
     return runs, calls
+
+
+def _warm_up(checker: CollisionChecker, motion: HumanMotion, episode: DynamicEpisode, planner, config: SimulationConfig,
+             model) -> None:
+    """Every kernel a row's episodes call (the planner's, the checker's, the separation's) loaded before the first
+    timed one: the first episode for 2 s of simulated time, its result dropped. Without it the first episodes
+    pay numba's loading (seconds after an edit or a fresh install) inside their wall-clock budgets: their initial
+    plans time out, their re-plans report it as latency."""
+    from kgp.planner.warm import warm_up
+
+    warm_up(checker, model)
+    simulate(checker, motion, episode.start, episode.goal, planner, replace(config, time_limit_s=min(2.0, config.time_limit_s)),
+             t0=episode.t0, seed=episode.seed)
 
 
 # --- report -----------------------------------------------------------------------------------
