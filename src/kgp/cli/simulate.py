@@ -21,7 +21,7 @@ TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0,
 ReplanTime = Annotated[float | None, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")]
 Rejoin = Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="Re-plan locally first, to the path past the blocked stretch; then to the goal.")]
 PredictionOption = Annotated[str, typer.Option("--prediction", help="With --timed, what the robot knows of the arm: known (its motion, the future included) or bounded (the sensed pose, and where it can reach at --body-speed / --hand-speed).")]
-BodySpeed = Annotated[float, typer.Option("--body-speed", min=0.0, max=10.0, help="bounded: largest speed of the upper arm and forearm [m/s] (ISO/TS 15066, ISO 13855: 1.6).")]
+BodySpeed = Annotated[float, typer.Option("--body-speed", min=0.0, max=10.0, help="bounded: largest speed of the upper arm and forearm [m/s] (1.6: ISO 13855's walking speed; its upper-limb 2.0 is the strict reading).")]
 HandSpeed = Annotated[float, typer.Option("--hand-speed", min=0.0, max=10.0, help="bounded: largest speed of the hand [m/s] (ISO 13855: 2.0).")]
 SensingNoise = Annotated[float, typer.Option("--sensing-noise", min=0.0, max=0.2, help="bounded: largest error of each sensed joint position [m].")]
 SensingLatency = Annotated[float, typer.Option("--sensing-latency", min=0.0, max=1.0, help="bounded: age of the sensed pose at each tick [s].")]

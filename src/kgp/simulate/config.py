@@ -61,7 +61,8 @@ class SimulationConfig:
             pose only; the arm can be anywhere its parts reach at ``body_speed_m_s`` /
             ``hand_speed_m_s`` from it).
         body_speed_m_s, hand_speed_m_s: with ``bounded``, the largest speeds [m/s] of the upper arm
-            and forearm, and of the hand (ISO/TS 15066 via ISO 13855: 1.6 and 2.0 m/s).
+            and forearm, and of the hand (ISO 13855's walking speed 1.6 m/s, kgp's choice for the body, and its
+            upper-limb speed 2.0 m/s; 2.0 for both is the strict reading).
         sensing_noise_m: with ``bounded``, the largest error [m] of each sensed joint position.
         sensing_latency_s: with ``bounded``, the age [s] of the pose the sensor gives at a tick.
     """
