@@ -31,10 +31,11 @@ def main() -> None:
     parser.add_argument("--prediction", default="bounded")
     parser.add_argument("--sensing-noise", type=float, default=0.0)
     parser.add_argument("--sensing-latency", type=float, default=0.0)
+    parser.add_argument("--replan-time", type=float, default=None, help="re-plan budget [s] (default: --timed's 0.02)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     first, last = (int(v) for v in args.seeds.split("-"))
-    lookahead, budget = execution_defaults(True, None, None)
+    lookahead, budget = execution_defaults(True, None, args.replan_time)
     config = SimulationConfig(timed=True, lookahead_s=lookahead, replan_time_s=budget, prediction=args.prediction,
                               sensing_noise_m=args.sensing_noise, sensing_latency_s=args.sensing_latency)
     scene, motion, motion_path = load_scene_with_arm(args.workspace)
@@ -46,7 +47,7 @@ def main() -> None:
     runs, calls = run_dynamic(scene, motion, episodes, rows, config, model=resolve_model(None, scene.robot), seed=first)
     meta = {"workspace": scene.name, "motion": str(motion_path), "seed": args.seeds, "checker": "fast",
             "config": config.to_dict(), "model": "kg-general", "wall_s": time.perf_counter() - began,
-            "cpus": os.cpu_count(), "workers": 1, "load_average": os.getloadavg()}
+            "cpus": os.cpu_count(), "workers": 1, "load_average": os.getloadavg(), "replan_time_s": budget}
     summary = write_dynamic_report(args.out, runs, calls, [r.label for r in rows], meta)
     print(summary_markdown(summary, meta))
 
