@@ -138,8 +138,9 @@ def test_plan_and_trajectory_tables(columns, kgp, tmp_path):
 
 
 def test_simulate_table(columns, kgp):
-    out = kgp("simulate", "-w", WORKER, "--planner", "rrtconnect-fast", "--time-limit", "8", "--replan-time", "0.5")
-    fits(out, columns, ["rrtconnect-fast on", "contact ticks", "executed flange path"])
+    # the simplified pipeline: a raw RRTConnect path is too long to follow within the 8 s (one simplify default)
+    out = kgp("simulate", "-w", WORKER, "--planner", "rrtconnect-fast-simplify", "--time-limit", "8", "--replan-time", "0.5")
+    fits(out, columns, ["rrtconnect-fast-simplify on", "contact ticks", "executed flange path"])
 
 
 def test_workspace_check_and_oracle_info_tables(columns, kgp, tmp_path):

@@ -52,7 +52,7 @@ def simulate(
     stream_wait: Annotated[float, typer.Option("--stream-wait", min=0.0, max=3600.0, help="--stream CSV: the stream ends when the file has not grown for this long [s].")] = 1.0,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
-    planner: Annotated[str, typer.Option("--planner", help=f"Planner of the first plan and every re-plan: {help_list()}.")] = "kg-b",
+    planner: Annotated[str, typer.Option("--planner", help=f"Planner of the first plan and every re-plan: {help_list()} (the *-simplify ones shorten their path, as kgp plan's do).")] = "kg-b",
     no_replan: Annotated[bool, typer.Option("--no-replan", help="Follow the first plan blindly (the paper's baseline).")] = False,
     model: ModelPath = None,
     t0: Annotated[float, typer.Option("--t0", help="Motion time [s] at which the episode starts.")] = 0.0,
