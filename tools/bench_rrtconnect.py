@@ -34,7 +34,7 @@ from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner, needs_model
 
 sys.path.insert(0, os.path.dirname(__file__))
-from eval_planners import _value, dataset_queries, fresh_queries  # noqa: E402 - the same problems as that tool
+from eval_planners import _value, dataset_queries, fresh_queries  # the same problems as that tool
 
 
 def _planner(spec: str, simplify: bool, model):

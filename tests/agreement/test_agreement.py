@@ -12,7 +12,7 @@ import pytest
 
 from kgp.agreement import BAND, compare
 from kgp.agreement.cases import contact_cases
-from kgp.collision import CollisionChecker, interpolate
+from kgp.collision import interpolate
 from kgp.human import read_motion_csv
 from kgp.workspace import Box, Workspace, load_workspace
 
@@ -98,9 +98,9 @@ def test_a_huge_box_is_never_dropped(backend, make_checker):
 
 @pytest.mark.parametrize("name", ["rrtconnect", "kg-hybrid"])
 def test_paths_the_fast_backend_validates_are_valid_under_pybullet(name, pair):
-    from kgp.planner.registry import make_planner, needs_model
     from kgp.planner.models import resolve_model
     from kgp.planner.queries import random_query
+    from kgp.planner.registry import make_planner, needs_model
 
     fast, bullet = pair(load_workspace(SHIPPED / "train" / "ws02.yaml"))
     planner = make_planner(name, model=resolve_model(None, "ur5e") if needs_model(name) else None)

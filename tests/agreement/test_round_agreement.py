@@ -12,7 +12,6 @@ from kgp.agreement import BAND, compare
 from kgp.collision import interpolate
 from kgp.errors import WorkspaceError
 from kgp.workspace import Cylinder, Sphere, Workspace
-
 from round_workspace import round_workspace
 
 SAMPLE = 4000

@@ -9,8 +9,8 @@ motions and return numpy arrays; the work happens in
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numba
 import numpy as np
