@@ -1,7 +1,8 @@
 """Online planning: KG-Planner A and B (the paper), named improvements, and the
 OMPL planners, all behind one interface (:class:`~kgp.planning.result.Planner`),
 one result type (:class:`~kgp.planning.result.PlanResult`) and one registry
-(:mod:`kgp.planner.registry`, which loads torch: imported on first use)."""
+(:mod:`kgp.planner.registry`, which loads torch: imported on first use; :mod:`kgp.planner.catalog`
+names every planner without importing one)."""
 
 from kgp.planning.result import Planner, PlanResult, PlanStatus
 
