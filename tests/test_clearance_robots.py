@@ -17,7 +17,8 @@ from kgp.collision import CollisionChecker
 from kgp.distances import obstacle_arrays
 from kgp.errors import InputError
 from kgp.geometry.urdf import read_urdf
-from kgp.robot import _FIXED, CAPSULES, LINK_NAMES, UR5E, get_robot
+from kgp.robot import CAPSULES, LINK_NAMES, UR5E, get_robot
+from kgp.robot.model import _FIXED
 from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from kgp.errors import PoseError
-from kgp.ik import Pose, fk, ik, ik_unlimited, pose_error, rotation_matrix, rotation_vector
 from kgp.robot import UR5E
+from kgp.robot.ik import Pose, fk, ik, ik_unlimited, pose_error, rotation_matrix, rotation_vector
 
 
 def max_pose_error(q: np.ndarray, target: np.ndarray) -> float:

@@ -211,7 +211,7 @@ def test_validate_names_the_robots_joint():
 
 def test_closed_form_ik_follows_the_robots_dh(rng):
     from kgp.errors import PoseError
-    from kgp.ik import fk, ik, ik_unlimited, pose_error
+    from kgp.robot.ik import fk, ik, ik_unlimited, pose_error
 
     for q in UR5.sample(rng, 100):
         target = fk(q, UR5)

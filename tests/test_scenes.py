@@ -11,9 +11,9 @@ import yaml
 
 from kgp.collision import CollisionChecker, workspace_stats
 from kgp.errors import InputError, WorkspaceError
-from kgp.ik import fk
 from kgp.regions import STOW, TaskRegion
 from kgp.robot import UR5E
+from kgp.robot.ik import fk
 from kgp.scenes import FAMILIES, Mount, make_workspace
 from kgp.task_queries import check_queries, is_task_query, task_pair
 from kgp.workspace import Workspace

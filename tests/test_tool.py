@@ -94,9 +94,9 @@ def test_a_bad_tool_is_refused_in_one_line(tmp_path, capsys, tool, needle):
 
 
 def test_a_pose_goal_puts_the_tcp_at_the_pose(make_checker):
-    from kgp.ik import Pose, fk
     from kgp.planner.poses import pose_configurations
     from kgp.robot import UR5E
+    from kgp.robot.ik import Pose, fk
 
     tool = get_tool("robotiq-2f85-open")
     pose = Pose((0.45, -0.2, 0.3), (np.pi, 0.0, 0.0))

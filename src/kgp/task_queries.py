@@ -1,6 +1,6 @@
 """Task-like queries: from the stow configuration (perturbed) to a tool pose in a scene's task region.
 
-A goal is the inverse kinematics (:func:`kgp.ik.ik`) of a tool0 pose drawn from one of the
+A goal is the inverse kinematics (:func:`kgp.robot.ik.ik`) of a tool0 pose drawn from one of the
 workspace's task regions (:class:`kgp.regions.TaskRegion`: a point of its box, the tool axis
 within its tilt of its approach direction, any turn about that axis); one of the IK solutions
 that is collision-free and in the reachable free space is taken at random. A start is
@@ -18,9 +18,9 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.ik import ik
 from kgp.reachability import Roadmap
 from kgp.regions import STOW
+from kgp.robot.ik import ik
 
 QUERY_MODES = ("uniform", "task", "mixed")
 #: Largest per-joint spread [rad] of the stow start's perturbation.

@@ -176,8 +176,8 @@ def accept_robot(workspace_path: Path):
     """What ``workspace check`` accepted: its robot loads here too, within every rule of a robot URDF."""
 
     def accept(result: dict) -> None:
-        from kgp.kinematic_chain import MAX_JOINT_LIMIT_RAD
         from kgp.robot import get_robot
+        from kgp.robot.chain import MAX_JOINT_LIMIT_RAD
         from kgp.workspace import load_workspace
 
         workspace = load_workspace(workspace_path)

@@ -189,9 +189,9 @@ def accept_trajectory(source: Path, out: Path, fmt: str, chosen: dict, unchecked
 def accept_pose_plan(out: Path, pose: str):
     def accept(result: dict) -> None:
         from kgp.collision import CollisionChecker
-        from kgp.ik import Pose, fk, pose_error
         from kgp.metrics import densify
         from kgp.robot import UR5E
+        from kgp.robot.ik import Pose, fk, pose_error
         from kgp.workspace import load_workspace
 
         waypoints = np.asarray(json.loads(out.read_text())["waypoints"], dtype=float)

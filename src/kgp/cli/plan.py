@@ -191,8 +191,8 @@ def _queries(checker, start: str, goal: str, start_pose: str | None, goal_pose: 
         raise InputError(f"--ik must be closest or all, got {ik_mode!r}")
     if start_pose is None and goal_pose is None:
         return [query(start, goal, degrees, checker, seed)]
-    from kgp.ik import Pose
     from kgp.planner.poses import pose_queries
+    from kgp.robot.ik import Pose
 
     ends = []
     for text, pose, what in ((start, start_pose, "--start"), (goal, goal_pose, "--goal")):

@@ -6,8 +6,8 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import PoseError
-from kgp.ik import Pose, ik, ik_unlimited
 from kgp.planner.queries import random_query
+from kgp.robot.ik import Pose, ik, ik_unlimited
 from kgp.tool import flange_pose
 
 
@@ -46,7 +46,7 @@ def by_distance(candidates: np.ndarray, reference: np.ndarray) -> np.ndarray:
 def pose_queries(checker: CollisionChecker, start, goal, rng: np.random.Generator) -> list[tuple[np.ndarray, np.ndarray]]:
     """Start/goal configuration pairs [rad] to try, best first.
 
-    ``start`` and ``goal`` are each a configuration (6,) [rad], a :class:`~kgp.ik.Pose` of
+    ``start`` and ``goal`` are each a configuration (6,) [rad], a :class:`~kgp.robot.ik.Pose` of
     tool0 in the robot base frame, or None (random, as ``kgp plan --start random``).
     Pairs are ordered by joint-space distance between their ends: the first pair's goal is
     the valid solution closest to the start. A random end is drawn against the nearest

@@ -16,10 +16,10 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.ik import ik
 from kgp.obstacles import Box, Obstacle
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.regions import TaskRegion
+from kgp.robot.ik import ik
 from kgp.workspace import Workspace
 
 #: Mount kinds: ``table`` (the base bolted to a 1.4 x 1.6 m table top, today's cell) or

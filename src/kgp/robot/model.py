@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from kgp.errors import ConfigurationError
-from kgp.kinematic_chain import SUPPORTED, axis_rotations, chain_of, check_chain
+from kgp.robot.chain import SUPPORTED, axis_rotations, chain_of, check_chain
 
 #: Joint names as in Universal Robots' own description.
 JOINT_NAMES: tuple[str, ...] = (
@@ -221,7 +221,7 @@ class Robot:
         link_names: the base link, the child link of each joint, the tool frame (8 names).
         dh: ``(d, a, alpha)`` [m], [m], [rad], 6 each, for a UR-family arm (standard DH,
             URDF link ``i`` = ``F_{i-1} Rz(q_i)``): FK is then the DH product, and
-            :mod:`kgp.ik` solves it in closed form. None: FK from the URDF's joints.
+            :mod:`kgp.robot.ik` solves it in closed form. None: FK from the URDF's joints.
         base_shape: the static base cylinder (boxes may rest on it, not swallow it), or None.
         max_velocity: joint speed limits [rad/s], one per joint (NaN: the URDF gives none); timed
             trajectories keep them (:meth:`kgp.trajectory.Limits.of`).

@@ -30,7 +30,7 @@ from itertools import product
 import numpy as np
 
 from kgp.errors import PoseError
-from kgp.robot import Robot
+from kgp.robot.model import Robot
 
 #: A solution whose forward kinematics misses the pose by more than this [m] or [rad]
 #: is dropped (only near the edge of the workspace, where acos/asin arguments are clipped).
