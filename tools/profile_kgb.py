@@ -12,7 +12,7 @@ up to the planning time:
   ``kgp.model.inference._forward``, timed apart as ``forward kernel``);
 - ``state checks`` / ``motion checks``: ``CollisionChecker.is_valid`` / ``is_motion_valid`` (and their
   batches) made by the planner's feasibility test (``kgp.planner.kg._feasible``), the refusal test and
-  the straight start-goal motion (``_direct``);
+  the straight start-goal motion (``_solve``, before the search);
 - ``connection``: ``is_motion_valid`` called by the loop itself (the two frontiers joined);
 - ``repair``: ``_repair``'s Python (the projection's steps), ``repair gradient`` its penalty-and-gradient calls
   (``Projector.penalty_and_gradient``: a kernel and the numpy around it), ``repair checks`` its checks;
@@ -42,6 +42,7 @@ from kgp.planner import kg
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
 from kgp.planner.repair import Projector, RepairOptions
+from kgp.planning import query as planning_query
 
 sys.path.insert(0, os.path.dirname(__file__))
 from eval_planners import dataset_queries  # the same problems as that tool
@@ -96,9 +97,10 @@ def instrument(timers: Timers, planner, checker_class) -> None:
     planner.__class__._plan = timers.wrap("loop", planner.__class__._plan)
     planner.__class__._repair = timers.wrap("repair", planner.__class__._repair)
     planner.__class__._shorten = timers.wrap("shortening", planner.__class__._shorten)
-    planner.__class__._direct = timers.wrap("direct", planner.__class__._direct)
+    planner.__class__._solve = timers.wrap("direct", planner.__class__._solve)
     kg._feasible = timers.wrap("feasibility", kg._feasible)
-    kg.settle = timers.wrap("validation", kg.settle)  # settle(): after the planning time, reported apart
+    # settle(), called by plan_query after the planning time: reported apart
+    planning_query.settle = timers.wrap("validation", planning_query.settle)
     Projector.penalty_and_gradient = timers.wrap("repair gradient", Projector.penalty_and_gradient)
     original_predict = planner.model.predict
     planner.model.predict = timers.wrap("forward", original_predict)
