@@ -28,9 +28,12 @@ def warm_up(checker: CollisionChecker, model=None) -> CollisionChecker:
     checker.is_motion_valid(q[0], q[1])
     checker.is_motion_valid_batch(q, q[::-1])
     if checker.kernel_scene() is not None:  # rrtconnect-fast's search kernel
-        from kgp.planner.rrtconnect import search
+        import time
+
+        from kgp.planner.rrtconnect import search, shorten
 
         search(checker, q[0], q[1], 1.0, iterations=1)
+        shorten(checker, np.stack([q[0], q[1], q[0]]), 0, time.perf_counter() + 60.0, attempts=1)  # kg-hybrid's gap
     if model is not None:
         corners = checker.workspace.corners()
         humans = getattr(model, "human_nodes", 0)
