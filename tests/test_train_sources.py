@@ -52,3 +52,17 @@ def test_clashing_files_are_refused(two, tmp_path):
     again = make_dataset(tmp_path, per=6, seed=1, names=("ws01",))
     with pytest.raises(InputError, match="also in an earlier --data file"):
         read_training_data([a, again])
+
+
+def test_two_runs_in_one_scene_train_together_renumbered(two, tmp_path):
+    a, _ = two
+    other = make_dataset(tmp_path, per=4, seed=7, names=("ws01",))  # other queries in the same scene, numbered from 0
+    combined, _ = read_training_data([a, other])
+    first, second = read_dataset(a), read_dataset(other)
+    assert len(combined) == len(first) + len(second)
+    assert sorted(combined.index.tolist()) == list(range(len(first) + len(second)))
+    later = combined.index >= len(first)
+    assert (combined.split[later] == second.split).all()
+    for p in range(len(second)):
+        assert (combined.path(len(first) + p) == second.path(p)).all()
+        assert (combined.start[len(first) + p] == second.start[p]).all()

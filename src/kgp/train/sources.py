@@ -2,7 +2,8 @@
 
 Several files are concatenated in the order given: their workspaces (a name in two files must
 be the same layout there), their problems and paths. Only static datasets of one robot combine
-(a file with the worker's arm trains alone); each file keeps its own splits, and the first
+(a file with the worker's arm trains alone); each file keeps its own splits (a later file's problems of
+a scene an earlier one also holds are numbered after the earlier's), and the first
 file's settings stand for the whole (training reads only the robot from them).
 """
 
@@ -10,12 +11,13 @@ from __future__ import annotations
 
 import hashlib
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Sequence
 
 from kgp.errors import InputError
 from kgp.model import sha256_file
-from kgp.oracle.dataset import OracleDataset, build_dataset, read_dataset
+from kgp.oracle.dataset import OracleDataset, OracleRecord, build_dataset, read_dataset
 from kgp.oracle.dataset.reader import refuse_unfinished_round
 
 DataPaths = str | os.PathLike | Sequence[str | os.PathLike]
@@ -51,6 +53,24 @@ def read_training_data(data: DataPaths) -> tuple[OracleDataset, dict[str, str]]:
     return _concatenate(datasets, paths), {"path": ", ".join(str(p) for p in paths), "sha256": combined}
 
 
+def _renumbered(new: list[OracleRecord], earlier: list[OracleRecord], path: Path) -> list[OracleRecord]:
+    """``new``'s records, those of a workspace an earlier file already numbered moved past its numbers.
+
+    Two oracle runs in one scene (uniform queries, then task-like ones) both count from 0; their problems
+    are different queries and train together. The same query (workspace, start and goal) in two files is
+    refused: it is the same problem given twice (a DAgger round's output holds its input's problems)."""
+    seen = {(r.workspace, r.start.tobytes(), r.goal.tobytes()) for r in earlier}
+    same = next((r for r in new if (r.workspace, r.start.tobytes(), r.goal.tobytes()) in seen), None)
+    if same is not None:
+        raise InputError(f"{path}: problem {same.index} of {same.workspace!r} is also in an earlier --data file")
+    top: dict[str, int] = {}
+    for r in earlier:
+        top[r.workspace] = max(top.get(r.workspace, -1), r.index)
+    if not any(r.workspace in top for r in new):
+        return new
+    return [replace(r, index=r.index + top[r.workspace] + 1) if r.workspace in top else r for r in new]
+
+
 def _concatenate(datasets: list[OracleDataset], paths: list[Path]) -> OracleDataset:
     first = datasets[0]
     workspaces = {}
@@ -65,9 +85,5 @@ def _concatenate(datasets: list[OracleDataset], paths: list[Path]) -> OracleData
             if name in workspaces and workspaces[name].to_yaml() != workspace.to_yaml():
                 raise InputError(f"workspace {name!r} differs between the --data files; names must mean one layout")
             workspaces[name] = workspace
-        known = {(r.workspace, r.index) for r in records}
-        clash = next((r for r in dataset.records() if (r.workspace, r.index) in known), None)
-        if clash is not None:
-            raise InputError(f"{path}: problem {clash.index} of {clash.workspace!r} is also in an earlier --data file")
-        records.extend(dataset.records())
+        records.extend(_renumbered(dataset.records(), records, path))
     return build_dataset(first.settings, workspaces, records, attrs=dict(first.attrs))
