@@ -95,6 +95,15 @@ def test_the_help_lists_the_registered_backends(more_backends):
                               "or reference (pybullet again)")
 
 
+def test_the_cli_checker_option_says_the_registry():
+    import typing
+
+    from kgp.backends import backend_help
+    from kgp.cli._common import Checker
+
+    assert typing.get_args(Checker)[1].help == f"Collision checker: {backend_help()}."
+
+
 def test_an_unknown_backend_is_refused_naming_the_registered_ones():
     with pytest.raises(InputError, match="allowed: fast, pybullet"):
         backend_class("bullet")

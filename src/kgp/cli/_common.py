@@ -13,6 +13,7 @@ import typer
 from rich.console import Console
 
 from kgp._io import check_destination
+from kgp.backends import backend_help
 from kgp.errors import ConfigurationError, FileExistsKgpError, OutputError
 
 #: Tables and progress go to stderr? No: results go to stdout, diagnostics to stderr.
@@ -34,7 +35,7 @@ def _backend(name: str) -> str:
     return check_backend(name)
 
 
-Checker = Annotated[str, typer.Option("--checker", callback=_backend, help="Collision checker: fast (exact distances, numba) or pybullet (the reference).")]
+Checker = Annotated[str, typer.Option("--checker", callback=_backend, help=f"Collision checker: {backend_help()}.")]
 
 
 def _motion_check(name: str) -> str:
