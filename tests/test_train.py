@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import torch
 
-from learning_data import make_dataset
 from kgp.cli import _run
 from kgp.errors import InputError, SettingsMismatchError
 from kgp.formats import CHECKPOINT_KEYS, MODEL_FORMAT
@@ -19,6 +18,7 @@ from kgp.oracle.dataset import read_dataset
 from kgp.train import BEST, LAST, LOG_COLUMNS, LOG_CSV, LOSS_PNG, TrainConfig, train
 from kgp.train.motions import motion_set, split_motions
 from kgp.train.targets import resample, resample_keeping_vertices
+from learning_data import make_dataset
 
 TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
 

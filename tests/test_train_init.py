@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 import torch
 
-from learning_data import make_dataset
 from kgp.errors import InputError
 from kgp.model import ModelConfig, load_checkpoint, sha256_file
 from kgp.train import LAST, TrainConfig, train
+from learning_data import make_dataset
 
 TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
 

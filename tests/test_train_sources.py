@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from learning_data import make_dataset
 from kgp.errors import InputError, SettingsMismatchError
 from kgp.model import ModelConfig
 from kgp.oracle.dataset import read_dataset
 from kgp.train import TrainConfig, train
 from kgp.train.motions import motion_set
 from kgp.train.sources import read_training_data
+from learning_data import make_dataset
 
 TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
 

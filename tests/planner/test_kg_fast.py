@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
 from kgp.planner.models import resolve_model
@@ -13,8 +14,6 @@ from kgp.planner.registry import make_planner
 from kgp.planning.result import validate_path
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 
 @pytest.fixture(scope="module")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import SHIPPED
 from kgp.bench.protocol import make_rows
-from kgp.collision import CollisionChecker
+from kgp.collision import CollisionChecker, _bisection_order
 from kgp.errors import InputError
-from kgp.collision import _bisection_order
 from kgp.geometry.motions import order_into
 from kgp.human import read_motion_csv
 from kgp.planner import rrtconnect_kernel as kernel
@@ -18,8 +18,6 @@ from kgp.planner.rrtconnect import FastRRTConnect, search
 from kgp.planner.rrtconnect_bounds import levers as _levers
 from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
 
 
 @pytest.fixture(scope="module")

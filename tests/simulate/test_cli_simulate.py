@@ -7,11 +7,10 @@ import json
 import subprocess
 
 import pytest
+from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.human import write_motion_csv
 from kgp.workspace import save_workspace
-
-from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,9 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scenario import GOAL, START, WORKSPACE, crossing_motion
 
+from conftest import SHIPPED
 from kgp.bench.dynamic import make_episodes
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
@@ -15,9 +17,6 @@ from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.episode import advance, sample_along
 from kgp.workspace import load_workspace
-
-from conftest import SHIPPED
-from scenario import GOAL, START, WORKSPACE, crossing_motion
 from standin import StepToward
 
 CONFIG = SimulationConfig(time_limit_s=8.0)

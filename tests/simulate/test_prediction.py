@@ -8,6 +8,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.collision import CollisionChecker
 from kgp.planner.registry import make_planner
@@ -15,8 +16,6 @@ from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.prediction import BoundedPrediction
 from kgp.simulate.scene import ArmScene
 from kgp.simulate.separation import Separation, arm_axes
-
-from scenario import GOAL, START, WORKSPACE, crossing_motion
 from standin import StepToward
 
 #: The crossing's hand moves at up to 1.98 m/s: every capsule gets the hand's bound here.
@@ -83,9 +82,8 @@ def test_the_shipped_motion_keeps_to_the_default_speed_bounds():
     bound the default bounded prediction gives that capsule (upper arm and forearm 1.6 m/s, hand 2.0 m/s):
     the reachable set's proof covers the shipped motion. Checked at 8 times the motion's rate (between
     samples the joints are interpolated linearly, so the axes' ends are not)."""
-    from kgp.human import load_scene_with_arm
-
     from conftest import SHIPPED
+    from kgp.human import load_scene_with_arm
 
     scene, motion, _path = load_scene_with_arm(SHIPPED / "dynamic" / "ws01-worker.yaml")
     config = SimulationConfig(timed=True, prediction="bounded")

@@ -4,18 +4,21 @@ brakes within the acceleration limit before a re-plan, and can go back the way i
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
+from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.collision import CollisionChecker
 from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.motion import Motion, back_along, brake
 from kgp.trajectory import Limits, distance_to_polyline
-
-from scenario import GOAL, START, WORKSPACE, crossing_motion
 from standin import StepToward
+
+if TYPE_CHECKING:  # imported where it is used, in random_crossing
+    from kgp.human import HumanMotion
 
 CONFIG = SimulationConfig(time_limit_s=8.0, timed=True)
 LIMITS = Limits.ur5e()
@@ -109,13 +112,13 @@ def test_timed_config_is_validated():
         SimulationConfig(timed=True, retreat_rad=-1.0)
 
 
-def random_crossing(rng) -> "HumanMotion":
+def random_crossing(rng) -> HumanMotion:
     """The hand reaching, at a random time and speed, into a random point of the robot's swing (its
     wrist or its elbow there), staying a while or for good."""
+    from scenario import ARM, REST
+
     from kgp.human import HumanMotion, arm_poses, minimum_jerk
     from kgp.robot import UR5E
-
-    from scenario import ARM, REST
 
     where = START + rng.uniform(0.15, 0.85) * (GOAL - START)
     target = UR5E.joint_positions(where, WORKSPACE.base)[int(rng.choice([3, 4]))]

@@ -28,10 +28,10 @@ def test_the_ranking_profile_follows_the_timed_straight_move(rng, scale):
 def test_a_hand_coming_at_the_holding_robot_is_escaped_by_a_planned_way_out():
     """A seeded hand reaching into the swing (the third of test_timed's draws): the robot takes a planned way
     out (a successful ``way-out`` re-plan) and reaches the goal without contact."""
-    from kgp.collision import CollisionChecker
-
     from scenario import WORKSPACE
     from test_timed import random_crossing, run
+
+    from kgp.collision import CollisionChecker
 
     rng = np.random.default_rng(14)
     motion = [random_crossing(rng) for _ in range(3)][-1]

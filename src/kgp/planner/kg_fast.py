@@ -25,7 +25,8 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.planner import kg_kernel as kernel, rrtconnect_bounds as bounds
+from kgp.planner import kg_kernel as kernel
+from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner.kg import FAILED, TIMEOUT, KGPlannerB
 from kgp.planner.repair import Projector
 from kgp.planner.rrtconnect import _limits

@@ -24,7 +24,9 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.planner import rrtconnect_bounds as bounds, rrtconnect_kernel as kernel, rrtconnect_shorten as compiled
+from kgp.planner import rrtconnect_bounds as bounds
+from kgp.planner import rrtconnect_kernel as kernel
+from kgp.planner import rrtconnect_shorten as compiled
 from kgp.planning.query import Claim, Query, plan_query
 from kgp.planning.result import PlanResult, PlanStatus
 

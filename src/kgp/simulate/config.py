@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 from kgp.errors import InputError
 
-
 #: Defaults of the look-ahead [s] and the re-plan budget [s] for timed execution (``--timed``),
 #: where the look-ahead must cover the braking distance and a failing re-plan runs to its budget
 #: while the robot holds: on the shipped dynamic cell (50 episodes, kg-hybrid, loaded machine)

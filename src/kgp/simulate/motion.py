@@ -37,19 +37,19 @@ class Motion:
     stops: np.ndarray
 
     @classmethod
-    def of_path(cls, path: np.ndarray, limits: Limits, rate: float) -> "Motion":
+    def of_path(cls, path: np.ndarray, limits: Limits, rate: float) -> Motion:
         trajectory = time_parameterise(path, limits, rate)
         return cls(trajectory.positions, trajectory.velocities, trajectory.waypoints, trajectory.waypoint_samples)
 
     @classmethod
-    def rest(cls, q: np.ndarray) -> "Motion":
+    def rest(cls, q: np.ndarray) -> Motion:
         q = np.asarray(q, dtype=float).reshape(1, 6)
         return cls(q, np.zeros((1, 6)), q, np.zeros(1, dtype=int))
 
     def __len__(self) -> int:
         return len(self.positions)
 
-    def then(self, other: "Motion") -> "Motion":
+    def then(self, other: Motion) -> Motion:
         """This motion, then ``other`` (which starts at rest where this one ends)."""
         return Motion(
             np.vstack([self.positions, other.positions[1:]]),

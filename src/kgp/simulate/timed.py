@@ -43,6 +43,7 @@ import numpy as np
 from kgp.simulate.motion import SAMPLE_RATE_HZ, Motion, back_along, brake, stopping_time
 from kgp.trajectory import Limits, arrival_times
 
+
 class TimedScene:
     """Look-ahead checks of a timed motion against the arm's motion (wraps a :class:`kgp.simulate.scene.ArmScene`)."""
 

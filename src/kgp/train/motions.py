@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kgp.arm import HumanArm
 from kgp.distances import obstacle_arrays
 from kgp.errors import InputError
 from kgp.graph import CORNERS
-from kgp.arm import HumanArm
 from kgp.train.targets import RESAMPLINGS
 
 
