@@ -1,4 +1,4 @@
-"""kg-b's query loop compiled (numba): :func:`kgp.planner.kg._bidirectional`, its repair and its shortening
+"""kg-b's query loop compiled (numba): :func:`kgp.planner.kg.bidirectional`, its repair and its shortening
 in kernel calls, on the fast backend's packed scene (:meth:`kgp.collision.CollisionChecker.kernel_scene`).
 
 One planning step here is one step of the Python loop, in the same order: both frontiers' predictions in one
@@ -15,8 +15,8 @@ numba has no clock: :func:`search` returns after about ``budget`` units of work 
 forward pass or a gradient call :data:`COSTLY`) and the caller looks at the time between calls; its state
 lives in the caller's arrays, so the next call goes on where the last stopped.
 
-A fresh search first asks what :meth:`kgp.planner.kg._Neural._direct` asks: both ends valid (else
-:data:`REFUSED`; the caller asks :func:`kgp.planning.result.query_problem` why), then the straight motion
+A fresh search first asks what :func:`kgp.planning.query.plan_query` and
+:meth:`kgp.planner.kg.NeuralPlanner._solve` ask: both ends valid (else :data:`REFUSED`; the caller asks :func:`kgp.planning.result.query_problem` why), then the straight motion
 (:data:`STRAIGHT` when it is valid).
 
 ``state`` (8,) int64, zeros for a fresh search: [0] :data:`RUNNING`, :data:`CONNECTED`, :data:`INFEASIBLE` (an
@@ -136,7 +136,7 @@ def _repair(frontiers, proposals, ok, fractions, options, geometry, checks, scen
 
 @njit(cache=True)
 def _aims(forward, backward, state, start, goal, ints):
-    """The frontiers (2, dof) and what each branch aims at (2, dof), as :func:`kgp.planner.kg._bidirectional`."""
+    """The frontiers (2, dof) and what each branch aims at (2, dof), as :func:`kgp.planner.kg.bidirectional`."""
     dof = start.shape[0]
     frontiers, aims = np.empty((2, dof)), np.empty((2, dof))
     frontiers[0], frontiers[1] = forward[state[1] - 1], backward[state[2] - 1]
@@ -154,7 +154,7 @@ def _aims(forward, backward, state, start, goal, ints):
 @njit(cache=True)
 def _step(forward, backward, state, start, goal, ints, fractions, projection, geometry, checks, scene, network,
           penalty, counted) -> None:
-    """One planning step of :func:`kgp.planner.kg._bidirectional` (the module docstring); updates ``state``."""
+    """One planning step of :func:`kgp.planner.kg.bidirectional` (the module docstring); updates ``state``."""
     frontiers, aims = _aims(forward, backward, state, start, goal, ints)
     predicted = _forward(frontiers.astype(np.float32), aims.astype(np.float32), *network)
     proposal = predicted.astype(np.float64)
