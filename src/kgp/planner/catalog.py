@@ -72,6 +72,8 @@ def _entries() -> tuple[PlannerInfo, ...]:
          "kg-b with its query loop compiled (numba, the fast checker's kernels; kg-b's Python loop elsewhere)"),
         ("kg-b-lsc", n, False, False, "kg-b with lazy states contraction only (no shortcuts)"),
         ("kg-hybrid", n, False, False, "kg-b's expansion keeping either branch, RRTConnect for the gap, contraction"),
+        ("kg-hybrid-fast", n, False, False,
+         "kg-hybrid with kg-b-fast's compiled search and rrtconnect-fast for the gap (kg-hybrid elsewhere)"),
         ("kg-a-paper", n, False, False, "KG-Planner A as in the paper (no repair)"),
         ("kg-b-paper", n, False, False, "KG-Planner B, the paper's Algorithm 1 as written (no repair)"),
         ("rrtstar", o, True, False, "OMPL RRT* (Karaman & Frazzoli 2011), the oracle"),

@@ -83,9 +83,21 @@ class KGPlannerBFast(KGPlannerB):
             checker.checks += int(counted)
             if state[0] != kernel.RUNNING:
                 break
-            if query.elapsed() > query.time_limit:
-                return Claim(TIMEOUT, network_calls=int(state[3]), repair_rounds=int(state[4]))
+            if query.elapsed() > self._neural_limit(query):
+                return self._unconnected(query, forward, backward, state, geometry, scene, TIMEOUT)
         return self._ended(query, forward, backward, state, geometry, scene)
+
+    def _neural_limit(self, query: Query) -> float:
+        """How long [s] the compiled search may run: the whole time limit."""
+        return query.time_limit
+
+    def _unconnected(self, query: Query, forward: np.ndarray, backward: np.ndarray, state: np.ndarray, geometry: tuple,
+                     scene: tuple, status: PlanStatus) -> Claim:
+        """The claim of a search whose branches did not meet: ``status`` (timeout or failed) with its reason."""
+        calls, rounds = int(state[3]), int(state[4])
+        if status == TIMEOUT:
+            return Claim(TIMEOUT, network_calls=calls, repair_rounds=rounds)
+        return Claim(FAILED, reason=_REASONS[int(state[0])].format(calls), network_calls=calls, repair_rounds=rounds)
 
     def _ended(self, query: Query, forward: np.ndarray, backward: np.ndarray, state: np.ndarray, geometry: tuple,
                scene: tuple) -> Claim:
@@ -96,7 +108,7 @@ class KGPlannerBFast(KGPlannerB):
         if code == kernel.STRAIGHT:
             return Claim(waypoints=np.stack([query.start, query.goal]))
         if code != kernel.CONNECTED:
-            return Claim(FAILED, reason=_REASONS[code].format(calls), network_calls=calls, repair_rounds=rounds)
+            return self._unconnected(query, forward, backward, state, geometry, scene, FAILED)
         path = np.concatenate([forward[:state[1]], backward[:state[2]][::-1]])
         t0 = time.perf_counter()
         path = self._shortened(query.checker, path, rounds, query.seed, query.deadline, geometry, scene)

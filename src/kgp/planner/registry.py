@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from kgp.errors import InputError
-from kgp.planner import catalog, hybrid, kg, kg_fast
+from kgp.planner import catalog, hybrid, hybrid_fast, kg, kg_fast
 from kgp.planner.catalog import Family, PlannerInfo
 from kgp.planner.ompl_planners import OmplOptions, make_moveit_pipeline, make_ompl_planner
 from kgp.planner.rrtconnect import FastRRTConnect, make_fast_rrtconnect, make_fast_rrtconnect_simplify
@@ -129,7 +129,7 @@ def make_planner(name: str, model=None, **options) -> Planner:
 
 
 for _cls in (kg.KGPlannerA, kg.KGPlannerB, kg_fast.KGPlannerBFast, kg.KGPlannerBContracted, hybrid.KGHybrid,
-             kg.KGPlannerAPaper, kg.KGPlannerBPaper):
+             hybrid_fast.KGHybridFast, kg.KGPlannerAPaper, kg.KGPlannerBPaper):
     register(_cls.name, _cls, kg.KGOptions)
 for _name in PLANNERS:
     register(_name, lambda n=_name, **options: make_ompl_planner(n, **options), OmplOptions)
