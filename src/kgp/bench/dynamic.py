@@ -10,7 +10,9 @@ motion) through :func:`kgp.simulate.simulate`:
 - ``rrtconnect-replan``: ``rrtconnect-simplify`` (RRTConnect, then OMPL's
   simplification) for the plan and every re-plan;
 - ``rrtconnect-fast-replan`` (only when named): the same with
-  ``rrtconnect-fast-simplify`` (:mod:`kgp.planner.rrtconnect`, kgp's shortcuts).
+  ``rrtconnect-fast-simplify`` (:mod:`kgp.planner.rrtconnect`, kgp's shortcuts);
+- ``kg-hybrid-fast`` (only when named): plan and re-plan with ``kg-hybrid-fast``
+  (:mod:`kgp.planner.hybrid_fast`).
 
 Episodes run one after another in this process, so re-planning latencies
 are measured without other workers competing for the cores. Outputs:
@@ -71,8 +73,9 @@ ROWS = {
     "never-replan": DynamicRow("never-replan", "kg-b", False),
     "rrtconnect-replan": DynamicRow("rrtconnect-replan", "rrtconnect-simplify", True),
     "rrtconnect-fast-replan": DynamicRow("rrtconnect-fast-replan", "rrtconnect-fast-simplify", True),
+    "kg-hybrid-fast": DynamicRow("kg-hybrid-fast", "kg-hybrid-fast", True),
 }
-#: The rows of a run that names none (rrtconnect-fast-replan only when asked for).
+#: The rows of a run that names none (rrtconnect-fast-replan and kg-hybrid-fast only when asked for).
 DEFAULT_ROWS = ("kg-b", "kg-hybrid", "never-replan", "rrtconnect-replan")
 
 
