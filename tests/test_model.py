@@ -137,6 +137,15 @@ def test_predict_equals_the_dense_forward(arch, rng):
     human = rng.uniform(-1, 1, (4, 3))
     graph = build_graph(current, goal, corners, human=np.broadcast_to(human, (2, 4, 3)).copy(), kind=model.config.spec.features, stats=model.config.stats,
                         degree=model.config.spec.degree)
+    if model.near:  # the joint and goal nodes' near channels (kgp.model.near), as predict fills them
+        from dataclasses import replace
+
+        t = torch.as_tensor
+        own = model.with_near(graph.features[:, :12], t(current, dtype=torch.float32), t(goal, dtype=torch.float32),
+                              t(corners, dtype=torch.float32)[None].expand(2, -1, -1, -1), torch.ones(2, 3, dtype=torch.bool))
+        graph = replace(graph, features=torch.cat([own, graph.features[:, 12:]], dim=1))
+        with torch.no_grad():
+            model.convs[0].weight[:, 13:] = 0.5  # channels that count
     with torch.no_grad():
         dense = model(graph, torch.as_tensor(current, dtype=torch.float32), torch.as_tensor(goal, dtype=torch.float32)).numpy()
     np.testing.assert_allclose(model.predict(current, goal, corners, human=human), dense, atol=1e-5)

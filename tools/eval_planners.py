@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import inspect
 import math
+import re
 import time
 
 import numpy as np
@@ -92,6 +93,19 @@ def _per_family(results, queries) -> str:
     return ", ".join(f"{f} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for f, v in families.items())
 
 
+def _reasons(results, queries) -> str:
+    """Failed queries' reasons (step numbers left out) counted per family, with the mean network calls at failure."""
+    counts: dict[tuple[str, str], list[int]] = {}
+    for result, query in zip(results, queries):
+        if result.success or result.status == "refused":
+            continue
+        family = query[0].rsplit("-", 1)[0] if query[0].rsplit("-", 1)[-1].isdigit() else query[0]
+        reason = re.sub(r"\d+", "N", result.reason or str(result.status))
+        counts.setdefault((family, reason), []).append(result.network_calls)
+    return "\n".join(f"             {family:12s} {len(calls):4d}  {reason} (calls {np.mean(calls):.1f})"
+                     for (family, reason), calls in sorted(counts.items()))
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("model")
@@ -109,6 +123,7 @@ def main() -> int:
     parser.add_argument("--option", action="append", default=[], help="KEY=VALUE for the neural planners")
     parser.add_argument("--time", type=float, default=0.2)
     parser.add_argument("--backend", default=None, help="collision backend (default: the checker's default)")
+    parser.add_argument("--reasons", action="store_true", help="also print why the failed queries failed, per family")
     args = parser.parse_args()
     options = {}
     for item in args.option:
@@ -148,6 +163,8 @@ def main() -> int:
                    for w in workspaces}
             if args.families:
                 print("             per family: " + _per_family(results[name], queries), flush=True)
+            if args.reasons:
+                print(_reasons(results[name], queries), flush=True)
             else:
                 print("             per workspace: " + ", ".join(f"{w} {np.mean(v):.1%} ({sum(v)}/{len(v)})" for w, v in per.items()),
                       flush=True)

@@ -46,6 +46,8 @@ ARCHS: dict[str, Arch] = {
     "residual-sum": Arch("rich", True, "rich features; predicts the step (q_next - q) / step; sum read-out"),
     "residual": Arch("rich", True, "rich features; predicts the step; read-out: sum over nodes + the 6 joint embeddings", True),
     "residual-goal": Arch("rich", True, "as residual, correcting the straight step toward the goal", True, True),
+    "residual-goal-near": Arch("rich-near", True, "as residual-goal, each joint and goal node told what its link has near it "
+                               "(kgp.model.near)", True, True),
 }
 #: The default architecture (the winner of the validation ablation in docs/model.md).
 DEFAULT_ARCH = "residual-goal"

@@ -35,6 +35,8 @@ Node features (``FEATURES``):
 
 * ``paper``: no embedding, zero-padded to width 3: joint / goal nodes ``[q, 0, 0]``,
   obstacle and human nodes ``[x, y, z]`` [rad], [m].
+* ``rich-near``: ``rich`` plus 5 channels 13-17 that :mod:`kgp.model.near` fills on the joint and goal
+  nodes with what each link has near it at that configuration (zero here and on the obstacle nodes).
 * ``rich``: width 13: channels 0-2 ``[sin q, cos q, q / pi]`` for joint and goal nodes
   and ``(xyz - mean) / std`` (dataset statistics) for obstacle / human nodes;
   3-8 one-hot joint index (joint and goal nodes); 9-11 flags goal / obstacle / human;
@@ -57,7 +59,7 @@ CORNERS = 8
 #: Index of the first obstacle node.
 FIRST_OBSTACLE = 2 * JOINTS
 #: Node-feature kinds and their widths.
-FEATURES: dict[str, int] = {"paper": 3, "rich": 13}
+FEATURES: dict[str, int] = {"paper": 3, "rich": 13, "rich-near": 18}
 
 
 def node_count(boxes: int, humans: int = 0) -> int:
@@ -162,10 +164,10 @@ def node_features(
         joints = torch.stack([current, goal], dim=1).reshape(batch, 2 * JOINTS, 1)
         joints = torch.nn.functional.pad(joints, (0, 2))
         return torch.cat([joints, points.to(joints.dtype)], dim=1)
-    if kind != "rich":
+    if kind not in ("rich", "rich-near"):
         raise ValueError(f"unknown feature kind {kind!r}; allowed: {', '.join(FEATURES)}")
     dtype = current.dtype
-    width = FEATURES["rich"]
+    width = FEATURES[kind]
     q = torch.stack([current, goal], dim=1).reshape(batch, 2 * JOINTS)
     out = current.new_zeros(batch, node_count(0) + points.shape[1], width)
     out[:, :FIRST_OBSTACLE, 0] = torch.sin(q)

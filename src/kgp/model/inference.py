@@ -43,7 +43,7 @@ from kgp.graph import JOINTS
 #: Set to 1 (anything but empty or 0) to run every new network's ``predict`` through torch.
 TORCH_INFERENCE_ENV = "KGP_TORCH_INFERENCE"
 #: Feature kinds the fast path computes.
-COVERED_FEATURES = ("paper", "rich")
+COVERED_FEATURES = ("paper", "rich", "rich-near")
 
 
 def torch_inference_forced() -> bool:
@@ -78,6 +78,8 @@ class Weights:
         obstacle_flag, human_flag: what the node-type flags add to an obstacle / human node's first
             layer, (H,) each (zero for ``paper``).
         mean, std: the position normalisation of ``rich`` [m], (3,) each (0 and 1 for ``paper``).
+        near_first: the first layer's weights on a ``rich-near`` network's near channels (:mod:`kgp.model.near`),
+            (C, H); C = 0 for the other features.
         senders: the arch's ``D~`` (:attr:`kgp.archs.Arch.degree` is ``senders``).
         residual, straight_prior: :class:`kgp.archs.Arch` flags; step [rad].
     """
@@ -96,6 +98,7 @@ class Weights:
     human_flag: np.ndarray
     mean: np.ndarray
     std: np.ndarray
+    near_first: np.ndarray
     senders: bool
     residual: bool
     straight_prior: bool
@@ -114,7 +117,8 @@ def read_weights(model: torch.nn.Module, key: tuple | None = None) -> Weights:
     hidden = w1.shape[0]
     fixed = np.zeros((2 * JOINTS, hidden), dtype=np.float32)
     zero = np.zeros(hidden, dtype=np.float32)
-    if spec.features == "rich":
+    near = np.ascontiguousarray(w1[:, 13:].T) if spec.features == "rich-near" else np.zeros((0, hidden), np.float32)
+    if spec.features in ("rich", "rich-near"):
         first = np.ascontiguousarray(w1[:, [0, 1, 2, 12]].T)
         fixed[:JOINTS] = w1[:, 3:9].T  # one-hot joint index (graph.node_features' channels 3-8)
         fixed[JOINTS:] = w1[:, 3:9].T + w1[:, 9]  # goal nodes: the same index and the goal flag
@@ -133,7 +137,7 @@ def read_weights(model: torch.nn.Module, key: tuple | None = None) -> Weights:
         layers=np.ascontiguousarray(np.stack([m.T for m in mats[1:]]) if len(mats) > 1 else np.zeros((0, hidden, hidden), np.float32)),
         biases=biases, head=np.ascontiguousarray(head),
         readout=readout, head_bias=out_b, shared_first=np.ascontiguousarray(w1[:, :3].T), obstacle_flag=flags[0],
-        human_flag=flags[1], mean=mean, std=std, senders=spec.degree == "senders", residual=spec.residual,
+        human_flag=flags[1], mean=mean, std=std, near_first=near, senders=spec.degree == "senders", residual=spec.residual,
         straight_prior=spec.straight_prior, step=float(model.config.step),
     )
 
@@ -215,30 +219,37 @@ def shared_plan(weights: Weights, corners, box_mask, human, batch: int, key: tup
     return Plan(key, mixing, offsets, np.ascontiguousarray(head_offset))
 
 
-def forward(weights: Weights, plan: Plan, current: np.ndarray, goal: np.ndarray) -> np.ndarray:
+def forward(weights: Weights, plan: Plan, current: np.ndarray, goal: np.ndarray, extra: np.ndarray | None = None) -> np.ndarray:
     """:meth:`KGNet._propagate_planned` and ``_head`` for a batch, in one compiled float32 call.
 
     Args:
         weights: :func:`read_weights` of the network.
         plan: :func:`shared_plan` for this workspace (B rows, or 1 shared by the batch).
         current: (B, 6) [rad]; goal: (B, 6) [rad] (float32; others are converted).
+        extra: a ``rich-near`` network's near channels of the 12 own nodes, (B, 12, C) (:mod:`kgp.model.near`);
+            None for the others.
 
     Returns:
         next configurations (B, 6), float32 [rad].
     """
     current = np.ascontiguousarray(current, dtype=np.float32)
     goal = np.ascontiguousarray(goal, dtype=np.float32)
-    return _forward(current, goal, *kernel_arguments(weights, plan))
+    channels = weights.near_first.shape[0]
+    if (extra is None) != (channels == 0):
+        raise ValueError(f"this network reads {channels} near channels per node; extra= must {'' if channels else 'not '}hold them")
+    extra = np.zeros((len(current), 2 * JOINTS, 0), np.float32) if extra is None else np.ascontiguousarray(extra, dtype=np.float32)
+    return _forward(current, goal, extra, *kernel_arguments(weights, plan))
 
 
 def kernel_arguments(weights: Weights, plan: Plan) -> tuple:
-    """What :func:`_forward` takes after the configurations, for compiled code that calls it itself."""
-    return (weights.features == "rich", weights.first, weights.fixed, weights.layers, plan.mixing, plan.offsets,
+    """What :func:`_forward` takes after the configurations and the near channels, for compiled code that calls it
+    itself."""
+    return (weights.near_first, weights.features != "paper", weights.first, weights.fixed, weights.layers, plan.mixing, plan.offsets,
             weights.head, plan.head_offset, weights.residual, weights.straight_prior, weights.step)
 
 
 @njit(cache=True)
-def _forward(current, goal, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step):
+def _forward(current, goal, extra, near_first, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step):
     """The kernel of :func:`forward`; shapes as in :class:`Weights` and :class:`Plan`.
 
     Plain loops in float32: with B = 1 or 2 graphs of 12 own nodes, numpy's and torch's per-call
@@ -270,6 +281,11 @@ def _forward(current, goal, rich, first, fixed, layers, mixing, offsets, head, h
             for k in range(channels.shape[0]):
                 for c in range(hidden):
                     xw[n, c] += channels[k] * first[k, c]
+            for k in range(near_first.shape[0]):  # a rich-near network's channels of this node (kgp.model.near)
+                a = extra[b, n, k]
+                if a != 0.0:
+                    for c in range(hidden):
+                        xw[n, c] += a * near_first[k, c]
         for layer in range(offsets.shape[0]):
             if layer:
                 for n in range(nodes):

@@ -14,6 +14,7 @@ from kgp.graph import FEATURES, JOINTS, Graph, node_features
 from kgp.model import inference
 from kgp.model.config import ModelConfig
 from kgp.model.layers import GraphConvolution, normalisation, straight_step
+from kgp.model.near import near_features, near_kernel, planning_arrays
 from kgp.model.planning import SharedNodes
 
 
@@ -50,6 +51,7 @@ class KGNet(nn.Module):
         readout = config.hidden * (1 + JOINTS if config.spec.joint_readout else 1)
         self.output = nn.Linear(readout, 6)
         self._shared = SharedNodes()  # predict's cache (a plain object: not in the state dict)
+        self._near_arrays: tuple | None = None  # a rich-near network's workspace arrays (kgp.model.near)
         #: ``predict`` runs :mod:`kgp.model.inference` (numba, no torch) where it covers the network; False: torch.
         #: Default True unless ``KGP_TORCH_INFERENCE=1`` was set when the network was built.
         self.fast_inference = not inference.torch_inference_forced()
@@ -74,6 +76,7 @@ class KGNet(nn.Module):
         # on the original's counters could match the copy's after as many updates
         super().__setstate__(state)
         self._shared, self._parameters_seen, self._coverage = SharedNodes(), None, None
+        self._near_arrays = None
 
     def weights_version(self) -> tuple:
         """A key that changes whenever the weights may have: every parameter's version counter
@@ -162,7 +165,25 @@ class KGNet(nn.Module):
         """This arch's node features, (B, N, F)."""
         return node_features(current, goal, corners, human, self.config.spec.features, self.config.stats)
 
-    def predict(self, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
+    @property
+    def near(self) -> bool:
+        """Whether the joint and goal nodes carry :mod:`kgp.model.near`'s channels (a ``rich-near`` arch)."""
+        return self.config.spec.features == "rich-near"
+
+    def with_near(self, own: torch.Tensor, current: torch.Tensor, goal: torch.Tensor, corners: torch.Tensor,
+                  mask: torch.Tensor, base: torch.Tensor | None = None) -> torch.Tensor:
+        """``own`` (B, 12, F) with the near channels of the current and goal nodes filled in for a ``rich-near``
+        arch (unchanged otherwise); corners (B, K, 8, 3) [m], mask (B, K) bool, base (B, 3) or None."""
+        if not self.near:
+            return own
+        start = FEATURES["rich"]
+        own = own.clone()
+        robot = self.config.robot
+        own[:, :JOINTS, start:] = near_features(current, corners, mask, base, robot=robot).to(own.dtype)
+        own[:, JOINTS : 2 * JOINTS, start:] = near_features(goal, corners, mask, base, robot=robot).to(own.dtype)
+        return own
+
+    def predict(self, current, goal, corners, box_mask=None, human=None, base=None) -> np.ndarray:
         """Next configurations for a batch, numpy in and out (the planner's entry).
 
         Forward and backward branches of the bi-directional planner go in one call:
@@ -179,6 +200,7 @@ class KGNet(nn.Module):
             corners: (K, 8, 3) shared by the batch, or (B, K, 8, 3) [m].
             box_mask: (B, K) bool for padded ``corners``; default all present.
             human: (B, H, 3) or (H, 3) [m] or None.
+            base: the robot's base (3,) [m] for a ``rich-near`` arch's link positions; None: the origin.
 
         Returns:
             (B, 6) or (6,) [rad], float64.
@@ -190,13 +212,14 @@ class KGNet(nn.Module):
         self._check_human(human)
         version = self.weights_version()
         if not (self.fast_inference and self._covered()):
-            return self._predict_torch(current, goal, corners, box_mask, human, version)
+            return self._predict_torch(current, goal, corners, box_mask, human, version, base)
         current = np.asarray(current, dtype=np.float32)
         single = current.ndim == 1
         current = np.atleast_2d(current)
         goal = np.atleast_2d(np.asarray(goal, dtype=np.float32))
         weights, plan = self._shared.fast(self, corners, box_mask, human, current.shape[0], version)
-        out = inference.forward(weights, plan, current, goal).astype(np.float64)
+        extra = self._near_channels(current, goal, corners, box_mask, base) if self.near else None
+        out = inference.forward(weights, plan, current, goal, extra).astype(np.float64)
         return out[0] if single else out
 
     def compiled_arrays(self, corners, human=None, batch: int = 2) -> tuple | None:
@@ -204,17 +227,17 @@ class KGNet(nn.Module):
         :meth:`predict`'s fast path itself (the weights and this workspace's plan for ``batch`` graphs, cached as
         :meth:`predict` caches them); None where :meth:`predict` would run torch. Arguments as :meth:`predict`'s."""
         self._check_human(human)
-        if not (self.fast_inference and self._covered()):
+        if not (self.fast_inference and self._covered()) or self.near:  # compiled callers give no near channels
             return None
         return inference.kernel_arguments(*self._shared.fast(self, corners, None, human, batch, self.weights_version()))
 
-    def predict_torch(self, current, goal, corners, box_mask=None, human=None) -> np.ndarray:
+    def predict_torch(self, current, goal, corners, box_mask=None, human=None, base=None) -> np.ndarray:
         """:meth:`predict` through torch, whatever :attr:`fast_inference` says: the reference of the fast path."""
         self._check_human(human)
-        return self._predict_torch(current, goal, corners, box_mask, human, self.weights_version())
+        return self._predict_torch(current, goal, corners, box_mask, human, self.weights_version(), base)
 
     @torch.inference_mode()
-    def _predict_torch(self, current, goal, corners, box_mask, human, version: tuple) -> np.ndarray:
+    def _predict_torch(self, current, goal, corners, box_mask, human, version: tuple, base=None) -> np.ndarray:
         like = self.output.weight  # a network converted with .double() / .to(device) computes there
         dtype = np.float64 if like.dtype == torch.float64 else np.float32
         current = np.asarray(current, dtype=dtype)
@@ -225,8 +248,25 @@ class KGNet(nn.Module):
         shared, shared_mask = self._shared.nodes(self, corners, box_mask, human, batch)
         plan = self._shared.plan(self, shared, shared_mask, batch, version)
         own = self.features(current_t, goal_t, current_t.new_zeros(batch, 0, 8, 3))
+        if self.near:
+            own = self.with_near(own, current_t, goal_t, *_near_inputs(corners, box_mask, batch, base, current_t))
         out = self._propagate_planned(own, plan, current_t, goal_t).double().cpu().numpy()
         return out[0] if single else out
+
+    def _near_channels(self, current: np.ndarray, goal: np.ndarray, corners, box_mask, base) -> np.ndarray:
+        """The own nodes' near channels (B, 12, 5) for the fast path: :func:`kgp.model.near.near_kernel`, its
+        workspace arrays kept for the last workspace seen."""
+        corners = np.asarray(corners, dtype=np.float64)
+        if corners.ndim == 4:  # one workspace per graph: rare (tests); each row apart
+            rows = [self._near_channels(current[b : b + 1], goal[b : b + 1], corners[b],
+                                        None if box_mask is None else np.asarray(box_mask)[b], base) for b in range(len(current))]
+            return np.concatenate(rows)
+        key = (corners.tobytes(), None if box_mask is None else np.asarray(box_mask, bool).tobytes(),
+               None if base is None else tuple(np.asarray(base, float)))
+        if self._near_arrays is None or self._near_arrays[0] != key:
+            self._near_arrays = (key, planning_arrays(corners, box_mask, base, self.config.robot))
+        both = near_kernel(np.concatenate([current, goal]).astype(np.float64), *self._near_arrays[1])
+        return np.concatenate([both[: len(current)], both[len(current):]], axis=1).astype(np.float32)
 
     def _check_human(self, human) -> None:
         wanted = self.config.human_nodes
@@ -250,3 +290,18 @@ class KGNet(nn.Module):
             joints = torch.bmm(plan["chain"], xw[:, :JOINTS]) + plan["inv_sqrt"] * (xw[:, JOINTS:].sum(dim=1, keepdim=True) + incoming)
             h = torch.relu(torch.cat([joints, plan["own_scale"] * xw[:, JOINTS:]], dim=1) + conv.bias)
         return self._head(h.sum(dim=1) + plan["readout"], h, current, goal)
+
+
+def _near_inputs(corners, box_mask, batch: int, base, like: torch.Tensor) -> tuple:
+    """(corners (B, K, 8, 3), mask (B, K), base (3,) or None) as :meth:`KGNet.with_near` takes them, from
+    :meth:`KGNet.predict`'s arguments."""
+    corners_t = torch.as_tensor(np.asarray(corners), dtype=like.dtype)
+    if corners_t.dim() == 3:
+        corners_t = corners_t.unsqueeze(0).expand(batch, -1, -1, -1)
+    if box_mask is None:
+        mask = torch.ones(corners_t.shape[:2], dtype=torch.bool)
+    else:
+        mask = torch.as_tensor(np.asarray(box_mask), dtype=torch.bool)
+        mask = mask.unsqueeze(0).expand(batch, -1) if mask.dim() == 1 else mask
+    base_t = None if base is None else torch.as_tensor(np.asarray(base, dtype=float), dtype=like.dtype)
+    return corners_t, mask, base_t

@@ -210,6 +210,8 @@ class NeuralPlanner:
             if checker.human_joints is None:
                 raise InputError("this model was trained with a human arm; the workspace has none in view")
             return np.asarray(self.model.predict(current, target, corners, human=checker.human_joints), dtype=float)
+        if getattr(self.model, "near", False):  # a rich-near network places the arm's links: it needs the base
+            return np.asarray(self.model.predict(current, target, corners, base=checker.workspace.base), dtype=float)
         return np.asarray(self.model.predict(current, target, corners), dtype=float)
 
 

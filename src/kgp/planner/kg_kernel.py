@@ -156,7 +156,8 @@ def _step(forward, backward, state, start, goal, ints, fractions, projection, ge
           penalty, counted) -> None:
     """One planning step of :func:`kgp.planner.kg.bidirectional` (the module docstring); updates ``state``."""
     frontiers, aims = _aims(forward, backward, state, start, goal, ints)
-    predicted = _forward(frontiers.astype(np.float32), aims.astype(np.float32), *network)
+    predicted = _forward(frontiers.astype(np.float32), aims.astype(np.float32),
+                         np.zeros((frontiers.shape[0], 12, 0), dtype=np.float32), *network)
     proposal = predicted.astype(np.float64)
     state[3] += 1
     counted[1] += 1
@@ -203,18 +204,18 @@ def _begin(start, goal, forward, backward, state, geometry, checks, scene, count
 
 @njit(cache=True)
 def search(start, goal, forward, backward, state, ints, step_rad, fractions, budget, lower, upper, resolution, levers,
-           relative, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step, root,
+           relative, near_first, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step, root,
            frames, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
            self_margin, arm_a, arm_axis, arm_radii, *scene):
     """Planning steps (the module docstring) until ``state[0]`` is no longer :data:`RUNNING` or about ``budget``
     units of work were done; returns the states checked in this call.
 
     ``forward`` / ``backward`` (max_steps + 1, dof): the branches, row 0 the start / the goal (``state[1]``,
-    ``state[2]`` rows in use). The network's arrays ``rich`` .. ``step`` are :func:`kgp.model.inference._forward`'s
+    ``state[2]`` rows in use). The network's arrays ``near_first`` .. ``step`` are :func:`kgp.model.inference._forward`'s
     after the configurations (the plan of a batch of 2 in one workspace); ``root`` .. ``arm_radii`` are
     :func:`kgp.planner.repair._penalty_kernel`'s; ``scene`` the checker's packed scene.
     """
-    network = (rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step)
+    network = (near_first, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step)
     penalty = (root, frames, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
                self_margin, arm_a, arm_axis, arm_radii)
     geometry = (lower, upper, resolution, levers, relative)

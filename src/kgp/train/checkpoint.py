@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from kgp.errors import InputError, SettingsMismatchError
+from kgp.graph import FEATURES
 from kgp.model import KGNet, ModelConfig, load_checkpoint, save_checkpoint, sha256_file
 from kgp.train.config import RESUME_KEYS, TrainConfig
 from kgp.train.runlog import BEST, LAST, LOG_CSV, LOSS_PNG, EpochRecord
@@ -54,7 +55,7 @@ def starting_point(run_dir: Path, model_config: ModelConfig, config: TrainConfig
     if init is not None:
         if resume:
             raise InputError("--init starts a run from another checkpoint; --resume continues this run's own: pass one")
-        start_from = load_checkpoint(init, robot=robot)
+        start_from = _widened(load_checkpoint(init, robot=robot), model_config)
         model_config = ModelConfig.from_dict(start_from["config"])
     held = [name for name in (LAST, BEST, LOG_CSV, LOSS_PNG) if (run_dir / name).exists()]
     if not resume and not force and held:  # best.pt or a log without last.pt is still someone's run
@@ -75,6 +76,22 @@ def starting_point(run_dir: Path, model_config: ModelConfig, config: TrainConfig
                 "resume with the run's settings (only --epochs and --device may change)"
             )
     return Start(ModelConfig.from_dict(checkpoint["config"]), resumed=checkpoint, origin=checkpoint.get("init"))
+
+
+def _widened(checkpoint: dict[str, Any], requested: ModelConfig) -> dict[str, Any]:
+    """``checkpoint`` as a ``rich-near`` network where ``requested`` is the near variant of its arch (the same arch
+    but for the features): the first layer's weights on the near channels start at zero, so the network starts as
+    the checkpoint's and training teaches it the new channels; any other checkpoint unchanged (its arch rules)."""
+    config = ModelConfig.from_dict(checkpoint["config"])
+    if requested.spec.features != "rich-near" or config.spec.features != "rich" or \
+            replace(requested.spec, features="rich", description="") != replace(config.spec, features="rich", description=""):
+        return checkpoint
+    state = dict(checkpoint["state_dict"])
+    first = state["convs.0.weight"]
+    extra = FEATURES["rich-near"] - first.shape[1]
+    state["convs.0.weight"] = torch.cat([first, first.new_zeros(first.shape[0], extra)], dim=1)
+    log.info("widening the --init network to %s: its first layer's weights on the near channels start at 0", requested.arch)
+    return {**checkpoint, "state_dict": state, "config": {**checkpoint["config"], "arch": requested.arch}}
 
 
 def restore(start: Start, model: KGNet, optimizer: torch.optim.Optimizer, rng: np.random.Generator,

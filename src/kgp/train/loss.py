@@ -16,8 +16,9 @@ import numpy as np
 import torch
 
 from kgp.clearance import human_penetration, self_penetration
-from kgp.graph import CORNERS, JOINTS, node_mask
+from kgp.graph import CORNERS, FEATURES, JOINTS, node_mask
 from kgp.model import KGNet
+from kgp.model.near import near_features
 from kgp.train.motions import MotionSet
 from kgp.train.penalty import ObstaclePenalty
 
@@ -37,11 +38,13 @@ class MotionTensors:
         humans = 0 if data.human is None else data.human.shape[1]
         mask = torch.as_tensor(data.box_mask)
         self.corners = torch.as_tensor(data.corners, dtype=f32, device=device)
+        self.box_mask = mask.to(device)
         self.nodes = node_mask(mask, humans).to(device)
         self.offsets = data.offsets
         self.human_radii = torch.as_tensor(data.human_radii, dtype=f32, device=device)
         self.boxes = tuple(torch.as_tensor(a, dtype=torch.bool if a.dtype == bool else f32, device=device) for a in data.boxes)
         self._target_penalty: dict[float, torch.Tensor] = {}
+        self._near: tuple[torch.Tensor, torch.Tensor] | None = None  # a rich-near network's channels, per sample
         self.obstacle_penalty = ObstaclePenalty(self.boxes, self.robot)
 
     def forward(self, motions: np.ndarray, noise: float = 0.0) -> tuple[torch.Tensor, torch.Tensor]:
@@ -64,7 +67,38 @@ class MotionTensors:
         if noise > 0:
             current = current + noise * torch.randn(current.shape, dtype=current.dtype).to(device)
         own = self.model.features(current, goal, self.corners.new_zeros(len(idx), 0, CORNERS, 3))
+        if self.model.near:
+            own = self._with_near(own, idx, current, goal, noise)
         return self.model.propagate_grouped(own, shared, self.nodes[ws][:, 2 * JOINTS :], group, current, goal), idx
+
+    def _with_near(self, own: torch.Tensor, idx: torch.Tensor, current: torch.Tensor, goal: torch.Tensor,
+                   noise: float) -> torch.Tensor:
+        """``own`` with a ``rich-near`` network's near channels: the samples' own, computed once for every sample
+        (they depend on the data alone), or afresh where ``noise`` moved the states."""
+        start = FEATURES["rich"]
+        if noise > 0:
+            at = self.workspace[idx]
+            return self.model.with_near(own, current, goal, self.corners[at], self.box_mask[at], self.boxes[0][at])
+        if self._near is None:
+            self._near = self._all_near()
+        own = own.clone()
+        own[:, :JOINTS, start:] = self._near[0][idx]
+        own[:, JOINTS : 2 * JOINTS, start:] = self._near[1][idx]
+        return own
+
+    @torch.no_grad()
+    def _all_near(self, chunk: int = 2048) -> tuple[torch.Tensor, torch.Tensor]:
+        """Every sample's near channels at its current state and at its goal, (S, 6, 5) each (the goal's once per
+        motion: its samples share it)."""
+        def channels(q: torch.Tensor, at: torch.Tensor) -> torch.Tensor:
+            parts = [near_features(q[i : i + chunk], self.corners[at[i : i + chunk]], self.box_mask[at[i : i + chunk]],
+                                   self.boxes[0][at[i : i + chunk]], robot=self.robot) for i in range(0, len(q), chunk)]
+            return torch.cat(parts) if parts else q.new_zeros(0, JOINTS, FEATURES["rich-near"] - FEATURES["rich"])
+
+        firsts = torch.as_tensor(self.offsets[:-1], dtype=torch.long, device=self.current.device)
+        lengths = torch.as_tensor(np.diff(self.offsets), dtype=torch.long, device=self.current.device)
+        goals = channels(self.goal[firsts], self.workspace[firsts]).repeat_interleave(lengths, dim=0)
+        return channels(self.current, self.workspace), goals
 
     def squared_error(self, motions: np.ndarray, noise: float = 0.0, clearance: float = 0.0,
                       margin: float = 0.02, self_clearance: float = 0.0, relative: bool = False) -> torch.Tensor:
