@@ -92,7 +92,8 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
     ``relative`` (P + Q, dof): the same for a self pair, 0 for the joints that move both, then for each
     round-shape pair, 0 for a joint that turns about the shape's axis), and what is left on either side is
     covered next. Where not even the middle state is clear by the rounding slack it is checked exactly (a
-    collision ends the test); stretches of fewer than 3 states are checked state by state. Every state is thus
+    collision ends the test); a stretch of one state is checked exactly (one of two states is the middle of a
+    stretch whose proof, one step wide, also covers the other). Every state is thus
     checked or proved free: the answer is the checker's.
     ``grown`` (C, 9) and ``spread`` (P + Q,): scratch. The states evaluated, negative if one collides."""
     capsules = scene[3]
@@ -124,7 +125,7 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
             q[0, j] = b[j] if mid == n else a[j] + t * (b[j] - a[j])
         evaluated += 1
         clear = 0  # the step indices around ``mid`` proved free
-        if hi - lo >= 2:  # the stretch around the middle state its distances prove free, else that state checked
+        if hi - lo >= 1:  # the stretch around the middle state its distances prove free, else that state checked
             rotations, translations, ends = work
             capsule_segments(q, 0, scene[0], scene[1], scene[2], capsules, scene[4], rotations, translations, ends)
             clear = clear_steps(ends, max(mid - lo, hi - mid), scene, grown, spread)
