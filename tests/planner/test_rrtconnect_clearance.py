@@ -7,10 +7,10 @@ import pytest
 
 from conftest import SHIPPED
 from kgp.collision import CollisionChecker
-from kgp.geometry.kernels import capsule_segments, signed_distances
+from kgp.geometry.kernels import BALL, capsule_segments, round_sq, signed_distances
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
-from kgp.planner.rrtconnect_clearance import clear_steps
+from kgp.planner.rrtconnect_clearance import SLACK, _cylinder_steps, _fewer, clear_steps
 from kgp.workspace import load_workspace
 
 
@@ -87,3 +87,28 @@ def test_states_within_the_clear_steps_are_free(checker):
         assert checker.is_valid_batch(states).all()
         proved += k
     assert proved > 0
+
+
+def test_cylinder_steps_are_the_exact_distances_steps(checker):
+    """Property (seeded): the cylinder pairs' steps from the stopped bisection (``_cylinder_steps``) are the steps the
+    exact distance gives (``_fewer`` of :func:`kgp.geometry.kernels.round_sq`'s minimum), -1 included, over random
+    states, closing rates and caps, the rates spread so that every outcome (the cap, fewer steps, -1) occurs."""
+    scene = checker.kernel_scene()
+    cylinders, cylinder_pairs, capsules = scene[7], scene[8], scene[3]
+    work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((len(capsules), 4, 3)))
+    rng = np.random.default_rng(11)
+    outcomes = set()
+    solid = [p for p in range(len(cylinder_pairs)) if cylinders[cylinder_pairs[p, 0], 15] != BALL]
+    assert solid
+    for q in checker.robot.sample(rng, 400):
+        capsule_segments(q[None, :], 0, scene[0], scene[1], scene[2], capsules, scene[4], *work)
+        for p in solid:
+            y, c = cylinder_pairs[p]
+            base = capsules[c, 6] + scene[11] + SLACK
+            rate, best = 10.0 ** rng.uniform(-5, -1), int(rng.integers(0, 300))
+            exact = round_sq(work[2], c, cylinders, y, -1.0)
+            reach = base + best * rate
+            expected = best if exact > reach * reach else _fewer(exact, base, rate, best)
+            assert _cylinder_steps(work[2], c, cylinders, y, base, rate, best) == expected
+            outcomes.add(np.sign(expected - best) if expected >= 0 else -2)
+    assert {0, -1} <= outcomes  # the cap, and fewer steps than the cap

@@ -17,8 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
-from kgp.geometry.kernels import capsule_segments, round_sq
-from kgp.geometry.primitives import segment_box_sq, segment_segment_sq
+from kgp.geometry.kernels import BALL, capsule_segments, round_sq
+from kgp.geometry.primitives import _cylinder_terms, segment_box_sq, segment_segment_sq
 
 #: Rounding allowance [m] added to every reach (as :func:`kgp.planner.rrtconnect_kernel` has always added).
 SLACK = 1e-9
@@ -73,11 +73,14 @@ def clear_steps(ends, need, scene, grown, spread) -> int:
         if (ends[c, 2, 0] - radius <= cylinders[y, 12] and ends[c, 3, 0] + radius >= cylinders[y, 9]
                 and ends[c, 2, 1] - radius <= cylinders[y, 13] and ends[c, 3, 1] + radius >= cylinders[y, 10]
                 and ends[c, 2, 2] - radius <= cylinders[y, 14] and ends[c, 3, 2] + radius >= cylinders[y, 11]):
-            sq = round_sq(ends, c, cylinders, y, base * base, radius * radius)
-            if sq <= radius * radius:
-                best = _fewer(sq, base, spread[count + p], best)
-                if best < 0:
-                    return -1
+            if cylinders[y, 15] == BALL:
+                sq = round_sq(ends, c, cylinders, y, base * base, radius * radius)
+                if sq <= radius * radius:
+                    best = _fewer(sq, base, spread[count + p], best)
+            else:
+                best = _cylinder_steps(ends, c, cylinders, y, base, spread[count + p], best)
+            if best < 0:
+                return -1
     for c in range(capsules.shape[0]):
         if moving[c]:
             best = _against_boxes(ends, c, capsules, boxes, human, pad, grown[c, 8], best)
@@ -127,6 +130,64 @@ def _against_boxes(ends, c, capsules, boxes, human, pad, rate, best) -> int:
                 if best < 0:
                     return -1
     return best
+
+
+@njit(cache=True, inline="always")
+def _steps_of(sq, base, rate, best) -> int:
+    """:func:`_fewer` for a squared distance ``sq`` that may lie beyond the reach ``base + best rate`` (then ``best``)."""
+    reach = base + best * rate
+    return best if sq > reach * reach else _fewer(sq, base, rate, best)
+
+
+@njit(cache=True)
+def _cylinder_steps(ends, c, cylinders, y, base, rate, best) -> int:
+    """``_steps_of(round_sq(...), base, rate, best)`` for capsule ``c`` and the solid cylinder ``y`` without the exact
+    distance: :func:`kgp.geometry.primitives.segment_cylinder_sq`'s bisection, stopped as soon as its proved lower bound
+    (where the bracket's tangents cross) allows the steps the least value seen allows. The steps only fall as the
+    least value falls, and the exact minimum lies between the bound and that value, so the answer is the one the
+    exact minimum gives; a value within ``base`` (the state not clear by the slack) gives -1 at once, as the
+    exact search's ``enough`` does."""
+    radius, half = cylinders[y, 7], cylinders[y, 6]
+    ax, ay, az = cylinders[y, 3], cylinders[y, 4], cylinders[y, 5]
+    ux, uy, uz = ends[c, 0, 0] - cylinders[y, 0], ends[c, 0, 1] - cylinders[y, 1], ends[c, 0, 2] - cylinders[y, 2]
+    dx, dy, dz = ends[c, 1, 0] - ends[c, 0, 0], ends[c, 1, 1] - ends[c, 0, 1], ends[c, 1, 2] - ends[c, 0, 2]
+    h0 = ux * ax + uy * ay + uz * az
+    hd = dx * ax + dy * ay + dz * az
+    reach = base + best * rate
+    beyond = min(h0, h0 + hd) - half if h0 > 0.0 else -max(h0, h0 + hd) - half
+    if beyond > 0.0 and beyond * beyond > reach * reach:
+        return best  # the whole segment beyond one end face by more than the reach
+    w0 = (ux - h0 * ax, uy - h0 * ay, uz - h0 * az)
+    wd = (dx - hd * ax, dy - hd * ay, dz - hd * az)
+    v_lo, g_lo = _cylinder_terms(h0, hd, w0, wd, half, radius, 0.0)
+    if g_lo >= 0.0 or v_lo <= base * base:
+        return _steps_of(v_lo, base, rate, best)
+    v_hi, g_hi = _cylinder_terms(h0, hd, w0, wd, half, radius, 1.0)
+    if g_hi <= 0.0 or v_hi <= base * base:
+        return _steps_of(v_hi, base, rate, best)
+    least = min(v_lo, v_hi)
+    steps = _steps_of(least, base, rate, best)
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        cross = (v_hi - v_lo + 2.0 * (g_lo * lo - g_hi * hi)) / (2.0 * (g_lo - g_hi))
+        bound = v_lo + 2.0 * g_lo * (cross - lo)
+        edge = base + steps * rate
+        if bound > edge * edge:
+            return steps  # the minimum is above the edge of the steps the least value allows: they stand
+        mid = 0.5 * (lo + hi)
+        value, slope = _cylinder_terms(h0, hd, w0, wd, half, radius, mid)
+        if value < least:
+            least = value
+            if least <= base * base:
+                return -1
+            steps = _steps_of(least, base, rate, best)
+        if slope > 0.0:
+            hi, v_hi, g_hi = mid, value, slope
+        elif slope < 0.0:
+            lo, v_lo, g_lo = mid, value, slope
+        else:
+            return steps
+    return steps
 
 
 @njit(cache=True)
