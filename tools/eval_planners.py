@@ -78,7 +78,7 @@ def fresh_queries(paths: list[str], per: int, seed: int, allow_trivial: bool, ba
     from kgp.workspace import load_workspace
 
     scenes = [load_workspace(path) for path in paths]
-    extra = {} if backend is None else {"checker": backend}
+    extra = {} if backend is None else {"backend": backend}
     problems = fresh_problems(scenes, per, seed=seed, allow_trivial=allow_trivial, queries=queries, **extra)
     return problems.workspaces, [(p.workspace, p.start, p.goal, math.nan) for p in problems.problems]
 

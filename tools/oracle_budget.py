@@ -1,7 +1,7 @@
 """RRT* budget and convergence stop vs a stored oracle dataset: re-plan its first problems under several settings.
 
 Run:  python tools/oracle_budget.py data/oracle-800.h5 [--per 4] [--seeds 2] [--jobs 2]
-        [--budgets 1.0 0.2] [--converge 0.01:0.1 0.01:0.1@0.5] [--checker fast|pybullet] [--json out.json]
+        [--budgets 1.0 0.2] [--converge 0.01:0.1 0.01:0.1@0.5] [--backend fast|pybullet] [--json out.json]
         [--reference earlier.json] [--from-json out.json]
 
 For the first ``--per`` problems of every workspace in the dataset, RRT* +
@@ -67,13 +67,13 @@ def parse_settings(budgets: list[float], converge: list[str]) -> list[Setting]:
 _worker: dict = {}
 
 
-def _init(data_path: str, checker: str, seed: int, settings: list[Setting]) -> None:
+def _init(data_path: str, backend: str, seed: int, settings: list[Setting]) -> None:
     from kgp.oracle.dataset import read_dataset
     from kgp.planning.ompl import seed_ompl
 
     worker = multiprocessing.current_process()._identity
     seed_ompl(seed + (worker[0] if worker else 0))
-    _worker.update(data=read_dataset(data_path), backend=checker, settings=settings, checkers={})
+    _worker.update(data=read_dataset(data_path), backend=backend, settings=settings, checkers={})
 
 
 def _plan(task: tuple[int, int]) -> dict:
@@ -162,7 +162,7 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=2, help="runs per setting and problem")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--checker", default="fast")
+    parser.add_argument("--backend", "--checker", default="fast")
     parser.add_argument("--json", help="write every run here")
     parser.add_argument("--reference", help="a --json file of an earlier run on the same problems: its first setting "
                         "is the yardstick of the cost column (e.g. the 1 s runs, without planning them again)")
@@ -191,7 +191,7 @@ def main() -> int:
     rows = [p for p in range(len(data)) if data.index[p] < args.per]
     load_before = open("/proc/loadavg").read().split()[:3]
     t0 = time.perf_counter()
-    init = (os.fspath(args.data), args.checker, args.seed, settings)
+    init = (os.fspath(args.data), args.backend, args.seed, settings)
     if args.jobs > 1:
         with multiprocessing.get_context("fork").Pool(args.jobs, _init, init) as pool:
             problems = pool.map(_plan, [(p, args.seeds) for p in rows], chunksize=1)
@@ -199,7 +199,7 @@ def main() -> int:
         _init(*init)
         problems = [_plan((p, args.seeds)) for p in rows]
     print(f"{len(settings)} settings x {args.seeds} runs on {len(rows)} problems, {args.jobs} worker(s), "
-          f"{args.checker} checker, {time.perf_counter() - t0:.0f} s, load average {' '.join(load_before)} before, "
+          f"{args.backend} checker, {time.perf_counter() - t0:.0f} s, load average {' '.join(load_before)} before, "
           f"{' '.join(open('/proc/loadavg').read().split()[:3])} after")
     for line in summarise(problems, [s.label for s in settings], reference):
         print(line)

@@ -22,35 +22,39 @@ def kgp(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_oracle_settings_record_the_backend_and_refuse_another_on_resume():
-    assert OracleSettings(robot="ur5e").checker == "fast"
+    assert OracleSettings(robot="ur5e").backend == "fast"
     attrs = OracleSettings(robot="ur5e").to_attrs()
-    del attrs["checker"]  # a file written before the choice existed was planned with pybullet
+    assert "checker" not in attrs
+    del attrs["backend"]  # a file written before the choice existed was planned with pybullet
     old = OracleSettings.from_attrs(attrs, "old.h5")
-    assert old.checker == "pybullet"
-    with pytest.raises(SettingsMismatchError, match="checker 'pybullet' there, 'fast' now"):
+    assert old.backend == "pybullet"
+    with pytest.raises(SettingsMismatchError, match="backend 'pybullet' there, 'fast' now"):
         old.check_same(OracleSettings(robot="ur5e"), "old.h5")
+    attrs["checker"] = "fast"  # written before the attribute was renamed
+    assert OracleSettings.from_attrs(attrs, "old.h5") == OracleSettings(robot="ur5e")
 
 
 def test_bench_settings_record_the_backend_and_refuse_another_on_resume():
     fast = BenchSettings(rows=("rrt",))
     data = fast.to_json()
-    assert data["checker"] == "fast" and BenchSettings.from_json(data) == fast
-    del data["checker"]
+    assert data["backend"] == "fast" and BenchSettings.from_json(data) == fast
+    del data["backend"]
     old = BenchSettings.from_json(data)
-    assert old.checker == "pybullet"
-    with pytest.raises(SettingsMismatchError, match="checker 'pybullet' there, 'fast' now"):
+    assert old.backend == "pybullet"
+    with pytest.raises(SettingsMismatchError, match="backend 'pybullet' there, 'fast' now"):
         old.check_same(fast, "runs.jsonl")
+    assert BenchSettings.from_json({**data, "checker": "fast"}) == fast  # a journal of before the rename
 
 
 @pytest.mark.parametrize("backend", ["fast", "pybullet"])
-def test_plan_takes_the_checker_option(backend):
-    result = kgp("plan", "-w", WS01, "--planner", "rrtconnect", "--seed", "3", "--checker", backend)
+def test_plan_takes_the_backend_option(backend):
+    result = kgp("plan", "-w", WS01, "--planner", "rrtconnect", "--seed", "3", "--backend", backend)
     assert result.returncode == 0, result.stderr
     assert "solved" in result.stdout
 
 
-def test_an_unknown_checker_is_one_line_and_exit_2():
-    result = kgp("plan", "-w", WS01, "--checker", "fcl")
+def test_an_unknown_backend_is_one_line_and_exit_2():
+    result = kgp("plan", "-w", WS01, "--checker", "fcl")  # the old option name still works
     assert result.returncode == 2
     assert "allowed: fast, pybullet" in result.stderr and "Traceback" not in result.stderr
 

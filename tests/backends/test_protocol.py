@@ -95,13 +95,15 @@ def test_the_help_lists_the_registered_backends(more_backends):
                               "or reference (pybullet again)")
 
 
-def test_the_cli_checker_option_says_the_registry():
+def test_the_cli_backend_option_says_the_registry():
     import typing
 
     from kgp.backends import backend_help
-    from kgp.cli._common import Checker
+    from kgp.cli._common import Backend
 
-    assert typing.get_args(Checker)[1].help == f"Collision checker: {backend_help()}."
+    option = typing.get_args(Backend)[1]
+    assert option.help == f"Collision checker backend: {backend_help()} (--checker: its old name, kept)."
+    assert (option.default, *option.param_decls) == ("--backend", "--checker")  # in Annotated, the first name is typer's default
 
 
 def test_an_unknown_backend_is_refused_naming_the_registered_ones():

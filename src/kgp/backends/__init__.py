@@ -25,7 +25,7 @@ import numpy as np
 
 from kgp.errors import InputError
 
-#: Every backend: name -> (module, class, what ``--checker``'s help says of it), the default first. The module
+#: Every backend: name -> (module, class, what ``--backend``'s help says of it), the default first. The module
 #: is imported when the backend is first asked for (numba loads only then); the class declares what it offers.
 REGISTRY: dict[str, tuple[str, str, str]] = {
     "fast": ("kgp.backends.fast", "FastBackend", "exact distances, numba"),
@@ -105,7 +105,7 @@ def backend_class(name: str) -> type:
 
 
 def backend_help() -> str:
-    """The backends as ``--checker``'s help lists them: ``fast (exact distances, numba) or pybullet (the reference)``
+    """The backends as ``--backend``'s help lists them: ``fast (exact distances, numba) or pybullet (the reference)``
     (no backend module imported)."""
     named = [f"{name} ({summary})" for name, (_, _, summary) in REGISTRY.items()]
     return ", ".join(named[:-1]) + " or " + named[-1] if len(named) > 1 else named[0]

@@ -130,7 +130,7 @@ class PybulletBackend:
         """Nothing to compile."""
 
     def motions_certified(self, q0s, q1s, pose: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        raise InputError("the pybullet checker offers no certified motion check; use --checker fast")
+        raise InputError("the pybullet checker offers no certified motion check; use --backend fast")
 
     def base_depths(self) -> list[tuple[str, float]]:
         out = []

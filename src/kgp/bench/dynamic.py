@@ -164,14 +164,14 @@ def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: Epi
 def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[DynamicEpisode], rows: list[DynamicRow],
                 config: SimulationConfig, model=None, seed: int = 0,
                 on_result: Callable[[dict[str, Any]], None] | None = None,
-                checker: str = "fast") -> tuple[list[dict], list[dict]]:
-    """Run every row on every episode, sequentially, with the ``checker`` backend; returns (run records, re-plan records)."""
+                backend: str = "fast") -> tuple[list[dict], list[dict]]:
+    """Run every row on every episode, sequentially, with the ``backend``; returns (run records, re-plan records)."""
     if workspace.human is None:
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
     if any(r.needs_model for r in rows) and model is None:
         raise InputError("the neural rows need a model (--model)")
     runs, calls = [], []
-    with CollisionChecker(workspace, backend=checker) as checking:
+    with CollisionChecker(workspace, backend=backend) as checking:
         for row in rows:
             planner = make_planner(row.planner, model=model)
             row_config = replace(config, replan=row.replan)

@@ -110,7 +110,7 @@ def dataset_problems(path: str | os.PathLike, split: str = "test", limit: int | 
 
 
 def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolution: float = 0.01,
-                   limit: int | None = None, checker: str = "fast", allow_trivial: bool = False,
+                   limit: int | None = None, backend: str = "fast", allow_trivial: bool = False,
                    queries: str = "uniform") -> ProblemSet:
     """``per`` seeded, reachable, non-trivial queries in each workspace.
 
@@ -125,7 +125,7 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
     Problem ``i`` of the ``w``-th workspace depends only on (seed, w, the
     workspace's layout): queries are drawn one after another from one
     generator per workspace, and reachability comes from a seeded roadmap;
-    ``checker`` is the collision checker backend that decides validity.
+    ``backend`` is the collision checker backend that decides validity.
     """
     if not 1 <= per <= MAX_FRESH_PER:
         raise InputError(f"--per must be an integer in [1, {MAX_FRESH_PER}] problems per workspace, got {per}")
@@ -136,7 +136,7 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
     problems: list[BenchProblem] = []
     for w, workspace in enumerate(workspaces):
         rng = np.random.default_rng(np.random.SeedSequence([seed, w, _FRESH_STREAM]))
-        with CollisionChecker(workspace, resolution=resolution, backend=checker) as checking:
+        with CollisionChecker(workspace, resolution=resolution, backend=backend) as checking:
             roadmap = Roadmap(checking, RoadmapConfig(nodes=ROADMAP_NODES, seed=int(rng.integers(2**31))))
             for i in range(per):
                 if is_task_query(queries, i):
@@ -157,12 +157,12 @@ def robot_content(name: str) -> bytes:
 
 
 def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: int | None = None,
-                  checker: str = "fast") -> ProblemSet:
+                  backend: str = "fast") -> ProblemSet:
     """The problem files (``kgp-problem/1``) of ``folder``, each in its own workspace.
 
     Problems that share a workspace (by name; the same name must mean the same layout)
     are numbered in file-name order within it. A problem with a start or goal in collision
-    in ``checker``'s backend is kept: every planner refuses it (status ``refused``, counted
+    in the ``backend`` is kept: every planner refuses it (status ``refused``, counted
     apart, as for a dataset), and :attr:`ProblemSet.refused` names its file. A malformed file
     (an end outside the joint limits included: the format holds them within) is refused in
     one line before anything runs. The
@@ -187,7 +187,7 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
                 raise InputError(f"{path}: workspace {workspace.name!r} differs from the one of that name another "
                                  "problem file uses; give each layout its own name")
             if workspace.name not in checkers:
-                checkers[workspace.name] = CollisionChecker(workspace, resolution=resolution, backend=checker)
+                checkers[workspace.name] = CollisionChecker(workspace, resolution=resolution, backend=backend)
             index = sum(p.workspace == workspace.name for p in problems)
             reason = _refusal(checkers[workspace.name], problem.start, problem.goal)
             if reason:

@@ -60,8 +60,9 @@ class BenchSettings:
         reference_time_s: RRT* time [s] for the reference where neither kg-b nor the oracle has a cost.
         source: where the problems came from.
         model: the model's path (or a stand-in's name), recorded for provenance.
-        checker: the collision checker backend of every planner and of validation (``fast`` or
-            ``pybullet``); a journal without it was written before there was a choice, with pybullet.
+        backend: the collision checker backend of every planner and of validation (``fast`` or
+            ``pybullet``); a journal written before the rename has it as ``checker``, one without
+            either was written before there was a choice, with pybullet.
         motion_check: ``sampled`` or ``certified`` motion checks; a journal without it was sampled.
     """
 
@@ -72,7 +73,7 @@ class BenchSettings:
     reference_time_s: float = 8.0
     source: str = ""
     model: str = ""
-    checker: str = "fast"
+    backend: str = "fast"
     motion_check: str = "sampled"
 
     def __post_init__(self) -> None:
@@ -94,7 +95,8 @@ class BenchSettings:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> BenchSettings:
         values = {k: (tuple(v) if k == "rows" else v) for k, v in data.items()}
-        values.setdefault("checker", "pybullet")  # written before the fast backend existed
+        old = values.pop("checker", "pybullet")  # the old name; absent: written before the fast backend existed
+        values.setdefault("backend", old)
         values.setdefault("motion_check", "sampled")  # written before certified motion checks existed
         return cls(**values)
 
@@ -171,7 +173,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
 def run_payload(workspaces: dict[str, Workspace], settings: BenchSettings, model_source) -> WorkerPayload:
     """The benchmark's :class:`~kgp.parallel.payload.WorkerPayload`: the workspaces by name, the settings, the
     model (a checkpoint path or the network itself)."""
-    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.checker, settings.motion_check),
+    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.backend, settings.motion_check),
                          model=model_source)
 
 

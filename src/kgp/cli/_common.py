@@ -35,7 +35,7 @@ def _backend(name: str) -> str:
     return check_backend(name)
 
 
-Checker = Annotated[str, typer.Option("--checker", callback=_backend, help=f"Collision checker: {backend_help()}.")]
+Backend = Annotated[str, typer.Option("--backend", "--checker", callback=_backend, help=f"Collision checker backend: {backend_help()} (--checker: its old name, kept).")]
 
 
 def _motion_check(name: str) -> str:

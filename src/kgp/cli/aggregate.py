@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from kgp.cli._common import Checker, Jobs, Seed, err_console
+from kgp.cli._common import Backend, Jobs, Seed, err_console
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 from kgp.planner.models import DEFAULT_MODEL, SHIPPED_MODELS
@@ -26,7 +26,7 @@ def aggregate(
     rollout_time: Annotated[float, typer.Option("--rollout-time", min=0.001, help="Planner time limit per rollout [s]; generous, so the step budget ends rollouts and a resume finds the same states.")] = 10.0,
     jobs: Jobs = 1,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
 ) -> None:
     """Roll the planner out on training problems, label the states it needed repair in with oracle paths, write DATA + labels to OUT; rerunning the same command resumes it."""
     from kgp.dagger import aggregate as run_round
@@ -52,7 +52,7 @@ def aggregate(
 
     try:
         summary = run_round(data, model, out, planner=planner, problems=problems, states=states, label=label,
-                            time_limit_s=time_limit, rollout_time_s=rollout_time, seed=seed, checker=checker, jobs=jobs,
+                            time_limit_s=time_limit, rollout_time_s=rollout_time, seed=seed, backend=backend, jobs=jobs,
                             on_start=on_start, on_result=on_result)
     except KeyboardInterrupt:
         progress.stop()

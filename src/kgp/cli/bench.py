@@ -10,7 +10,7 @@ import typer
 from typer.core import TyperCommand
 
 from kgp._io import output_lock
-from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
+from kgp.cli._common import Backend, Jobs, MotionCheck, Queries, Seed, console, err_console
 from kgp.cli.simulate import BodySpeed, HandSpeed, PredictionOption, SensingLatency, SensingNoise, prediction_settings
 from kgp.planner.catalog import help_list
 
@@ -62,7 +62,7 @@ def bench(
     resolution: Annotated[float | None, typer.Option("--resolution", min=1e-6, help="Motion-check resolution [rad] (default: the dataset's, else 0.01).")] = None,
     seed: Seed = 0,
     jobs: Jobs = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     motion_check: MotionCheck = "sampled",
     ray: Annotated[bool, typer.Option("--ray", help="Run the problems as Ray tasks (the optional extra).")] = False,
     ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
@@ -108,12 +108,12 @@ def bench(
         with output_lock(out, folder=True):  # one writer per folder
             # no journal: whatever the folder holds is some other run's, and is kept without --force
             _refuse_outputs(out, DYNAMIC_OUTPUTS, force)
-            _bench_dynamic(workspace, human, episodes, planners, model, out, config, seed, checker)
+            _bench_dynamic(workspace, human, episodes, planners, model, out, config, seed, backend)
         return
     out = out if out is not None else Path("bench")
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
         _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                      split, resolution, seed, jobs, ray, ray_address, fresh, force, checker, motion_check,
+                      split, resolution, seed, jobs, ray, ray_address, fresh, force, backend, motion_check,
                       allow_trivial=allow_trivial, problems_dir=problems_dir, queries=queries)
 
 
@@ -133,7 +133,7 @@ def _refuse_outputs(out: Path, names: tuple[str, ...], force: bool) -> None:
 
 
 def _bench_static(data, workspace, per, limit, planners, against, margins, max_time, reference_time, model, out,
-                  split, resolution, seed, jobs, ray, ray_address, fresh, force, checker: str = "fast",
+                  split, resolution, seed, jobs, ray, ray_address, fresh, force, backend: str = "fast",
                   motion_check: str = "sampled", allow_trivial: bool = False, problems_dir: Path | None = None,
                   queries: str = "uniform") -> None:
     """``kgp bench`` without --dynamic, once the lock on ``out`` is held."""
@@ -157,15 +157,15 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
     neural = [] if planners == ["none"] else planners if planners else planner_names(needs_model=True)
     rows = make_rows(neural, against if against is not None else ["rrt", "rrtstar", "bfmt"],
                      margins if margins is not None else [0.1, 0.3])
-    problems = _static_problems(data, workspace, per, limit, split, resolution, seed, checker, allow_trivial, problems_dir,
+    problems = _static_problems(data, workspace, per, limit, split, resolution, seed, backend, allow_trivial, problems_dir,
                                 queries)
     for line in problems.refused:  # an end in collision: every row refuses that problem, the rest run
         err_console.print(f"note: {line}; counted as refused", soft_wrap=True, highlight=False)
     model_source, model_name = _bench_model(rows, problems, model)
     settings = BenchSettings(rows=tuple(r.label for r in rows), max_time_s=max_time, seed=seed,
                              resolution_rad=resolution or problems.resolution_rad, reference_time_s=reference_time,
-                             source=problems.source, model=model_name, checker=checker,
-                             motion_check=check_motion_check(motion_check, checker))
+                             source=problems.source, model=model_name, backend=backend,
+                             motion_check=check_motion_check(motion_check, backend))
     if not (out / JOURNAL_NAME).exists():  # a journal (resumed) accounts for the reports; otherwise they are another run's
         _refuse_outputs(out, STATIC_OUTPUTS, force or fresh)
     if fresh:
@@ -182,7 +182,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
         run = run_bench(out, problems, settings, model_source, jobs=jobs, ray_address=ray_address if ray else None,
                         on_start=started, on_result=lambda _outcome: progress.advance(task))
     meta = {"source": problems.source, "max_time_s": max_time, "seed": seed, "resolution_rad": settings.resolution_rad,
-            "checker": settings.checker, "motion_check": settings.motion_check, "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
+            "backend": settings.backend, "motion_check": settings.motion_check, "reference_time_s": reference_time, "model": model_name, "workers": run.workers, "wall_s": run.wall_s,
             "planned": run.planned, "cpus": os.cpu_count(), **({"refused_problems": list(problems.refused)} if problems.refused else {})}
     records = run.records
     summary = write_report(out, records, list(settings.rows), meta)
@@ -192,7 +192,7 @@ def _bench_static(data, workspace, per, limit, planners, against, margins, max_t
                   "success_by_workspace.png, ompl-logs/, ompl.db")
 
 
-def _static_problems(data, workspace, per, limit, split, resolution, seed, checker: str, allow_trivial: bool,
+def _static_problems(data, workspace, per, limit, split, resolution, seed, backend: str, allow_trivial: bool,
                      problems_dir: Path | None, queries: str = "uniform"):
     """The problems of a static run: problem files, fresh pairs on --workspace files, or a dataset's split."""
     from kgp.bench.problems import dataset_problems, file_problems, fresh_problems
@@ -203,10 +203,10 @@ def _static_problems(data, workspace, per, limit, split, resolution, seed, check
         if workspace or allow_trivial or queries != "uniform":
             raise InputError("--problems takes its workspaces and queries from the problem files; give it without "
                              "--workspace, --allow-trivial and --queries")
-        return file_problems(problems_dir, resolution=resolution or 0.01, limit=limit, checker=checker)
+        return file_problems(problems_dir, resolution=resolution or 0.01, limit=limit, backend=backend)
     if workspace:
         scenes = [load_workspace(path) for path in workspace]
-        return fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, checker=checker,
+        return fresh_problems(scenes, per, seed=seed, resolution=resolution or 0.01, limit=limit, backend=backend,
                               allow_trivial=allow_trivial, queries=queries)
     if queries != "uniform":
         raise InputError("--queries applies to fresh problems (--workspace); a dataset's queries were drawn when it was "
@@ -287,7 +287,7 @@ def _model_fits(model: Path | None, robots: list[str]) -> bool:
 
 
 def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: int, planners: list[str] | None,
-                   model: Path | None, out: Path, config, seed: int, checker: str = "fast") -> None:
+                   model: Path | None, out: Path, config, seed: int, backend: str = "fast") -> None:
     """``kgp bench --dynamic``: every row on the same seeded episodes, one after another in this process."""
     import time
 
@@ -312,7 +312,7 @@ def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: i
         model_name = f"{model_file(model)} (sha256 {sha256_file(model_file(model))[:16]})"
     else:
         model_name = ""
-    with CollisionChecker(scene, backend=checker) as checking:
+    with CollisionChecker(scene, backend=backend) as checking:
         chosen = make_episodes(checking, motion, episodes, seed=seed, horizon_s=config.time_limit_s)
     progress = Progress(TextColumn("[bold]bench --dynamic"), BarColumn(), MofNCompleteColumn(), TextColumn("episodes"),
                         TimeElapsedColumn(), console=err_console, transient=True)
@@ -320,8 +320,8 @@ def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: i
     with progress:
         task = progress.add_task("episodes", total=len(rows) * len(chosen))
         runs, calls = run_dynamic(scene, motion, chosen, rows, config, model=network, seed=seed,
-                                  on_result=lambda _record: progress.advance(task), checker=checker)
-    meta = {"workspace": scene.name, "motion": str(motion_path), "seed": seed, "checker": checker, "config": config.to_dict(),
+                                  on_result=lambda _record: progress.advance(task), backend=backend)
+    meta = {"workspace": scene.name, "motion": str(motion_path), "seed": seed, "backend": backend, "config": config.to_dict(),
             "model": model_name, "wall_s": time.perf_counter() - began, "cpus": os.cpu_count(), "workers": 1}
     summary = write_dynamic_report(out, runs, calls, [r.label for r in rows], meta)
     statuses = TABLE_HEADER.index("Statuses")  # prose: "solved 3, timeout 2" may wrap

@@ -10,7 +10,7 @@ import numpy as np
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
+from kgp.cli._common import Backend, Jobs, MotionCheck, Queries, Seed, console, err_console
 from kgp.cli._tables import Rows, key_values, print_rows
 
 #: Default budget per problem [s] of a fixed-budget run (``--converge off``, or a planner that is not anytime);
@@ -72,7 +72,7 @@ def oracle(
         ),
     ] = None,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     motion_check: MotionCheck = "sampled",
     queries: Queries = "uniform",
 ) -> None:
@@ -97,7 +97,7 @@ def oracle(
         from kgp.oracle.human import OracleMotion
 
         motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
-    motion_check = check_motion_check(motion_check, checker)
+    motion_check = check_motion_check(motion_check, backend)
     parse_convergence(converge)  # a bad rule is refused before any workspace is read, as the settings would
     chosen = resolve_workspaces(workspaces)
     robots = sorted({w.robot for w in chosen})
@@ -105,7 +105,7 @@ def oracle(
         raise InputError(f"the workspaces are for robots {', '.join(robots)}; one dataset holds one robot's problems")
     settings = OracleSettings(
         planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
-        checker=checker, motion_check=motion_check, converge=converge, queries=queries, robot=robots[0],
+        backend=backend, motion_check=motion_check, converge=converge, queries=queries, robot=robots[0],
     )
     counts = {"solved": 0, "failed": 0}
     # The bar starts once the file is opened and its settings checked, so an error stays one line.
@@ -183,7 +183,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
     console.print(
         f"{path}: {data.attrs.get('format')}, planner {s.planner}, {s.time_limit_s:g} s, "
         f"{'fixed budget (converge off)' if s.convergence is None else f'converge {s.converge}'}, "
-        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, checker {s.checker}, "
+        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, backend {s.backend}, "
         f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, queries {s.queries}, created {data.attrs.get('created_utc')}"
     )
     table = Rows("problems", ("workspace", "train", "test", "solved", "success", "cost ee \\[m]", "time \\[s]"))

@@ -8,7 +8,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from kgp.cli._common import Checker, Force, Jobs, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
+from kgp.cli._common import Backend, Force, Jobs, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
@@ -33,7 +33,7 @@ def plan(
     trajectory: Annotated[Path | None, typer.Option("--trajectory", help="Also time the path (UR5e limits, 500 Hz) and write it here: .csv, .json or .script (see kgp trajectory).")] = None,
     trajectory_format: Annotated[str | None, typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     motion_check: MotionCheck = "sampled",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal (and --queries) are in degrees.")] = False,
     queries: Annotated[Path | None, typer.Option("--queries", help="A CSV of queries (start_q1..start_q6,goal_q1..goal_q6 [rad]) planned on all cores into --out, one JSON line per query (kgp-plans/1); a stopped run resumes.")] = None,
@@ -52,7 +52,7 @@ def plan(
         others = {"--problem": problem is not None, "--start": start != "random", "--goal": goal != "random",
                   "--start-pose": start_pose is not None, "--goal-pose": goal_pose is not None, "--render": render is not None,
                   "--view": view, "--trajectory": trajectory is not None}
-        return plan_queries(queries, workspace, out, planner or "kg-b-fast", model, time_limit, seed, checker, motion_check,
+        return plan_queries(queries, workspace, out, planner or "kg-b-fast", model, time_limit, seed, backend, motion_check,
                             degrees, jobs, force, others)
 
     planner = planner or "kg-b"
@@ -66,7 +66,7 @@ def plan(
         trajectory_format = format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
     network = resolve_model(model, scene.robot) if needs_model(planner) else None
     chosen = make_planner(planner, model=network)
-    with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
+    with CollisionChecker(scene, backend=backend, motion_check=motion_check) as checker:
         from kgp.planner.warm import warm_up
 
         warm_up(checker, network)  # the first query's time limit is not spent loading kernels

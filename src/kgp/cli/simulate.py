@@ -9,7 +9,7 @@ import numpy as np
 import typer
 
 from kgp._io import staged_outputs
-from kgp.cli._common import Checker, Force, ModelPath, Seed, check_outputs, console, query
+from kgp.cli._common import Backend, Force, ModelPath, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
@@ -72,7 +72,7 @@ def simulate(
     render: Annotated[Path | None, typer.Option("--render", help="Write a GIF of the episode here.")] = None,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
     force: Force = False,
 ) -> None:
@@ -102,7 +102,7 @@ def simulate(
         motion, motion_path = _streamed(stream, stream_wait)
     network = resolve_model(model, scene.robot) if needs_model(planner) else None
     chosen = make_planner(planner, model=network)
-    with CollisionChecker(scene, backend=checker) as checker:
+    with CollisionChecker(scene, backend=backend) as checker:
         q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
     latencies = result.replan_latencies_s

@@ -86,7 +86,7 @@ def aggregate(
     time_limit_s: float = 1.0,
     rollout_time_s: float = 10.0,
     seed: int = 0,
-    checker: str = "fast",
+    backend: str = "fast",
     jobs: int = 1,
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[str, int, int], None] | None = None,
@@ -116,13 +116,13 @@ def aggregate(
         raise InputError(f"--out {out} is the input dataset; a round writes a new file beside it")
     settings = RoundSettings(
         round=max((r["round"] for r in prior), default=0) + 1, planner=planner, problems=problems, states=states,
-        label=label, time_limit_s=float(time_limit_s), rollout_time_s=float(rollout_time_s), seed=seed, checker=checker,
+        label=label, time_limit_s=float(time_limit_s), rollout_time_s=float(rollout_time_s), seed=seed, backend=backend,
         data_sha256=sha256_file(data), model_sha256=sha256_file(model_path), data=str(data), model=str(model_path),
     )
     from kgp.backends import check_backend
     from kgp.planner.models import resolve_model
 
-    check_backend(checker)
+    check_backend(backend)
     resolve_model(model_path, source.settings.robot)  # a bad checkpoint, or one for another robot, is one line here
     if jobs < 0:
         raise InputError(f"--jobs must be >= 0, got {jobs}")

@@ -32,7 +32,8 @@ class RoundSettings:
         rollout_time_s: the planner's time limit per rollout [s]; generous, so that the step
             budget ends a rollout and a resumed round finds the same states.
         seed: picks the problems and the repaired states; seeds OMPL once per worker.
-        checker: collision backend of rollouts and labels (``fast`` or ``pybullet``).
+        backend: collision backend of rollouts and labels (``fast`` or ``pybullet``); an entry written
+            before the rename has it as ``checker``.
         data_sha256, model_sha256: SHA-256 of the input dataset and model files.
         data, model: those files as given (informative; the digests decide).
     """
@@ -45,7 +46,7 @@ class RoundSettings:
     time_limit_s: float
     rollout_time_s: float
     seed: int
-    checker: str
+    backend: str
     data_sha256: str
     model_sha256: str
     data: str
@@ -78,7 +79,7 @@ class RoundSettings:
         for f in fields(self):
             if f.name in ("data", "model"):
                 continue
-            mine, theirs = getattr(self, f.name), there.get(f.name)
+            mine, theirs = getattr(self, f.name), there.get(f.name, there.get("checker") if f.name == "backend" else None)
             same = (isinstance(theirs, (int, float)) and math.isclose(mine, theirs, rel_tol=0, abs_tol=1e-12)
                     if isinstance(mine, float) else mine == theirs)
             if not same:

@@ -56,7 +56,7 @@ class Outcome:
 def round_payload(source: OracleDataset, settings: RoundSettings, model_path: str) -> WorkerPayload:
     """A round's :class:`~kgp.parallel.payload.WorkerPayload`: the input's workspaces, the round's settings, the
     input's joint resolution [rad] and motion check (labels are checked as the input's paths were), the model file."""
-    checking = Checking(source.settings.resolution_rad, settings.checker, source.settings.motion_check)
+    checking = Checking(source.settings.resolution_rad, settings.backend, source.settings.motion_check)
     return WorkerPayload(dict(source.workspaces), settings, checking, model=model_path)
 
 

@@ -34,7 +34,7 @@ class Outcome:
 
 def run_payload(workspaces: dict[str, Workspace], settings: OracleSettings, motion: OracleMotion | None) -> WorkerPayload:
     """The oracle run's :class:`~kgp.parallel.payload.WorkerPayload`: its workspaces in run order, settings, arm motion."""
-    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.checker, settings.motion_check),
+    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.backend, settings.motion_check),
                          motion=motion)
 
 

@@ -68,7 +68,7 @@ class Separation:
     def __init__(self, checker) -> None:
         scene = checker.kernel_scene()
         if scene is None:
-            raise InputError("the bounded prediction and the separation need the fast checker (--checker fast)")
+            raise InputError("the bounded prediction and the separation need the fast checker (--backend fast)")
         chain_int, chain, base, capsules, capsule_link, moving = scene[:6]
         self._robot = (chain_int, chain, base, capsules, capsule_link, moving, int(scene[-1]))
         arm = checker.workspace.human

@@ -24,8 +24,9 @@ class OracleSettings:
         resolution_rad: joint step [rad] of motion validation.
         allow_trivial: whether start/goal pairs joined by a valid straight motion were kept.
         robot: the robot's name (:attr:`kgp.robot.Robot.name`), the workspaces'; always given.
-        checker: the collision checker backend (``fast`` or ``pybullet``); a file without the
-            attribute was made before there was a choice, with pybullet.
+        backend: the collision checker backend (``fast`` or ``pybullet``), the file's ``backend``
+            attribute; a file written before the rename has it as ``checker``, one without either
+            was made before there was a choice, with pybullet.
         motion_check: ``sampled`` or ``certified`` (see :class:`kgp.collision.CollisionChecker`);
             a file without it was sampled.
         converge: the convergence stop of the anytime planner, ``REL:WINDOW``
@@ -48,7 +49,7 @@ class OracleSettings:
     resolution_rad: float = 0.01
     allow_trivial: bool = False
     robot: str = field(kw_only=True)  # always given: the workspaces' robot, never assumed
-    checker: str = "fast"
+    backend: str = "fast"
     motion_check: str = "sampled"
     converge: str = OFF
     queries: str = "uniform"
@@ -68,8 +69,8 @@ class OracleSettings:
     def from_attrs(cls, attrs: dict[str, Any], source: str) -> OracleSettings:
         values = {}
         for f in fields(cls):
-            if f.name == "checker" and f.name not in attrs:
-                values[f.name] = "pybullet"  # made before the fast backend existed
+            if f.name == "backend" and f.name not in attrs:
+                values[f.name] = plain(attrs.get("checker", "pybullet"), f.type)  # the old name; absent: made before the fast backend
                 continue
             if f.name == "motion_check" and f.name not in attrs:
                 values[f.name] = "sampled"  # made before certified motion checks existed
