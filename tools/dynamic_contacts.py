@@ -49,7 +49,7 @@ def main() -> int:
     latencies, to_goal, retreats = [], [], 0
     began = time.perf_counter()
     with CollisionChecker(scene) as checker:
-        episodes = make_episodes(checker, motion, args.episodes, seed=args.seed, horizon_s=config.time_limit_s)
+        episodes = make_episodes(checker, motion, args.episodes, seed=args.seed, horizon_s=config.episode_time_s)
         for episode in episodes:
             result = simulate(checker, motion, episode.start, episode.goal, planner,
                               dataclasses.replace(config, replan=row.replan), t0=episode.t0, seed=episode.seed)

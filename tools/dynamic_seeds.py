@@ -40,7 +40,7 @@ def main() -> None:
                               sensing_noise_m=args.sensing_noise, sensing_latency_s=args.sensing_latency)
     scene, motion, motion_path = load_scene_with_arm(args.workspace)
     with CollisionChecker(scene) as checker:
-        episodes = [dataclasses.replace(make_episodes(checker, motion, 1, seed=seed, horizon_s=config.time_limit_s)[0],
+        episodes = [dataclasses.replace(make_episodes(checker, motion, 1, seed=seed, horizon_s=config.episode_time_s)[0],
                                         index=seed) for seed in range(first, last + 1)]
     rows = make_rows(args.rows.split(","))
     began = time.perf_counter()

@@ -112,7 +112,7 @@ def main() -> int:
     out: dict[tuple[str, str], dict] = {}
     began = time.perf_counter()
     with CollisionChecker(workspace) as checker:
-        episodes = make_episodes(checker, motion, args.episodes, seed=args.seed, horizon_s=config.time_limit_s)
+        episodes = make_episodes(checker, motion, args.episodes, seed=args.seed, horizon_s=config.episode_time_s)
         scene = ArmScene(checker, motion)
         for row in rows:
             planner = make_planner(row.planner, model=model)

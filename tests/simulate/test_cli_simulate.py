@@ -44,7 +44,7 @@ def q(values) -> str:
 
 def test_simulate_writes_the_episode_and_its_gif(files, kgp):
     common = ("simulate", "-w", files / "crossing.yaml", "--human", files / "motion.csv", "--start", q(START),
-              "--goal", q(GOAL), "--model", files / "tiny.pt", "--time-limit", "8",
+              "--goal", q(GOAL), "--model", files / "tiny.pt", "--episode-time", "8",
               "--replan-time", "2")  # the wiring is under test, not whether a re-plan beats 40 ms on a loaded machine
     done = kgp(*common, "--out", files / "run.json", "--render", files / "run.gif", "--fps", "4")
     assert done.returncode == 0, done.stderr
@@ -86,7 +86,7 @@ def test_simulate_from_a_stream_matches_the_file(files, kgp, monkeypatch, tmp_pa
     from kgp.human import read_motion_csv
 
     common = ("simulate", "-w", files / "crossing.yaml", "--start", q(START), "--goal", q(GOAL), "--model",
-              files / "tiny.pt", "--time-limit", "3", "--timed", "--replan-time", "2")
+              files / "tiny.pt", "--episode-time", "3", "--timed", "--replan-time", "2")
     from_file = kgp(*common, "--human", files / "motion.csv", "--out", tmp_path / "file.json")
     motion = read_motion_csv(files / "motion.csv")
     lines = [json.dumps(dict(zip(STREAM_FIELDS, [t, *pose.ravel().tolist()]))) for t, pose in zip(motion.times, motion.joints)]

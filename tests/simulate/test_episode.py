@@ -19,7 +19,7 @@ from kgp.simulate.episode import advance, sample_along
 from kgp.workspace import load_workspace
 from standin import StepToward
 
-CONFIG = SimulationConfig(time_limit_s=8.0)
+CONFIG = SimulationConfig(episode_time_s=8.0)
 
 
 @pytest.fixture(scope="module")
@@ -62,11 +62,11 @@ def test_kg_hybrid_detours_around_a_hand_that_stays(checker):
     """The hand stays in the swing: waiting never ends, a re-planned path around it does."""
     motion = crossing_motion(duration=30.0)
     assert run(checker, motion, replan=False).status == "collision"
-    detour = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, time_limit_s=30.0)  # time for any detour
+    detour = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, episode_time_s=30.0)  # time for any detour
     assert_reached_cleanly(detour)
     assert any(r.success for r in detour.replans) and detour.plan_ids.max() >= 1
     assert_speed_bounded(detour)
-    stuck = run(checker, motion, time_limit_s=3.0)  # kg-b's stand-in walks into the hand: no detour, no contact
+    stuck = run(checker, motion, episode_time_s=3.0)  # kg-b's stand-in walks into the hand: no detour, no contact
     assert stuck.status == "timeout" and stuck.contacts == 0
 
 
@@ -75,10 +75,10 @@ def test_a_local_replan_rejoins_the_path_past_the_hand(checker):
     motion = crossing_motion(duration=30.0)
     # a wall-clock budget: on a loaded machine the RRTConnect detour is simplified less and
     # takes longer to drive, so the episode gets time enough for any detour
-    local = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, time_limit_s=30.0)
+    local = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, episode_time_s=30.0)
     assert_reached_cleanly(local)
     assert "local" in {r.scope for r in local.replans if r.success}
-    full = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, rejoin=False, time_limit_s=30.0)
+    full = run(checker, motion, name="kg-hybrid", replan_time_s=1.0, rejoin=False, episode_time_s=30.0)
     assert_reached_cleanly(full)
     assert {r.scope for r in full.replans} <= {"full", "none"}
 
@@ -135,7 +135,7 @@ def test_random_episodes_are_deterministic_and_speed_bounded(random_episodes):
     checker, motion, episodes = random_episodes
     assert [e.t0 for e in make_episodes(checker, motion, 3, seed=5)] == [e.t0 for e in episodes]
     # a re-plan budget no call reaches: whether one finishes in time must not depend on the machine
-    config = SimulationConfig(time_limit_s=6.0, speed_rad_s=1.5, replan_time_s=2.0)
+    config = SimulationConfig(episode_time_s=6.0, speed_rad_s=1.5, replan_time_s=2.0)
     statuses = []
     for episode in episodes:
         results = [simulate(checker, motion, episode.start, episode.goal, make_planner("kg-b", model=StepToward()), config,

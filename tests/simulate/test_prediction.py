@@ -19,7 +19,7 @@ from kgp.simulate.separation import Separation, arm_axes
 from standin import StepToward
 
 #: The crossing's hand moves at up to 1.98 m/s: every capsule gets the hand's bound here.
-BOUNDED = SimulationConfig(time_limit_s=6.0, timed=True, prediction="bounded", sensing_noise_m=0.01,
+BOUNDED = SimulationConfig(episode_time_s=6.0, timed=True, prediction="bounded", sensing_noise_m=0.01,
                            sensing_latency_s=0.1, body_speed_m_s=2.0)
 
 
@@ -104,14 +104,14 @@ def test_a_bounded_robot_never_touches_the_arm_while_moving(checker):
     motion = crossing_motion(leave_at=1.5)
     planner = make_planner("kg-b", model=StepToward())
     # 5 mm and 30 ms: with 1 cm and 0.1 s the hand resting 0.4 m away already holds the robot still
-    config = dataclasses.replace(BOUNDED, sensing_noise_m=0.005, sensing_latency_s=0.03, time_limit_s=3.0,
+    config = dataclasses.replace(BOUNDED, sensing_noise_m=0.005, sensing_latency_s=0.03, episode_time_s=3.0,
                                  replan_time_s=0.01)
     result = simulate(checker, motion, START, GOAL, planner, config, seed=3)
     assert contact_classes(result)["contacts_moving"] == 0 and result.contacts == 0
     assert result.min_separation_m > 0 and result.moving.any() and result.joint_path_rad > 0.1
     # the known prediction reaches the goal in 3-4 s of simulated time, depending on the re-plans' measured times
     # (--timed): 6 s, so that the outcome does not depend on the machine's speed
-    known = simulate(checker, motion, START, GOAL, planner, dataclasses.replace(config, prediction="known", time_limit_s=6.0),
+    known = simulate(checker, motion, START, GOAL, planner, dataclasses.replace(config, prediction="known", episode_time_s=6.0),
                      seed=3)
     assert known.status == "reached" and known.contacts == 0 and known.min_separation_m > 0
 

@@ -20,7 +20,7 @@ from standin import StepToward
 if TYPE_CHECKING:  # imported where it is used, in random_crossing
     from kgp.human import HumanMotion
 
-CONFIG = SimulationConfig(time_limit_s=8.0, timed=True)
+CONFIG = SimulationConfig(episode_time_s=8.0, timed=True)
 LIMITS = Limits.ur5e()
 
 

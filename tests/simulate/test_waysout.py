@@ -36,6 +36,6 @@ def test_a_hand_coming_at_the_holding_robot_is_escaped_by_a_planned_way_out():
     rng = np.random.default_rng(14)
     motion = [random_crossing(rng) for _ in range(3)][-1]
     with CollisionChecker(WORKSPACE) as checker:
-        result = run(checker, motion, time_limit_s=4.0)
+        result = run(checker, motion, episode_time_s=4.0)
     assert any(r.scope == "way-out" and r.success for r in result.replans) and result.retreats
     assert result.status == "reached" and result.contacts == 0 and result.min_separation_m > 0

@@ -199,7 +199,7 @@ def _warm_up(checker: CollisionChecker, motion: HumanMotion, episode: DynamicEpi
     from kgp.planner.warm import warm_up
 
     warm_up(checker, model)
-    simulate(checker, motion, episode.start, episode.goal, planner, replace(config, time_limit_s=min(2.0, config.time_limit_s)),
+    simulate(checker, motion, episode.start, episode.goal, planner, replace(config, episode_time_s=min(2.0, config.episode_time_s)),
              t0=episode.t0, seed=episode.seed)
 
 
@@ -281,7 +281,7 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
         f"{meta.get('motion', '?')}; seed {meta.get('seed')}; control at {config.get('rate_hz')} Hz, "
         + (f"timed trajectories (UR5e limits x {config.get('velocity_scale')} / {config.get('acceleration_scale')}, "
            f"retreat {config.get('retreat_rad')} rad)" if config.get("timed") else f"joint speed <= {config.get('speed_rad_s')} rad/s")
-        + f", look-ahead {config.get('lookahead_s')} s, time limit {config.get('time_limit_s')} s, "
+        + f", look-ahead {config.get('lookahead_s')} s, episode time {config.get('episode_time_s', config.get('time_limit_s'))} s, "
         f"re-plan budget {config.get('replan_time_s')} s; prediction {config.get('prediction', 'known')}"
         + (f" (body {config.get('body_speed_m_s')} m/s, hand {config.get('hand_speed_m_s')} m/s, sensing noise "
            f"{config.get('sensing_noise_m')} m, latency {config.get('sensing_latency_s')} s)"

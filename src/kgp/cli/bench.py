@@ -74,7 +74,7 @@ def bench(
     rate: Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="--dynamic: control rate [Hz].")] = 30.0,
     speed: Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="--dynamic: largest joint speed [rad/s].")] = 1.0,
     lookahead: Annotated[float | None, typer.Option("--lookahead", min=0.0, max=10.0, help="--dynamic: look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")] = None,
-    time_limit: Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s].")] = 30.0,
+    episode_time: Annotated[float, typer.Option("--episode-time", "--time-limit", min=0.001, max=3600.0, help="--dynamic: simulated time to reach the goal [s] (--time-limit: its old name, kept).")] = 30.0,
     replan_time: Annotated[float | None, typer.Option("--replan-time", min=0.001, max=600.0, help="--dynamic: wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")] = None,
     rejoin: Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="--dynamic: re-plan locally first, to the path past the blocked stretch; then to the goal.")] = True,
     timed: Annotated[bool, typer.Option("--timed", help="--dynamic: follow timed trajectories (UR5e limits; see kgp simulate --timed) instead of --speed.")] = False,
@@ -98,7 +98,7 @@ def bench(
         from kgp.simulate.config import execution_defaults
 
         lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
-        config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
+        config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, episode_time_s=episode_time,
                                   replan_time_s=replan_time, rejoin=rejoin, timed=timed,
                                   **prediction_settings(prediction, body_speed, hand_speed, sensing_noise, sensing_latency))
         from kgp.bench.dynamic import make_rows
@@ -313,7 +313,7 @@ def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: i
     else:
         model_name = ""
     with CollisionChecker(scene, backend=backend) as checking:
-        chosen = make_episodes(checking, motion, episodes, seed=seed, horizon_s=config.time_limit_s)
+        chosen = make_episodes(checking, motion, episodes, seed=seed, horizon_s=config.episode_time_s)
     progress = Progress(TextColumn("[bold]bench --dynamic"), BarColumn(), MofNCompleteColumn(), TextColumn("episodes"),
                         TimeElapsedColumn(), console=err_console, transient=True)
     began = time.perf_counter()

@@ -17,7 +17,7 @@ HumanOption = Annotated[Path | None, typer.Option("--human", help="Motion CSV of
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
 Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Largest joint speed [rad/s].")]
 Lookahead = Annotated[float | None, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")]
-TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
+EpisodeTime = Annotated[float, typer.Option("--episode-time", "--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s] (--time-limit: its old name, kept).")]
 ReplanTime = Annotated[float | None, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")]
 Rejoin = Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="Re-plan locally first, to the path past the blocked stretch; then to the goal.")]
 PredictionOption = Annotated[str, typer.Option("--prediction", help="With --timed, what the robot knows of the arm: known (its motion, the future included) or bounded (the sensed pose, and where it can reach at --body-speed / --hand-speed).")]
@@ -59,7 +59,7 @@ def simulate(
     rate: Rate = 30.0,
     speed: Speed = 1.0,
     lookahead: Lookahead = None,
-    time_limit: TimeLimit = 30.0,
+    episode_time: EpisodeTime = 30.0,
     replan_time: ReplanTime = None,
     rejoin: Rejoin = True,
     timed: Annotated[bool, typer.Option("--timed", help="Follow the timed trajectory (UR5e limits pi rad/s, 5 rad/s^2; stops at waypoints; brakes before re-plans) instead of --speed.")] = False,
@@ -92,7 +92,7 @@ def simulate(
         raise InputError("give the arm's motion once: --human FILE or --stream FILE|-")
     check_outputs({"--out": out, "--render": render}, force)  # before any work
     lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
-    config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
+    config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, episode_time_s=episode_time,
                               replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin, timed=timed,
                               **prediction_settings(prediction, body_speed, hand_speed, sensing_noise, sensing_latency))
     if stream is None:

@@ -36,7 +36,8 @@ class SimulationConfig:
         rate_hz: control rate [Hz]: one tick every ``1 / rate_hz`` s.
         speed_rad_s: largest speed of any joint [rad/s].
         lookahead_s: how far ahead [s] the path is checked against the arm's motion.
-        time_limit_s: simulated time [s] after ``t0`` by which the goal must be reached.
+        episode_time_s: simulated time [s] after ``t0`` by which the goal must be reached (the episode's
+            limit; ``time_limit_s`` in files written before the rename: :meth:`from_dict` reads both).
         plan_time_s: wall-clock budget [s] of the initial plan.
         replan_time_s: wall-clock budget [s] of each re-plan (all its planner calls).
         replan: re-plan when a collision is coming; False follows the first plan blindly.
@@ -69,7 +70,7 @@ class SimulationConfig:
     rate_hz: float = 30.0
     speed_rad_s: float = 1.0
     lookahead_s: float = 0.5
-    time_limit_s: float = 30.0
+    episode_time_s: float = 30.0
     plan_time_s: float = 1.0
     replan_time_s: float = 0.04
     replan: bool = True
@@ -88,7 +89,7 @@ class SimulationConfig:
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("rate_hz", 1.0, 1000.0), ("speed_rad_s", 1e-3, 10.0), ("lookahead_s", 0.0, 10.0),
-                             ("time_limit_s", 1e-3, 3600.0), ("plan_time_s", 1e-3, 600.0), ("replan_time_s", 1e-3, 600.0),
+                             ("episode_time_s", 1e-3, 3600.0), ("plan_time_s", 1e-3, 600.0), ("replan_time_s", 1e-3, 600.0),
                              ("rejoin_clear_rad", 0.0, 10.0), ("rejoin_share", 0.05, 1.0),
                              ("velocity_scale", 1e-3, 1.0), ("acceleration_scale", 1e-3, 1.0),
                              ("retreat_rad", 0.0, 10.0), ("body_speed_m_s", 0.0, 10.0), ("hand_speed_m_s", 0.0, 10.0),
@@ -112,3 +113,11 @@ class SimulationConfig:
 
     def to_dict(self) -> dict:
         return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SimulationConfig:
+        """The config a file recorded (:meth:`to_dict`); ``time_limit_s``, the episode time's old name, read too."""
+        values = dict(data)
+        if "time_limit_s" in values:
+            values.setdefault("episode_time_s", values.pop("time_limit_s"))
+        return cls(**values)

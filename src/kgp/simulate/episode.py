@@ -35,7 +35,7 @@ Planning takes no simulated time: the loop is deterministic given its seed,
 whatever the machine; the wall-clock latency of every planner call is
 recorded instead, to check it against the control period.
 
-Success: the goal is reached, exactly, with no contact, within ``time_limit_s``.
+Success: the goal is reached, exactly, with no contact, within ``episode_time_s``.
 """
 
 
@@ -102,7 +102,7 @@ def _run(scene: ArmScene, start: np.ndarray, goal: np.ndarray, planner: Planner,
         )
 
     path, plan_id = start[None], 0  # no plan yet: hold at the start
-    ticks = max(1, math.ceil(config.time_limit_s / dt - 1e-9))
+    ticks = max(1, math.ceil(config.episode_time_s / dt - 1e-9))
     step = config.speed_rad_s * dt
     for tick in range(1, ticks + 1):
         t = t0 + (tick - 1) * dt

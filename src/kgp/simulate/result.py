@@ -121,5 +121,5 @@ def verdict(result, contact: list[bool], initial_s: float, config, reached_s: fl
     if any(contact):
         return result(COLLISION, f"touched the arm in {sum(contact)} tick(s); goal not reached")
     if math.isnan(initial_s):
-        return result(TIMEOUT, f"the arm kept the goal or the start blocked for {config.time_limit_s:g} s; nothing was planned")
-    return result(TIMEOUT, f"goal not reached within {config.time_limit_s:g} s")
+        return result(TIMEOUT, f"the arm kept the goal or the start blocked for {config.episode_time_s:g} s; nothing was planned")
+    return result(TIMEOUT, f"goal not reached within {config.episode_time_s:g} s")

@@ -228,7 +228,7 @@ class _TimedRun:
         from kgp.simulate.scene import initial_plan
 
         config = self.config
-        ticks = max(1, math.ceil(config.time_limit_s / config.dt - 1e-9))
+        ticks = max(1, math.ceil(config.episode_time_s / config.dt - 1e-9))
         for tick in range(1, ticks + 1):
             t = self.t0 + (tick - 1) * config.dt
             self.scene.observe(t)
