@@ -37,7 +37,7 @@ def make_workspace():
     """Factory: a workspace of the given boxes (plus the table unless ``table=False``)."""
 
     def factory(*boxes: Box, table: bool = True, name: str = "test") -> Workspace:
-        return Workspace(name=name, obstacles=((TABLE,) if table else ()) + tuple(boxes))
+        return Workspace(name=name, obstacles=((TABLE,) if table else ()) + tuple(boxes), robot="ur5e")
 
     return factory
 

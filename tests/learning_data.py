@@ -23,7 +23,7 @@ REPO = Path(__file__).resolve().parents[1]
 def small_workspace() -> Workspace:
     """Two boxes (the table and one pillar): fewer than the shipped five, to exercise padding."""
     pillar = Box("pillar", center=(0.5, 0.35, 0.3), size=(0.1, 0.1, 0.6))
-    return Workspace(name="small", obstacles=(TABLE, pillar))
+    return Workspace(name="small", obstacles=(TABLE, pillar), robot="ur5e")
 
 
 def make_dataset(tmp_path: Path, per: int = 6, seed: int = 0, names=("ws01", "small"), robot: str = "ur5e", test_every: int = 5) -> Path:

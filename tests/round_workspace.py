@@ -16,4 +16,4 @@ def round_workspace(name: str = "round") -> Workspace:
         Sphere("ball", (0.3, 0.0, 0.55), 0.1),
         Sphere("knob", (-0.35, -0.35, 0.3), 0.07),
         Box("crate", (-0.1, -0.5, 0.1), (0.2, 0.2, 0.2)),
-    ))
+    ), robot="ur5e")

@@ -39,7 +39,7 @@ def test_every_point_of_interest_is_in_the_picture(template, view):
 
 def test_auto_looks_past_a_wall_between_a_side_and_the_robot():
     wall = Box("wall", center=(0.0, 0.7, 0.6), size=(2.0, 0.05, 1.2))
-    workspace = Workspace("walled", obstacles=(wall,))
+    workspace = Workspace("walled", obstacles=(wall,), robot="ur5e")
     points = robot_points(workspace, np.array([[0.0, -1.57, 0.0, -1.57, 0.0, 0.0]]))
     camera = frame_camera(workspace, points, "auto")
     assert not crossings(workspace, np.asarray(camera.eye), points).any()
@@ -48,7 +48,7 @@ def test_auto_looks_past_a_wall_between_a_side_and_the_robot():
 
 
 def test_facing_points_at_the_work():
-    workspace = Workspace("one", obstacles=(Box("target", center=(0.0, -0.6, 0.2), size=(0.2, 0.2, 0.2)),))
+    workspace = Workspace("one", obstacles=(Box("target", center=(0.0, -0.6, 0.2), size=(0.2, 0.2, 0.2)),), robot="ur5e")
     assert facing(workspace) == pytest.approx(-math.pi / 2)
 
 

@@ -135,7 +135,7 @@ def test_the_self_collision_penalty_fires_only_where_the_checker_sees_a_self_col
 
     q = rng.uniform(-np.pi, np.pi, (800, 6))
     penalty = self_penetration(torch.tensor(q), robot=UR5E).numpy()
-    with CollisionChecker(Workspace(name="empty", obstacles=())) as checker:
+    with CollisionChecker(Workspace(name="empty", obstacles=(), robot="ur5e")) as checker:
         valid = checker.is_valid_batch(q)
     assert (penalty > 0).sum() > 50
     assert not np.any((penalty > 0) & valid)  # the spheres lie inside the capsules

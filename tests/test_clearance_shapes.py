@@ -37,7 +37,7 @@ def test_signed_distances_to_cylinders_and_spheres_equal_the_checkers(rng):
                      Sphere("s", centre, float(rng.uniform(0.02, 0.3)))]
         from kgp.workspace import Workspace
 
-        arrays = obstacle_arrays([Workspace("w", obstacles=tuple(obstacles), base=(5.0, 5.0, 0.0))])
+        arrays = obstacle_arrays([Workspace("w", obstacles=tuple(obstacles), base=(5.0, 5.0, 0.0), robot="ur5e")])
         base, centre_t, rotation, half, mask, kind = (torch.as_tensor(a) for a in arrays)
         reach = max(obstacles[0].radius, obstacles[0].length / 2, obstacles[1].radius)
         points = np.asarray(centre) + rng.uniform(-1.5 * reach, 1.5 * reach, (400, 3))
@@ -54,7 +54,7 @@ def test_boxes_alone_give_the_box_arrays_and_round_shapes_are_refused_there():
         box_arrays([workspace])
     from kgp.workspace import Workspace
 
-    boxes = Workspace("b", obstacles=tuple(o for o in workspace.obstacles if o.shape == "box"))
+    boxes = Workspace("b", obstacles=tuple(o for o in workspace.obstacles if o.shape == "box"), robot="ur5e")
     for a, b in zip(box_arrays([boxes]), obstacle_arrays([boxes])):
         np.testing.assert_array_equal(a, b)
 

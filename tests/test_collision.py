@@ -56,7 +56,7 @@ def test_box_beside_the_forearm(make_workspace, make_checker, gap, valid):
 
 
 def test_self_colliding_wrist_pose(make_checker):
-    checker = make_checker(Workspace("empty"))
+    checker = make_checker(Workspace("empty", robot="ur5e"))
     folded = np.array([0.0, -np.pi / 2, 2.6, 0.524, 0.0, 0.0])
     assert not checker.is_valid(folded)
     assert ("upper_arm_link", "wrist_2_link") in {(a, b) for a, b, _ in checker.contacts(folded)}
@@ -66,7 +66,7 @@ def test_self_colliding_wrist_pose(make_checker):
 
 
 def test_elbow_folded_into_the_shoulder(make_checker):
-    checker = make_checker(Workspace("empty"))
+    checker = make_checker(Workspace("empty", robot="ur5e"))
     assert not checker.is_valid([0.0, -np.pi / 2, np.pi, 0.0, 0.0, 0.0])
 
 
@@ -105,7 +105,7 @@ def test_unknown_backend_names_the_allowed_ones():
     from kgp.errors import InputError
 
     with pytest.raises(InputError, match="allowed: fast, pybullet"):
-        CollisionChecker(Workspace("empty"), backend="fcl")
+        CollisionChecker(Workspace("empty", robot="ur5e"), backend="fcl")
 
 
 @pytest.mark.parametrize("motion_check", ["sampled", "certified"])
@@ -124,14 +124,14 @@ def test_warm_up_counts_nothing_and_changes_no_answer(make_workspace, make_check
 
 
 def test_joint_limits(make_checker):
-    checker = make_checker(Workspace("empty"))
+    checker = make_checker(Workspace("empty", robot="ur5e"))
     assert not checker.is_valid([0.0, -np.pi / 2, 0.0, 0.0, 0.0, 3.2])
     assert not checker.is_valid([0.0] * 5)
     assert not checker.is_valid([np.nan] * 6)
 
 
 def test_rows_outside_the_limits_or_not_finite_are_invalid_and_not_counted(make_checker, rng):
-    checker = make_checker(Workspace("empty"))
+    checker = make_checker(Workspace("empty", robot="ur5e"))
     qs = checker.robot.sample(rng, 40)
     qs[1, 0], qs[2, 3], qs[3, 5], qs[4, 2] = np.nan, np.inf, -np.inf, checker.robot.upper[2] + 1e-12
     qs[5] = UPRIGHT
@@ -218,7 +218,7 @@ def test_one_motion_per_call_answers_and_counts_as_the_batch(make_workspace, rng
 
 
 def test_motion_check_counts_every_state(make_checker):
-    checker = make_checker(Workspace("empty"), resolution=0.01)
+    checker = make_checker(Workspace("empty", robot="ur5e"), resolution=0.01)
     q0 = UPRIGHT
     q1 = UPRIGHT + np.array([0.5, 0, 0, 0, 0, 0])
     before = checker.checks
@@ -242,7 +242,7 @@ def test_checkers_are_independent(make_workspace, make_checker):
 def _arm_workspace(make_workspace) -> Workspace:
     from kgp.arm import HumanArm
 
-    return Workspace(name="with-arm", obstacles=make_workspace().obstacles, human=HumanArm(shoulder=(0.6, -0.6, 0.45)))
+    return Workspace(name="with-arm", obstacles=make_workspace().obstacles, human=HumanArm(shoulder=(0.6, -0.6, 0.45)), robot="ur5e")
 
 
 def _hand_on_the_flange() -> np.ndarray:
@@ -327,7 +327,7 @@ def test_a_pose_changed_in_place_is_seen_by_the_backend(make_workspace, make_che
 def test_an_arm_pose_without_a_human_section_is_an_error(make_checker, make_workspace):
     from kgp.errors import InputError
 
-    empty = make_checker(Workspace("empty"))
+    empty = make_checker(Workspace("empty", robot="ur5e"))
     with pytest.raises(WorkspaceError, match="no human section"):
         empty.with_human(np.zeros((4, 3)))
     with pytest.raises(WorkspaceError, match="no human section"):

@@ -30,7 +30,7 @@ from kgp.train import LAST, TrainConfig, train
 from kgp.workspace import load_workspace
 from learning_data import REPO, small_workspace
 
-TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
+TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2, robot="ur5e")
 
 
 def make_hard_dataset(folder, per: int = 8, seed: int = 0):

@@ -33,7 +33,7 @@ def random_inputs(rng: np.random.Generator, batch: int, boxes: int, humans: int 
 
 def double_model(arch: str, seed: int = 0, hidden: int = 8, layers: int = 3) -> KGNet:
     torch.manual_seed(seed)
-    config = ModelConfig(arch=arch, hidden=hidden, layers=layers, obstacle_mean=(0.1, -0.2, 0.3), obstacle_std=(0.5, 0.6, 0.7))
+    config = ModelConfig(arch=arch, hidden=hidden, layers=layers, obstacle_mean=(0.1, -0.2, 0.3), obstacle_std=(0.5, 0.6, 0.7), robot="ur5e")
     return KGNet(config).double().eval()
 
 

@@ -78,7 +78,7 @@ def tiny_model(tmp_path_factory) -> Path:
     from kgp.model import KGNet, ModelConfig, save_checkpoint
 
     path = tmp_path_factory.mktemp("hostile-model") / "tiny.pt"
-    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     return path
 
 
@@ -119,7 +119,7 @@ def test_1_the_largest_allowed_boxes_are_never_dropped_by_the_checker(rng):
     for trial in range(60):
         q = rng.uniform(-np.pi, np.pi, 6)
         point = UR5E.joint_positions(q)[rng.integers(1, 7)]
-        with CollisionChecker(Workspace(name="probe", obstacles=(Box("probe", tuple(point), (0.03, 0.03, 0.03)),))) as checker:
+        with CollisionChecker(Workspace(name="probe", obstacles=(Box("probe", tuple(point), (0.03, 0.03, 0.03)),), robot="ur5e")) as checker:
             if checker.is_valid(q):  # this point is not on the arm's collision model
                 continue
         axis = int(np.argmax(np.abs(point - np.array([0.0, 0.0, 0.1]))))  # the slab stays clear of the base
@@ -132,7 +132,7 @@ def test_1_the_largest_allowed_boxes_are_never_dropped_by_the_checker(rng):
         offset[axis] = 0.0
         slab = Box("slab", center=tuple(point + offset), size=tuple(size))
         try:
-            workspace = Workspace(name="w", obstacles=(slab,))
+            workspace = Workspace(name="w", obstacles=(slab,), robot="ur5e")
         except WorkspaceError:  # swallows the base: refused, never dropped
             continue
         with CollisionChecker(workspace) as checker:

@@ -233,7 +233,7 @@ def test_v2_round_trip_with_a_relative_motion(tmp_path, cell):
     assert written["format"] == "kgp-workspace/2" and written["human"]["motion"] == "motions/m.csv"
     assert load_workspace(tmp_path / "again.yaml") == loaded
     read_motion_csv(loaded.human.motion)
-    no_human = Workspace(name="x", obstacles=cell.obstacles)
+    no_human = Workspace(name="x", obstacles=cell.obstacles, robot="ur5e")
     assert no_human.to_dict()["format"] == "kgp-workspace/1" and "human" not in no_human.to_dict()
 
 
@@ -297,5 +297,5 @@ def test_arm_values_are_validated():
     with pytest.raises(WorkspaceError, match="human.side"):
         HumanArm(shoulder=(0, 0, 1), side="both")
     with pytest.raises(WorkspaceError, match="human must be a HumanArm"):
-        Workspace(name="w", human={"shoulder": [0, 0, 0]})
+        Workspace(name="w", human={"shoulder": [0, 0, 0]}, robot="ur5e")
     assert math.isclose(float(minimum_jerk(0.5)), 0.5)

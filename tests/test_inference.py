@@ -25,7 +25,7 @@ BOUND = 1e-5  # [rad]
 def model_for(arch: str, seed: int = 0, hidden: int = 16, layers: int = 3, **kw) -> KGNet:
     torch.manual_seed(seed)
     return KGNet(ModelConfig(arch=arch, hidden=hidden, layers=layers, obstacle_mean=(0.3, 0.0, 0.1),
-                             obstacle_std=(0.4, 0.5, 0.2), **kw)).eval()
+                             obstacle_std=(0.4, 0.5, 0.2), **kw, robot="ur5e")).eval()
 
 
 def largest_difference(model: KGNet, rng: np.random.Generator, queries: int = 14, humans: int = 0) -> float:

@@ -15,7 +15,7 @@ from kgp.model import GraphConvolution, KGNet, ModelConfig, load_checkpoint, loa
 
 def small_model(arch: str = "residual", seed: int = 0, **kw) -> KGNet:
     torch.manual_seed(seed)
-    return KGNet(ModelConfig(arch=arch, hidden=8, layers=2, **kw)).eval()
+    return KGNet(ModelConfig(arch=arch, hidden=8, layers=2, **{"robot": "ur5e", **kw})).eval()
 
 
 def test_layer_shapes_and_reset(rng):
@@ -119,10 +119,10 @@ def test_refuses_objects_that_weights_only_cannot_load(tmp_path):
 
 def test_config_validation():
     with pytest.raises(InputError, match="allowed"):
-        ModelConfig(arch="transformer")
+        ModelConfig(arch="transformer", robot="ur5e")
     with pytest.raises(InputError, match="step"):
-        ModelConfig(step=0.0)
-    config = ModelConfig(arch="paper", hidden=4)
+        ModelConfig(step=0.0, robot="ur5e")
+    config = ModelConfig(arch="paper", hidden=4, robot="ur5e")
     assert ModelConfig.from_dict(config.to_dict()) == config
 
 
@@ -185,7 +185,7 @@ def test_predict_refuses_a_missing_or_unexpected_arm(rng):
         small_model().predict(q, q, corners, human=np.zeros((4, 3)))
     assert small_model().human_nodes == 0
     with pytest.raises(InputError, match="human_nodes"):
-        ModelConfig(human_nodes=-1)
+        ModelConfig(human_nodes=-1, robot="ur5e")
 
 
 def test_human_nodes_round_trip_and_old_checkpoints_load_with_none(tmp_path, rng):
@@ -201,3 +201,15 @@ def test_human_nodes_round_trip_and_old_checkpoints_load_with_none(tmp_path, rng
     del raw["config"]["human_nodes"]  # as written before the key existed
     torch.save(raw, tmp_path / "old.pt")
     assert load_model(tmp_path / "old.pt", "ur5e").human_nodes == 0
+
+
+def test_a_network_names_its_robot_and_an_old_checkpoint_config_without_one_reads_the_files(tmp_path):
+    """ModelConfig.robot None is what a training run is asked for (it takes its dataset's); a network refuses it."""
+    with pytest.raises(InputError, match="ModelConfig.robot must name it"):
+        KGNet(ModelConfig(hidden=8, layers=1))
+    path = tmp_path / "net.pt"
+    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
+    data = torch.load(path, weights_only=False)
+    del data["config"]["robot"]  # the robot is the file's own key too
+    torch.save(data, path)
+    assert load_model(path, "ur5e").config.robot == "ur5e"

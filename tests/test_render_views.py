@@ -27,7 +27,7 @@ def share(image: np.ndarray, hue: float, saturation: float = 0.2) -> float:
 
 def test_a_roof_seen_from_above_does_not_hide_the_robot(tmp_path):
     roof = Box("roof", center=(0.0, 0.0, 1.3), size=(2.0, 2.0, 0.02))
-    workspace = Workspace("roofed", obstacles=(roof,))
+    workspace = Workspace("roofed", obstacles=(roof,), robot="ur5e")
     q = np.array([0.0, -1.2, 0.8, -1.2, -1.57, 0.0])
     render_scene(workspace, tmp_path / "top.png", q=q, width=96, height=72, view="top")
     image = np.asarray(Image.open(tmp_path / "top.png").convert("RGB"))

@@ -60,14 +60,14 @@ def test_a_workspace_names_its_tool_by_name_file_or_inline_and_reads_back_the_sa
     (tmp_path / "tools" / "stick.yaml").write_text(__import__("yaml").safe_dump(inline.to_dict()))
     from_file = get_tool(str(tmp_path / "tools" / "stick.yaml"))
     for tool, written in ((get_tool("vacuum-cup"), "vacuum-cup"), (from_file, "tools/stick.yaml"), (inline, None)):
-        workspace = Workspace("w", tool=tool, allowed_collisions=(("wrist_1_link", "forearm_link"),))
+        workspace = Workspace("w", tool=tool, allowed_collisions=(("wrist_1_link", "forearm_link"),), robot="ur5e")
         save_workspace(workspace, tmp_path / "w.yaml")
         text = (tmp_path / "w.yaml").read_text()
         assert "format: kgp-workspace/4" in text
         assert (f"tool: {written}" in text) if written else "shapes:" in text
         again = load_workspace(tmp_path / "w.yaml")
         assert again.tool == tool and again.allowed_collisions == (("forearm_link", "wrist_1_link"),)
-    assert Workspace("w").format != "kgp-workspace/4"  # no tool: the old formats still
+    assert Workspace("w", robot="ur5e").format != "kgp-workspace/4"  # no tool: the old formats still
 
 
 @pytest.mark.parametrize(("tool", "needle"), [
@@ -100,7 +100,7 @@ def test_a_pose_goal_puts_the_tcp_at_the_pose(make_checker):
 
     tool = get_tool("robotiq-2f85-open")
     pose = Pose((0.45, -0.2, 0.3), (np.pi, 0.0, 0.0))
-    for workspace, offset in ((Workspace("w"), np.eye(4)), (Workspace("w", tool=tool), tool.tcp_matrix())):
+    for workspace, offset in ((Workspace("w", robot="ur5e"), np.eye(4)), (Workspace("w", tool=tool, robot="ur5e"), tool.tcp_matrix())):
         solutions = pose_configurations(make_checker(workspace), pose)
         for q in solutions:
             assert np.allclose(fk(q, UR5E) @ offset, pose.matrix(), atol=1e-7)

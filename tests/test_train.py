@@ -20,7 +20,7 @@ from kgp.train.motions import motion_set, split_motions
 from kgp.train.targets import resample, resample_keeping_vertices
 from learning_data import make_dataset
 
-TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
+TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2, robot="ur5e")
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +118,7 @@ def test_resume_is_exact(dataset_path, tmp_path):
     config = TrainConfig(epochs=4, batch_size=3, lr=5e-3, seed=2, device="cpu", threads=1)
     whole = train(dataset_path, tmp_path / "whole", TINY, config)
     train(dataset_path, tmp_path / "split", TINY, TrainConfig(**{**config.to_dict(), "epochs": 2}))
-    resumed = train(dataset_path, tmp_path / "split", ModelConfig(arch="paper"), config, resume=True)
+    resumed = train(dataset_path, tmp_path / "split", ModelConfig(arch="paper", robot="ur5e"), config, resume=True)
     a = torch.load(tmp_path / "whole" / LAST, weights_only=True)
     b = torch.load(tmp_path / "split" / LAST, weights_only=True)
     assert a["state_dict"].keys() == b["state_dict"].keys()

@@ -10,7 +10,7 @@ from kgp.model import ModelConfig, load_checkpoint, sha256_file
 from kgp.train import LAST, TrainConfig, train
 from learning_data import make_dataset
 
-TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
+TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2, robot="ur5e")
 
 
 def test_init_starts_from_the_checkpoint_and_records_it(tmp_path):
@@ -20,7 +20,7 @@ def test_init_starts_from_the_checkpoint_and_records_it(tmp_path):
     first = load_checkpoint(tmp_path / "first" / LAST, "ur5e")
     # a learning rate too small to move float32 weights: the run's network is the init's, exactly
     frozen = TrainConfig(**{**config.to_dict(), "lr": 1e-30, "seed": 9})
-    train(data, tmp_path / "tuned", ModelConfig(arch="residual", hidden=32, layers=3), frozen, init=tmp_path / "first" / LAST)
+    train(data, tmp_path / "tuned", ModelConfig(arch="residual", hidden=32, layers=3, robot="ur5e"), frozen, init=tmp_path / "first" / LAST)
     tuned = load_checkpoint(tmp_path / "tuned" / LAST, "ur5e")
     assert tuned["config"] == first["config"]  # width, depth and feature statistics are the init's
     for key, value in first["state_dict"].items():

@@ -74,7 +74,7 @@ def test_the_relative_penalty_charges_only_what_a_prediction_adds(rng):
                      offsets=np.arange(401), problem=np.arange(400), parent=np.arange(400), corners=corners,
                      box_mask=np.ones(corners.shape[:2], dtype=bool), boxes=obstacle_arrays(workspaces),
                      human_radii=np.zeros((1, 3)))
-    tensors = MotionTensors(data, KGNet(ModelConfig()), torch.device("cpu"))
+    tensors = MotionTensors(data, KGNet(ModelConfig(robot="ur5e")), torch.device("cpu"))
     idx = torch.arange(400)
     target = torch.as_tensor(targets, dtype=torch.float32)
     own = tensors.target_penalty(0.06)

@@ -12,7 +12,7 @@ from kgp.train.motions import motion_set
 from kgp.train.sources import read_training_data
 from learning_data import make_dataset
 
-TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2)
+TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2, robot="ur5e")
 
 
 @pytest.fixture(scope="module")

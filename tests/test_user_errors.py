@@ -29,7 +29,7 @@ class NowhereFree(CollisionChecker):
 @pytest.mark.parametrize("kwargs", [dict(arch="transformer"), dict(hidden=0), dict(step=float("nan")), dict(human_nodes=-1)])
 def test_a_bad_model_config_is_an_input_error(kwargs):
     with pytest.raises(InputError):
-        ModelConfig(**kwargs)
+        ModelConfig(**kwargs, robot="ur5e")
 
 
 @pytest.mark.parametrize("resolution", [0.0, -0.01, float("inf"), float("nan")])

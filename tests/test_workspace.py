@@ -100,3 +100,11 @@ def test_rpy_matrix_is_a_rotation(rng):
         r = rpy_matrix(rpy)
         np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
         assert np.linalg.det(r) == pytest.approx(1.0)
+
+
+def test_a_workspace_value_names_its_robot_and_a_file_without_one_means_the_ur5e(tmp_path):
+    with pytest.raises(TypeError, match="robot"):
+        Workspace("cell")  # a value never assumes its robot
+    path = tmp_path / "cell.yaml"
+    path.write_text(yaml.safe_dump({"format": "kgp-workspace/1", "name": "cell", "obstacles": []}))
+    assert load_workspace(path).robot == "ur5e"  # the reader's default: every file of before the choice

@@ -47,11 +47,11 @@ def test_round_trip_and_the_written_format(tmp_path):
     assert "shape" not in data["obstacles"][0] and "shape" not in data["obstacles"][3]  # absent means box
     assert data["obstacles"][2] == {"name": "ball", "shape": "sphere", "center": [0.4, -0.3, 0.3], "radius": 0.08}
     # the same boxes alone go back to /1, with a worker's arm to /2; with a worker and a sphere /3
-    boxes = Workspace("b", obstacles=(workspace.obstacles[0], workspace.obstacles[3]))
+    boxes = Workspace("b", obstacles=(workspace.obstacles[0], workspace.obstacles[3]), robot="ur5e")
     assert boxes.to_dict()["format"] == WORKSPACE_FORMAT
     arm = HumanArm(shoulder=(0.5, -0.9, 0.45))
-    assert Workspace("b", obstacles=boxes.obstacles, human=arm).to_dict()["format"] == WORKSPACE_FORMAT_V2
-    mixed = Workspace("m", obstacles=workspace.obstacles, human=arm)
+    assert Workspace("b", obstacles=boxes.obstacles, human=arm, robot="ur5e").to_dict()["format"] == WORKSPACE_FORMAT_V2
+    mixed = Workspace("m", obstacles=workspace.obstacles, human=arm, robot="ur5e")
     assert mixed.to_dict()["format"] == WORKSPACE_FORMAT_V3
     save_workspace(mixed, tmp_path / "mixed.yaml")
     assert load_workspace(tmp_path / "mixed.yaml") == mixed

@@ -54,13 +54,13 @@ ADDED = {
 def round_variant(workspace: Workspace) -> Workspace:
     """The container as an upright bin, the screwdriver box as a cylinder lying along its long side
     (:func:`kgp.scenes.rounded`), plus :data:`ADDED`."""
-    return Workspace(f"{workspace.name}-round", obstacles=rounded(workspace).obstacles + ADDED[workspace.name], base=workspace.base)
+    return Workspace(f"{workspace.name}-round", obstacles=rounded(workspace).obstacles + ADDED[workspace.name], base=workspace.base, robot=workspace.robot)
 
 
 def boxed_variant(workspace: Workspace) -> Workspace:
     """Every cylinder and sphere replaced by its oriented bounding box."""
     boxes = tuple(o if o.shape == "box" else Box(o.name, o.center, tuple(2 * o.half_extents), o.rpy) for o in workspace.obstacles)
-    return Workspace(workspace.name.replace("-round", "-boxed"), obstacles=boxes, base=workspace.base)
+    return Workspace(workspace.name.replace("-round", "-boxed"), obstacles=boxes, base=workspace.base, robot=workspace.robot)
 
 
 def main() -> int:

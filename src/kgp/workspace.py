@@ -51,6 +51,8 @@ from kgp.regions import TaskRegion
 from kgp.robot import get_robot
 from kgp.tool import Tool, get_tool, shipped_tools
 
+#: The robot of a workspace file without a ``robot:`` key (every file written before there was a choice).
+FILE_DEFAULT_ROBOT = "ur5e"
 #: Most obstacles a workspace may hold (docs/formats.md, "Limits"), so that checks and time
 #: limits stay bounded.
 MAX_OBSTACLES = 256
@@ -63,7 +65,9 @@ class Workspace:
     Attributes:
         name: identifier, stored in datasets and reports.
         robot: a shipped robot's name (``ur5e``, ``ur5``) or a URDF's path (:func:`kgp.robot.get_robot`;
-            kept absolute, written relative to the YAML file's folder).
+            kept absolute, written relative to the YAML file's folder); always given, keyword only: a
+            workspace never assumes a robot (a YAML file without ``robot:`` means the UR5e, its
+            reader's default, :data:`FILE_DEFAULT_ROBOT`).
         base: robot base position in the world frame [m], (3,).
         obstacles: the boxes, cylinders and spheres, names unique.
         human: the worker's arm, or None (written as format /1 without a human and without round
@@ -77,7 +81,7 @@ class Workspace:
 
     name: str
     obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
-    robot: str = "ur5e"
+    robot: str = field(kw_only=True)  # always given: a value never assumes its robot
     base: tuple[float, float, float] = (0.0, 0.0, 0.0)
     human: HumanArm | None = None
     tasks: tuple[TaskRegion, ...] = field(default_factory=tuple)
@@ -265,7 +269,7 @@ def _from_dict(data: Any, base_dir: str | os.PathLike | None = None) -> Workspac
         name = str(name)  # `name: 7` means the name "7"; a list or mapping is refused by the name rule
     return Workspace(
         name=name if name is not None else "",
-        robot=_robot_path(data.get("robot", "ur5e"), base_dir),
+        robot=_robot_path(data.get("robot", FILE_DEFAULT_ROBOT), base_dir),
         base=data.get("base", (0.0, 0.0, 0.0)),
         obstacles=tuple(boxes),
         human=human,

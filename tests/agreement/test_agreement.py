@@ -85,14 +85,14 @@ def test_motions_agree_and_count_the_same_states(pair, rng):
 def test_a_huge_box_is_never_dropped(backend, make_checker):
     """A 100 m box (the largest a workspace allows) whose face stands 0.3 m from the base blocks the arm
     reaching past it, and a 1 mm cube blocks the flange it sits on."""
-    wall = make_checker(Workspace("wall", obstacles=(Box("wall", (50.3, 0.0, 0.0), (100.0, 100.0, 100.0)),)), backend=backend)
+    wall = make_checker(Workspace("wall", obstacles=(Box("wall", (50.3, 0.0, 0.0), (100.0, 100.0, 100.0)),), robot="ur5e"), backend=backend)
     towards, away = np.array([np.pi, -0.3, 0.0, 0.0, 0.0, 0.0]), np.array([0.0, -0.3, 0.0, 0.0, 0.0, 0.0])
     assert not wall.is_valid(towards) and wall.is_valid(away)
     assert not wall.is_motion_valid(away, towards)
     from kgp.robot import UR5E
 
     flange = UR5E.tool_positions(away)
-    tiny = make_checker(Workspace("tiny", obstacles=(Box("grain", tuple(flange), (0.001, 0.001, 0.001)),)), backend=backend)
+    tiny = make_checker(Workspace("tiny", obstacles=(Box("grain", tuple(flange), (0.001, 0.001, 0.001)),), robot="ur5e"), backend=backend)
     assert not tiny.is_valid(away)
 
 

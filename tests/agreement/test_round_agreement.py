@@ -55,10 +55,10 @@ def test_round_shapes_at_the_size_limits_are_never_dropped(backend, make_checker
     from kgp.robot import UR5E
 
     towards, away = np.array([np.pi, -0.3, 0.0, 0.0, 0.0, 0.0]), np.array([0.0, -0.3, 0.0, 0.0, 0.0, 0.0])
-    huge = make_checker(Workspace("huge", obstacles=(Sphere("planet", (50.3, 0.0, 0.0), 50.0),)), backend=backend)
+    huge = make_checker(Workspace("huge", obstacles=(Sphere("planet", (50.3, 0.0, 0.0), 50.0),), robot="ur5e"), backend=backend)
     assert not huge.is_valid(towards) and huge.is_valid(away)
     flange = UR5E.tool_positions(away)
-    tiny = make_checker(Workspace("tiny", obstacles=(Cylinder("pin", tuple(flange), 0.001, 0.001, (0.4, 0.2, 0.0)),)), backend=backend)
+    tiny = make_checker(Workspace("tiny", obstacles=(Cylinder("pin", tuple(flange), 0.001, 0.001, (0.4, 0.2, 0.0)),), robot="ur5e"), backend=backend)
     assert not tiny.is_valid(away)
 
 
@@ -66,9 +66,9 @@ def test_round_shapes_at_the_size_limits_are_never_dropped(backend, make_checker
 def test_a_round_obstacle_may_rest_on_the_base_but_not_cut_into_it(backend, make_checker):
     """The UR5e's base housing is a cylinder up to 0.09 m (src/kgp/assets/ur5e.urdf); a sphere resting on
     its top is accepted, one sunk into its side is refused with one line naming it."""
-    resting = Workspace("rest", obstacles=(Sphere("ball", (0.0, 0.0, 0.09 + 0.05 + 1e-4), 0.05),))
+    resting = Workspace("rest", obstacles=(Sphere("ball", (0.0, 0.0, 0.09 + 0.05 + 1e-4), 0.05),), robot="ur5e")
     make_checker(resting, backend=backend)
-    sunk = Workspace("sunk", obstacles=(Sphere("ball", (0.12, 0.0, 0.1), 0.05),))
+    sunk = Workspace("sunk", obstacles=(Sphere("ball", (0.12, 0.0, 0.1), 0.05),), robot="ur5e")
     with pytest.raises(WorkspaceError, match="ball") as info:
         make_checker(sunk, backend=backend)
     assert "\n" not in str(info.value)

@@ -22,7 +22,7 @@ def tab_workspace(tool: str | None) -> Workspace:
     frame = UR5E.link_frames(POSE)[7]
     tip = frame[:3, :3] @ np.array([0.0545, 0.0, 0.13]) + frame[:3, 3]
     tab = Box("tab", tuple(tip), (0.06, 0.06, 0.01), matrix_rpy(frame[:3, :3]))
-    return Workspace("tab", obstacles=(tab,), tool=None if tool is None else get_tool(tool))
+    return Workspace("tab", obstacles=(tab,), tool=None if tool is None else get_tool(tool), robot="ur5e")
 
 
 def sweep() -> np.ndarray:
@@ -35,8 +35,8 @@ def sweep() -> np.ndarray:
 @pytest.mark.parametrize("tool", ["robotiq-2f85-open", "ft300-2f85-open", "vacuum-cup"])
 def test_both_backends_agree_with_a_tool_and_refuse_where_only_the_tool_collides(tool, make_checker):
     shelf = Box("shelf", (0.45, 0.0, 0.35), (0.35, 0.8, 0.02))
-    armed = Workspace("cell", obstacles=(TABLE, shelf), tool=get_tool(tool))
-    bare = Workspace("cell", obstacles=(TABLE, shelf))
+    armed = Workspace("cell", obstacles=(TABLE, shelf), tool=get_tool(tool), robot="ur5e")
+    bare = Workspace("cell", obstacles=(TABLE, shelf), robot="ur5e")
     qs = make_checker(bare).robot.sample(np.random.default_rng(22), 1500)
     fast, bullet = make_checker(armed), make_checker(armed, backend="pybullet")
     result = compare(fast, bullet, qs)
@@ -74,11 +74,11 @@ def test_the_packed_scene_of_the_compiled_planners_carries_the_tool(make_checker
 
 def test_allowed_pairs_are_not_checked_in_either_backend(make_checker):
     rng = np.random.default_rng(3)
-    bare = make_checker(Workspace("arm"))
+    bare = make_checker(Workspace("arm", robot="ur5e"))
     qs = bare.robot.sample(rng, 400)
     hits = [(q, {tuple(sorted((a, b))) for a, b, _ in bare.contacts(q)}) for q in qs[~bare.is_valid_batch(qs)]]
     q, pairs = next((q, pairs) for q, pairs in hits if len(pairs) == 1)
-    allowed = Workspace("arm", allowed_collisions=tuple(pairs))
+    allowed = Workspace("arm", allowed_collisions=tuple(pairs), robot="ur5e")
     for backend in ("fast", "pybullet"):
         checker = make_checker(allowed, backend=backend)
         assert checker.is_valid(q) and checker.contacts(q) == []

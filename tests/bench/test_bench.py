@@ -141,7 +141,7 @@ def test_cli_writes_every_output(dataset, tmp_path):
     from kgp.model import KGNet, ModelConfig, save_checkpoint
 
     model = tmp_path / "tiny.pt"
-    save_checkpoint(model, KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(model, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     out = tmp_path / "bench"
     argv = ["bench", "--data", str(dataset), "--model", str(model), "--limit", "4", "--planners", "kg-b", "kg-hybrid",
             "--against", "rrt", "rrtstar", "bfmt", "--margins", "0.1", "0.3", "--max-time", "0.4", "--out", str(out), "--jobs", "2"]
@@ -178,7 +178,7 @@ def test_ray_backend_runs_the_same_problems_and_rows(dataset, tmp_path):
     from kgp.model import KGNet, ModelConfig, save_checkpoint
 
     model = tmp_path / "tiny.pt"
-    save_checkpoint(model, KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(model, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     problems = dataset_problems(dataset, limit=3)
     settings = BenchSettings(rows=("kg-b", "kg-hybrid", "rrt"), max_time_s=0.5, source=problems.source, model=str(model))
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)

@@ -261,7 +261,7 @@ def tiny_model(tmp_path_factory) -> Path:
     from kgp.model import KGNet, ModelConfig, save_checkpoint
 
     path = tmp_path_factory.mktemp("fuzz-model") / "tiny.pt"
-    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     return path
 
 

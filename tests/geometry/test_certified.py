@@ -46,4 +46,4 @@ def test_certified_agrees_with_sampled_away_from_contact_and_is_never_less_stric
 
 def test_certified_needs_the_fast_backend():
     with pytest.raises(InputError, match="certified with the fast checker"):
-        CollisionChecker(Workspace("empty"), backend="pybullet", motion_check="certified")
+        CollisionChecker(Workspace("empty", robot="ur5e"), backend="pybullet", motion_check="certified")

@@ -125,6 +125,6 @@ def test_a_lone_sphere_is_a_ball_whatever_the_approach(rng):
             continue
         gap = rng.uniform(0.001, 0.2)
         sphere = Sphere("s", tuple(b + direction * (model.capsules[tool].radius + 0.03 + gap)), 0.03)
-        scene = Scene(model, (0, 0, 0), Workspace("w", obstacles=(sphere,)).obstacles)
+        scene = Scene(model, (0, 0, 0), Workspace("w", obstacles=(sphere,), robot="ur5e").obstacles)
         found = [c for c in scene.contacts(q, within=np.inf) if c.other == "s" and c.link == model.links[model.capsules[tool].link]]
         assert found[0].distance == pytest.approx(gap, abs=1e-12)

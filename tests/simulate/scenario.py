@@ -17,7 +17,7 @@ from kgp.scenes import TABLE
 from kgp.workspace import Workspace
 
 ARM = HumanArm(shoulder=(0.0, 0.85, 0.45))
-WORKSPACE = Workspace(name="crossing", obstacles=(TABLE,), human=ARM)
+WORKSPACE = Workspace(name="crossing", obstacles=(TABLE,), human=ARM, robot="ur5e")
 START = np.array([-np.pi / 2 - 1.0, -1.3, 1.6, -1.87, -1.57, 0.0])
 GOAL = START + np.array([2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 REST = np.array([0.25, 0.80, 0.05])  # the hand over the table, clear of the swing

@@ -21,7 +21,7 @@ def files(tmp_path_factory):
     root = tmp_path_factory.mktemp("crossing")
     save_workspace(WORKSPACE, root / "crossing.yaml")
     write_motion_csv(crossing_motion(leave_at=2.0), root / "motion.csv")
-    save_checkpoint(root / "tiny.pt", KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(root / "tiny.pt", KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     return root
 
 

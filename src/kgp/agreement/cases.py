@@ -26,6 +26,8 @@ from kgp.workspace import Box, Cylinder, Sphere, Workspace
 
 #: Gaps [m] every family is solved for.
 GAPS = (0.001, 0.0, -0.001)
+#: The robot of every case (their configurations and distances are the UR5e's).
+ROBOT = "ur5e"
 #: Upper arm and forearm straight up.
 UPRIGHT = np.array([0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0])
 
@@ -74,7 +76,7 @@ def _box_family(rpy, direction) -> Callable:
 
     def family(s: float):
         box = Box("probe", tuple(anchor + s * direction), (0.1, 0.1, 0.1), tuple(rpy))
-        return Workspace("contact", obstacles=(TABLE, box)), UPRIGHT, None
+        return Workspace("contact", obstacles=(TABLE, box), robot=ROBOT), UPRIGHT, None
 
     return family
 
@@ -85,14 +87,14 @@ def _shape_family(make: Callable[[tuple], object], direction) -> Callable:
     anchor = _forearm_point()
 
     def family(s: float):
-        return Workspace("contact", obstacles=(TABLE, make(tuple(anchor + s * direction)))), UPRIGHT, None
+        return Workspace("contact", obstacles=(TABLE, make(tuple(anchor + s * direction))), robot=ROBOT), UPRIGHT, None
 
     return family
 
 
 def _joint_family(start: np.ndarray, end: np.ndarray) -> Callable:
     def family(s: float):
-        return Workspace("contact"), start + s * (end - start), None  # no table: the arm alone
+        return Workspace("contact", robot=ROBOT), start + s * (end - start), None  # no table: the arm alone
 
     return family
 
@@ -104,7 +106,7 @@ def _arm_family() -> Callable:
     arm = HumanArm(shoulder=tuple(shoulder))
 
     def family(s: float):
-        return Workspace("contact", obstacles=(TABLE,), human=arm), UPRIGHT, joints + np.array([0.0, -s, 0.0])
+        return Workspace("contact", obstacles=(TABLE,), human=arm, robot=ROBOT), UPRIGHT, joints + np.array([0.0, -s, 0.0])
 
     return family
 
@@ -117,7 +119,7 @@ def _tool_family(make: Callable[[tuple], object], local_point, direction) -> Cal
     tool = get_tool("robotiq-2f85-open")
 
     def family(s: float):
-        return Workspace("contact", obstacles=(TABLE, make(tuple(anchor + s * direction))), tool=tool), UPRIGHT, None
+        return Workspace("contact", obstacles=(TABLE, make(tuple(anchor + s * direction))), tool=tool, robot=ROBOT), UPRIGHT, None
 
     return family
 
@@ -128,7 +130,7 @@ def _folded_tool_family() -> Callable:
     start, end = np.array([-0.129, 2.881, -1.148, -0.615, -3.136, -0.501]), np.array([-0.129, 2.881, -1.148, -0.615, -3.036, -0.501])
 
     def family(s: float):
-        return Workspace("contact", tool=tool), start + s * (end - start), None
+        return Workspace("contact", tool=tool, robot=ROBOT), start + s * (end - start), None
 
     return family
 

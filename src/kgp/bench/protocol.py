@@ -232,7 +232,7 @@ def _bfmt_to_target(planner, checker, start, goal, target, max_time) -> tuple[Pl
             break
         samples *= BFMT_GROWTH
     if not runs:
-        return PlanResult(planner.name, PlanStatus.TIMEOUT, np.zeros((0, 6)), 0.0, reason="time limit"), 1
+        return PlanResult(planner.name, PlanStatus.TIMEOUT, np.zeros((0, checker.robot.dof)), 0.0, reason="time limit"), 1
     last = runs[-1]
     return dataclasses.replace(
         last,

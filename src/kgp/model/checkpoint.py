@@ -98,7 +98,7 @@ MAX_HIDDEN, MAX_LAYERS = 4096, 64
 def model_from_checkpoint(data: dict[str, Any], source: str = "<checkpoint>") -> KGNet:
     """Rebuild the network from a loaded checkpoint dict."""
     try:
-        config = ModelConfig.from_dict(data["config"])
+        config = ModelConfig.from_dict({"robot": data["robot"], **data["config"]})  # the file's robot, wherever the config leaves it out
         if not (config.hidden <= MAX_HIDDEN and config.layers <= MAX_LAYERS):  # a damaged size must not allocate gigabytes
             raise ValueError(f"hidden {config.hidden!r} and layers {config.layers!r} must be at most {MAX_HIDDEN} and {MAX_LAYERS}")
         model = KGNet(config)

@@ -20,7 +20,9 @@ class ModelConfig:
         hidden: width of every graph-convolution layer.
         layers: number of graph-convolution layers (K in the paper).
         step: largest joint-space step [rad] between consecutive training targets.
-        robot: robot model name.
+        robot: the robot the network is for (:attr:`kgp.robot.Robot.name`); None only in what a training run is
+            asked for, which takes its dataset's robot (:func:`kgp.train.train`): a network
+            (:class:`kgp.model.KGNet`) refuses None, so no network assumes a robot.
         obstacle_mean: mean obstacle corner position [m] (feature normalisation).
         obstacle_std: its per-axis standard deviation [m].
         human_nodes: human-arm joint nodes per graph (4 for a model trained with the
@@ -31,7 +33,7 @@ class ModelConfig:
     hidden: int = 64
     layers: int = 3
     step: float = 0.3
-    robot: str = "ur5e"
+    robot: str | None = None
     obstacle_mean: tuple[float, float, float] = (0.0, 0.0, 0.0)
     obstacle_std: tuple[float, float, float] = (1.0, 1.0, 1.0)
     human_nodes: int = 0
@@ -45,6 +47,8 @@ class ModelConfig:
             raise InputError(f"step must be a positive number of radians, got {self.step}")
         if isinstance(self.human_nodes, bool) or not isinstance(self.human_nodes, int) or self.human_nodes < 0:
             raise InputError(f"human_nodes must be an integer >= 0, got {self.human_nodes!r}")
+        if self.robot is not None and not isinstance(self.robot, str):
+            raise InputError(f"robot must be a robot's name or None, got {type(self.robot).__name__}")
         object.__setattr__(self, "obstacle_mean", tuple(float(v) for v in self.obstacle_mean))
         object.__setattr__(self, "obstacle_std", tuple(float(v) for v in self.obstacle_std))
 

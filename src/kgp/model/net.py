@@ -43,6 +43,8 @@ class KGNet(nn.Module):
 
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
+        if config.robot is None:
+            raise InputError("a network is for one robot: ModelConfig.robot must name it (a training run takes its dataset's)")
         self.config = config
         width = FEATURES[config.spec.features]
         sizes = [width] + [config.hidden] * config.layers

@@ -61,8 +61,9 @@ class PlanStatus(str, Enum):
     __format__ = str.__format__
 
 
-def _no_path() -> np.ndarray:
-    return np.zeros((0, 6))
+def _no_path(dof: int = 6) -> np.ndarray:
+    """An empty path, (0, dof); a result made without a checker (a field's default) is a 6-axis arm's."""
+    return np.zeros((0, dof))
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,9 +217,10 @@ def settle(
     common = dict(planning_time_s=planning_time_s, simplification_time_s=simplification_time_s,
                   collision_checks=collision_checks, network_calls=network_calls, repair_rounds=repair_rounds,
                   ompl_status=ompl_status)
-    path = _no_path() if waypoints is None else np.asarray(waypoints, dtype=float)
+    dof = checker.robot.dof
+    path = _no_path(dof) if waypoints is None else np.asarray(waypoints, dtype=float)
     if status != PlanStatus.SOLVED or waypoints is None:
-        return PlanResult(planner, status, _no_path(), reason=reason, rejected_waypoints=path, **common)
+        return PlanResult(planner, status, _no_path(dof), reason=reason, rejected_waypoints=path, **common)
     t0, checks_before = time.perf_counter(), checker.checks
     if validate:
         problem = validate_path(checker, path, start, goal)
@@ -226,7 +228,7 @@ def settle(
         problem = endpoint_problem(path, np.asarray(start, dtype=float), np.asarray(goal, dtype=float))
     validation = dict(validation_time_s=time.perf_counter() - t0, validation_checks=checker.checks - checks_before)
     if problem:
-        return PlanResult(planner, PlanStatus.INVALID, _no_path(), reason=problem, rejected_waypoints=path, **validation,
+        return PlanResult(planner, PlanStatus.INVALID, _no_path(dof), reason=problem, rejected_waypoints=path, **validation,
                           **common)
     return PlanResult(
         planner, PlanStatus.SOLVED, path,

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from kgp.scenes.common import KEEP_OUT, Frame, Mount, resolved_mount, with_reachable_tasks, within
+from kgp.scenes.common import KEEP_OUT, SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
 from kgp.workspace import Workspace
 
 #: Ranges of a real cell [m] (docs/workspaces.md, "Scene families").
@@ -49,7 +49,7 @@ def bin_scene(seed: int, name: str | None = None, mount: Mount | str | None = No
         inset = wall + 0.05
         low, high = 0.06, max(0.065, wall_h - 0.02)
         region = frame.region("bin", (-hx + inset, -hy + inset, low), (hx - inset, hy - inset, high), (0.0, 0.0, -1.0), 0.35)
-        workspace = with_reachable_tasks(Workspace(name or f"bin-{seed}", tuple(mount.obstacles() + parts), tasks=(region,)), rng)
+        workspace = with_reachable_tasks(Workspace(name or f"bin-{seed}", tuple(mount.obstacles() + parts), tasks=(region,), robot=SCENE_ROBOT), rng)
         if workspace is not None:
             return workspace
     raise RuntimeError("could not place a reachable bin")  # pragma: no cover

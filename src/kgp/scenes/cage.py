@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kgp.obstacles import Obstacle
-from kgp.scenes.common import Frame, Mount, resolved_mount, with_reachable_tasks, within
+from kgp.scenes.common import SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
 from kgp.workspace import Workspace
 
 #: Ranges of a real cell [m] (docs/workspaces.md, "Scene families").
@@ -92,7 +92,7 @@ def cage(seed: int, name: str | None = None, mount: Mount | str | None = None) -
             parts += [frame.box(f"top_bar{k}", (depth * (k + 1) / 3, 0.0, height + 0.01), (0.02, width, 0.02)) for k in range(2)]
         region = frame.region("in_cage", (0.06, -width / 2 + 0.06, 0.06), (depth - 0.06, width / 2 - 0.06, height - 0.06),
                               (1.0, 0.0, 0.0), 0.5)
-        workspace = with_reachable_tasks(Workspace(name or f"cage-{seed}", tuple(mount.obstacles() + parts), tasks=(region,)), rng)
+        workspace = with_reachable_tasks(Workspace(name or f"cage-{seed}", tuple(mount.obstacles() + parts), tasks=(region,), robot=SCENE_ROBOT), rng)
         if workspace is not None:
             return workspace
     raise RuntimeError("could not place a reachable cage")  # pragma: no cover

@@ -24,6 +24,8 @@ from kgp.workspace import Workspace
 
 #: Mount kinds: ``table`` (the base bolted to a 1.4 x 1.6 m table top, today's cell) or
 #: ``pedestal`` (a 0.25 m square column from the floor to the base).
+#: The robot every family is sized for (mounts, reach, keep-out distances: the UR5e's); its workspaces name it.
+SCENE_ROBOT = "ur5e"
 MOUNT_KINDS = ("table", "pedestal")
 #: Heights [m] of the base above the floor a seeded mount draws from.
 MOUNT_HEIGHTS = (0.5, 0.9)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.errors import InputError
+from kgp.scenes.common import SCENE_ROBOT
 from kgp.workspace import Box, Cylinder, Workspace
 
 #: The table the robot is bolted to, 0.15 m from its back edge: its top is the
@@ -77,7 +78,7 @@ def disassembly(seed: int, name: str | None = None) -> Workspace:
                 ok = False
                 break
         if ok:
-            return Workspace(name=name or f"disassembly-{seed}", obstacles=tuple(boxes))
+            return Workspace(name=name or f"disassembly-{seed}", obstacles=tuple(boxes), robot=SCENE_ROBOT)
     raise RuntimeError("could not place the disassembly objects")  # pragma: no cover
 
 
@@ -103,7 +104,7 @@ def random_boxes(seed: int, count: int = 4, name: str | None = None) -> Workspac
                 rpy=(0.0, 0.0, round(float(rng.uniform(-math.pi, math.pi)), 4)),
             )
         )
-    return Workspace(name=name or f"random-{seed}", obstacles=tuple(boxes))
+    return Workspace(name=name or f"random-{seed}", obstacles=tuple(boxes), robot=SCENE_ROBOT)
 
 
 def rounded(workspace: Workspace) -> Workspace:

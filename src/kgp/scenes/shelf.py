@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from kgp.scenes.common import Frame, Mount, resolved_mount, with_reachable_tasks, within
+from kgp.scenes.common import SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
 from kgp.workspace import Workspace
 
 #: Ranges of a real cell [m] / [rad] (docs/workspaces.md, "Scene families").
@@ -48,7 +48,7 @@ def shelf(seed: int, name: str | None = None, mount: Mount | str | None = None) 
             if top - bottom < 0.005:
                 bottom = top = (i + 0.5) * spacing + board / 2
             tasks.append(frame.region(f"level{i}", (0.02, -width / 2 + 0.07, bottom), (depth / 2, width / 2 - 0.07, top), (1.0, 0.0, 0.0), 0.3))
-        workspace = with_reachable_tasks(Workspace(name or f"shelf-{seed}", tuple(mount.obstacles() + parts), tasks=tuple(tasks)), rng)
+        workspace = with_reachable_tasks(Workspace(name or f"shelf-{seed}", tuple(mount.obstacles() + parts), tasks=tuple(tasks), robot=SCENE_ROBOT), rng)
         if workspace is not None:
             return workspace
     raise RuntimeError("could not place a reachable shelf")  # pragma: no cover

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kgp.obstacles import Cylinder, Obstacle
-from kgp.scenes.common import Frame, Mount, resolved_mount, with_reachable_tasks, within
+from kgp.scenes.common import SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
 from kgp.workspace import Workspace
 
 #: Ranges of a real cell [m] (docs/workspaces.md, "Scene families").
@@ -65,7 +65,7 @@ def table(seed: int, name: str | None = None, mount: Mount | str | None = None) 
         parts += _objects(rng, frame, depth, width, int(rng.integers(OBJECTS[0], OBJECTS[1] + 1)))
         region = frame.region("on_table", (0.05, -width / 2 + 0.05, 0.03), (min(depth, 0.7) - 0.05, width / 2 - 0.05, 0.25),
                               (0.0, 0.0, -1.0), 0.5)
-        workspace = with_reachable_tasks(Workspace(name or f"table-{seed}", tuple(mount.obstacles() + parts), tasks=(region,)), rng)
+        workspace = with_reachable_tasks(Workspace(name or f"table-{seed}", tuple(mount.obstacles() + parts), tasks=(region,), robot=SCENE_ROBOT), rng)
         if workspace is not None:
             return workspace
     raise RuntimeError("could not place a reachable table")  # pragma: no cover
@@ -90,7 +90,7 @@ def table_under(seed: int, name: str | None = None, mount: Mount | str | None = 
         high = -thick - max(0.06, apron + 0.02)
         region = frame.region("under_table", (0.05, -width / 2 + 0.1, low), (min(depth, 0.4), width / 2 - 0.1, max(high, low + 0.005)),
                               (1.0, 0.0, 0.0), 0.35)
-        workspace = with_reachable_tasks(Workspace(name or f"table-under-{seed}", tuple(mount.obstacles() + parts), tasks=(region,)), rng)
+        workspace = with_reachable_tasks(Workspace(name or f"table-under-{seed}", tuple(mount.obstacles() + parts), tasks=(region,), robot=SCENE_ROBOT), rng)
         if high > low and workspace is not None:
             return workspace
     raise RuntimeError("could not place a reachable table")  # pragma: no cover

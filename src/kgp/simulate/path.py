@@ -38,7 +38,7 @@ def sample_along(path: np.ndarray, step: float, until: float = math.inf) -> tupl
     total = float(lengths.sum())
     stop = min(total, until)
     if stop <= 0:
-        return np.zeros((0, 6)), np.zeros(0)
+        return np.zeros((0, path.shape[1])), np.zeros(0)
     count = max(1, math.ceil(stop / step - 1e-9))
     distances = np.linspace(0.0, stop, count + 1)[1:]
     cumulative = np.concatenate([[0.0], np.cumsum(lengths)])

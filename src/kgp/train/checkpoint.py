@@ -55,7 +55,7 @@ def starting_point(run_dir: Path, model_config: ModelConfig, config: TrainConfig
         if resume:
             raise InputError("--init starts a run from another checkpoint; --resume continues this run's own: pass one")
         start_from = load_checkpoint(init, robot=robot)
-        model_config = ModelConfig.from_dict(start_from["config"])
+        model_config = ModelConfig.from_dict({"robot": start_from["robot"], **start_from["config"]})
     held = [name for name in (LAST, BEST, LOG_CSV, LOSS_PNG) if (run_dir / name).exists()]
     if not resume and not force and held:  # best.pt or a log without last.pt is still someone's run
         raise InputError(f"{run_dir / held[0]} exists; pass --resume to continue that run or --force to start afresh")
@@ -74,7 +74,7 @@ def starting_point(run_dir: Path, model_config: ModelConfig, config: TrainConfig
                 f"{run_dir / LAST} was trained with {key} {getattr(saved, key)!r}, not {getattr(config, key)!r}; "
                 "resume with the run's settings (only --epochs and --device may change)"
             )
-    return Start(ModelConfig.from_dict(checkpoint["config"]), resumed=checkpoint, origin=checkpoint.get("init"))
+    return Start(ModelConfig.from_dict({"robot": checkpoint["robot"], **checkpoint["config"]}), resumed=checkpoint, origin=checkpoint.get("init"))
 
 
 def restore(start: Start, model: KGNet, optimizer: torch.optim.Optimizer, rng: np.random.Generator,
