@@ -111,7 +111,7 @@ ORACLE_PROBLEM_KEYS = tuple(ORACLE_PROBLEM_ARRAYS)
 ORACLE_HUMAN = "human"  # optional /problems/human (P, 4, 3): the worker's arm joints of each problem [m]
 ORACLE_HUMAN_TIME = "human_time_s"  # optional /problems/human_time_s (P,): the motion time of that pose [s]
 ORACLE_HUMAN_ARRAYS = {ORACLE_HUMAN: ("float", (4, 3)), ORACLE_HUMAN_TIME: ("float", ())}
-#: Optional group /human: the motion the arm poses were sampled from (a run with ``--human``).
+#: Optional group /human: the motion the arm poses were sampled from (a run with ``--motion``).
 ORACLE_MOTION = "human"
 ORACLE_MOTION_TIMES = "times"  # /human/times (T,) [s]
 ORACLE_MOTION_JOINTS = "joints"  # /human/joints (T, 4, 3) [m]

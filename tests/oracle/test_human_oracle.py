@@ -38,7 +38,7 @@ def human_run(tmp_path_factory):
     motion = synthesize_motion(workspace, default_arm(workspace), seed=0, duration=5.0)
     csv = folder / "motion.csv"
     write_motion_csv(motion, csv)
-    run_oracle(folder / "one.h5", [workspace], PER, FAST, jobs=1, human=OracleMotion(read_motion_csv(csv), str(csv)))
+    run_oracle(folder / "one.h5", [workspace], PER, FAST, jobs=1, motion=OracleMotion(read_motion_csv(csv), str(csv)))
     return folder, csv, motion, read_dataset(folder / "one.h5")
 
 
@@ -91,15 +91,15 @@ def test_resuming_refuses_another_motion_or_none(human_run, tmp_path):
     workspaces = resolve_workspaces(["1"])
     other = OracleMotion(synthesize_motion(workspaces[0], default_arm(workspaces[0]), seed=1, duration=5.0), "other.csv")
     with pytest.raises(SettingsMismatchError, match="another motion"):
-        run_oracle(folder / "one.h5", workspaces, PER, FAST, jobs=1, human=other)
-    with pytest.raises(SettingsMismatchError, match="resume it with --human"):
+        run_oracle(folder / "one.h5", workspaces, PER, FAST, jobs=1, motion=other)
+    with pytest.raises(SettingsMismatchError, match="resume it with --motion"):
         run_oracle(folder / "one.h5", workspaces, PER, FAST, jobs=1)
     # the same motion resumes: nothing left to plan
-    assert run_oracle(folder / "one.h5", workspaces, PER, FAST, jobs=1, human=OracleMotion(motion, "renamed.csv")).planned == 0
+    assert run_oracle(folder / "one.h5", workspaces, PER, FAST, jobs=1, motion=OracleMotion(motion, "renamed.csv")).planned == 0
     # extending a copy keeps the poses it holds and draws the new problem's at its own time
     grown = tmp_path / "grown.h5"
     shutil.copy(folder / "one.h5", grown)
-    assert run_oracle(grown, workspaces, PER + 1, FAST, jobs=1, human=OracleMotion(motion, "m.csv")).planned == 1
+    assert run_oracle(grown, workspaces, PER + 1, FAST, jobs=1, motion=OracleMotion(motion, "m.csv")).planned == 1
     before, after = read_dataset(folder / "one.h5"), read_dataset(grown)
     np.testing.assert_array_equal(after.human[:PER], before.human)
     np.testing.assert_array_equal(after.human[PER], motion.at(human_time(int(after.seed[PER]), motion)))
@@ -111,7 +111,7 @@ def test_resuming_refuses_another_motion_or_none(human_run, tmp_path):
     out = tmp_path / "j.h5"
     Journal(journal_path(out), FAST, {"sha256": other.sha256, "source": other.source}).close()
     with pytest.raises(SettingsMismatchError, match="another motion"):
-        run_oracle(out, workspaces, 1, FAST, jobs=1, human=OracleMotion(motion, "m.csv"))
+        run_oracle(out, workspaces, 1, FAST, jobs=1, motion=OracleMotion(motion, "m.csv"))
 
 
 def test_a_static_run_is_unchanged(human_run, tmp_path):
@@ -129,7 +129,7 @@ def test_a_static_run_is_unchanged(human_run, tmp_path):
     }
     with pytest.raises(SettingsMismatchError, match="without a human"):
         run_oracle(out, resolve_workspaces(["1"]), 2, replace(FAST, time_limit_s=0.2), jobs=1,
-                   human=read_dataset(folder / "one.h5").motion)
+                   motion=read_dataset(folder / "one.h5").motion)
     with h5py.File(folder / "one.h5", "r") as f:
         assert {ORACLE_HUMAN, ORACLE_HUMAN_TIME} <= set(f["problems"]) and ORACLE_MOTION in f
 

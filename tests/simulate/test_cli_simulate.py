@@ -101,7 +101,7 @@ def test_simulate_from_a_stream_matches_the_file(files, kgp, monkeypatch, tmp_pa
         assert [r["success"] for r in document["replans"]] == [r["success"] for r in documents[0]["replans"]]
     assert documents[0]["contacts"] == 0 and documents[0]["replans"]
     bad = kgp(*common, "--human", files / "motion.csv", "--stream", "-")
-    assert bad.returncode == 2 and "--human" in bad.stderr
+    assert bad.returncode == 2 and "--motion" in bad.stderr
     monkeypatch.setattr("sys.stdin", io.StringIO('{"t": 0}\n'))
     broken = kgp(*common, "--stream", "-")
     assert broken.returncode == 2 and "line 1" in broken.stderr and "Traceback" not in broken.stderr

@@ -68,8 +68,8 @@ def bench(
     ray_address: Annotated[str, typer.Option("--ray-address", help="Ray cluster address for --ray.")] = "auto",
     fresh: Annotated[bool, typer.Option("--fresh", help="Discard what --out holds and start over.")] = False,
     force: Annotated[bool, typer.Option("--force", help="Overwrite the reports in --out even though no journal there says this command made them.")] = False,
-    dynamic: Annotated[bool, typer.Option("--dynamic", help="Execute plans among the worker's moving arm (--human) with re-planning; rows kg-b kg-hybrid never-replan rrtconnect-replan.")] = False,
-    human: Annotated[Path | None, typer.Option("--human", help="--dynamic: motion CSV of the worker's arm (default: the workspace's human.motion).")] = None,
+    dynamic: Annotated[bool, typer.Option("--dynamic", help="Execute plans among the worker's moving arm (--motion) with re-planning; rows kg-b kg-hybrid never-replan rrtconnect-replan.")] = False,
+    motion_csv: Annotated[Path | None, typer.Option("--motion", "--human", help="--dynamic: motion CSV of the worker's arm (default: the workspace's human.motion; --human: its old name, kept).")] = None,
     episodes: Annotated[int, typer.Option("--episodes", min=1, help="--dynamic: seeded episodes (start, goal, start time in the motion).")] = 100,
     rate: Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="--dynamic: control rate [Hz].")] = 30.0,
     speed: Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="--dynamic: largest joint speed [rad/s].")] = 1.0,
@@ -108,7 +108,7 @@ def bench(
         with output_lock(out, folder=True):  # one writer per folder
             # no journal: whatever the folder holds is some other run's, and is kept without --force
             _refuse_outputs(out, DYNAMIC_OUTPUTS, force)
-            _bench_dynamic(workspace, human, episodes, planners, model, out, config, seed, backend)
+            _bench_dynamic(workspace, motion_csv, episodes, planners, model, out, config, seed, backend)
         return
     out = out if out is not None else Path("bench")
     with output_lock(out, folder=True):  # one writer per folder: a second run is refused, not interleaved
@@ -286,7 +286,7 @@ def _model_fits(model: Path | None, robots: list[str]) -> bool:
     return all(robot == trained_for for robot in robots)
 
 
-def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: int, planners: list[str] | None,
+def _bench_dynamic(workspace: list[Path] | None, motion_csv: Path | None, episodes: int, planners: list[str] | None,
                    model: Path | None, out: Path, config, seed: int, backend: str = "fast") -> None:
     """``kgp bench --dynamic``: every row on the same seeded episodes, one after another in this process."""
     import time
@@ -301,7 +301,7 @@ def _bench_dynamic(workspace: list[Path] | None, human: Path | None, episodes: i
 
     if not workspace or len(workspace) != 1:
         raise InputError("--dynamic needs exactly one --workspace")
-    scene, motion, motion_path = load_scene_with_arm(workspace[0], human)
+    scene, motion, motion_path = load_scene_with_arm(workspace[0], motion_csv)
     rows = make_rows(planners)
     network = None
     if any(r.needs_model for r in rows):

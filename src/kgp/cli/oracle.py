@@ -64,11 +64,13 @@ def oracle(
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="Keep pairs whose straight motion is already valid.")] = False,
     jobs: Jobs = 0,
     ray: Annotated[str | None, typer.Option("--ray", help="Run as Ray tasks on this cluster: 'auto' or HOST:PORT (pip install 'kgp\\[ray]').")] = None,
-    human: Annotated[
+    motion_csv: Annotated[
         Path | None,
         typer.Option(
+            "--motion",
             "--human",
-            help="Worker's motion CSV (kgp human new): each problem sees the arm at a seeded time of it, as an obstacle.",
+            help="Worker's motion CSV (kgp human new): each problem sees the arm at a seeded time of it, as an obstacle "
+                 "(--human: its old name, kept).",
         ),
     ] = None,
     seed: Seed = 0,
@@ -92,11 +94,11 @@ def oracle(
     if time_limit is None:
         time_limit = DEFAULT_TIME_S if parse_convergence(converge) is None else DEFAULT_CONVERGE_TIME_S
     motion = None
-    if human is not None:
+    if motion_csv is not None:
         from kgp.human import read_motion_csv
         from kgp.oracle.human import OracleMotion
 
-        motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
+        motion = OracleMotion(read_motion_csv(motion_csv), source=motion_csv.as_posix())
     motion_check = check_motion_check(motion_check, backend)
     parse_convergence(converge)  # a bad rule is refused before any workspace is read, as the settings would
     chosen = resolve_workspaces(workspaces)
@@ -124,7 +126,7 @@ def oracle(
         progress.update(bar, advance=1, solved=counts["solved"], failed=counts["failed"], rate=f"{rate:.2f} problems/s")
 
     try:
-        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result, human=motion)
+        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result, motion=motion)
     except KeyboardInterrupt:
         progress.stop()
         err_console.print(f"kgp: interrupted; every finished problem is saved in {out}: rerun the same command to resume", soft_wrap=True)

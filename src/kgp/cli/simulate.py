@@ -13,7 +13,7 @@ from kgp.cli._common import Backend, Force, ModelPath, Seed, check_outputs, cons
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
-HumanOption = Annotated[Path | None, typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
+MotionOption = Annotated[Path | None, typer.Option("--motion", "--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion; --human: its old name, kept).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
 Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Largest joint speed [rad/s].")]
 Lookahead = Annotated[float | None, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")]
@@ -47,8 +47,8 @@ def _streamed(stream: Path, wait: float):
 
 def simulate(
     workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML (its human: section gives the arm; else the default worker).")],
-    human: HumanOption = None,
-    stream: Annotated[Path | None, typer.Option("--stream", help="The arm as a sensor streams it, instead of --human: a motion CSV tailed as it grows, or - for JSON lines on standard input (docs/formats.md).")] = None,
+    motion_csv: MotionOption = None,
+    stream: Annotated[Path | None, typer.Option("--stream", help="The arm as a sensor streams it, instead of --motion: a motion CSV tailed as it grows, or - for JSON lines on standard input (docs/formats.md).")] = None,
     stream_wait: Annotated[float, typer.Option("--stream-wait", min=0.0, max=3600.0, help="--stream CSV: the stream ends when the file has not grown for this long [s].")] = 1.0,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
@@ -88,15 +88,15 @@ def simulate(
     from kgp.simulate.config import execution_defaults
     from kgp.simulate.episodefile import write_episode
 
-    if stream is not None and human is not None:
-        raise InputError("give the arm's motion once: --human FILE or --stream FILE|-")
+    if stream is not None and motion_csv is not None:
+        raise InputError("give the arm's motion once: --motion FILE or --stream FILE|-")
     check_outputs({"--out": out, "--render": render}, force)  # before any work
     lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
     config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, episode_time_s=episode_time,
                               replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin, timed=timed,
                               **prediction_settings(prediction, body_speed, hand_speed, sensing_noise, sensing_latency))
     if stream is None:
-        scene, motion, motion_path = load_scene_with_arm(workspace, human)
+        scene, motion, motion_path = load_scene_with_arm(workspace, motion_csv)
     else:
         scene = with_arm(workspace)
         motion, motion_path = _streamed(stream, stream_wait)

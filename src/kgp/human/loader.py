@@ -32,7 +32,7 @@ def load_scene_with_arm(workspace: str | os.PathLike,
     motion_path = motion
     if motion_path is None:
         if loaded.human is None or loaded.human.motion is None:
-            raise InputError(f"give --human MOTION.csv: {workspace} has no human.motion")
+            raise InputError(f"give --motion MOTION.csv: {workspace} has no human.motion")
         motion_path = loaded.human.motion
     if loaded.human is None:
         loaded = replace(loaded, human=default_arm(loaded))

@@ -1,6 +1,6 @@
 """The worker's arm in the oracle: which motion a run samples, and at what time each problem sees it.
 
-A run with ``--human motion.csv`` gives every problem one pose of the arm:
+A run with ``--motion motion.csv`` gives every problem one pose of the arm:
 the motion at a time drawn uniformly over the motion from the problem's own
 seed (its own stream, so the start/goal draws are the ones a static run would
 make). The arm is a fixed obstacle for that problem: start and goal must be

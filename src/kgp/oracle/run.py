@@ -9,7 +9,7 @@ atomically every ``checkpoint_s`` seconds, and once more at the end, when the
 journal is deleted. Rerunning the same command resumes: finished problems are
 read back from the file and the journal, and only the rest are planned.
 
-With the worker's motion (``human``, :class:`kgp.oracle.human.OracleMotion`)
+With the worker's motion (``motion``, :class:`kgp.oracle.human.OracleMotion`)
 every workspace gets an arm (:func:`kgp.oracle.human.with_arm`) and every
 problem a pose of it, which generation, planning and validation all see.
 """
@@ -161,19 +161,19 @@ def _merge_workspaces(existing: dict[str, Workspace], wanted: list[Workspace], s
     return dict(merged)
 
 
-def _check_same_motion(sha256: str | None, source: str | None, human: OracleMotion | None, where: str) -> None:
-    """Refuse to resume a file (or journal) made with another motion than ``human`` (or none / one)."""
-    mine = None if human is None else human.sha256
+def _check_same_motion(sha256: str | None, source: str | None, motion: OracleMotion | None, where: str) -> None:
+    """Refuse to resume a file (or journal) made with another motion than ``motion`` (or none / one)."""
+    mine = None if motion is None else motion.sha256
     if sha256 == mine:
         return
     if sha256 is None:
-        raise SettingsMismatchError(f"{where} was planned without a human; drop --human to resume it, or choose another --out")
+        raise SettingsMismatchError(f"{where} was planned without a human; drop --motion to resume it, or choose another --out")
     if mine is None:
         raise SettingsMismatchError(
-            f"{where} was planned with the worker's motion {source} (sha256 {sha256[:12]}); resume it with --human and that motion"
+            f"{where} was planned with the worker's motion {source} (sha256 {sha256[:12]}); resume it with --motion and that motion"
         )
     raise SettingsMismatchError(
-        f"{where} was planned with another motion ({source}, sha256 {sha256[:12]}) than {human.source} (sha256 {mine[:12]}); "
+        f"{where} was planned with another motion ({source}, sha256 {sha256[:12]}) than {motion.source} (sha256 {mine[:12]}); "
         "resume it with the same motion, or choose another --out"
     )
 
@@ -188,7 +188,7 @@ def run_oracle(
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[Outcome], None] | None = None,
     checkpoint_s: float = CHECKPOINT_S,
-    human: OracleMotion | None = None,
+    motion: OracleMotion | None = None,
 ) -> RunSummary:
     """Plan ``per`` problems in each workspace into ``out``, resuming whatever it already holds.
 
@@ -198,7 +198,7 @@ def run_oracle(
         ray_address: run the problems as Ray tasks on this cluster (``auto`` or host:port).
         on_start: called once with (problems already done, problems in the run).
         on_result: called with every finished problem, in the writer.
-        human: the worker's motion; each problem then sees the arm at a seeded time of it
+        motion: the worker's motion; each problem then sees the arm at a seeded time of it
             (workspaces without a ``human:`` section get :func:`kgp.human.default_arm`).
 
     Raises:
@@ -222,7 +222,7 @@ def run_oracle(
     with output_lock(out):  # one writer per file: a second run is refused, not interleaved
         created = not out.exists()
         try:
-            return _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, human)
+            return _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, motion)
         except BaseException:
             if created:
                 _remove_if_empty(out)
@@ -248,7 +248,7 @@ class _Resumed:
 
 
 def _resume(out: Path, journal_file: Path, workspaces: list[Workspace], settings: OracleSettings,
-            human: OracleMotion | None) -> _Resumed:
+            motion: OracleMotion | None) -> _Resumed:
     """Read ``out`` and its journal back, refusing either if made with other settings or another motion."""
     records: dict[tuple[str, int], OracleRecord] = {}
     known: dict[str, Workspace] = {}
@@ -257,7 +257,7 @@ def _resume(out: Path, journal_file: Path, workspaces: list[Workspace], settings
         existing = read_dataset(out)
         existing.settings.check_same(settings, str(out))
         _check_same_motion(existing.motion.sha256 if existing.motion else None,
-                           existing.motion.source if existing.motion else None, human, str(out))
+                           existing.motion.source if existing.motion else None, motion, str(out))
         known = existing.workspaces
         attrs = existing.attrs
         records.update((r.key, r) for r in existing.records())
@@ -265,7 +265,7 @@ def _resume(out: Path, journal_file: Path, workspaces: list[Workspace], settings
     if journal_settings is not None:
         journal_settings.check_same(settings, str(journal_file))
         there = journal_motion(journal_file)
-        _check_same_motion(there.get("sha256") if there else None, there.get("source") if there else None, human, str(journal_file))
+        _check_same_motion(there.get("sha256") if there else None, there.get("source") if there else None, motion, str(journal_file))
         records.update((r.key, r) for r in journal_records)
     merged = _merge_workspaces(known, workspaces, str(out))
     unknown = {r.workspace for r in records.values()} - set(merged)
@@ -277,12 +277,12 @@ def _resume(out: Path, journal_file: Path, workspaces: list[Workspace], settings
     return _Resumed(records, merged, attrs)
 
 
-def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, human) -> RunSummary:
+def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_result, checkpoint_s, motion) -> RunSummary:
     """:func:`run_oracle` once its lock is held."""
-    if human is not None:
+    if motion is not None:
         workspaces = [with_arm(w) for w in workspaces]
     journal_file = journal_path(out)
-    resumed = _resume(out, journal_file, workspaces, settings, human)
+    resumed = _resume(out, journal_file, workspaces, settings, motion)
     records, merged = resumed.records, resumed.workspaces
     index_of = {name: i for i, name in enumerate(merged)}
     pending: dict[int, list[int]] = {}  # workspace position -> problem indices to plan
@@ -295,14 +295,14 @@ def _run_oracle(out, workspaces, per, settings, jobs, ray_address, on_start, on_
         on_start(len(records), len(records) + planning)
 
     def checkpoint() -> None:
-        write_dataset(out, build_dataset(settings, merged, records.values(), resumed.attrs, human))
+        write_dataset(out, build_dataset(settings, merged, records.values(), resumed.attrs, motion))
 
     checkpoint()  # the file opens from the first second on, and holds the journal's records
     if not planning:
         journal_file.unlink(missing_ok=True)
         return RunSummary(len(records), 0, _solved(records), 0.0, 0.0, 0.0, 0)
-    journal = Journal(journal_file, settings, None if human is None else {"sha256": human.sha256, "source": human.source})
-    workers = open_workers(setup_worker, run_payload(merged, settings, human), jobs, planning, ray_address)
+    journal = Journal(journal_file, settings, None if motion is None else {"sha256": motion.sha256, "source": motion.source})
+    workers = open_workers(setup_worker, run_payload(merged, settings, motion), jobs, planning, ray_address)
     planned, planning_time, task_time = 0, 0.0, 0.0
     t0 = last_checkpoint = time.perf_counter()
     try:
