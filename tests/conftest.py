@@ -9,7 +9,7 @@ import pytest
 
 from kgp.collision import CollisionChecker
 from kgp.scenes import TABLE
-from kgp.workspace import Box, Workspace
+from kgp.world.workspace import Box, Workspace
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / "src" / "kgp" / "assets" / "workspaces"

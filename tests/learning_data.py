@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.metrics import ee_path_length, joint_path_length
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, write_dataset
+from kgp.robot.metrics import ee_path_length, joint_path_length
 from kgp.scenes import TABLE
-from kgp.workspace import Box, Workspace, load_workspace
+from kgp.world.workspace import Box, Workspace, load_workspace
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -6,7 +6,7 @@ import copy
 
 from kgp.errors import InputError
 from kgp.moveit import request_query, scene_obstacles
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 DELETE = "<delete>"
 

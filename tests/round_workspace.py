@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from kgp.scenes import TABLE
-from kgp.workspace import Box, Cylinder, Sphere, Workspace
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace
 
 
 def round_workspace(name: str = "round") -> Workspace:

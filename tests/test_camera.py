@@ -1,4 +1,4 @@
-"""kgp.camera: the picture's camera sees every point of interest, and ``auto`` looks past a wall, not through it."""
+"""kgp.pictures.camera: the picture's camera sees every point of interest, and ``auto`` looks past a wall, not through it."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from kgp.camera import VIEWS, crossings, facing, frame_camera, parse_size, robot_points
 from kgp.errors import InputError
+from kgp.pictures.camera import VIEWS, crossings, facing, frame_camera, parse_size, robot_points
 from kgp.scenes import make_workspace
-from kgp.workspace import Box, Workspace
+from kgp.world.workspace import Box, Workspace
 
 
 def project(camera, points: np.ndarray, aspect: float) -> np.ndarray:

@@ -7,11 +7,11 @@ import pytest
 import torch
 
 from conftest import SHIPPED
-from kgp.clearance import chain_frames, penetration, sphere_centres, sphere_radii
 from kgp.collision import CollisionChecker
-from kgp.distances import box_arrays, box_signed_distance
+from kgp.learning.clearance import chain_frames, penetration, sphere_centres, sphere_radii
+from kgp.learning.distances import box_arrays, box_signed_distance
 from kgp.robot import CAPSULES, LINK_NAMES, UR5E
-from kgp.workspace import Box, load_workspace
+from kgp.world.workspace import Box, load_workspace
 
 
 def test_torch_kinematics_equal_the_numpy_ones(rng):
@@ -100,7 +100,7 @@ def test_the_penalty_has_a_gradient_that_pushes_out_of_the_boxes(rng):
 
 
 def test_segment_distance_matches_a_dense_sampling_of_the_segment(rng):
-    from kgp.distances import segment_distance
+    from kgp.learning.distances import segment_distance
 
     points = rng.uniform(-1, 1, (1, 50, 3))
     a, b = rng.uniform(-1, 1, (1, 2, 3)), rng.uniform(-1, 1, (1, 2, 3))
@@ -113,8 +113,8 @@ def test_segment_distance_matches_a_dense_sampling_of_the_segment(rng):
 
 
 def test_the_worker_arm_counts_where_it_touches_the_robot(rng):
-    from kgp.clearance import human_penetration
     from kgp.human import HumanArm
+    from kgp.learning.clearance import human_penetration
     from kgp.robot import UR5E
 
     q = np.array([[0.3, -1.2, 1.4, -1.8, -1.57, 0.0]])
@@ -130,8 +130,8 @@ def test_the_worker_arm_counts_where_it_touches_the_robot(rng):
 
 
 def test_the_self_collision_penalty_fires_only_where_the_checker_sees_a_self_collision(rng):
-    from kgp.clearance import self_penetration
-    from kgp.workspace import Workspace
+    from kgp.learning.clearance import self_penetration
+    from kgp.world.workspace import Workspace
 
     q = rng.uniform(-np.pi, np.pi, (800, 6))
     penalty = self_penetration(torch.tensor(q), robot=UR5E).numpy()

@@ -1,4 +1,4 @@
-"""The clearance spheres of any robot kgp loads (kgp.clearance.sphere_model): the UR5e's are today's to
+"""The clearance spheres of any robot kgp loads (kgp.learning.clearance.sphere_model): the UR5e's are today's to
 the bit, another robot's lie on its URDF capsules (checked through kgp.robot's own forward kinematics),
 and the penalty agrees with the checker (no penalty at the margin: no contact; self-penalty: the
 checker sees a self-collision)."""
@@ -12,19 +12,19 @@ import pytest
 import torch
 
 from conftest import REPO, SHIPPED
-from kgp.clearance import penetration, self_penetration, sphere_centres, sphere_model, sphere_radii
 from kgp.collision import CollisionChecker
-from kgp.distances import obstacle_arrays
 from kgp.errors import InputError
 from kgp.geometry.urdf import read_urdf
+from kgp.learning.clearance import penetration, self_penetration, sphere_centres, sphere_model, sphere_radii
+from kgp.learning.distances import obstacle_arrays
 from kgp.robot import CAPSULES, LINK_NAMES, UR5E, get_robot
 from kgp.robot.model import _FIXED
-from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace, load_workspace
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
 
 
-# -- the UR5e: a copy of the spheres and the torch kinematics before kgp.clearance knew other robots --
+# -- the UR5e: a copy of the spheres and the torch kinematics before kgp.learning.clearance knew other robots --
 def _spheres_before():
     links, centres, radii = [], [], []
     for capsule in CAPSULES:
@@ -83,7 +83,7 @@ def test_the_ur5e_torch_penalty_is_todays_bit_for_bit(dtype, rng):
     arrays = [torch.as_tensor(a) for a in obstacle_arrays([workspace])]
     b, c, r, h, mask, kind = (a.expand(len(q), *a.shape[1:]) for a in arrays)
     b, c, r, h = (a.to(dtype) for a in (b, c, r, h))
-    from kgp.distances import obstacle_signed_distance
+    from kgp.learning.distances import obstacle_signed_distance
 
     reach = torch.as_tensor(_spheres_before()[2], dtype=dtype)[None, :, None] + 0.02 - obstacle_signed_distance(
         _centres_before(q, b), c, r, h, kind)

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import penetration
 from kgp.collision import CollisionChecker
-from kgp.distances import box_arrays, obstacle_arrays, obstacle_signed_distance
 from kgp.errors import InputError
 from kgp.geometry import kernels
 from kgp.geometry.scene import pack_round
-from kgp.workspace import Cylinder, Sphere
+from kgp.learning.clearance import penetration
+from kgp.learning.distances import box_arrays, obstacle_arrays, obstacle_signed_distance
+from kgp.world.workspace import Cylinder, Sphere
 from round_workspace import round_workspace
 
 
@@ -35,7 +35,7 @@ def test_signed_distances_to_cylinders_and_spheres_equal_the_checkers(rng):
         centre = tuple(rng.uniform(-0.5, 0.5, 3))
         obstacles = [Cylinder("c", centre, float(rng.uniform(0.02, 0.3)), float(rng.uniform(0.02, 0.6)), tuple(rng.uniform(-3, 3, 3))),
                      Sphere("s", centre, float(rng.uniform(0.02, 0.3)))]
-        from kgp.workspace import Workspace
+        from kgp.world.workspace import Workspace
 
         arrays = obstacle_arrays([Workspace("w", obstacles=tuple(obstacles), base=(5.0, 5.0, 0.0), robot="ur5e")])
         base, centre_t, rotation, half, mask, kind = (torch.as_tensor(a) for a in arrays)
@@ -52,7 +52,7 @@ def test_boxes_alone_give_the_box_arrays_and_round_shapes_are_refused_there():
     workspace = round_workspace()
     with pytest.raises(InputError, match="obstacle 'pipe' is a cylinder"):
         box_arrays([workspace])
-    from kgp.workspace import Workspace
+    from kgp.world.workspace import Workspace
 
     boxes = Workspace("b", obstacles=tuple(o for o in workspace.obstacles if o.shape == "box"), robot="ur5e")
     for a, b in zip(box_arrays([boxes]), obstacle_arrays([boxes])):

@@ -1,4 +1,4 @@
-"""The clearance spheres with a tool (kgp.clearance.sphere_model(robot, tool)): the tool's capsules covered on the
+"""The clearance spheres with a tool (kgp.learning.clearance.sphere_model(robot, tool)): the tool's capsules covered on the
 tool frame, and the neural planners' repair projecting the gripper, not only the arm, out of an obstacle."""
 
 from __future__ import annotations
@@ -7,10 +7,10 @@ import numpy as np
 import torch
 
 from backends.test_tool_backends import POSE, tab_workspace
-from kgp.clearance import sphere_centres, sphere_model
+from kgp.learning.clearance import sphere_centres, sphere_model
 from kgp.planner.repair import Projector, RepairOptions
 from kgp.robot import UR5E
-from kgp.tool import get_tool
+from kgp.world.tool import get_tool
 
 
 def test_the_tool_spheres_ride_on_tool0_inside_its_capsules():

@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from conftest import SHIPPED
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 def kgp(*args: str, cwd=None) -> subprocess.CompletedProcess:

@@ -8,7 +8,7 @@ import pytest
 from kgp.collision import BACKENDS, CollisionChecker, _bisection_order, interpolate
 from kgp.errors import WorkspaceError
 from kgp.robot import UR5E
-from kgp.workspace import Box, Workspace
+from kgp.world.workspace import Box, Workspace
 
 #: Upper arm and forearm straight up; the forearm axis is vertical.
 UPRIGHT = np.array([0.0, -np.pi / 2, 0.0, 0.0, 0.0, 0.0])
@@ -240,7 +240,7 @@ def test_checkers_are_independent(make_workspace, make_checker):
 
 
 def _arm_workspace(make_workspace) -> Workspace:
-    from kgp.arm import HumanArm
+    from kgp.world.arm import HumanArm
 
     return Workspace(name="with-arm", obstacles=make_workspace().obstacles, human=HumanArm(shoulder=(0.6, -0.6, 0.45)), robot="ur5e")
 

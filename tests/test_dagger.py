@@ -15,19 +15,19 @@ import pytest
 
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import plan_ompl
+from kgp.contract.result import validate_path
 from kgp.dagger import Rollout, Visit, aggregate, choose_states, read_rounds, roll_out
 from kgp.errors import SettingsMismatchError
-from kgp.metrics import ee_path_length, joint_path_length
 from kgp.model import ModelConfig, load_checkpoint, sha256_file
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.journal import journal_path, read_journal
 from kgp.oracle.problems import sample_pair
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
-from kgp.planning.ompl import plan_ompl
-from kgp.planning.result import validate_path
+from kgp.robot.metrics import ee_path_length, joint_path_length
 from kgp.train import LAST, TrainConfig, train
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 from learning_data import REPO, small_workspace
 
 TINY = ModelConfig(arch="residual", hidden=8, layers=2, step=0.2, robot="ur5e")

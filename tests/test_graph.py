@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.archs import ARCHS
-from kgp.graph import (
+from kgp.learning.archs import ARCHS
+from kgp.learning.graph import (
     CORNERS,
     FEATURES,
     FIRST_OBSTACLE,

@@ -155,7 +155,7 @@ def test_8_oracle_refuses_a_fifo_as_its_dataset_before_any_work(tmp_path, capsys
 
 
 def test_8_the_atomic_writer_refuses_a_fifo_too(tmp_path):
-    from kgp._io import atomic_write_text
+    from kgp.files.atomic import atomic_write_text
 
     pipe = fifo(tmp_path, "pipe.txt")
     with pytest.raises(OutputError, match="is a FIFO"):
@@ -186,7 +186,7 @@ def test_16_workspace_import_writes_neither_file_when_the_problem_cannot_be_writ
 
 
 def test_16_staged_outputs_are_all_or_nothing(tmp_path):
-    from kgp._io import staged_outputs
+    from kgp.files.atomic import staged_outputs
 
     first, second = tmp_path / "a.json", tmp_path / "b.csv"
     first.write_text("old")
@@ -282,7 +282,7 @@ def test_12_human_new_writes_no_motion_it_could_not_read_back(tmp_path, capsys):
 
 
 def test_12_the_reader_reads_at_most_cap_plus_one_bytes(tmp_path):
-    from kgp._read import read_bounded
+    from kgp.files.reading import read_bounded
 
     path = tmp_path / "f"
     path.write_bytes(b"x" * 100)

@@ -29,7 +29,7 @@ from kgp.errors import FormatError, WorkspaceError
 from kgp.oracle.dataset import read_dataset
 from kgp.oracle.journal import journal_path
 from kgp.robot import UR5E
-from kgp.workspace import MAX_OBSTACLES, Box, Workspace, load_workspace
+from kgp.world.workspace import MAX_OBSTACLES, Box, Workspace, load_workspace
 from learning_data import make_dataset
 
 WS01 = SHIPPED / "train" / "ws01.yaml"
@@ -197,7 +197,7 @@ def test_2_a_huge_name_is_echoed_short(tmp_path, capsys):
 
 
 # -- 3: one writer per output ------------------------------------------------------------------
-HOLD = "import sys, time; from kgp._io import output_lock; cm = output_lock(sys.argv[1], folder=sys.argv[2] == '1'); cm.__enter__(); print('held', flush=True); time.sleep(120)"
+HOLD = "import sys, time; from kgp.files.atomic import output_lock; cm = output_lock(sys.argv[1], folder=sys.argv[2] == '1'); cm.__enter__(); print('held', flush=True); time.sleep(120)"
 
 
 def holder(target: Path, folder: bool) -> subprocess.Popen:
@@ -220,7 +220,7 @@ def test_3_a_second_oracle_writer_is_refused_and_a_dead_holder_leaves_no_stale_l
     finally:
         proc.kill()  # kill -9: the kernel drops the lock
         proc.wait()
-    from kgp._io import output_lock
+    from kgp.files.atomic import output_lock
 
     with output_lock(out):  # not stale
         pass

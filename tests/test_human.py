@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from conftest import SHIPPED
-from kgp._quiet import import_pybullet
+from kgp.backends.quiet import import_pybullet
 from kgp.errors import MotionError, WorkspaceError
-from kgp.formats import MOTION_COLUMNS
+from kgp.files.formats import MOTION_COLUMNS
 from kgp.human import (
     HumanArm,
     HumanMotion,
@@ -26,7 +26,7 @@ from kgp.human import (
     table_top,
     write_motion_csv,
 )
-from kgp.workspace import Workspace, load_workspace, save_workspace
+from kgp.world.workspace import Workspace, load_workspace, save_workspace
 
 SEEDS = (0, 1, 2, 3, 4)
 

@@ -100,9 +100,9 @@ def test_the_simulate_loops_share_modules_below_both():
 
 def test_human_and_workspace_no_longer_import_each_other():
     graph = import_graph()
-    assert not any(name.startswith("kgp.human") for name in graph["kgp.workspace"]) and "kgp.arm" in graph["kgp.workspace"]
-    assert "kgp.workspace" not in graph["kgp.human.motion"] | graph["kgp.human.bodies"] | graph["kgp.human.poses"]
-    assert not any(name.startswith("kgp.") and name != "kgp.errors" for name in graph["kgp.arm"])
+    assert not any(name.startswith("kgp.human") for name in graph["kgp.world.workspace"]) and "kgp.world.arm" in graph["kgp.world.workspace"]
+    assert "kgp.world.workspace" not in graph["kgp.human.motion"] | graph["kgp.human.bodies"] | graph["kgp.human.poses"]
+    assert not any(name.startswith("kgp.") and name != "kgp.errors" for name in graph["kgp.world.arm"])
     assert "kgp.planner.registry" not in graph["kgp.planner.kg"] | graph["kgp.planner.ompl_planners"]
 
 
@@ -111,6 +111,6 @@ def test_the_worker_layer_knows_no_stage_above_it():
     graph = import_graph()
     layer = [name for name in graph if name == "kgp.parallel" or name.startswith("kgp.parallel.")]
     assert len(layer) >= 4
-    above = ("kgp.oracle", "kgp.bench", "kgp.planner", "kgp.planning", "kgp.dagger", "kgp.cli")
+    above = ("kgp.oracle", "kgp.bench", "kgp.planner", "kgp.contract", "kgp.dagger", "kgp.cli")
     assert not [(name, target) for name in layer for target in graph[name] if target.startswith(above)]
     assert "kgp.parallel.pool" in graph["kgp.oracle.run"] and "kgp.parallel.pool" in graph["kgp.bench.runner"]

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.archs import ARCHS
-from kgp.graph import CORNERS
+from kgp.learning.archs import ARCHS
+from kgp.learning.graph import CORNERS
 from kgp.model import KGNet, ModelConfig, inference, load_model
 from kgp.planner.models import SHIPPED_MODELS, shipped_model_path
 

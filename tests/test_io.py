@@ -6,7 +6,7 @@ import os
 
 import pytest
 
-from kgp._io import atomic_path, atomic_write_text
+from kgp.files.atomic import atomic_path, atomic_write_text
 
 
 def test_atomic_write_replaces_and_uses_the_umask_mode(tmp_path):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kgp.metrics import densify, ee_path_length, joint_path_length
 from kgp.robot import UR5E
+from kgp.robot.metrics import densify, ee_path_length, joint_path_length
 
 
 def test_densify_keeps_waypoints_and_bounds_steps(rng):

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.archs import ARCHS
 from kgp.errors import FormatError, InputError
-from kgp.formats import MODEL_FORMAT
-from kgp.graph import CORNERS
+from kgp.files.formats import MODEL_FORMAT
+from kgp.learning.archs import ARCHS
+from kgp.learning.graph import CORNERS
 from kgp.model import GraphConvolution, KGNet, ModelConfig, load_checkpoint, load_model, save_checkpoint
 
 
@@ -128,7 +128,7 @@ def test_config_validation():
 
 @pytest.mark.parametrize("arch", sorted(ARCHS))
 def test_predict_equals_the_dense_forward(arch, rng):
-    from kgp.graph import build_graph
+    from kgp.learning.graph import build_graph
 
     model = small_model(arch, obstacle_mean=(0.2, 0.0, 0.1), obstacle_std=(0.5, 0.5, 0.3), human_nodes=4)
     current = rng.uniform(-np.pi, np.pi, (2, 6))

@@ -288,8 +288,8 @@ def test_import_then_plan_and_bench_the_problem_end_to_end(tmp_path, capsys):
     from kgp.cli import _run
     from kgp.collision import CollisionChecker
     from kgp.planner.pathfile import read_path
-    from kgp.problem import load_problem
-    from kgp.workspace import load_workspace
+    from kgp.world.problem import load_problem
+    from kgp.world.workspace import load_workspace
 
     folder = tmp_path / "cell"
     folder.mkdir()

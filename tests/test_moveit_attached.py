@@ -67,7 +67,7 @@ def test_the_matrix_and_the_touch_links_are_allowed_pairs_and_honoured(tmp_path,
 
 def test_an_srdf_on_import_and_on_new(tmp_path, capsys):
     from kgp.cli import _run
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     srdf = tmp_path / "ur5.srdf"
     srdf.write_text('<robot name="ur5"><group name="arm"/>'
@@ -92,7 +92,7 @@ def test_a_ur5_with_the_gripper_plans_on_a_compact_benchmark_scene_and_the_path_
 
     from kgp.cli import _run
     from kgp.collision import CollisionChecker
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     assets = REPO / "tests" / "assets" / "moveit"
     out, problem, path = tmp_path / "cell.yaml", tmp_path / "pick.yaml", tmp_path / "path.json"

@@ -1,4 +1,4 @@
-"""kgp._numbers.as_number: what every file reader accepts as a number."""
+"""kgp.files.numbers.as_number: what every file reader accepts as a number."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from kgp._numbers import as_number
+from kgp.files.numbers import as_number
 
 
 @pytest.mark.parametrize(("value", "expected"), [

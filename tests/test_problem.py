@@ -10,10 +10,10 @@ from kgp.collision import CollisionChecker
 from kgp.errors import ConfigurationError, ProblemError
 from kgp.planner.pathfile import read_path
 from kgp.planner.queries import random_query
-from kgp.problem import Problem, load_problem, problem_files, save_problem
-from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.robot import get_robot
-from kgp.workspace import Box, Workspace, save_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.problem import Problem, load_problem, problem_files, save_problem
+from kgp.world.workspace import Box, Workspace, save_workspace
 
 #: A configuration of the UR5 inside the pillar of :func:`cell` (its forearm through it).
 IN_THE_PILLAR = [3.1, -0.9, 0.9, -1.5, -1.5, 0.0]

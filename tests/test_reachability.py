@@ -7,8 +7,8 @@ import pytest
 
 from conftest import SHIPPED
 from kgp.planner.registry import make_planner
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.workspace import load_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 
 
 @pytest.fixture(scope="module")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from kgp.render import SceneRenderer
-from kgp.workspace import Workspace
+from kgp.pictures.render import SceneRenderer
+from kgp.world.workspace import Workspace
 from round_workspace import round_workspace
 
 

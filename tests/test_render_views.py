@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from kgp.render import GOAL_RGBA, render_scene
+from kgp.pictures.render import GOAL_RGBA, render_scene
 from kgp.scenes import make_workspace
-from kgp.workspace import Box, Workspace, save_workspace
+from kgp.world.workspace import Box, Workspace, save_workspace
 
 #: The robot's links in kgp's URDF: light steel blue (its hue [deg]).
 ROBOT_HUE = colorsys.rgb_to_hsv(0.55, 0.7, 0.85)[0] * 360
@@ -62,7 +62,7 @@ def test_show_refuses_in_one_line(tmp_path, args, message):
 def test_show_draws_a_path_in_a_named_view(tmp_path):
     import json
 
-    from kgp.formats import PATH_FORMAT
+    from kgp.files.formats import PATH_FORMAT
 
     save_workspace(make_workspace("shelf", 1, name="shelf"), tmp_path / "shelf.yaml")
     path = tmp_path / "path.json"

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO
-from kgp._quiet import import_pybullet, quiet
+from kgp.backends.quiet import import_pybullet, quiet
 from kgp.errors import ConfigurationError
 from kgp.robot import DH_A, DH_ALPHA, DH_D, JOINT_NAMES, LINK_NAMES, UR5E
 
@@ -97,7 +97,7 @@ def test_validate_rejects_bad_configurations(bad):
 
 def test_import_is_silent():
     out = subprocess.run(
-        [sys.executable, "-c", "import kgp.collision, kgp._quiet; kgp._quiet.import_pybullet()"],
+        [sys.executable, "-c", "import kgp.collision, kgp.backends.quiet; kgp.backends.quiet.import_pybullet()"],
         capture_output=True, text=True, check=True,
     )
     assert out.stdout == "" and out.stderr == ""

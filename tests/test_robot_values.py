@@ -22,7 +22,7 @@ NONE_MEANS_UNRECORDED = {
 #: Values read from files whose format defines a default robot (a workspace YAML or an oracle file without
 #: ``robot``: the UR5e, docs/formats.md); the reader applies it, but the value types still carry it.
 FILE_VALUES = {
-    "kgp.workspace.Workspace.__init__",
+    "kgp.world.workspace.Workspace.__init__",
     "kgp.model.config.ModelConfig.__init__",
 }
 

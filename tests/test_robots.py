@@ -14,11 +14,11 @@ from scipy.spatial.transform import Rotation
 
 from conftest import REPO
 from conftest import urdf_generator as generator
-from kgp._quiet import import_pybullet, quiet
+from kgp.backends.quiet import import_pybullet, quiet
 from kgp.collision import CollisionChecker
 from kgp.errors import ConfigurationError, FormatError, KgpError, WorkspaceError
 from kgp.robot import UR5, UR5E, get_robot, load_urdf_robot
-from kgp.workspace import Box, Workspace, load_workspace, save_workspace
+from kgp.world.workspace import Box, Workspace, load_workspace, save_workspace
 
 ARM6 = REPO / "tests" / "assets" / "arm6.urdf"
 ASSETS = Path(str(resources.files("kgp") / "assets"))

@@ -1,4 +1,4 @@
-"""kgp.rotations: quaternions to matrices to fixed-axis roll/pitch/yaw and back, on seeded random samples."""
+"""kgp.world.rotations: quaternions to matrices to fixed-axis roll/pitch/yaw and back, on seeded random samples."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from kgp.rotations import matrix_rpy, quaternion_matrix, quaternion_rpy, rpy_matrix
+from kgp.world.rotations import matrix_rpy, quaternion_matrix, quaternion_rpy, rpy_matrix
 
 
 def random_quaternions(n: int, seed: int) -> np.ndarray:

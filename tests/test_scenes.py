@@ -11,12 +11,12 @@ import yaml
 
 from kgp.collision import CollisionChecker, workspace_stats
 from kgp.errors import InputError, WorkspaceError
-from kgp.regions import STOW, TaskRegion
 from kgp.robot import UR5E
 from kgp.robot.ik import fk
+from kgp.sampling.task_queries import check_queries, is_task_query, task_pair
 from kgp.scenes import FAMILIES, Mount, make_workspace
-from kgp.task_queries import check_queries, is_task_query, task_pair
-from kgp.workspace import Workspace
+from kgp.world.regions import STOW, TaskRegion
+from kgp.world.workspace import Workspace
 
 SEEDS = (0, 11, 23)
 

@@ -13,8 +13,8 @@ import pytest
 
 from conftest import REPO, SHIPPED
 from kgp.collision import CollisionChecker, workspace_stats
-from kgp.render import SceneRenderer
-from kgp.workspace import load_workspace
+from kgp.pictures.render import SceneRenderer
+from kgp.world.workspace import load_workspace
 
 FILES = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/*.yaml"))
 

@@ -1,4 +1,4 @@
-"""Tools (kgp.tool): the capsules that stand for a box or a cylinder hold it, the shipped tools read, a workspace
+"""Tools (kgp.world.tool): the capsules that stand for a box or a cylinder hold it, the shipped tools read, a workspace
 names its tool by name, file or inline (format /4) and reads back the same, bad tool input is one line, and a
 pose goal puts the TCP, not the flange, at the pose."""
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from kgp.errors import WorkspaceError
-from kgp.rotations import rpy_matrix
-from kgp.tool import Tool, ToolShape, get_tool, shipped_tools
-from kgp.workspace import Workspace, load_workspace, save_workspace
+from kgp.world.rotations import rpy_matrix
+from kgp.world.tool import Tool, ToolShape, get_tool, shipped_tools
+from kgp.world.workspace import Workspace, load_workspace, save_workspace
 
 
 def inside_capsules(points: np.ndarray, capsules) -> np.ndarray:

@@ -12,7 +12,7 @@ import torch
 
 from kgp.cli import _run
 from kgp.errors import InputError, SettingsMismatchError
-from kgp.formats import CHECKPOINT_KEYS, MODEL_FORMAT
+from kgp.files.formats import CHECKPOINT_KEYS, MODEL_FORMAT
 from kgp.model import ModelConfig, load_model
 from kgp.oracle.dataset import read_dataset
 from kgp.train import BEST, LAST, LOG_COLUMNS, LOG_CSV, LOSS_PNG, TrainConfig, train

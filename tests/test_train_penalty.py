@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import penetration
-from kgp.distances import obstacle_arrays
+from kgp.learning.clearance import penetration
+from kgp.learning.distances import obstacle_arrays
 from kgp.scenes import make_workspace
 from kgp.train.penalty import ObstaclePenalty, bounding_radii
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 from round_workspace import round_workspace
 
 ASSETS = Path(__file__).parent / "assets"

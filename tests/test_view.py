@@ -22,9 +22,9 @@ import time
 import numpy as np
 import pytest
 
-from kgp.formats import PATH_FORMAT
+from kgp.files.formats import PATH_FORMAT
 from kgp.scenes import make_workspace
-from kgp.workspace import save_workspace
+from kgp.world.workspace import save_workspace
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_browser = pytest.mark.skipif(CHROMIUM is None or importlib.util.find_spec("viser") is None,

@@ -61,7 +61,7 @@ def test_clearance_names_an_obstacle():
 def test_load_motion_reads_a_path_and_a_trajectory_csv(tmp_path):
     import json
 
-    from kgp.formats import PATH_FORMAT, TRAJECTORY_COLUMNS
+    from kgp.files.formats import PATH_FORMAT, TRAJECTORY_COLUMNS
     from kgp.viewer.scene import load_motion
 
     workspace = make_workspace("disassembly", 0)

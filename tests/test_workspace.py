@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from kgp.errors import WorkspaceError
-from kgp.rotations import rpy_matrix
 from kgp.scenes import TEMPLATES, make_workspace
-from kgp.workspace import Box, Workspace, load_workspace, save_workspace
+from kgp.world.rotations import rpy_matrix
+from kgp.world.workspace import Box, Workspace, load_workspace, save_workspace
 
 GOOD = {
     "format": "kgp-workspace/1",

@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 
 from conftest import SHIPPED
 from kgp.errors import WorkspaceError
-from kgp.formats import WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3
+from kgp.files.formats import WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3
 from kgp.human import HumanArm
-from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
 
 TABLE = {"name": "table", "center": [0.2, 0.0, -0.03], "size": [1.8, 1.6, 0.06]}
 GOOD = {
@@ -116,9 +116,9 @@ def test_contains_matches_the_definition(rng):
 
 @pytest.mark.parametrize("kind", ["bounding", "inscribed"])
 def test_corners_are_the_box_layout_of_the_chosen_points(rng, monkeypatch, kind):
-    import kgp.obstacles
+    import kgp.world.obstacles
 
-    monkeypatch.setattr(kgp.obstacles, "ROUND_CORNERS", kind)
+    monkeypatch.setattr(kgp.world.obstacles, "ROUND_CORNERS", kind)
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     for _ in range(30):
         cylinder = _random_cylinder(rng)

@@ -25,7 +25,7 @@ import torch
 
 from kgp.collision import CollisionChecker
 from kgp.geometry import kernels
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 def array_check(xp, qs, joints, capsules, links, boxes):
@@ -127,6 +127,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

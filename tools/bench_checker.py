@@ -27,7 +27,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.geometry.scene import set_threads
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 def _rate(work, checker) -> tuple[float, float]:
@@ -118,6 +118,6 @@ def _motion_checks(workspace, free: np.ndarray, rng: np.random.Generator, repeat
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -27,7 +27,7 @@ import numpy as np
 
 
 def _micro(model, calls: int) -> None:
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     corners = load_workspace(os.path.join(os.path.dirname(__file__), "..", "workspaces", "train", "ws01.yaml")).corners()
     rng = np.random.default_rng(0)
@@ -119,6 +119,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())

@@ -30,7 +30,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.geometry import kernels, scene
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 def _cell(values: list[float], digits: int = 0) -> str:
@@ -132,6 +132,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -13,7 +13,7 @@ contraction and shortcuts for rrtconnect-fast). Every solved path was re-validat
 the per-problem time ratios, joint-space and flange path lengths, checks per query and the load average.
 
 Two clocks: *planning* is each planner's ``planning_time_s`` (OMPL's: its solve and simplification, as
-``kgp.planning.ompl`` measures them; the compiled planners': the whole query from ``plan_query``'s start, their
+``kgp.contract.ompl`` measures them; the compiled planners': the whole query from ``plan_query``'s start, their
 setup and the ends' checks included); *call* is the wall time of the whole ``plan()`` call less its final
 ``settle()`` (the re-validation and the path's costs, the same work for every planner), measured here the same
 way for every planner: OMPL's space setup, ``query_problem`` and path copy count there.
@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-import kgp.planning.query as query  # the tool times the one call site of settle
+import kgp.contract.query as query  # the tool times the one call site of settle
 from kgp.collision import CollisionChecker
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner, needs_model
@@ -48,7 +48,7 @@ def _planner(spec: str, simplify: bool, model):
 
 class _SettleClock:
     """The seconds the last ``settle()`` of a ``plan()`` call took (the outer one: a planner that plans its gaps with
-    another planner settles those first), patched into :mod:`kgp.planning.query` while the tool runs."""
+    another planner settles those first), patched into :mod:`kgp.contract.query` while the tool runs."""
 
     def __init__(self) -> None:
         self.last, self._settle = 0.0, query.settle
@@ -137,6 +137,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())

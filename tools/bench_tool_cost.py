@@ -18,8 +18,8 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.geometry.scene import set_threads
-from kgp.tool import get_tool
-from kgp.workspace import load_workspace
+from kgp.world.tool import get_tool
+from kgp.world.workspace import load_workspace
 
 TOOLS = (None, "robotiq-2f85-open", "ft300-2f85-open")
 

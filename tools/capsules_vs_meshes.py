@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from kgp.collision import CollisionChecker
-from kgp.rotations import rpy_matrix
-from kgp.workspace import Workspace
+from kgp.world.rotations import rpy_matrix
+from kgp.world.workspace import Workspace
 
 LINKS = ("base_link", "shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link")
 

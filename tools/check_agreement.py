@@ -27,7 +27,7 @@ from kgp.agreement import Agreement, compare
 from kgp.agreement.cases import contact_cases
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 FOLDER = resources.files("kgp") / "assets" / "workspaces"
 ROUND = Path(__file__).resolve().parents[1] / "docs" / "results" / "round"
@@ -117,6 +117,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

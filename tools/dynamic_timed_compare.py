@@ -34,10 +34,10 @@ import numpy as np
 
 from kgp.bench.dynamic import ROWS, make_episodes, make_rows, record, write_dynamic_report
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import seed_ompl
 from kgp.human import load_scene_with_arm
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
-from kgp.planning.ompl import seed_ompl
 from kgp.simulate import SimulationConfig
 from kgp.simulate.scene import ArmScene
 
@@ -144,7 +144,7 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     sys.stdout.flush()
     exit_quietly(main())

@@ -14,7 +14,7 @@ Prints per planner: success, median / p95 / max planning time, mean flange path 
 the cost ratio to the oracle's stored path on the problems that planner and the oracle
 solved, the same ratio on the problems every planner of the run (and the oracle) solved,
 network calls and repaired steps per query. Every solved path was re-validated end to end
-by the planner (``kgp.planning.result.settle``). Used for docs/results.md; `kgp bench` is the
+by the planner (``kgp.contract.result.settle``). Used for docs/results.md; `kgp bench` is the
 full protocol.
 """
 
@@ -75,7 +75,7 @@ def fresh_queries(paths: list[str], per: int, seed: int, allow_trivial: bool, ba
     """The problems ``kgp bench -w PATHS --per PER --seed SEED --queries QUERIES`` plans (with ``allow_trivial``: trivial
     pairs kept)."""
     from kgp.bench.problems import fresh_problems
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     scenes = [load_workspace(path) for path in paths]
     extra = {} if backend is None else {"backend": backend}
@@ -159,6 +159,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -16,7 +16,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker, workspace_stats
 from kgp.scenes import disassembly
-from kgp.workspace import save_workspace
+from kgp.world.workspace import save_workspace
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "src" / "kgp" / "assets" / "workspaces"

@@ -5,9 +5,9 @@ Run:  python tools/oracle_budget.py data/oracle-800.h5 [--per 4] [--seeds 2] [--
         [--reference earlier.json] [--from-json out.json]
 
 For the first ``--per`` problems of every workspace in the dataset, RRT* +
-simplification (the oracle's planner, :func:`kgp.planning.ompl.plan_ompl`) under
+simplification (the oracle's planner, :func:`kgp.contract.ompl.plan_ompl`) under
 each setting, ``--seeds`` runs each: a fixed budget (``--budgets``, seconds), or a
-convergence stop ``REL:WINDOW`` (:class:`kgp.planning.convergence.Convergence`) under
+convergence stop ``REL:WINDOW`` (:class:`kgp.contract.convergence.Convergence`) under
 an upper bound ``@TIME`` (default 1 s, the oracle's ``--time``). Every problem runs
 all settings one after the other in the same worker, so a setting's times see the
 same machine load as the others'. ``--jobs`` worker processes plan problems side by
@@ -24,7 +24,7 @@ runs the convergence rule ended; and the full ``--workspaces 12 --per 800`` run'
 estimate on 2 cores: 9,600 x mean time / 2 / 0.92 efficiency + 30 s of roadmaps.
 Used for docs/oracle.md.
 
-OMPL takes one seed per process (:func:`kgp.planning.ompl.seed_ompl`), so a worker is
+OMPL takes one seed per process (:func:`kgp.contract.ompl.seed_ompl`), so a worker is
 seeded once (``--seed`` + worker number) and its runs are successive draws: the
 problems are reproducible, the paths are not bit-for-bit (wall-clock budgets).
 """
@@ -68,8 +68,8 @@ _worker: dict = {}
 
 
 def _init(data_path: str, backend: str, seed: int, settings: list[Setting]) -> None:
+    from kgp.contract.ompl import seed_ompl
     from kgp.oracle.dataset import read_dataset
-    from kgp.planning.ompl import seed_ompl
 
     worker = multiprocessing.current_process()._identity
     seed_ompl(seed + (worker[0] if worker else 0))
@@ -79,8 +79,8 @@ def _init(data_path: str, backend: str, seed: int, settings: list[Setting]) -> N
 def _plan(task: tuple[int, int]) -> dict:
     """All settings x seeds on problem ``p`` (row of the dataset), in this worker."""
     from kgp.collision import CollisionChecker
-    from kgp.planning.convergence import parse_convergence
-    from kgp.planning.ompl import plan_ompl
+    from kgp.contract.convergence import parse_convergence
+    from kgp.contract.ompl import plan_ompl
 
     p, seeds = task
     data = _worker["data"]
@@ -181,8 +181,8 @@ def main() -> int:
     settings = parse_settings(args.budgets, args.converge)
     if not settings:
         parser.error("give at least one --budgets or --converge setting")
+    from kgp.contract.convergence import parse_convergence
     from kgp.oracle.dataset import read_dataset
-    from kgp.planning.convergence import parse_convergence
 
     for setting in settings:
         if setting.converge is not None:
@@ -210,6 +210,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -20,8 +20,8 @@ import numpy as np
 from kgp.collision import CollisionChecker
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.workspace import load_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 
 UNSEEN = Path(__file__).resolve().parents[1] / "src" / "kgp" / "assets" / "workspaces" / "unseen"
 
@@ -62,6 +62,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -4,7 +4,7 @@ Each shipped unseen workspace (src/kgp/assets/workspaces/unseen/*.yaml) with its
 model's; per workspace ``--per`` seeded queries as ``kgp plan`` draws them; every row plans every query.
 The neural rows are ``kg-b-paper`` (the paper's Algorithm 1, no repair), ``kg-b`` (with the repair step),
 ``kg-hybrid`` with its repair step off (``repair=False``) and ``kg-hybrid`` as the registry makes it (with
-repair); the repair uses the model's robot's own collision spheres (kgp.clearance.sphere_model).
+repair); the repair uses the model's robot's own collision spheres (kgp.learning.clearance.sphere_model).
 Prints a markdown table: success, wall time per query (median and p95), flange path length (median
 over the solved ones), the network calls and the repaired steps (median).
 
@@ -25,7 +25,7 @@ from kgp.collision import CollisionChecker
 from kgp.model import load_checkpoint
 from kgp.planner.models import model_file, resolve_model
 from kgp.planner.registry import make_planner
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from other_robot_baselines import UNSEEN, queries  # the same queries as the baselines' table
@@ -73,6 +73,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

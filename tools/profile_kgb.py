@@ -37,12 +37,12 @@ from collections import defaultdict
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract import query as planning_query
 from kgp.model import inference
 from kgp.planner import kg
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
 from kgp.planner.repair import Projector, RepairOptions
-from kgp.planning import query as planning_query
 
 sys.path.insert(0, os.path.dirname(__file__))
 from eval_planners import dataset_queries  # the same problems as that tool
@@ -191,6 +191,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())

@@ -83,6 +83,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())

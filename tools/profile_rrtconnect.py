@@ -8,7 +8,7 @@ On every problem (tools/eval_planners.py's selection), interleaved, the order al
   arrays made beforehand: the kernel's own time, numba's dispatch of its 28 arguments included); the
   difference is the planner's Python (``plan_query``'s clock, the packed scene, the tables, the arrays, the
   result); the states evaluated, and the kernel's time per state evaluated;
-- OMPL's RRTConnect in ``kgp.planning.ompl``'s steps, timed one by one: ``query_problem`` (the ends), the space
+- OMPL's RRTConnect in ``kgp.contract.ompl``'s steps, timed one by one: ``query_problem`` (the ends), the space
   and planner setup (``_prepared``), the solve (what its ``planning_time_s`` counts) and the path's copy.
 
 Medians and means [us]; the load average before and after.
@@ -24,11 +24,11 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract import ompl
+from kgp.contract.result import query_problem
 from kgp.planner import rrtconnect as fast
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
-from kgp.planning import ompl
-from kgp.planning.result import query_problem
 
 sys.path.insert(0, os.path.dirname(__file__))
 from eval_planners import dataset_queries
@@ -110,6 +110,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())

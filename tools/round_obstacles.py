@@ -13,7 +13,7 @@ inside the boxes) and plans each, in this process, with every planner in three s
 
 - ``boxed``: the boxed variant (checker and network see boxes);
 - ``round, bounding``: the round variant; the network sees each cylinder or sphere as
-  the corners of its bounding box (``kgp.obstacles.ROUND_CORNERS = "bounding"``), the
+  the corners of its bounding box (``kgp.world.obstacles.ROUND_CORNERS = "bounding"``), the
   checker the exact shapes;
 - ``round, inscribed``: the same, the network seeing 4 points on each rim of a cylinder
   (the corners of the box inscribed in it; a sphere's inscribed cube).
@@ -35,13 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
-import kgp.obstacles
+import kgp.world.obstacles
 from kgp.bench.problems import fresh_problems
 from kgp.collision import CollisionChecker
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner, needs_model
 from kgp.scenes import rounded
-from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
 
 UNSEEN = resources.files("kgp") / "assets" / "workspaces" / "unseen"
 #: Objects added to each cell, by workspace: a post and a ball where the arm reaches.
@@ -92,7 +92,7 @@ def main() -> int:
     trivial: dict[str, np.ndarray] = {}
     for label, (corners, round_) in settings.items():
         if corners is not None:
-            kgp.obstacles.ROUND_CORNERS = corners  # read by Cylinder.corners / Sphere.corners at every call
+            kgp.world.obstacles.ROUND_CORNERS = corners  # read by Cylinder.corners / Sphere.corners at every call
         checkers = {p.workspace: CollisionChecker(twin[p.workspace] if round_ else next(b for b in boxed if b.name == p.workspace))
                     for p in problems}
         trivial[label] = np.array([checkers[p.workspace].is_motion_valid(p.start, p.goal) for p in problems])
@@ -114,7 +114,7 @@ def main() -> int:
                   f"| calls {np.mean([r.network_calls for r in rows]):.1f} | wall {wall:.0f} s", flush=True)
         for checker in checkers.values():
             checker.close()
-    kgp.obstacles.ROUND_CORNERS = "bounding"
+    kgp.world.obstacles.ROUND_CORNERS = "bounding"
     print()
     hard = ~np.any(np.stack(list(trivial.values())), axis=0)  # non-trivial in every setting
     labels = list(settings)
@@ -132,6 +132,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -21,9 +21,9 @@ from kgp.geometry.scene import set_threads
 from kgp.model.checkpoint import load_model
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.tool import get_tool
-from kgp.workspace import load_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.tool import get_tool
+from kgp.world.workspace import load_workspace
 
 
 def main() -> None:

@@ -19,9 +19,9 @@ from kgp.collision import CollisionChecker
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner, needs_model
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 from kgp.trajectory import Limits, time_parameterise
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 def main() -> int:

@@ -27,7 +27,7 @@ from kgp.backends import BACKENDS, DEFAULT_BACKEND, REGISTRY, backend_class, cer
 from kgp.backends.bullet import add_box, load_robot
 from kgp.errors import InputError, WorkspaceError
 from kgp.robot import Robot, get_robot
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 __all__ = [
     "BACKENDS", "BASE_PENETRATION_TOLERANCE", "CollisionChecker", "DEFAULT_BACKEND", "DEFAULT_RESOLUTION", "MOTION_CHECKS",

@@ -14,7 +14,7 @@ from kgp.agreement import BAND, compare
 from kgp.agreement.cases import contact_cases
 from kgp.collision import interpolate
 from kgp.human import read_motion_csv
-from kgp.workspace import Box, Workspace, load_workspace
+from kgp.world.workspace import Box, Workspace, load_workspace
 
 SHIPPED = Path(__file__).resolve().parents[2] / "src" / "kgp" / "assets" / "workspaces"
 STATIC = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/*.yaml"))

@@ -11,7 +11,7 @@ import pytest
 from kgp.agreement import BAND, compare
 from kgp.collision import interpolate
 from kgp.errors import WorkspaceError
-from kgp.workspace import Cylinder, Sphere, Workspace
+from kgp.world.workspace import Cylinder, Sphere, Workspace
 from round_workspace import round_workspace
 
 SAMPLE = 4000

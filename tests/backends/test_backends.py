@@ -64,7 +64,7 @@ def test_a_fresh_process_prints_nothing_and_checks_at_once():
         "import time; t = time.perf_counter()\n"
         "import numpy as np\n"
         "from kgp.collision import CollisionChecker\n"
-        "from kgp.workspace import load_workspace\n"
+        "from kgp.world.workspace import load_workspace\n"
         f"c = CollisionChecker(load_workspace({WS01!r}))\n"
         "c.is_valid(np.zeros(6)); c.is_valid_batch(np.zeros((300, 6))); c.is_motion_valid(np.zeros(6), np.ones(6))\n"
         "c.is_motion_valid_batch(np.zeros((9, 6)), np.ones((9, 6))); c.contacts(np.zeros(6))\n"

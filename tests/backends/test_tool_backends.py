@@ -9,10 +9,10 @@ import pytest
 
 from kgp.agreement import compare
 from kgp.robot import UR5E
-from kgp.rotations import matrix_rpy
 from kgp.scenes import TABLE
-from kgp.tool import get_tool
-from kgp.workspace import Box, Workspace
+from kgp.world.rotations import matrix_rpy
+from kgp.world.tool import get_tool
+from kgp.world.workspace import Box, Workspace
 
 #: An elbow-up pose whose flange points sideways, and a small tab where the open 2F-85's finger is there.
 POSE = np.array([0.0, -1.0, 1.2, -0.2, 1.5708, 0.0])

@@ -21,10 +21,10 @@ from kgp.bench.protocol import OVER_MARGIN, Row, make_rows, run_row
 from kgp.bench.report import read_runs_csv, summarize, write_report
 from kgp.bench.runner import BenchSettings, run_bench
 from kgp.collision import CollisionChecker
+from kgp.contract.result import settle
 from kgp.errors import InputError, SettingsMismatchError
-from kgp.formats import BENCH_RUN_COLUMNS
-from kgp.planning.result import settle
-from kgp.workspace import load_workspace
+from kgp.files.formats import BENCH_RUN_COLUMNS
+from kgp.world.workspace import load_workspace
 from learning_data import make_dataset
 from standin import StepToward
 

@@ -11,7 +11,7 @@ import yaml
 from kgp.bench.problems import file_problems
 from kgp.bench.report import read_runs_csv
 from kgp.errors import InputError
-from kgp.workspace import Box, save_workspace
+from kgp.world.workspace import Box, save_workspace
 from test_problem import IN_THE_PILLAR, TURNED, UPRIGHT, cell
 
 #: A second free pair in :func:`cell`, round the pillar's other side.

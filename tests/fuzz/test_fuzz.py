@@ -43,8 +43,8 @@ from hypothesis import strategies as st
 
 from conftest import SHIPPED
 from kgp.errors import WorkspaceError
-from kgp.obstacles import MAX_ANGLE_RAD, MAX_COORDINATE_M, SIZE_RANGE_M
-from kgp.workspace import Workspace, load_workspace
+from kgp.world.obstacles import MAX_ANGLE_RAD, MAX_COORDINATE_M, SIZE_RANGE_M
+from kgp.world.workspace import Workspace, load_workspace
 from learning_data import make_dataset
 
 EXAMPLES = int(os.environ.get("KGP_FUZZ_EXAMPLES", "40"))
@@ -281,8 +281,8 @@ def accept_path(workspace_path: Path, path_json: Path):
 
     def accept(result: dict) -> None:
         from kgp.collision import CollisionChecker
-        from kgp.metrics import densify
         from kgp.robot import UR5E
+        from kgp.robot.metrics import densify
 
         data = json.loads(path_json.read_text())
         waypoints = np.asarray(data["waypoints"], dtype=float)

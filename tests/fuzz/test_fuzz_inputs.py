@@ -178,7 +178,7 @@ def accept_robot(workspace_path: Path):
     def accept(result: dict) -> None:
         from kgp.robot import get_robot
         from kgp.robot.chain import MAX_JOINT_LIMIT_RAD
-        from kgp.workspace import load_workspace
+        from kgp.world.workspace import load_workspace
 
         workspace = load_workspace(workspace_path)
         robot = get_robot(workspace.robot)
@@ -195,8 +195,8 @@ def accept_path(workspace_path, path_json: Path):
 
     def accept(result: dict) -> None:
         from kgp.collision import CollisionChecker
-        from kgp.metrics import densify
-        from kgp.workspace import load_workspace
+        from kgp.robot.metrics import densify
+        from kgp.world.workspace import load_workspace
 
         where = workspace_path() if callable(workspace_path) else workspace_path
         waypoints = np.asarray(json.loads(path_json.read_text())["waypoints"], dtype=float)
@@ -209,9 +209,9 @@ def accept_path(workspace_path, path_json: Path):
 
 def accept_import(out: Path, problem: Path):
     def accept(result: dict) -> None:
-        from kgp.problem import load_problem
         from kgp.robot import get_robot
-        from kgp.workspace import load_workspace
+        from kgp.world.problem import load_problem
+        from kgp.world.workspace import load_workspace
 
         workspace = load_workspace(out)
         posed = load_problem(problem)
@@ -276,7 +276,7 @@ def test_fuzz_urdfs_scenes_requests_and_problems(tmp_path):
         out = tmp_path / f"problempath{n}.json"
 
         def where(problem=problem):
-            from kgp.problem import load_problem
+            from kgp.world.problem import load_problem
 
             return load_problem(problem).workspace_path
 

@@ -154,10 +154,10 @@ def read_samples(out: Path, fmt: str):
 def accept_trajectory(source: Path, out: Path, fmt: str, chosen: dict, unchecked: bool):
     def accept(result: dict) -> None:
         from kgp.collision import CollisionChecker
-        from kgp.metrics import densify
         from kgp.robot import UR5E
+        from kgp.robot.metrics import densify
         from kgp.trajectory import Limits, distance_to_polyline
-        from kgp.workspace import load_workspace
+        from kgp.world.workspace import load_workspace
 
         waypoints = np.asarray(json.loads(source.read_text())["waypoints"], dtype=float)
         assert waypoints.ndim == 2 and waypoints.shape[1] == 6 and UR5E.within_limits(waypoints).all()
@@ -189,10 +189,10 @@ def accept_trajectory(source: Path, out: Path, fmt: str, chosen: dict, unchecked
 def accept_pose_plan(out: Path, pose: str):
     def accept(result: dict) -> None:
         from kgp.collision import CollisionChecker
-        from kgp.metrics import densify
         from kgp.robot import UR5E
         from kgp.robot.ik import Pose, fk, pose_error
-        from kgp.workspace import load_workspace
+        from kgp.robot.metrics import densify
+        from kgp.world.workspace import load_workspace
 
         waypoints = np.asarray(json.loads(out.read_text())["waypoints"], dtype=float)
         with CollisionChecker(load_workspace(WS01)) as checker:
@@ -206,7 +206,7 @@ def accept_pose_plan(out: Path, pose: str):
 # -- the suite ---------------------------------------------------------------------------------------
 def blocked_segment() -> list:
     from kgp.collision import CollisionChecker
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     rng = np.random.default_rng(4)
     with CollisionChecker(load_workspace(WS01)) as checker:

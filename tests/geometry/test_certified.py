@@ -9,7 +9,7 @@ import pytest
 
 from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
-from kgp.workspace import Box, Workspace, load_workspace
+from kgp.world.workspace import Box, Workspace, load_workspace
 
 SHIPPED = Path(__file__).resolve().parents[2] / "src" / "kgp" / "assets" / "workspaces"
 WORKSPACES = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/*.yaml"))

@@ -12,7 +12,7 @@ from kgp.collision import interpolate
 from kgp.geometry import Scene, read_urdf
 from kgp.geometry.primitives import segment_point_sq
 from kgp.robot import UR5E
-from kgp.workspace import Cylinder, Sphere, Workspace
+from kgp.world.workspace import Cylinder, Sphere, Workspace
 from round_workspace import round_workspace
 
 SAMPLES = np.linspace(0.0, 1.0, 20001)

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from kgp._quiet import import_pybullet
 from kgp.backends.bullet import load_robot
+from kgp.backends.quiet import import_pybullet
 from kgp.errors import FormatError
 from kgp.geometry import Scene, parse_urdf, read_urdf
 from kgp.robot import CAPSULES, LINK_NAMES, UR5E
-from kgp.workspace import Box
+from kgp.world.workspace import Box
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kgp.errors import MotionError
-from kgp.formats import MOTION_COLUMNS, STREAM_FIELDS
+from kgp.files.formats import MOTION_COLUMNS, STREAM_FIELDS
 from kgp.human import HumanMotion
 from kgp.human.stream import StreamedMotion, csv_rows, json_rows
 

@@ -10,10 +10,10 @@ import pytest
 
 from kgp.cli import _run
 from kgp.cli.oracle import DEFAULT_CONVERGE, DEFAULT_CONVERGE_TIME_S, DEFAULT_TIME_S
+from kgp.contract.convergence import Convergence
 from kgp.errors import FormatError, SettingsMismatchError
 from kgp.oracle.dataset import read_dataset
 from kgp.oracle.run import resolve_workspaces, run_oracle
-from kgp.planning.convergence import Convergence
 
 from .conftest import FAST
 

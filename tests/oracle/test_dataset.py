@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from kgp.errors import FormatError, SettingsMismatchError
-from kgp.formats import ORACLE_FORMAT, ORACLE_PATH_KEYS, ORACLE_PATHS, ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS
+from kgp.files.formats import ORACLE_FORMAT, ORACLE_PATH_KEYS, ORACLE_PATHS, ORACLE_PROBLEM_ARRAYS, ORACLE_PROBLEMS
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.journal import Journal, journal_path, read_journal
 
@@ -56,7 +56,7 @@ def test_round_trip_keeps_every_value(tmp_path, shipped, make_records, rng):
 
 
 def test_the_file_holds_the_arrays_kgp_formats_declares(tmp_path, shipped, make_records, rng):
-    """/problems holds exactly the arrays of kgp.formats.ORACLE_PROBLEM_ARRAYS, each of its kind and shape,
+    """/problems holds exactly the arrays of kgp.files.formats.ORACLE_PROBLEM_ARRAYS, each of its kind and shape,
     and /paths the two of ORACLE_PATH_KEYS: the key table the reader and writer share is the file's."""
     records = make_records("ws01", 7, rng)
     write_dataset(tmp_path / "o.h5", build_dataset(OracleSettings(robot="ur5e"), {"ws01": shipped[0]}, records))

@@ -18,7 +18,7 @@ import pytest
 
 from kgp.collision import CollisionChecker
 from kgp.errors import SettingsMismatchError
-from kgp.formats import ORACLE_HUMAN, ORACLE_HUMAN_TIME, ORACLE_MOTION, ORACLE_PROBLEM_KEYS
+from kgp.files.formats import ORACLE_HUMAN, ORACLE_HUMAN_TIME, ORACLE_MOTION, ORACLE_PROBLEM_KEYS
 from kgp.human import default_arm, read_motion_csv, synthesize_motion, write_motion_csv
 from kgp.oracle.dataset import OracleRecord, read_dataset
 from kgp.oracle.human import OracleMotion, human_time

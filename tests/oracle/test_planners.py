@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from kgp.collision import CollisionChecker, interpolate
+from kgp.contract.ompl import PLANNERS, get_planner, plan_ompl
+from kgp.contract.result import PlanStatus, validate_path
 from kgp.errors import InputError
 from kgp.oracle.problems import make_problem
-from kgp.planning.ompl import PLANNERS, get_planner, plan_ompl
-from kgp.planning.result import PlanStatus, validate_path
 
 SOLVED, APPROXIMATE, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.APPROXIMATE, PlanStatus.FAILED, PlanStatus.TIMEOUT
 

@@ -7,7 +7,7 @@ import pytest
 from conftest import SHIPPED
 from kgp.errors import InputError
 from kgp.oracle.run import resolve_workspaces
-from kgp.workspace import load_workspace, save_workspace
+from kgp.world.workspace import load_workspace, save_workspace
 
 
 @pytest.fixture

@@ -8,7 +8,7 @@ from conftest import SHIPPED
 from kgp.oracle.human import with_arm
 from kgp.parallel import checkers
 from kgp.parallel.checkers import KEPT, close_checkers, open_checkers, worker_checker
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 @pytest.fixture

@@ -11,7 +11,7 @@ from kgp.bench.runner import run_payload as bench_payload
 from kgp.oracle.dataset import OracleSettings
 from kgp.oracle.tasks import run_payload as oracle_payload
 from kgp.parallel.payload import Checking, WorkerPayload
-from kgp.workspace import Box
+from kgp.world.workspace import Box
 
 
 def test_the_oracle_and_the_benchmark_build_the_same_shape(make_workspace):

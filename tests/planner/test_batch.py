@@ -10,13 +10,13 @@ import pytest
 from conftest import SHIPPED
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
+from kgp.contract.result import validate_path
 from kgp.errors import InputError
-from kgp.formats import QUERY_COLUMNS
+from kgp.files.formats import QUERY_COLUMNS
 from kgp.planner.batch import BatchSettings, plan_many
 from kgp.planner.queries import random_query
 from kgp.planner.queryfile import journal_path, read_plans, read_queries
-from kgp.planning.result import validate_path
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 WS05 = SHIPPED / "train" / "ws05.yaml"
 

@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
+from kgp.contract.ompl import PLANNERS
 from kgp.errors import InputError
 from kgp.planner import catalog
 from kgp.planner.kg import KGOptions
 from kgp.planner.registry import entry, make_planner, needs_model, planner_names
-from kgp.planning.ompl import PLANNERS
 from standin import StepToward
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
@@ -34,7 +34,7 @@ def test_each_family_declares_its_contract():
         assert chosen.needs_model == (chosen.options is KGOptions) == (chosen.family is catalog.NEURAL)
         fields = {f.name for f in dataclasses.fields(chosen.options)} - {"name"}
         assert set(chosen.option_names) == fields | ({"options"} if chosen.needs_model else set())
-        if name in PLANNERS:  # OMPL's own: the anytime flag and the description are kgp.planning.ompl's
+        if name in PLANNERS:  # OMPL's own: the anytime flag and the description are kgp.contract.ompl's
             assert chosen.family is catalog.OMPL and chosen.anytime == PLANNERS[name].anytime
             assert chosen.help == f"OMPL {PLANNERS[name].description}"
         assert not chosen.anytime or chosen.family.stoppable  # the margin rule stops an anytime solve through OMPL

@@ -12,7 +12,7 @@ from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.planner.models import shipped_model_path
 from kgp.planner.pathfile import read_path
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 WS01 = str(SHIPPED / "train" / "ws01.yaml")
 

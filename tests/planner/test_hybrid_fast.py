@@ -9,12 +9,12 @@ import pytest
 
 from conftest import SHIPPED
 from kgp.collision import CollisionChecker
+from kgp.contract.result import validate_path
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.planning.result import validate_path
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.workspace import load_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 
 
 @pytest.fixture(scope="module")

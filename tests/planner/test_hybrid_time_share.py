@@ -13,9 +13,9 @@ from kgp.errors import InputError
 from kgp.planner.kg import KGOptions
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 from kgp.scenes import make_workspace
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 from standin import StepToward
 
 

@@ -13,7 +13,7 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner, planner_names
-from kgp.workspace import save_workspace
+from kgp.world.workspace import save_workspace
 from test_problem import cell
 
 

@@ -12,19 +12,19 @@ import pytest
 
 from kgp.collision import CollisionChecker
 from kgp.errors import FormatError
-from kgp.metrics import densify, ee_path_length
 from kgp.planner.models import resolve_model
 from kgp.planner.pathfile import read_path
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.robot.metrics import densify, ee_path_length
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 
 try:
-    from kgp.planning.ompl import PLANNERS
+    from kgp.contract.ompl import PLANNERS
 except ImportError:  # before the planning package (another change in flight)
-    from kgp.planning.ompl import PLANNERS
+    from kgp.contract.ompl import PLANNERS
 from conftest import REPO
-from kgp.workspace import Box, Workspace, save_workspace
+from kgp.world.workspace import Box, Workspace, save_workspace
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
 ROBOTS = ["ur5", ARM6]

@@ -9,8 +9,8 @@ import typing
 
 from kgp.cli import aggregate, bench, simulate
 from kgp.cli.plan import PlannerName
+from kgp.contract.ompl import PLANNERS
 from kgp.planner.registry import planner_names
-from kgp.planning.ompl import PLANNERS
 
 
 def _named(text: str) -> set[str]:

@@ -8,13 +8,13 @@ import pytest
 
 from conftest import SHIPPED
 from kgp.collision import CollisionChecker
-from kgp.metrics import densify
 from kgp.planner.kg import KGOptions
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner, planner_names
 from kgp.planner.shorten import contract
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.workspace import load_workspace
+from kgp.robot.metrics import densify
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 from standin import StepToward
 
 

@@ -15,10 +15,10 @@ from kgp.planner.pathfile import read_path
 from kgp.planner.poses import by_distance, pose_configurations, pose_queries
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.robot import UR5E
 from kgp.robot.ik import Pose, fk, ik, pose_error
-from kgp.workspace import load_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 
 WS01 = SHIPPED / "train" / "ws01.yaml"
 

@@ -17,7 +17,7 @@ from kgp.planner.kg import KGOptions
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
 from kgp.planner.repair import Projector, RepairOptions, repair
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 from repair_cases import assert_repaired_or_untouched, near_misses
 from standin import StepToward
 
@@ -132,12 +132,12 @@ def test_problems():
 def test_repairing_planners_solve_more_and_every_path_is_valid(test_problems, monkeypatch):
     """With the shipped model, kg-b (repair) solves more than Algorithm 1 as written, every returned
     path passes pybullet's check end to end, and no pure-neural planner calls OMPL."""
-    import kgp.planning.ompl
+    import kgp.contract.ompl
 
     def no_ompl(*args, **kwargs):
         raise AssertionError("a pure-neural planner called OMPL")
 
-    monkeypatch.setattr(kgp.planning.ompl, "plan_ompl", no_ompl)  # kg-hybrid looks it up at call time
+    monkeypatch.setattr(kgp.contract.ompl, "plan_ompl", no_ompl)  # kg-hybrid looks it up at call time
     model = resolve_model(None, "ur5e")
     solved = {}
     for name in ("kg-b-paper", "kg-b", "kg-a"):

@@ -14,7 +14,7 @@ from conftest import REPO, SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.human import read_motion_csv
 from kgp.planner.repair import Projector, RepairOptions, repair
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 from repair_cases import assert_repaired_or_untouched, near_misses
 
 ARM6 = str(REPO / "tests" / "assets" / "arm6.urdf")
@@ -23,7 +23,7 @@ ROBOTS = ["ur5", ARM6]
 
 def worker_cell(robot: str):
     """ws01 with the worker (its arm near the robot) and a cylinder and a ball added, for ``robot``."""
-    from kgp.workspace import Cylinder, Sphere
+    from kgp.world.workspace import Cylinder, Sphere
 
     workspace = load_workspace(SHIPPED / "dynamic" / "ws01-worker.yaml")
     workspace = dataclasses.replace(workspace, robot=robot, obstacles=workspace.obstacles + (

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from kgp.collision import CollisionChecker
-from kgp.metrics import densify
 from kgp.planner.models import resolve_model
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner, needs_model, planner_names
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.robot.metrics import densify
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 from round_workspace import round_workspace
 
 

@@ -11,7 +11,7 @@ from kgp.geometry.kernels import capsule_segments, signed_distances
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.rrtconnect_clearance import clear_steps
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 @pytest.fixture(scope="module", params=["train/ws04.yaml", "dynamic/ws01-worker.yaml"])

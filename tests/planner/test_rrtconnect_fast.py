@@ -16,8 +16,8 @@ from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
 from kgp.planner.rrtconnect import FastRRTConnect, search
 from kgp.planner.rrtconnect_bounds import levers as _levers
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.workspace import load_workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 
 
 @pytest.fixture(scope="module")
@@ -233,7 +233,7 @@ def test_other_robots_plan_and_proofs_change_no_answer(robot):
     """Other robots (the UR5, a URDF arm): valid paths, and the search with proved stretches returns the path of
     the search that checks every state (the same answer to every motion)."""
     from conftest import REPO
-    from kgp.workspace import Box, Workspace
+    from kgp.world.workspace import Box, Workspace
 
     name = str(REPO / "tests" / "assets" / "arm6.urdf") if robot == "arm6" else robot
     workspace = Workspace("other-robot", robot=name, obstacles=(

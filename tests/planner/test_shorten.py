@@ -7,13 +7,13 @@ import pytest
 
 from conftest import SHIPPED
 from kgp.collision import CollisionChecker
-from kgp.metrics import densify, joint_path_length
 from kgp.planner.kg import KGOptions
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
 from kgp.planner.shorten import contract, shortcut
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.workspace import load_workspace
+from kgp.robot.metrics import densify, joint_path_length
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.workspace import load_workspace
 from standin import StepToward
 
 

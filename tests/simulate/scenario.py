@@ -14,7 +14,7 @@ import numpy as np
 from kgp.human import HumanArm, HumanMotion, arm_poses, minimum_jerk
 from kgp.robot import UR5E
 from kgp.scenes import TABLE
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 ARM = HumanArm(shoulder=(0.0, 0.85, 0.45))
 WORKSPACE = Workspace(name="crossing", obstacles=(TABLE,), human=ARM, robot="ur5e")

@@ -10,7 +10,7 @@ import pytest
 from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.human import write_motion_csv
-from kgp.workspace import save_workspace
+from kgp.world.workspace import save_workspace
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +82,7 @@ def test_simulate_from_a_stream_matches_the_file(files, kgp, monkeypatch, tmp_pa
     trajectory, contacts, re-plans)."""
     import io
 
-    from kgp.formats import STREAM_FIELDS
+    from kgp.files.formats import STREAM_FIELDS
     from kgp.human import read_motion_csv
 
     common = ("simulate", "-w", files / "crossing.yaml", "--start", q(START), "--goal", q(GOAL), "--model",

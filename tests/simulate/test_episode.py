@@ -16,7 +16,7 @@ from kgp.human import default_arm, synthesize_motion
 from kgp.planner.registry import make_planner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.episode import advance, sample_along
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 from standin import StepToward
 
 CONFIG = SimulationConfig(episode_time_s=8.0)

@@ -44,7 +44,7 @@ def test_the_separation_agrees_with_the_checker(checker, rng, tool):
     poses = motion.at(rng.uniform(0.0, 3.0, len(qs)))
     bare = Separation(checker).to_poses(qs, poses).min(axis=1)
     if tool is not None:
-        from kgp.tool import get_tool
+        from kgp.world.tool import get_tool
 
         checker = CollisionChecker(dataclasses.replace(WORKSPACE, tool=get_tool(tool)))
     distance = Separation(checker).to_poses(qs, poses).min(axis=1)

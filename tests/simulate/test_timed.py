@@ -137,7 +137,7 @@ def test_with_the_braking_rule_no_contact_happens_while_the_robot_moves(checker,
     still (each contact tick is classified), within the joint limits; the blind kg-b robot runs into
     it while moving (so the classification does find moving contacts)."""
     from kgp.bench.dynamic import contact_classes
-    from kgp.planning.ompl import seed_ompl
+    from kgp.contract.ompl import seed_ompl
 
     seed_ompl(14)  # RRTConnect's paths then do not depend on the tests that ran before
     rng = np.random.default_rng(14)

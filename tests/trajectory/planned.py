@@ -10,7 +10,7 @@ from conftest import SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 WS01 = SHIPPED / "train" / "ws01.yaml"
 

@@ -13,14 +13,14 @@ from planned import WS01, planned_paths
 
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
+from kgp.contract.result import PlanResult
 from kgp.errors import TrajectoryError
-from kgp.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT
+from kgp.files.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT
 from kgp.planner.pathfile import read_path, write_path
-from kgp.planning.result import PlanResult
 from kgp.robot import JOINT_NAMES, UR5E
 from kgp.trajectory import Checked, Limits, time_parameterise, write_trajectory
 from kgp.trajectory.export import read_trajectory_csv, urscript_text
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 JOINT_TRAJECTORY_POINT = {"positions", "velocities", "accelerations", "effort", "time_from_start"}

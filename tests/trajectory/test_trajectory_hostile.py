@@ -19,12 +19,12 @@ from planned import WS01, planned_paths
 
 from kgp.cli import _run
 from kgp.collision import CollisionChecker
+from kgp.contract.result import PlanResult
 from kgp.errors import TrajectoryError
 from kgp.planner.pathfile import write_path
-from kgp.planning.result import PlanResult
 from kgp.trajectory import Limits, time_parameterise
 from kgp.trajectory.export import read_trajectory_csv
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 START = [-1.0, -1.2, 1.0, -1.4, -1.57, 0.0]
 
@@ -227,7 +227,7 @@ def test_a_path_file_that_is_no_document_is_one_line(tmp_path, capsys, text):
 
 
 def test_too_many_waypoints_or_bytes_are_refused_before_timing(tmp_path, capsys):
-    from kgp._read import MAX_PATH_JSON_BYTES
+    from kgp.files.reading import MAX_PATH_JSON_BYTES
     from kgp.planner.pathfile import MAX_WAYPOINTS
 
     source = path_file(tmp_path, zigzag(MAX_WAYPOINTS + 1))

@@ -19,7 +19,7 @@ from kgp.planner.registry import make_planner
 from kgp.robot import UR5, UR5E, URDF_ACCELERATION, get_robot
 from kgp.trajectory import Limits, time_parameterise
 from kgp.trajectory.export import read_trajectory_csv
-from kgp.workspace import Box, Workspace, save_workspace
+from kgp.world.workspace import Box, Workspace, save_workspace
 
 ARM6 = REPO / "tests" / "assets" / "arm6.urdf"  # every joint: <limit velocity="3">
 

@@ -25,11 +25,11 @@ from kgp.adapt.settings import (
     AdaptSettings,
 )
 from kgp.adapt.work import AdaptState
+from kgp.contract.result import PlanStatus
 from kgp.oracle.dataset import OracleSettings, read_dataset
 from kgp.oracle.run import MAX_PER_WORKSPACE, run_oracle
-from kgp.planning.result import PlanStatus
-from kgp.task_queries import check_queries
-from kgp.workspace import Workspace
+from kgp.sampling.task_queries import check_queries
+from kgp.world.workspace import Workspace
 
 log = logging.getLogger(__name__)
 

@@ -13,17 +13,17 @@ from typing import Any
 import torch
 
 from kgp import __version__
-from kgp._io import atomic_path, output_lock
 from kgp.adapt.oracle import Report, counts, query_mode, run_oracle_phase
 from kgp.adapt.settings import AdaptSettings
 from kgp.adapt.tune import run_train_phase
 from kgp.adapt.work import ORACLE_FILE, TRAIN_DIR, AdaptState, open_state, work_folder
 from kgp.collision import CollisionChecker
 from kgp.errors import FileExistsKgpError, InputError
+from kgp.files.atomic import atomic_path, output_lock
 from kgp.model import load_checkpoint, sha256_file
 from kgp.planner.models import model_file
 from kgp.train import BEST, LAST
-from kgp.workspace import Workspace, load_workspace
+from kgp.world.workspace import Workspace, load_workspace
 
 log = logging.getLogger(__name__)
 

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from kgp.errors import InputError
-from kgp.task_queries import check_queries
+from kgp.sampling.task_queries import check_queries
 
 #: Default total budget [min]: issue #21 asks for at most 15 minutes on 2 cores.
 DEFAULT_MINUTES = 15.0
@@ -44,7 +44,7 @@ class AdaptSettings:
         jobs: oracle worker processes (0: all cores).
         device: the training's torch device (``auto``, ``cpu``, ``cuda``).
         threads: torch CPU threads of the training (0: torch's default).
-        queries: the oracle's query mode (:data:`kgp.task_queries.QUERY_MODES`); None: :data:`DEFAULT_QUERIES`.
+        queries: the oracle's query mode (:data:`kgp.sampling.task_queries.QUERY_MODES`); None: :data:`DEFAULT_QUERIES`.
     """
 
     minutes: float = DEFAULT_MINUTES

@@ -14,9 +14,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from kgp._io import atomic_write_text
 from kgp.errors import FormatError, SettingsMismatchError
-from kgp.formats import ADAPT_FORMAT
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import ADAPT_FORMAT
 
 ORACLE_FILE = "oracle.h5"
 TRAIN_DIR = "train"

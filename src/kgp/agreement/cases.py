@@ -15,14 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kgp.arm import HumanArm
 from kgp.backends.model import collision_model
 from kgp.geometry import Scene, read_urdf
 from kgp.geometry.scene import pack_human
 from kgp.robot import UR5E
 from kgp.scenes import TABLE
-from kgp.tool import get_tool
-from kgp.workspace import Box, Cylinder, Sphere, Workspace
+from kgp.world.arm import HumanArm
+from kgp.world.tool import get_tool
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace
 
 #: Gaps [m] every family is solved for.
 GAPS = (0.001, 0.0, -0.001)

@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from kgp._quiet import import_pybullet, quiet
 from kgp.backends.model import CollisionModel, collision_model
+from kgp.backends.quiet import import_pybullet, quiet
 from kgp.errors import InputError
 from kgp.robot import Robot
-from kgp.workspace import Obstacle, Workspace
+from kgp.world.workspace import Obstacle, Workspace
 
 
 def _quaternion(rpy) -> tuple[float, float, float, float]:
@@ -27,7 +27,7 @@ def _quaternion(rpy) -> tuple[float, float, float, float]:
 def add_obstacle(client: int, box: Obstacle, rgba=None) -> int:
     """Create a static body for the box, cylinder or sphere ``box`` in ``client``; with ``rgba`` it also gets a visual.
 
-    pybullet's cylinder has its axis along its body's z, as :class:`kgp.workspace.Cylinder` has, and the
+    pybullet's cylinder has its axis along its body's z, as :class:`kgp.world.workspace.Cylinder` has, and the
     full height ("height", "length" for a visual) along it.
     """
     p = import_pybullet()

@@ -12,7 +12,7 @@ from kgp.geometry.base import box_base_penetration
 from kgp.geometry.scene import Scene, pack_human
 from kgp.geometry.urdf import read_urdf
 from kgp.robot import Robot
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 
 def arm_segments(arm, joints) -> np.ndarray:

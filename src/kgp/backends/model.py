@@ -2,7 +2,7 @@
 
 One place decides what the arm is made of, so the pybullet reference and the fast backend
 (and the packed scene of the compiled planners, :meth:`kgp.collision.CollisionChecker.kernel_scene`)
-see the same shapes. The tool's capsules (:meth:`kgp.tool.Tool.capsules`) become ``<collision>``
+see the same shapes. The tool's capsules (:meth:`kgp.world.tool.Tool.capsules`) become ``<collision>``
 elements of the tool frame's link (``tool0``) in a copy of the robot's URDF, written once per
 robot and tool under the temporary folder; both backends load that copy instead of the robot's
 own file. Self pairs: every pair of links with shapes except a parent and its child (pybullet's
@@ -20,12 +20,12 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from kgp._io import atomic_write_text
-from kgp._read import MAX_URDF_BYTES, read_bounded_text
 from kgp.errors import FormatError, WorkspaceError
+from kgp.files.atomic import atomic_write_text
+from kgp.files.reading import MAX_URDF_BYTES, read_bounded_text
 from kgp.geometry.urdf import read_urdf
 from kgp.robot import Robot
-from kgp.tool import Tool, capsule_origin
+from kgp.world.tool import Tool, capsule_origin
 
 
 @dataclass(frozen=True)

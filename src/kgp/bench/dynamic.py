@@ -33,19 +33,19 @@ from typing import Any
 
 import numpy as np
 
-from kgp._io import atomic_write_text
 from kgp.bench.problems import ROADMAP_NODES
 from kgp.bench.report import _markdown, _num, _stats, write_csv
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import seed_ompl
 from kgp.errors import InputError
-from kgp.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
 from kgp.human import HumanMotion
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.planning.ompl import seed_ompl
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 from kgp.simulate.episode import EpisodeResult, SimulationConfig, simulate
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: The paper's simulated success rate of KG-Planner with re-planning (section V-B).
 PAPER_DYNAMIC_SUCCESS = 0.794

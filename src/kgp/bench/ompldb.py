@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from kgp import __version__
-from kgp._io import atomic_path, atomic_write_text
+from kgp.files.atomic import atomic_path, atomic_write_text
 
 #: Folder (in the output folder) of the OMPL benchmark logs, one per workspace.
 LOG_FOLDER = "ompl-logs"

@@ -16,16 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._read import MAX_URDF_BYTES, read_bounded
 from kgp.collision import CollisionChecker
+from kgp.contract.result import query_problem
 from kgp.errors import FormatError, InputError
+from kgp.files.reading import MAX_URDF_BYTES, read_bounded
 from kgp.oracle.dataset import read_dataset
 from kgp.planner.queries import random_query
-from kgp.planning.result import query_problem
-from kgp.reachability import Roadmap, RoadmapConfig
 from kgp.robot import get_robot
-from kgp.task_queries import check_queries, is_task_query, task_pair
-from kgp.workspace import Workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.task_queries import check_queries, is_task_query, task_pair
+from kgp.world.workspace import Workspace
 
 #: Tag that keeps the fresh problems' random stream apart from others seeded alike.
 _FRESH_STREAM = 7
@@ -114,7 +114,7 @@ def fresh_problems(workspaces: list[Workspace], per: int, seed: int = 0, resolut
                    queries: str = "uniform") -> ProblemSet:
     """``per`` seeded, reachable, non-trivial queries in each workspace.
 
-    ``queries`` (:mod:`kgp.task_queries`): ``uniform`` (reachable pairs uniform in the joint limits), ``task``
+    ``queries`` (:mod:`kgp.sampling.task_queries`): ``uniform`` (reachable pairs uniform in the joint limits), ``task``
     (stow start to a tool pose in the workspace's task regions) or ``mixed`` (odd indices task-like); the
     source is then ``fresh:task`` or ``fresh:mixed``.
 
@@ -171,7 +171,7 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
     """
     import hashlib
 
-    from kgp.problem import load_problem, problem_files
+    from kgp.world.problem import load_problem, problem_files
 
     digest = hashlib.sha256()
     workspaces: dict[str, Workspace] = {}
@@ -207,7 +207,7 @@ def file_problems(folder: str | os.PathLike, resolution: float = 0.01, limit: in
 
 
 def _refusal(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray) -> str:
-    """Why every planner refuses the query (:func:`kgp.planning.result.query_problem`), with the touching pairs
+    """Why every planner refuses the query (:func:`kgp.contract.result.query_problem`), with the touching pairs
     of an end in collision; ``""`` if none does."""
     reason = query_problem(checker, start, goal)
     if reason.endswith("in collision"):

@@ -26,7 +26,7 @@ How the cost check is done (the time of every step is counted):
 Every row runs through the planner registry (:func:`kgp.planner.registry.make_planner`),
 neural or OMPL, so every returned path was re-validated (exact ends, densified
 segments collision-free) and measured by the same function,
-:func:`kgp.planning.result.settle`, once; a row's time and checks are the
+:func:`kgp.contract.result.settle`, once; a row's time and checks are the
 planner's, validation excluded (it is counted in the result's ``validation_*``).
 """
 
@@ -41,10 +41,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.result import PlanResult, PlanStatus
 from kgp.errors import InputError
-from kgp.metrics import ee_path_length
 from kgp.planner.registry import entry, make_planner, needs_model, planner_names
-from kgp.planning.result import PlanResult, PlanStatus
+from kgp.robot.metrics import ee_path_length
 
 #: Status of a margin row whose best path stayed above the target cost.
 OVER_MARGIN = "over-margin"
@@ -130,7 +130,7 @@ class Attempt:
     the row's rule adds its status and reason.
 
     Attributes:
-        result: the planner's :class:`~kgp.planning.result.PlanResult` (for BFMT* re-runs: the last
+        result: the planner's :class:`~kgp.contract.result.PlanResult` (for BFMT* re-runs: the last
             run's path and status, times and checks summed over every run).
         attempts: solves run (BFMT* re-runs; 1 otherwise).
         target_cost_m: the cost a margin row had to reach [m] (NaN for other rows).

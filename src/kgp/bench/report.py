@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from kgp._io import atomic_path, atomic_write_text
-from kgp.formats import BENCH_RUN_COLUMNS, BENCH_SUMMARY_FORMAT
+from kgp.files.atomic import atomic_path, atomic_write_text
+from kgp.files.formats import BENCH_RUN_COLUMNS, BENCH_SUMMARY_FORMAT
 
 #: The paper's Table (section V-A) and unseen-workspace table, for side-by-side reports.
 PAPER_TABLE = {

@@ -29,17 +29,17 @@ from typing import Any
 
 import numpy as np
 
-from kgp._json import json_number
 from kgp.bench.problems import BenchProblem, ProblemSet
 from kgp.bench.protocol import Row, run_row
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import plan_ompl, seed_ompl
 from kgp.errors import FormatError, InputError, SettingsMismatchError
-from kgp.formats import BENCH_JOURNAL_FORMAT
+from kgp.files.formats import BENCH_JOURNAL_FORMAT
+from kgp.files.json_values import json_number
 from kgp.parallel.journal import JournalWriter, read_lines
 from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import open_workers, run_all
-from kgp.planning.ompl import plan_ompl, seed_ompl
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 log = logging.getLogger(__name__)
 
@@ -110,7 +110,7 @@ class BenchSettings:
 
 @dataclass(frozen=True)
 class ProblemOutcome:
-    """A finished problem: one dict per row (keys: :data:`kgp.formats.BENCH_RUN_COLUMNS`), and its wall time [s]."""
+    """A finished problem: one dict per row (keys: :data:`kgp.files.formats.BENCH_RUN_COLUMNS`), and its wall time [s]."""
 
     workspace: str
     problem: int

@@ -12,9 +12,9 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from kgp._io import check_destination
 from kgp.backends import backend_help
 from kgp.errors import ConfigurationError, FileExistsKgpError, OutputError
+from kgp.files.atomic import check_destination
 
 #: Tables and progress go to stderr? No: results go to stdout, diagnostics to stderr.
 console = Console()
@@ -52,7 +52,7 @@ MotionCheck = Annotated[str, typer.Option("--motion-check", callback=_motion_che
 
 
 def _queries(mode: str) -> str:
-    from kgp.task_queries import check_queries
+    from kgp.sampling.task_queries import check_queries
 
     return check_queries(mode)
 

@@ -9,9 +9,9 @@ from typing import Annotated, Any
 import typer
 from typer.core import TyperCommand
 
-from kgp._io import output_lock
 from kgp.cli._common import Backend, Jobs, MotionCheck, Queries, Seed, console, err_console
 from kgp.cli.simulate import BodySpeed, HandSpeed, PredictionOption, SensingLatency, SensingNoise, prediction_settings
+from kgp.files.atomic import output_lock
 from kgp.planner.catalog import help_list
 
 #: Options that take several values after one flag (``--against rrt rrtstar bfmt``).
@@ -197,7 +197,7 @@ def _static_problems(data, workspace, per, limit, split, resolution, seed, backe
     """The problems of a static run: problem files, fresh pairs on --workspace files, or a dataset's split."""
     from kgp.bench.problems import dataset_problems, file_problems, fresh_problems
     from kgp.errors import InputError
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     if problems_dir is not None:
         if workspace or allow_trivial or queries != "uniform":

@@ -25,14 +25,14 @@ def demo(
     from importlib import resources
 
     from kgp.collision import CollisionChecker
+    from kgp.pictures.render import render_path
     from kgp.planner.models import resolve_model
     from kgp.planner.pathfile import write_path
     from kgp.planner.queries import random_query
     from kgp.planner.registry import make_planner
     from kgp.planner.warm import warm_up
-    from kgp.reachability import Roadmap, RoadmapConfig
-    from kgp.render import render_path
-    from kgp.workspace import load_workspace
+    from kgp.sampling.reachability import Roadmap, RoadmapConfig
+    from kgp.world.workspace import load_workspace
 
     for name in ("kgp-demo.gif", "kgp-demo.json", "kgp-demo-trajectory.csv"):  # before any planning, not after it
         refuse_overwrite(out / name, force)
@@ -75,7 +75,7 @@ def demo(
     if best is not None:
         _, scene, result, start, goal = best
         gif = out / "kgp-demo.gif"
-        from kgp._io import staged_outputs
+        from kgp.files.atomic import staged_outputs
         from kgp.robot import get_robot
         from kgp.trajectory import Checked, Limits, time_parameterise, write_trajectory
 

@@ -31,7 +31,7 @@ def new(
     from kgp.errors import MotionError
     from kgp.human import default_arm, synthesize_motion, write_motion_csv
     from kgp.human.motion import MAX_MOTION_SAMPLES
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     cell = load_workspace(workspace)
     refuse_overwrite(out, force)
@@ -65,9 +65,9 @@ def show(
     """Render the robot (at a fixed configuration) and the arm moving, as a GIF."""
     from kgp.errors import InputError
     from kgp.human import add_arm, default_arm, read_motion_csv, set_arm_pose
-    from kgp.render import SceneRenderer, save_gif
+    from kgp.pictures.render import SceneRenderer, save_gif
     from kgp.robot import get_robot
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     cell = load_workspace(workspace)
     if motion_path is None:

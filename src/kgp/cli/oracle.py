@@ -82,11 +82,11 @@ def oracle(
     if ctx.invoked_subcommand is not None:
         return
     from kgp.collision import check_motion_check
+    from kgp.contract.convergence import parse_convergence
+    from kgp.contract.ompl import get_planner
     from kgp.errors import InputError
     from kgp.oracle.dataset import OracleSettings
     from kgp.oracle.run import resolve_workspaces, run_oracle
-    from kgp.planning.convergence import parse_convergence
-    from kgp.planning.ompl import get_planner
 
     spec = get_planner(planner)
     if converge is None:

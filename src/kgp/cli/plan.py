@@ -44,7 +44,7 @@ def plan(
     from kgp.collision import CollisionChecker
     from kgp.planner.models import resolve_model
     from kgp.planner.registry import make_planner, needs_model
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     if queries is not None:
         from kgp.cli.plan_queries import plan_queries
@@ -106,7 +106,7 @@ def plan(
 
 def _looks(render_view: str, render_size: str, view: bool, port: int) -> tuple[str, tuple[int, int]]:
     """The GIF's view and size, checked before planning; with ``view``, the viewer's port is refused now if taken."""
-    from kgp.camera import check_view, parse_size
+    from kgp.pictures.camera import check_view, parse_size
 
     look = (check_view(render_view, "--render-view"), parse_size(render_size, "--render-size"))
     if view:
@@ -131,7 +131,7 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
     """The path JSON (always), the trajectory and the GIF (of a solved plan), all or none: each is written
     to a temporary file first and renamed over its output only once every one is written. The path JSON
     names ``workspace_file`` (the workspace YAML), so ``kgp trajectory`` re-checks it there."""
-    from kgp._io import staged_outputs
+    from kgp.files.atomic import staged_outputs
     from kgp.planner.pathfile import write_path
 
     wanted = {"out": out, **({"trajectory": trajectory, "render": render} if result.success else {})}
@@ -149,7 +149,7 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
             timing, _ = timed(result.waypoints, staged["trajectory"], get_robot(scene.robot), trajectory_format,  # settle() checked it
                               source={"workspace": scene.name, "planner": planner}, checked=Checked(scene.robot, scene.name))
         if "render" in staged:
-            from kgp.render import render_path
+            from kgp.pictures.render import render_path
 
             render_path(scene, result.waypoints, staged["render"], width=look[1][0], height=look[1][1], view=look[0])
     for key, path in wanted.items():
@@ -176,7 +176,7 @@ def _problem(path: Path | None, workspace: Path | None, start: str, goal: str, s
              if value is not None] + [name for name, value in (("--start", start), ("--goal", goal)) if value != "random"]
     if given:
         raise InputError(f"--problem gives the workspace, start and goal; drop {', '.join(given)}")
-    from kgp.problem import load_problem
+    from kgp.world.problem import load_problem
 
     return load_problem(path)
 

@@ -22,7 +22,7 @@ def plan_queries(queries: Path, workspace: Path | None, out: Path | None, planne
     from kgp.planner.batch import BatchSettings, plan_batch
     from kgp.planner.pathfile import path_document
     from kgp.planner.queryfile import journal_path, plans_header, read_queries, resumed, write_plans
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     given = [name for name, value in others.items() if value]
     if given:

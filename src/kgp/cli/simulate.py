@@ -8,9 +8,9 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from kgp._io import staged_outputs
 from kgp.cli._common import Backend, Force, ModelPath, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
+from kgp.files.atomic import staged_outputs
 from kgp.planner.catalog import help_list
 
 MotionOption = Annotated[Path | None, typer.Option("--motion", "--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion; --human: its old name, kept).")]

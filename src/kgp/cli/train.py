@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from kgp.archs import ARCHS, DEFAULT_ARCH
 from kgp.cli._common import Seed, console, err_console
+from kgp.learning.archs import ARCHS, DEFAULT_ARCH
 
 
 def train(
@@ -42,8 +42,8 @@ def train(
     """Train KG-Planner's motion generator; writes checkpoints every epoch."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from kgp._io import output_lock
     from kgp.errors import InputError
+    from kgp.files.atomic import output_lock
     from kgp.model import ModelConfig
     from kgp.train import TrainConfig
     from kgp.train import train as run_training

@@ -111,7 +111,7 @@ def _path_robot(data: dict, path: Path):
 def _workspace(data: dict, given: Path | None, path: Path):
     """The workspace to re-check the path in: ``-w``, else the file the path names, else the shipped one of its name."""
     from kgp.errors import TrajectoryError
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     name = data.get("workspace")
     hint = "give the workspace with -w WORKSPACE.yaml (or --unchecked to time the path without a collision check)"

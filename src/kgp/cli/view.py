@@ -22,7 +22,7 @@ def view(
     """Serve a page showing the obstacles, the robot's collision capsules, the start and goal as ghosts and the motion
     with a time slider and each waypoint's clearance; prints its URL. Ctrl-C stops it."""
     from kgp.viewer.scene import load_motion
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     scene = load_workspace(workspace)
     played = None if motion is None else load_motion(motion, scene)

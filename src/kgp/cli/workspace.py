@@ -47,8 +47,8 @@ def new(
     from kgp.collision import CollisionChecker
     from kgp.robot import get_robot
     from kgp.scenes import make_workspace
-    from kgp.tool import get_tool
-    from kgp.workspace import save_workspace
+    from kgp.world.tool import get_tool
+    from kgp.world.workspace import save_workspace
 
     refuse_overwrite(path, force)
     carried = None if tool is None else get_tool(tool)
@@ -80,13 +80,13 @@ def import_(
 ) -> None:
     """Import a MoveIt planning scene's boxes, cylinders and spheres into the robot's base frame; objects attached
     to the tool links become the tool, the allowed collision matrix (and an SRDF's disable_collisions) pairs not checked."""
-    from kgp._io import staged_outputs
     from kgp.collision import CollisionChecker
     from kgp.errors import InputError
+    from kgp.files.atomic import staged_outputs
     from kgp.moveit import import_scene, sanitized
-    from kgp.obstacles import check_name
-    from kgp.problem import Problem, save_problem
-    from kgp.workspace import save_workspace
+    from kgp.world.obstacles import check_name
+    from kgp.world.problem import Problem, save_problem
+    from kgp.world.workspace import save_workspace
 
     if problem is not None and request is None:
         raise InputError("--problem writes the request's start and goal; give --request too")
@@ -128,7 +128,7 @@ def check(
 ) -> None:
     """Validate workspaces and print how much of the joint space is free."""
     from kgp.collision import CollisionChecker, workspace_stats
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     table = Rows("workspaces", ("file", "name", "obstacles", "free", "non-trivial pairs"), left=(0, 1))
     for path in paths:
@@ -159,10 +159,10 @@ def show(
 ) -> None:
     """Render the workspace with the robot to a PNG (offscreen), the camera fitted to the robot's reach and the scene;
     obstacles between the camera and the robot are drawn translucent."""
-    from kgp.camera import check_view, parse_size
     from kgp.collision import CollisionChecker
-    from kgp.render import render_scene
-    from kgp.workspace import load_workspace
+    from kgp.pictures.camera import check_view, parse_size
+    from kgp.pictures.render import render_scene
+    from kgp.world.workspace import load_workspace
 
     workspace = load_workspace(path)
     check_view(view)
@@ -196,7 +196,7 @@ def _shown_query(workspace, goal: str | None, problem: Path | None, path_file: P
     if goal is not None:
         return None, robot.validate(parse_configuration(goal, degrees, "--goal"), "--goal"), None
     if problem is not None:
-        from kgp.problem import load_problem
+        from kgp.world.problem import load_problem
 
         posed = load_problem(problem)
         return posed.start, posed.goal, None

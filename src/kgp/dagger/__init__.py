@@ -14,7 +14,7 @@ its predictions are worst. A round fixes that from files to files:
    A rollout that solved without repair gives none: the network already does right there.
 3. **Label** each chosen state with an oracle continuation from it to the target its branch
    aimed at (the goal for the forward branch, the start for the backward one):
-   :func:`kgp.planning.ompl.plan_ompl` with RRTConnect + simplification or RRT*. Only an
+   :func:`kgp.contract.ompl.plan_ompl` with RRTConnect + simplification or RRT*. Only an
    exact, re-validated path is ``solved``; the others are kept with their status (training
    reads solved ones only) (:mod:`kgp.dagger.worker`).
 4. **Aggregate**: write the input dataset's problems plus one new train-split problem per

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from kgp import __version__
-from kgp._io import output_lock
 from kgp.dagger.rollout import rollout_problems
 from kgp.dagger.rounds import read_rounds, write_augmented
 from kgp.dagger.settings import RoundSettings
 from kgp.dagger.worker import Outcome, Task, results, round_payload
 from kgp.errors import InputError, SettingsMismatchError
+from kgp.files.atomic import output_lock
 from kgp.model import sha256_file
 from kgp.oracle.dataset import OracleDataset, OracleRecord, build_dataset, read_dataset
 from kgp.oracle.journal import Journal, journal_header, journal_path, read_journal

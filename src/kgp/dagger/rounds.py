@@ -1,5 +1,5 @@
 """A round's output file: the oracle format plus ``/problems/round`` and the ``rounds`` attribute
-(docs/formats.md, "A DAgger round's output"; key names in :mod:`kgp.formats`)."""
+(docs/formats.md, "A DAgger round's output"; key names in :mod:`kgp.files.formats`)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import os
 
 import numpy as np
 
-from kgp._io import atomic_path
 from kgp.errors import FormatError
-from kgp.formats import ORACLE_PROBLEMS, ORACLE_ROUND, ORACLE_ROUNDS
+from kgp.files.atomic import atomic_path
+from kgp.files.formats import ORACLE_PROBLEMS, ORACLE_ROUND, ORACLE_ROUNDS
 from kgp.oracle.dataset import OracleDataset, read_dataset, write_dataset
 from kgp.oracle.dataset.reader import round_entries
 

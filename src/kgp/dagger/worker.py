@@ -14,14 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import plan_ompl, seed_ompl
 from kgp.dagger.rollout import STREAM, Visit, choose_states, label_seed, roll_out, status_text
 from kgp.dagger.settings import RoundSettings
 from kgp.errors import SettingsMismatchError
-from kgp.metrics import ee_path_length, joint_path_length
 from kgp.oracle.dataset import OracleDataset, OracleRecord
 from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import open_workers, run_all
-from kgp.planning.ompl import plan_ompl, seed_ompl
+from kgp.robot.metrics import ee_path_length, joint_path_length
 
 #: This worker process's round: its payload and planner (:func:`setup_worker`).
 _worker: dict = {}

@@ -71,7 +71,7 @@ def penetration(support_a, support_b, hints: np.ndarray) -> float:
 
 
 def _obstacle_support(obstacle):
-    """(support function, hint directions (M, 3)) of a :mod:`kgp.workspace` obstacle."""
+    """(support function, hint directions (M, 3)) of a :mod:`kgp.world.workspace` obstacle."""
     center = np.asarray(obstacle.center, dtype=float)
     shape = getattr(obstacle, "shape", "box")
     if shape == "sphere":
@@ -85,7 +85,7 @@ def _obstacle_support(obstacle):
 
 
 def box_base_penetration(box, base, model) -> float:
-    """Deepest cut [m] of the obstacle ``box`` (a box, cylinder or sphere of :mod:`kgp.workspace`) into any
+    """Deepest cut [m] of the obstacle ``box`` (a box, cylinder or sphere of :mod:`kgp.world.workspace`) into any
     static shape of the root link of ``model`` standing at ``base`` (3,) [m]; negative: the obstacle is apart
     from all of them (by at least that much)."""
     support_box, hints = _obstacle_support(box)

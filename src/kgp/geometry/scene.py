@@ -69,7 +69,7 @@ class Contact:
 
 
 def pack_boxes(boxes: Sequence, shrink: float = 0.0) -> np.ndarray:
-    """Boxes (:class:`kgp.workspace.Box`-like: center, size, rotation) -> (K, 22); ``shrink`` [m] comes off every half extent."""
+    """Boxes (:class:`kgp.world.workspace.Box`-like: center, size, rotation) -> (K, 22); ``shrink`` [m] comes off every half extent."""
     out = np.zeros((len(boxes), 22))
     for k, box in enumerate(boxes):
         half = np.asarray(box.size, dtype=float) / 2 - shrink
@@ -96,7 +96,7 @@ def _round_row(centre, axis, half_length, radius, kind) -> list[float]:
 
 
 def pack_round(obstacles: Sequence, shrink: float = 0.0) -> np.ndarray:
-    """Cylinders and spheres (:class:`kgp.workspace.Cylinder`, :class:`~kgp.workspace.Sphere`) -> (N, 16) rows of the
+    """Cylinders and spheres (:class:`kgp.world.workspace.Cylinder`, :class:`~kgp.world.workspace.Sphere`) -> (N, 16) rows of the
     round-shape table; ``shrink`` [m] comes off a cylinder's radius and half length and a sphere's radius."""
     rows = []
     for obstacle in obstacles:
@@ -131,7 +131,7 @@ class Scene:
     Args:
         model: the robot's kinematics and collision shapes (:func:`kgp.geometry.urdf.read_urdf`).
         base: world position of the root link [m], (3,).
-        obstacles: the workspace's boxes, cylinders and spheres (:mod:`kgp.workspace` values; anything with
+        obstacles: the workspace's boxes, cylinders and spheres (:mod:`kgp.world.workspace` values; anything with
             ``center``, ``size`` and ``rotation`` is a box), never dropped whatever their size.
         margin: pybullet's collision margin [m], to mimic its shapes: a box or a cylinder
             obstacle is shrunk by ``margin`` and swept by a ball of that radius (same faces,

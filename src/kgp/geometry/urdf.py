@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._read import MAX_URDF_BYTES, read_bounded_text
 from kgp.errors import FormatError, shown
-from kgp.rotations import rpy_matrix
+from kgp.files.reading import MAX_URDF_BYTES, read_bounded_text
+from kgp.world.rotations import rpy_matrix
 
 #: Joint types that move; ``fixed`` joints are kept as rigid links (pybullet does the same).
 MOVING_JOINTS = ("revolute", "continuous", "prismatic")

@@ -1,6 +1,6 @@
 """The human worker's arm: its motion over time, a synthesiser, and its pybullet bodies.
 
-The arm itself is a value, :class:`kgp.arm.HumanArm` (shoulder, segment lengths, capsule
+The arm itself is a value, :class:`kgp.world.arm.HumanArm` (shoulder, segment lengths, capsule
 radii), that a workspace holds. This package does the rest, one responsibility a module,
 each importing only those above it:
 
@@ -14,12 +14,12 @@ each importing only those above it:
 Everything is importable from ``kgp.human`` too, as it was when this was one module.
 """
 
-from kgp.arm import JOINTS, LENGTH_RANGE, RADIUS_RANGE, SEGMENTS, SIDES, HumanArm
 from kgp.human.bodies import add_arm, set_arm_pose
 from kgp.human.loader import load_scene_with_arm
 from kgp.human.motion import HumanMotion, read_motion_csv, segment_lengths, write_motion_csv
 from kgp.human.poses import arm_poses, minimum_jerk
 from kgp.human.synthesis import MIN_RATE, default_arm, synthesize_motion, table_top
+from kgp.world.arm import JOINTS, LENGTH_RANGE, RADIUS_RANGE, SEGMENTS, SIDES, HumanArm
 
 __all__ = [
     "JOINTS", "LENGTH_RANGE", "MIN_RATE", "RADIUS_RANGE", "SEGMENTS", "SIDES", "HumanArm", "HumanMotion", "add_arm",

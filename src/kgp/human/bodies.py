@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from kgp.arm import HumanArm
 from kgp.errors import MotionError
+from kgp.world.arm import HumanArm
 
 
 def _segment_frames(joints) -> tuple[list, list]:
@@ -39,7 +39,7 @@ def add_arm(client: int, arm: HumanArm, joints=None, rgba=None, collision: bool 
     ``joints`` (4, 3) [m], by default the arm hanging straight down.
     Returns the body ids, in segment order.
     """
-    from kgp._quiet import import_pybullet
+    from kgp.backends.quiet import import_pybullet
 
     p = import_pybullet()
     bodies = []
@@ -62,7 +62,7 @@ def set_arm_pose(client: int, bodies: tuple[int, int, int], joints) -> None:
     Each capsule keeps its own length; with joints whose segment lengths
     differ (interpolated samples), each is centred on its segment.
     """
-    from kgp._quiet import import_pybullet
+    from kgp.backends.quiet import import_pybullet
 
     p = import_pybullet()
     if np.shape(joints) != (4, 3):

@@ -9,7 +9,7 @@ from pathlib import Path
 from kgp.errors import InputError
 from kgp.human.motion import HumanMotion, read_motion_csv
 from kgp.human.synthesis import default_arm
-from kgp.workspace import Workspace, load_workspace
+from kgp.world.workspace import Workspace, load_workspace
 
 
 def with_arm(workspace: str | os.PathLike) -> Workspace:

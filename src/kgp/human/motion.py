@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._io import atomic_path
-from kgp._read import MAX_MOTION_CSV_BYTES, read_bounded_text
 from kgp.errors import MotionError
-from kgp.formats import MOTION_COLUMNS
+from kgp.files.atomic import atomic_path
+from kgp.files.formats import MOTION_COLUMNS
+from kgp.files.reading import MAX_MOTION_CSV_BYTES, read_bounded_text
 
 #: Most samples :func:`kgp.human.synthesize_motion` makes (``kgp human new``): kgp writes about 200 bytes a
-#: sample, so every motion it writes reads back within :data:`kgp._read.MAX_MOTION_CSV_BYTES`.
+#: sample, so every motion it writes reads back within :data:`kgp.files.reading.MAX_MOTION_CSV_BYTES`.
 MAX_MOTION_SAMPLES = 1_000_000
 
 
@@ -103,7 +103,7 @@ class HumanMotion:
 
 
 def read_motion_csv(path: str | os.PathLike) -> HumanMotion:
-    """Read a motion CSV (header :data:`kgp.formats.MOTION_COLUMNS`); errors name the file and line."""
+    """Read a motion CSV (header :data:`kgp.files.formats.MOTION_COLUMNS`); errors name the file and line."""
     path = Path(path)
     handle = io.StringIO(read_bounded_text(path, MAX_MOTION_CSV_BYTES, "motion", MotionError), newline="")
     rows: list[list[float]] = []

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kgp.arm import HumanArm
+from kgp.world.arm import HumanArm
 
 
 def minimum_jerk(s) -> np.ndarray:

@@ -25,9 +25,9 @@ from typing import IO
 
 import numpy as np
 
-from kgp._read import MAX_MOTION_CSV_BYTES, require_regular
 from kgp.errors import MotionError
-from kgp.formats import MOTION_COLUMNS, STREAM_FIELDS
+from kgp.files.formats import MOTION_COLUMNS, STREAM_FIELDS
+from kgp.files.reading import MAX_MOTION_CSV_BYTES, require_regular
 from kgp.human.motion import HumanMotion
 
 #: How often [s] a tailed CSV is polled for new lines.
@@ -48,7 +48,7 @@ def _numbers(cells, where: str) -> list[float]:
 
 
 def csv_rows(path: str | os.PathLike, wait_s: float = 1.0) -> Iterator[list[float]]:
-    """Samples of a motion CSV (header :data:`kgp.formats.MOTION_COLUMNS`) as lines are appended to it;
+    """Samples of a motion CSV (header :data:`kgp.files.formats.MOTION_COLUMNS`) as lines are appended to it;
     ends once no new line has come for ``wait_s`` [s]."""
     path = Path(path)
     require_regular(path, "motion", MotionError)
@@ -87,7 +87,7 @@ def csv_rows(path: str | os.PathLike, wait_s: float = 1.0) -> Iterator[list[floa
 
 
 def json_rows(stream: IO[str], name: str = "<stdin>") -> Iterator[list[float]]:
-    """Samples of JSON lines, each an object with exactly the keys :data:`kgp.formats.STREAM_FIELDS`."""
+    """Samples of JSON lines, each an object with exactly the keys :data:`kgp.files.formats.STREAM_FIELDS`."""
     for line_number, line in enumerate(stream, start=1):
         if not line.strip():
             continue

@@ -15,14 +15,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kgp.arm import HumanArm
 from kgp.errors import MotionError
 from kgp.human.motion import HumanMotion
 from kgp.human.poses import arm_poses, facing_direction, minimum_jerk
 from kgp.robot import get_robot
+from kgp.world.arm import HumanArm
 
 if TYPE_CHECKING:
-    from kgp.workspace import Workspace
+    from kgp.world.workspace import Workspace
 
 #: Lowest sample rate the synthesiser writes [Hz]: a 1 m/s reach moves <= 3.3 cm per sample.
 MIN_RATE = 30.0

@@ -1,6 +1,6 @@
 """``kgp-model/1`` checkpoints: a torch.save dict, read with ``weights_only=True`` (docs/formats.md).
 
-The keys are :data:`kgp.formats.CHECKPOINT_KEYS`; :func:`save_checkpoint` writes the network's
+The keys are :data:`kgp.files.formats.CHECKPOINT_KEYS`; :func:`save_checkpoint` writes the network's
 part, the trainer (:mod:`kgp.train.checkpoint`) adds the rest.
 """
 
@@ -14,10 +14,10 @@ from typing import Any
 
 import torch
 
-from kgp._io import atomic_path
-from kgp._read import require_regular
 from kgp.errors import FormatError, InputError
-from kgp.formats import CHECKPOINT_REQUIRED, MODEL_FORMAT
+from kgp.files.atomic import atomic_path
+from kgp.files.formats import CHECKPOINT_REQUIRED, MODEL_FORMAT
+from kgp.files.reading import require_regular
 from kgp.model.config import ModelConfig
 from kgp.model.net import KGNet
 from kgp.robot import Robot
@@ -35,7 +35,7 @@ def sha256_file(path: str | os.PathLike) -> str:
 def save_checkpoint(path: str | os.PathLike, model: KGNet, **fields: Any) -> None:
     """Write a ``kgp-model/1`` checkpoint atomically (write, then rename).
 
-    ``fields`` adds the other keys of :data:`kgp.formats.CHECKPOINT_KEYS`
+    ``fields`` adds the other keys of :data:`kgp.files.formats.CHECKPOINT_KEYS`
     (optimizer, epoch, losses, dataset, training, rng); they must be tensors,
     dicts, lists, str, int, float, bool or None so ``weights_only`` loading works.
     """

@@ -6,9 +6,9 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from kgp.archs import ARCHS, DEFAULT_ARCH, Arch
 from kgp.errors import InputError
-from kgp.graph import FeatureStats
+from kgp.learning.archs import ARCHS, DEFAULT_ARCH, Arch
+from kgp.learning.graph import FeatureStats
 
 
 @dataclass(frozen=True)

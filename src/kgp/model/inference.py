@@ -13,11 +13,11 @@ whole ``predict``, its ~35 operators at ~1 microsecond each):
   goal offset of ``rich``; ``q`` of ``paper``) and what the fixed channels add (joint index and
   node-type flags are the same for every query), and the output layer arranged so that the sum
   read-out and the joint read-out are one product over the 12 own nodes.
-- **Per workspace** (:class:`Plan`, :func:`shared_plan`, cached by :mod:`kgp.model.planning`): the
+- **Per workspace** (:class:`Plan`, :func:`shared_plan`, cached by :mod:`kgp.model.memory`): the
   12 x 12 block of ``A_hat`` among a graph's own nodes, what the obstacle / human nodes add to
   every layer (with the bias), and their part of the read-out.
 - **Per call** (:func:`forward`): the own nodes' per-step features (the only part of
-  :func:`kgp.graph.node_features` that changes between steps), K layers of
+  :func:`kgp.learning.graph.node_features` that changes between steps), K layers of
   ``ReLU(M (H W) + offset)``, the output layer.
 
 It agrees with the torch path to float32 rounding (tests/test_inference.py: at most 1e-5 rad on
@@ -38,7 +38,7 @@ import numpy as np
 import torch
 from numba import njit
 
-from kgp.graph import JOINTS
+from kgp.learning.graph import JOINTS
 
 #: Set to 1 (anything but empty or 0) to run every new network's ``predict`` through torch.
 TORCH_INFERENCE_ENV = "KGP_TORCH_INFERENCE"
@@ -78,8 +78,8 @@ class Weights:
         obstacle_flag, human_flag: what the node-type flags add to an obstacle / human node's first
             layer, (H,) each (zero for ``paper``).
         mean, std: the position normalisation of ``rich`` [m], (3,) each (0 and 1 for ``paper``).
-        senders: the arch's ``D~`` (:attr:`kgp.archs.Arch.degree` is ``senders``).
-        residual, straight_prior: :class:`kgp.archs.Arch` flags; step [rad].
+        senders: the arch's ``D~`` (:attr:`kgp.learning.archs.Arch.degree` is ``senders``).
+        residual, straight_prior: :class:`kgp.learning.archs.Arch` flags; step [rad].
     """
 
     key: tuple
@@ -165,8 +165,8 @@ _CHAIN_DEGREE = _CHAIN.sum(axis=1)
 def shared_plan(weights: Weights, corners, box_mask, human, batch: int, key: tuple) -> Plan:
     """The fast path's :class:`Plan` for one workspace, in float32 numpy.
 
-    The same quantities as :meth:`kgp.model.planning.SharedNodes.plan` (the obstacle / human nodes'
-    features of :func:`kgp.graph.node_features`, the closed-form normalisation of
+    The same quantities as :meth:`kgp.model.memory.SharedNodes.plan` (the obstacle / human nodes'
+    features of :func:`kgp.learning.graph.node_features`, the closed-form normalisation of
     :func:`kgp.model.layers.normalisation`, each layer's sum over the present shared nodes), without
     torch: about 0.11 ms instead of 0.3-0.4 ms (ws01, hidden 64), which a planner pays whenever the workspace or the
     worker's arm changes (every query of a benchmark that cycles through workspaces, every dynamic re-plan).

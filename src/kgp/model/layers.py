@@ -8,7 +8,7 @@ import math
 import torch
 from torch import nn
 
-from kgp.graph import JOINTS, structure
+from kgp.learning.graph import JOINTS, structure
 
 #: The joint chain with self-loops, (6, 6), and each joint's degree within it.
 _CHAIN = structure(0)[:JOINTS, :JOINTS] + torch.eye(JOINTS, dtype=torch.float64)
@@ -58,7 +58,7 @@ def normalisation(degree: str, present: torch.Tensor, group: torch.Tensor) -> tu
     """The rows of ``A_hat`` in closed form: (chain part (B, 6, 6), the weight of every
     non-joint node in a joint row (B, 6, 1), a non-joint node's self-loop weight).
 
-    ``degree`` (:attr:`kgp.archs.Arch.degree`): ``receivers``: joint degree 1 + chain neighbours +
+    ``degree`` (:attr:`kgp.learning.archs.Arch.degree`): ``receivers``: joint degree 1 + chain neighbours +
     present non-joint nodes, non-joint degree 1. ``senders`` (the paper's D~): joint degree 1 + chain
     neighbours (a joint sends only along the chain), non-joint degree 1 + 6 (it sends to every joint).
 

@@ -10,11 +10,11 @@ import torch
 from torch import nn
 
 from kgp.errors import InputError
-from kgp.graph import FEATURES, JOINTS, Graph, node_features
+from kgp.learning.graph import FEATURES, JOINTS, Graph, node_features
 from kgp.model import inference
 from kgp.model.config import ModelConfig
 from kgp.model.layers import GraphConvolution, normalisation, straight_step
-from kgp.model.planning import SharedNodes
+from kgp.model.memory import SharedNodes
 
 
 class KGNet(nn.Module):
@@ -36,7 +36,7 @@ class KGNet(nn.Module):
         config: the :class:`ModelConfig`.
 
     Shapes:
-        - input: a :class:`kgp.graph.Graph` (features (B, N, F), adjacency (B, N, N),
+        - input: a :class:`kgp.learning.graph.Graph` (features (B, N, F), adjacency (B, N, N),
           mask (B, N)), the current configurations (B, 6) [rad] and the goals (B, 6)
         - output: next configurations (B, 6) [rad]
     """
@@ -169,7 +169,7 @@ class KGNet(nn.Module):
 
         Forward and backward branches of the bi-directional planner go in one call:
         ``current = [q_a, q_b]``, ``goal = [q_b, q_a]``. The obstacle / human nodes' part is
-        computed once per workspace, arm pose and batch size (:mod:`kgp.model.planning`); where
+        computed once per workspace, arm pose and batch size (:mod:`kgp.model.memory`); where
         :func:`kgp.model.inference.supported` covers the network (float32 on the CPU) and
         :attr:`fast_inference` is on, everything runs without torch (:mod:`kgp.model.inference`:
         one float32 numba kernel per call, 11-15x faster than torch for B = 1 or 2, equal to it

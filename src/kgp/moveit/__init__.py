@@ -38,13 +38,13 @@ from typing import Any
 
 import numpy as np
 
-from kgp._yaml import load_yaml, read_yaml_text
 from kgp.errors import InputError, SceneError
+from kgp.files.yaml_reader import load_yaml, read_yaml_text
 from kgp.moveit.attached import allowed_pairs, attached_tool
 from kgp.moveit.fields import parse_base
 from kgp.moveit.request import request_query
 from kgp.moveit.scene import sanitized, scene_obstacles
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 __all__ = ["Imported", "import_scene", "parse_base", "read_yaml_file", "request_query", "sanitized", "scene_obstacles"]
 
@@ -83,7 +83,7 @@ def import_scene(scene_path: str | os.PathLike, robot: str, base: str, name: str
         base: ``x,y,z[,qx,qy,qz,qw]``: the robot's base frame in the scene's planning frame [m].
         name: the workspace's name.
         request_path: a MotionPlanRequest YAML, or None.
-        tool: a shipped tool or a tool file (:func:`kgp.tool.get_tool`) instead of the objects attached to the tool links.
+        tool: a shipped tool or a tool file (:func:`kgp.world.tool.get_tool`) instead of the objects attached to the tool links.
         srdf: an SRDF whose ``disable_collisions`` between the robot's links are allowed pairs, or None.
 
     Raises:
@@ -104,7 +104,7 @@ def import_scene(scene_path: str | os.PathLike, robot: str, base: str, name: str
         raise SceneError(f"{scene_path}: {exc}") from None
     notes = list(notes)
     if tool is not None:
-        from kgp.tool import get_tool
+        from kgp.world.tool import get_tool
 
         notes += [f"--tool {tool} replaces the attached object(s) {', '.join(ids)}"] if ids else []
         carried = get_tool(tool)

@@ -4,7 +4,7 @@ the allowed collision matrix (link pairs not checked). See :mod:`kgp.moveit`.
 An attached object (``robot_state.attached_collision_objects``) on the robot's tool frame link
 (``tool0``) or the link it is fixed to (``wrist_3_link`` on the UR robots) becomes the workspace's
 tool: its primitives, posed in that link's frame (a header naming the link or none), as
-:class:`kgp.tool.ToolShape` values in tool0's frame; its ``touch_links`` become allowed pairs with
+:class:`kgp.world.tool.ToolShape` values in tool0's frame; its ``touch_links`` become allowed pairs with
 tool0. The matrix's true entries between two robot links, or between a robot link and an attached
 object (then tool0), are allowed pairs; entries naming a world object are not honoured (kgp checks
 every object against every link) and come back as notes.
@@ -20,8 +20,8 @@ from kgp.errors import SceneError, WorkspaceError, shown
 from kgp.moveit.fields import pose_matrix, read_field, read_list, read_mapping, read_number
 from kgp.moveit.scene import DIMENSIONS, _primitive_type, sanitized
 from kgp.robot import Robot
-from kgp.rotations import matrix_rpy
-from kgp.tool import Tool, ToolShape
+from kgp.world.rotations import matrix_rpy
+from kgp.world.tool import Tool, ToolShape
 
 
 def _link_to_tool(robot: Robot, link: str) -> np.ndarray:

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from kgp._numbers import as_number
 from kgp.errors import SceneError, shown
-from kgp.rotations import quaternion_matrix
+from kgp.files.numbers import as_number
+from kgp.world.rotations import quaternion_matrix
 
 #: Largest |norm - 1| of a quaternion taken as unit (then normalised, as MoveIt does); hand-written
 #: scenes round 1/sqrt(2) to 4 digits (norm off by 1e-5).

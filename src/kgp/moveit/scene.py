@@ -19,8 +19,8 @@ from kgp.moveit.fields import (
     read_vector,
     transform_matrix,
 )
-from kgp.rotations import matrix_rpy
-from kgp.workspace import NAME_PATTERN, Box, Cylinder, Obstacle, Sphere
+from kgp.world.rotations import matrix_rpy
+from kgp.world.workspace import NAME_PATTERN, Box, Cylinder, Obstacle, Sphere
 
 #: ``shape_msgs/SolidPrimitive`` type constants, and the names a hand-written scene may use.
 PRIMITIVE_TYPES = {1: "box", 2: "sphere", 3: "cylinder", 4: "cone", 5: "prism"}

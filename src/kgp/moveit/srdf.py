@@ -10,8 +10,8 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 
-from kgp._read import MAX_URDF_BYTES, read_bounded_text
 from kgp.errors import FormatError, shown
+from kgp.files.reading import MAX_URDF_BYTES, read_bounded_text
 
 
 def read_srdf(path: str | os.PathLike) -> list[tuple[str, str]]:

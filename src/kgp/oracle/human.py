@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kgp.human import HumanMotion, default_arm
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Tag of the per-problem stream that draws the arm's time (0 and 1 are the problem's and the split's).
 _HUMAN_STREAM = 2

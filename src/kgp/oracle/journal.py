@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from kgp.formats import ORACLE_JOURNAL_FORMAT
+from kgp.files.formats import ORACLE_JOURNAL_FORMAT
 from kgp.oracle.dataset import OracleRecord, OracleSettings
 from kgp.parallel.journal import JournalWriter, read_header, read_lines
 

@@ -7,7 +7,7 @@ workspaces, more problems per workspace) without changing the problems it
 already holds.
 
 Both ends of a problem must lie in the largest component of the free joint
-space (:class:`kgp.reachability.Roadmap`): the table-mounted arm has islands
+space (:class:`kgp.sampling.reachability.Roadmap`): the table-mounted arm has islands
 no motion reaches, and a pair across them would cost the oracle its whole time
 budget for a certain failure.
 
@@ -29,8 +29,8 @@ from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.human import HumanMotion
 from kgp.oracle.human import human_time
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.task_queries import is_task_query, task_pair
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.task_queries import is_task_query, task_pair
 
 #: Share of each workspace's problems held out for testing (the paper's 90/10).
 TEST_FRACTION = 0.1
@@ -46,7 +46,7 @@ MAX_TRIES = 100_000
 @dataclass(frozen=True, eq=False)
 class OracleProblem:
     """One generated oracle query: where it came from (its seed, its split) and what it asks. A query as a
-    file, posed in a workspace value, is :class:`kgp.problem.Problem`.
+    file, posed in a workspace value, is :class:`kgp.world.problem.Problem`.
 
     Attributes:
         workspace: workspace name.
@@ -146,7 +146,7 @@ def make_problem(
     pair may straddle unreachable islands. With a ``motion`` (the checker's
     workspace must have a human arm) the pair is drawn against the arm at the
     problem's time (``checker`` itself is not changed). ``queries`` (``uniform``, ``task``, ``mixed``;
-    :mod:`kgp.task_queries`) says whether the pair is uniform or task-like (the workspace's task regions).
+    :mod:`kgp.sampling.task_queries`) says whether the pair is uniform or task-like (the workspace's task regions).
     """
     own_seed = problem_seed(seed, workspace_index, index)
     pose, time_s = None, math.nan

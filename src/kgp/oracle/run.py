@@ -26,19 +26,19 @@ from datetime import datetime, timezone
 from importlib import resources
 from pathlib import Path
 
-from kgp._io import output_lock
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import PLANNERS, get_planner
+from kgp.contract.result import PlanStatus
 from kgp.errors import InputError, SettingsMismatchError
+from kgp.files.atomic import output_lock
 from kgp.oracle.dataset import OracleRecord, OracleSettings, build_dataset, read_dataset, write_dataset
 from kgp.oracle.human import OracleMotion, with_arm
 from kgp.oracle.journal import Journal, journal_motion, journal_path, read_journal
 from kgp.oracle.tasks import Outcome, run_payload, schedule, setup_worker
 from kgp.parallel.pool import open_workers
-from kgp.planning.ompl import PLANNERS, get_planner
-from kgp.planning.result import PlanStatus
+from kgp.sampling.task_queries import check_queries
 from kgp.scenes import disassembly
-from kgp.task_queries import check_queries
-from kgp.workspace import Workspace, load_workspace
+from kgp.world.workspace import Workspace, load_workspace
 
 log = logging.getLogger(__name__)
 

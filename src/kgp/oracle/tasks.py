@@ -14,13 +14,13 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+from kgp.contract.ompl import plan_ompl
 from kgp.oracle.dataset import OracleRecord, OracleSettings
 from kgp.oracle.human import OracleMotion
 from kgp.oracle.problems import OracleProblem, make_problem, problem_roadmap
 from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import Workers, window
-from kgp.planning.ompl import plan_ompl
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 
 @dataclass(frozen=True)

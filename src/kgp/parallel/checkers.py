@@ -10,7 +10,7 @@ another resolution gets its own checker, never the first run's.
 from __future__ import annotations
 
 from kgp.collision import CollisionChecker
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Checkers a worker keeps open; tasks arrive grouped by workspace, so a few suffice.
 KEPT = 4

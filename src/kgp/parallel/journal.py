@@ -7,7 +7,7 @@ ignored when the journal is read, and cut off before the next line is appended, 
 never becomes a damaged line in the middle that every later run would stop at.
 
 The header is a JSON object whose ``format`` names the journal's kind
-(:data:`kgp.formats.ORACLE_JOURNAL_FORMAT`, :data:`kgp.formats.BENCH_JOURNAL_FORMAT`); it is
+(:data:`kgp.files.formats.ORACLE_JOURNAL_FORMAT`, :data:`kgp.files.formats.BENCH_JOURNAL_FORMAT`); it is
 written atomically, so a journal never holds half a header.
 """
 
@@ -20,9 +20,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any, TypeVar
 
-from kgp._io import atomic_write_text
-from kgp._read import require_regular
 from kgp.errors import FormatError
+from kgp.files.atomic import atomic_write_text
+from kgp.files.reading import require_regular
 
 log = logging.getLogger(__name__)
 

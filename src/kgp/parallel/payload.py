@@ -11,7 +11,7 @@ from typing import Any
 
 from kgp.collision import CollisionChecker
 from kgp.parallel.checkers import worker_checker
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 
 @dataclass(frozen=True)

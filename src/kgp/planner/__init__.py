@@ -1,10 +1,10 @@
 """Online planning: KG-Planner A and B (the paper), named improvements, and the
-OMPL planners, all behind one interface (:class:`~kgp.planning.result.Planner`),
-one result type (:class:`~kgp.planning.result.PlanResult`) and one registry
+OMPL planners, all behind one interface (:class:`~kgp.contract.result.Planner`),
+one result type (:class:`~kgp.contract.result.PlanResult`) and one registry
 (:mod:`kgp.planner.registry`, which loads torch: imported on first use; :mod:`kgp.planner.catalog`
 names every planner without importing one)."""
 
-from kgp.planning.result import Planner, PlanResult, PlanStatus
+from kgp.contract.result import Planner, PlanResult, PlanStatus
 
 __all__ = ["PlanResult", "PlanStatus", "Planner", "make_planner", "needs_model", "planner_names"]
 

@@ -18,11 +18,11 @@ from typing import Any
 import numpy as np
 
 from kgp.collision import DEFAULT_RESOLUTION
+from kgp.contract.result import PlanResult
 from kgp.errors import InputError
 from kgp.parallel.checkers import worker_checker
 from kgp.parallel.pool import open_workers, run_all
-from kgp.planning.result import PlanResult
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Queries one task carries at most: enough to make the trip to a worker cheap next to planning them, few enough
 #: that every worker gets tasks and results stream back.

@@ -35,7 +35,7 @@ class Family:
 NEURAL = Family("neural", needs_model=True, stoppable=False,
                 summary="KG-Planner and its variants: the network predicts, the checker decides (kgp.planner.kg)")
 OMPL = Family("ompl", needs_model=False, stoppable=True,
-              summary="OMPL's geometric planners in the checker's joint space (kgp.planning.ompl)")
+              summary="OMPL's geometric planners in the checker's joint space (kgp.contract.ompl)")
 COMPILED = Family("compiled", needs_model=False, stoppable=False,
                   summary="kgp's RRTConnect compiled on the fast checker's kernels (kgp.planner.rrtconnect)")
 FAMILIES = (NEURAL, OMPL, COMPILED)

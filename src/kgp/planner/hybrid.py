@@ -14,12 +14,12 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract import ompl
+from kgp.contract.query import Claim, Query
+from kgp.contract.result import PlanStatus
 from kgp.planner import rrtconnect
 from kgp.planner.kg import FAILED, SOLVED, TIMEOUT, NeuralPlanner, Tally, bidirectional
 from kgp.planner.shorten import contract
-from kgp.planning import ompl
-from kgp.planning.query import Claim, Query
-from kgp.planning.result import PlanStatus
 
 #: Time [s] OMPL may spend shortening kg-hybrid's RRTConnect repair (at most a quarter of what is left).
 REPAIR_SIMPLIFY_S = 0.02

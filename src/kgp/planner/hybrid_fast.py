@@ -16,12 +16,12 @@ from dataclasses import replace
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.query import Claim, Query
+from kgp.contract.result import PlanResult, PlanStatus
 from kgp.planner import rrtconnect
 from kgp.planner.hybrid import KGHybrid
 from kgp.planner.kg import FAILED, TIMEOUT
 from kgp.planner.kg_fast import KGPlannerBFast
-from kgp.planning.query import Claim, Query
-from kgp.planning.result import PlanResult, PlanStatus
 
 
 class KGHybridFast(KGPlannerBFast):

@@ -41,11 +41,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.query import TIME_LIMIT, Claim, Query, plan_query
+from kgp.contract.result import PlanResult, PlanStatus
 from kgp.errors import InputError
 from kgp.planner.repair import Projector, RepairOptions, repair
 from kgp.planner.shorten import contract, shortcut
-from kgp.planning.query import TIME_LIMIT, Claim, Query, plan_query
-from kgp.planning.result import PlanResult, PlanStatus
 
 SOLVED, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.FAILED, PlanStatus.TIMEOUT
 
@@ -165,7 +165,7 @@ class NeuralPlanner:
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
         """One query from ``start`` to ``goal`` ((dof,) [rad]) within ``time_limit`` [s], in the steps every
-        family shares (:func:`kgp.planning.query.plan_query`: refused ends, the time limit, settle): the
+        family shares (:func:`kgp.contract.query.plan_query`: refused ends, the time limit, settle): the
         straight motion when it is valid, else the planner's own search (:meth:`_plan`)."""
         return plan_query(self.name, checker, start, goal, time_limit, self._solve, seed)
 

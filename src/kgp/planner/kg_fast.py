@@ -14,7 +14,7 @@ in :func:`kgp.planner.kg_kernel.search`, and the shortening in :func:`kgp.planne
 It runs where the checker has kernels (the fast backend with sampled motions: ``kernel_scene()``) and the network
 has its compiled forward pass (:meth:`kgp.model.KGNet.compiled_arrays`); elsewhere (the pybullet backend,
 certified motions, a torch-only network) and while an observer is set (DAgger), it is ``kg-b``'s Python loop.
-Every path goes through :func:`kgp.planning.result.settle` (re-validated end to end), as every planner's.
+Every path goes through :func:`kgp.contract.result.settle` (re-validated end to end), as every planner's.
 """
 
 from __future__ import annotations
@@ -24,14 +24,14 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.query import Claim, Query, plan_query
+from kgp.contract.result import PlanResult, PlanStatus, query_problem
 from kgp.errors import InputError
 from kgp.planner import kg_kernel as kernel
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner.kg import FAILED, TIMEOUT, KGPlannerB
 from kgp.planner.repair import Projector
 from kgp.planner.rrtconnect import _limits
-from kgp.planning.query import Claim, Query, plan_query
-from kgp.planning.result import PlanResult, PlanStatus, query_problem
 
 #: Units of work (checked states; a forward pass or a gradient call is :data:`kgp.planner.kg_kernel.COSTLY`) one
 #: kernel call does before it returns for the clock: about a millisecond.
@@ -54,7 +54,7 @@ class KGPlannerBFast(KGPlannerB):
         self._step_rad, self._fractions = projection.step_rad, np.asarray(projection.fractions, dtype=float)
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        """:meth:`kgp.planner.kg.NeuralPlanner.plan` (:func:`kgp.planning.query.plan_query`'s steps), the refusal
+        """:meth:`kgp.planner.kg.NeuralPlanner.plan` (:func:`kgp.contract.query.plan_query`'s steps), the refusal
         and the straight motion asked by the kernel too.
 
         The first query of a process loads the kernels (:func:`warm`) before its clock starts: numba compiles them
@@ -68,7 +68,7 @@ class KGPlannerBFast(KGPlannerB):
 
     def _compiled(self, query: Query) -> Claim:
         """The search in kernel calls, the time limit looked at between them; kg-b's Python loop (its ends asked
-        first, as :func:`~kgp.planning.query.plan_query` asks them) where it cannot run compiled."""
+        first, as :func:`~kgp.contract.query.plan_query` asks them) where it cannot run compiled."""
         checker = query.checker
         arrays = self._arrays(checker)
         if arrays is None:

@@ -15,9 +15,9 @@ numba has no clock: :func:`search` returns after about ``budget`` units of work 
 forward pass or a gradient call :data:`COSTLY`) and the caller looks at the time between calls; its state
 lives in the caller's arrays, so the next call goes on where the last stopped.
 
-A fresh search first asks what :func:`kgp.planning.query.plan_query` and
+A fresh search first asks what :func:`kgp.contract.query.plan_query` and
 :meth:`kgp.planner.kg.NeuralPlanner._solve` ask: both ends valid (else :data:`REFUSED`; the caller asks
-:func:`kgp.planning.result.query_problem` why), then the straight motion (:data:`STRAIGHT` when it is valid).
+:func:`kgp.contract.result.query_problem` why), then the straight motion (:data:`STRAIGHT` when it is valid).
 
 ``state`` (8,) int64, zeros for a fresh search: [0] :data:`RUNNING`, :data:`CONNECTED`, :data:`INFEASIBLE` (an
 infeasible prediction with ``strict``), :data:`STALLED` (both branches), :data:`SPENT` (the step budget),

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract import ompl
+from kgp.contract.result import PlanResult
 from kgp.errors import InputError
-from kgp.planning import ompl
-from kgp.planning.result import PlanResult
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class OmplPlanner:
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None,
              stop: Callable[[], bool] | None = None, configure: Callable[[object], None] | None = None) -> PlanResult:
         """Plan within ``time_limit`` [s], simplification included; the result is settled by
-        :func:`kgp.planning.result.settle` inside :func:`kgp.planning.ompl.plan_ompl`."""
+        :func:`kgp.contract.result.settle` inside :func:`kgp.contract.ompl.plan_ompl`."""
         result = ompl.plan_ompl(checker, np.asarray(start, float), np.asarray(goal, float), planner=self.ompl_name,
                                 time_limit=time_limit, simplify=self.simplify, stop=stop, configure=configure,
                                 within_limit=True)
@@ -57,7 +57,7 @@ class OmplPlanner:
 
 
 def make_ompl_planner(name: str, simplify: bool = False, **unknown) -> OmplPlanner:
-    """The OMPL planner ``name`` (a key of :data:`kgp.planning.ompl.PLANNERS`).
+    """The OMPL planner ``name`` (a key of :data:`kgp.contract.ompl.PLANNERS`).
 
     Raises:
         InputError: ``name`` is not an OMPL planner, or an option is not one of :data:`OPTIONS`

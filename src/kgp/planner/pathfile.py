@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._io import atomic_write_text
-from kgp._json import json_number
-from kgp._read import MAX_PATH_JSON_BYTES, read_bounded_text
+from kgp.contract.result import PlanResult
 from kgp.errors import ConfigurationError, FormatError, shown
-from kgp.formats import PATH_FORMAT
-from kgp.planning.result import PlanResult
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import PATH_FORMAT
+from kgp.files.json_values import json_number
+from kgp.files.reading import MAX_PATH_JSON_BYTES, read_bounded_text
 
 #: Most waypoints a path file may hold; planned paths have tens (every waypoint is also a
 #: trajectory sample, so a path longer than this could not be timed anyway).

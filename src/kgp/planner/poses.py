@@ -8,7 +8,7 @@ from kgp.collision import CollisionChecker
 from kgp.errors import PoseError
 from kgp.planner.queries import random_query
 from kgp.robot.ik import Pose, ik, ik_unlimited
-from kgp.tool import flange_pose
+from kgp.world.tool import flange_pose
 
 
 def pose_configurations(checker: CollisionChecker, pose: Pose, what: str = "pose") -> np.ndarray:

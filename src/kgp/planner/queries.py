@@ -6,7 +6,7 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 
 
 def random_query(checker: CollisionChecker, rng: np.random.Generator, start=None, goal=None,
@@ -15,7 +15,7 @@ def random_query(checker: CollisionChecker, rng: np.random.Generator, start=None
 
     ``start`` or ``goal``, if given, is kept and only its partner is drawn.
     Drawn configurations must connect to the largest component of the free
-    space (see :mod:`kgp.reachability`); pass ``roadmap`` to reuse one.
+    space (see :mod:`kgp.sampling.reachability`); pass ``roadmap`` to reuse one.
     """
     roadmap = roadmap or Roadmap(checker, RoadmapConfig(nodes=600, seed=int(rng.integers(2**31))))
     for _ in range(100_000):

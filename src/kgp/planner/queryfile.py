@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._io import atomic_write_text
-from kgp._read import read_bounded_text
 from kgp.errors import FormatError, InputError
-from kgp.formats import PLANS_FORMAT, QUERY_COLUMNS
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import PLANS_FORMAT, QUERY_COLUMNS
+from kgp.files.reading import read_bounded_text
 from kgp.parallel.journal import read_lines
 
 #: The largest queries CSV read [bytes] (~600,000 queries of full-precision numbers).
@@ -27,7 +27,7 @@ MAX_QUERIES_CSV_BYTES = 128_000_000
 
 def read_queries(path: str | os.PathLike, degrees: bool = False) -> tuple[np.ndarray, np.ndarray, str]:
     """(starts (N, 6) [rad], goals (N, 6) [rad], the file's SHA-256) of a queries CSV: the header
-    :data:`kgp.formats.QUERY_COLUMNS`, then one query per line; blank lines and lines starting with ``#`` are
+    :data:`kgp.files.formats.QUERY_COLUMNS`, then one query per line; blank lines and lines starting with ``#`` are
     skipped. Every refusal is one FormatError line naming the file and the line."""
     text = read_bounded_text(path, MAX_QUERIES_CSV_BYTES, "queries", FormatError)
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()

@@ -1,7 +1,7 @@
 """The planner registry: the one module that knows every planner, neural, OMPL and compiled.
 
 Planners never import it (the imports point one way: registry -> planners ->
-:mod:`kgp.planning`); the CLI, the benchmark and simulation pick planners by
+:mod:`kgp.contract`); the CLI, the benchmark and simulation pick planners by
 name here. Each entry declares its family's contract (:class:`PlannerEntry`): the
 options dataclass whose fields are the keywords it takes, whether it needs a model,
 whether it is anytime or takes OMPL's stop hooks, and its defaults. Names, families and
@@ -19,13 +19,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from kgp.contract.ompl import PLANNERS
+from kgp.contract.result import Planner
 from kgp.errors import InputError
 from kgp.planner import catalog, hybrid, hybrid_fast, kg, kg_fast
 from kgp.planner.catalog import Family, PlannerInfo
 from kgp.planner.ompl_planners import OmplOptions, make_moveit_pipeline, make_ompl_planner
 from kgp.planner.rrtconnect import FastRRTConnect, make_fast_rrtconnect, make_fast_rrtconnect_simplify
-from kgp.planning.ompl import PLANNERS
-from kgp.planning.result import Planner
 
 #: Fields of an options dataclass that name the planner instead of setting it.
 _IDENTITY = ("name",)

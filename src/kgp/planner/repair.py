@@ -6,7 +6,7 @@ or two inside a box, a self-collision, or a motion that clips a corner
 (docs/results.md). :func:`repair` turns many of them into progress:
 
 1. **Projection.** The infeasible state is pushed out of collision along the gradient of a differentiable
-   penetration (:mod:`kgp.clearance`'s spheres of the checker's robot: ``relu(r + margin - d)^2`` against the
+   penetration (:mod:`kgp.learning.clearance`'s spheres of the checker's robot: ``relu(r + margin - d)^2`` against the
    obstacles (boxes, cylinders, spheres: exact signed distances) and the worker's arm, plus the self-penetration
    of link pairs the checker tests), at most ``steps`` normalised steps of ``step_rad`` on the largest joint,
    clamped to the joint limits; the gradient in closed form in one numba kernel (:func:`_penalty_kernel`).
@@ -15,7 +15,7 @@ or two inside a box, a self-collision, or a motion that clips a corner
 
 The gradient only proposes: every state and motion accepted here is checked by
 the :class:`~kgp.collision.CollisionChecker`, and every returned path is
-re-validated end to end by :func:`kgp.planning.result.settle`. A query may repair
+re-validated end to end by :func:`kgp.contract.result.settle`. A query may repair
 at most :attr:`kgp.planner.kg.KGOptions.repair_budget` planning steps: after a repair the network often steers
 straight back into the same box, and without a cap those queries spend the
 whole time limit projecting again and again (docs/results.md measures it).
@@ -29,10 +29,10 @@ import numpy as np
 import torch
 from numba import njit
 
-from kgp.clearance import self_penetration_of, sphere_centres, sphere_model, sphere_radii
 from kgp.collision import CollisionChecker
-from kgp.distances import CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance
 from kgp.errors import InputError
+from kgp.learning.clearance import self_penetration_of, sphere_centres, sphere_model, sphere_radii
+from kgp.learning.distances import CYLINDER, SPHERE, obstacle_arrays, obstacle_signed_distance, segment_distance
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ class Projector:
 
     Raises:
         InputError: the robot has a box or a cylinder on a moving link, which the spheres do not
-            cover (:func:`kgp.clearance.sphere_model`; one line).
+            cover (:func:`kgp.learning.clearance.sphere_model`; one line).
     """
 
     def __init__(self, checker: CollisionChecker, options: RepairOptions) -> None:
@@ -207,7 +207,7 @@ def repair(checker: CollisionChecker, projector: Projector, frontiers: np.ndarra
 @njit(cache=True)
 def _frames(q, root, fixed, frames, current) -> None:
     """Forward kinematics of one configuration q (6,) into ``frames`` (8, 4, 4): the frames of
-    :class:`kgp.clearance.SphereModel` from frame 0, ``root`` (4, 4) (for the UR robots
+    :class:`kgp.learning.clearance.SphereModel` from frame 0, ``root`` (4, 4) (for the UR robots
     :func:`kgp.robot.link_frames`); ``current`` (4, 4) is scratch.
 
     Products by hand: numba lowers ``@`` to BLAS, which needs scipy (not a kgp dependency)."""
@@ -231,7 +231,7 @@ def _frames(q, root, fixed, frames, current) -> None:
 @njit(cache=True)
 def _distance(lx, kind, half) -> float:
     """Signed distance [m] of the local point ``lx`` (3,) to one obstacle (``kind``, ``half`` as
-    :func:`kgp.distances.obstacle_arrays` gives them)."""
+    :func:`kgp.learning.distances.obstacle_arrays` gives them)."""
     if kind == SPHERE:
         return np.sqrt(lx[0] * lx[0] + lx[1] * lx[1] + lx[2] * lx[2]) - half[0]
     if kind == CYLINDER:
@@ -317,7 +317,7 @@ def _obstacle_terms(value, p, radii, box_centre, box_rotation, box_half, box_kin
 @njit(cache=True)
 def _self_terms(value, p, radii, pair_i, pair_j, self_margin, grad_p) -> float:
     """``value`` plus the self-penetration of the checked sphere pairs, each with its ``self_margin`` (S,)
-    (:meth:`kgp.clearance.SphereModel.pair_margins`); adds dL/dp to ``grad_p``."""
+    (:meth:`kgp.learning.clearance.SphereModel.pair_margins`); adds dL/dp to ``grad_p``."""
     for n in range(pair_i.shape[0]):
         i, j = pair_i[n], pair_j[n]
         dx, dy, dz = p[i, 0] - p[j, 0], p[i, 1] - p[j, 1], p[i, 2] - p[j, 2]
@@ -362,12 +362,12 @@ def _penalty_kernel(q, root, fixed, links, local, radii, box_centre, box_rotatio
                     self_margin, arm_a, arm_axis, arm_radii):
     """:meth:`Projector.penalty` and its gradient for configurations q (B, 6) [rad]; ((B,), (B, 6)).
 
-    Forward kinematics by :func:`_frames` from frame 0 ``root`` (4, 4) (:meth:`kgp.clearance.SphereModel.root_frame`);
+    Forward kinematics by :func:`_frames` from frame 0 ``root`` (4, 4) (:meth:`kgp.learning.clearance.SphereModel.root_frame`);
     each sphere centre p gets dL/dp,
     and a revolute joint j (axis z_j through o_j) moves it by z_j x (p - o_j), so
     dL/dq_j = z_j . sum (p - o_j) x dL/dp over the spheres on links after joint j.
-    ``box_kind`` (M,): each obstacle's shape (kgp.distances' BOX, CYLINDER, SPHERE; ``box_half`` as
-    :func:`kgp.distances.obstacle_arrays` gives it); ``self_margin`` (S,) per sphere pair.
+    ``box_kind`` (M,): each obstacle's shape (kgp.learning.distances' BOX, CYLINDER, SPHERE; ``box_half`` as
+    :func:`kgp.learning.distances.obstacle_arrays` gives it); ``self_margin`` (S,) per sphere pair.
     """
     batch, spheres = q.shape[0], links.shape[0]
     total = np.zeros(batch)

@@ -7,7 +7,7 @@ proved free instead of checked state by state, :func:`kgp.planner.rrtconnect_ker
 (a fifth of the joint space's diagonal) and brute-force nearest neighbours. numba has no clock, so a
 kernel call returns after about :data:`SLICE` checked states and Python looks at the time limit between
 calls; a query that needs fewer (most) is one call. The path then goes, like every planner's, through
-:func:`kgp.planning.result.settle`, which re-validates it end to end.
+:func:`kgp.contract.result.settle`, which re-validates it end to end.
 
 The pybullet backend has no kernels: this planner refuses it (InputError: use ``rrtconnect``, OMPL's).
 ``simplify`` shortens the raw path with kgp's contraction and seeded shortcuts (the rules of
@@ -23,12 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.query import Claim, Query, plan_query
+from kgp.contract.result import PlanResult, PlanStatus
 from kgp.errors import InputError
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner import rrtconnect_shorten as compiled
-from kgp.planning.query import Claim, Query, plan_query
-from kgp.planning.result import PlanResult, PlanStatus
 
 #: States one kernel call evaluates before it returns for the clock: ~0.5-1.5 ms of work (a re-plan budget is
 #: 16 ms: a slice of 4,096 ran a loaded machine's re-plans 9 ms past it).
@@ -73,7 +73,7 @@ def search(checker: CollisionChecker, start: np.ndarray, goal: np.ndarray, time_
            reach: float | None = None, iterations: int = 0, swept: bool = True, scene: tuple | None = None) -> Search:
     """RRTConnect from ``start`` to ``goal`` ((6,) [rad]) within ``time_limit`` [s] (checked between kernel calls)
     and ``iterations`` samples (0: no cap), steps at most ``reach`` [rad] (None: OMPL's default); ``refused``
-    when an end is outside the limits or in collision (:func:`kgp.planning.result.query_problem` says which).
+    when an end is outside the limits or in collision (:func:`kgp.contract.result.query_problem` says which).
     ``swept``: motions answered by :func:`~kgp.planner.rrtconnect_kernel.swept` (the checker's answers, fewer
     states evaluated; ``checks`` then counts the states evaluated), else state by state in the checker's order.
     ``scene``: the checker's :meth:`~kgp.collision.CollisionChecker.kernel_scene`, when the caller has it."""
@@ -168,7 +168,7 @@ class FastRRTConnect:
     swept: bool = True
 
     def plan(self, checker: CollisionChecker, start, goal, time_limit: float = 1.0, seed: int | None = None) -> PlanResult:
-        """Plan within ``time_limit`` [s], shortening included, in :func:`kgp.planning.query.plan_query`'s steps;
+        """Plan within ``time_limit`` [s], shortening included, in :func:`kgp.contract.query.plan_query`'s steps;
         the kernel checks both ends first (query_problem's two checks, without two calls from Python)."""
         return plan_query(self.name, checker, start, goal, time_limit, self._solve, seed, ends_checked=False)
 

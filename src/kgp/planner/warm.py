@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import import_ompl
 from kgp.errors import InputError
-from kgp.planning.ompl import import_ompl
 
 
 def warm_up(checker: CollisionChecker, model=None) -> CollisionChecker:

@@ -39,7 +39,7 @@ FK_TOLERANCE = 1e-7
 SINGULAR = 1e-10
 #: Solutions closer than this [rad] in every joint are the same solution.
 DUPLICATE = 1e-9
-#: Largest |x|, |y|, |z| of a pose [m]: a workspace's coordinate bound (kgp.obstacles); an arm reaches ~1 m.
+#: Largest |x|, |y|, |z| of a pose [m]: a workspace's coordinate bound (kgp.world.obstacles); an arm reaches ~1 m.
 MAX_POSE_COORDINATE_M = 100.0
 #: Longest rotation vector [rad]: the pendant shows angles in [0, pi]; a full turn is allowed, not more
 #: (sin and cos of a huge angle are noise, and 1e300 overflowed the rotation matrix).

@@ -3,7 +3,7 @@
 ``disassembly``, ``round`` and ``random`` are the paper's cell and its variants
 (:mod:`kgp.scenes.disassembly`); the scene families ``shelf``, ``bin``, ``cage``, ``table`` and
 ``table-under`` (one module each) stand on a :class:`~kgp.scenes.common.Mount` and publish their
-task regions (:class:`kgp.regions.TaskRegion`). docs/workspaces.md has a picture of each.
+task regions (:class:`kgp.world.regions.TaskRegion`). docs/workspaces.md has a picture of each.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from kgp.scenes.common import MOUNT_KINDS, Mount
 from kgp.scenes.disassembly import DISASSEMBLY_ITEMS, TABLE, disassembly, disassembly_round, random_boxes, rounded
 from kgp.scenes.shelf import shelf
 from kgp.scenes.table import table, table_under
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 __all__ = ["DISASSEMBLY_ITEMS", "FAMILIES", "MOUNT_KINDS", "TABLE", "TEMPLATES", "Mount", "bin_scene", "cage", "disassembly",
            "disassembly_round", "make_workspace", "random_boxes", "rounded", "shelf", "table", "table_under"]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kgp.scenes.common import KEEP_OUT, SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Ranges of a real cell [m] (docs/workspaces.md, "Scene families").
 WALL_HEIGHT = (0.1, 0.4)

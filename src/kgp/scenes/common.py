@@ -2,7 +2,7 @@
 
 Every family is robot-relative: the base stands at the world origin, its top face the plane
 z = 0; a family places its unit in front of the base (+x, within a seeded azimuth), turned to
-face it. The stow configuration :data:`kgp.regions.STOW` (upper arm up, forearm back over -x)
+face it. The stow configuration :data:`kgp.world.regions.STOW` (upper arm up, forearm back over -x)
 stays clear because nothing but the mount comes within :data:`KEEP_OUT` of the base axis.
 """
 
@@ -16,11 +16,11 @@ import numpy as np
 
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
-from kgp.obstacles import Box, Obstacle
-from kgp.reachability import Roadmap, RoadmapConfig
-from kgp.regions import TaskRegion
 from kgp.robot.ik import ik
-from kgp.workspace import Workspace
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
+from kgp.world.obstacles import Box, Obstacle
+from kgp.world.regions import TaskRegion
+from kgp.world.workspace import Workspace
 
 #: Mount kinds: ``table`` (the base bolted to a 1.4 x 1.6 m table top, today's cell) or
 #: ``pedestal`` (a 0.25 m square column from the floor to the base).

@@ -12,7 +12,7 @@ import numpy as np
 
 from kgp.errors import InputError
 from kgp.scenes.common import SCENE_ROBOT
-from kgp.workspace import Box, Cylinder, Workspace
+from kgp.world.workspace import Box, Cylinder, Workspace
 
 #: The table the robot is bolted to, 0.15 m from its back edge: its top is the
 #: plane z = 0 [m]; behind the table the arm may reach down.

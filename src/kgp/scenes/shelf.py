@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from kgp.scenes.common import SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Ranges of a real cell [m] / [rad] (docs/workspaces.md, "Scene families").
 LEVELS = (2, 5)

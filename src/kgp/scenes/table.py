@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from kgp.obstacles import Cylinder, Obstacle
 from kgp.scenes.common import SCENE_ROBOT, Frame, Mount, resolved_mount, with_reachable_tasks, within
-from kgp.workspace import Workspace
+from kgp.world.obstacles import Cylinder, Obstacle
+from kgp.world.workspace import Workspace
 
 #: Ranges of a real cell [m] (docs/workspaces.md, "Scene families").
 TOP = (-0.4, 0.4)  # the top's height relative to the base's top face

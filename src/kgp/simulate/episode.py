@@ -47,10 +47,10 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.result import Planner
 from kgp.errors import InputError
 from kgp.human.motion import HumanMotion
-from kgp.metrics import ee_path_length, joint_path_length
-from kgp.planning.result import Planner
+from kgp.robot.metrics import ee_path_length, joint_path_length
 from kgp.simulate.config import SimulationConfig
 from kgp.simulate.path import advance, sample_along
 from kgp.simulate.result import COLLISION, PLAN_FAILED, REACHED, STATUSES, TIMEOUT, EpisodeResult, Replan, verdict

@@ -7,9 +7,9 @@ import os
 
 import numpy as np
 
-from kgp._io import atomic_write_text
-from kgp._json import json_number
-from kgp.formats import EPISODE_FORMAT
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import EPISODE_FORMAT
+from kgp.files.json_values import json_number
 from kgp.simulate.episode import EpisodeResult, SimulationConfig
 
 

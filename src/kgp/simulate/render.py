@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from kgp.human import HumanMotion, add_arm, set_arm_pose
-from kgp.render import SceneRenderer, save_gif
+from kgp.pictures.render import SceneRenderer, save_gif
 from kgp.robot import get_robot
 from kgp.simulate.episode import EpisodeResult
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Trace colours: the first plan, re-planned stretches, ticks with a contact.
 FIRST_PLAN_RGBA = (0.1, 0.75, 0.2, 1.0)
@@ -35,7 +35,7 @@ def render_episode(workspace: Workspace, motion: HumanMotion, result: EpisodeRes
     duration = float(times[-1] - times[0])
     count = min(max_frames, int(np.floor(duration * fps + 1e-9)) + 1)
     picks = np.unique(np.searchsorted(times, times[0] + np.arange(count) / fps - 1e-9).clip(0, len(times) - 1))
-    from kgp.camera import frame_camera, robot_points
+    from kgp.pictures.camera import frame_camera, robot_points
 
     every = max(1, len(picks) // 12)  # the camera frames the robot, its trace and the worker's arm over the episode
     seen = [robot_points(workspace, result.configurations[picks[::every]]), trace[:: max(1, len(trace) // 40)]]

@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.result import Planner
 from kgp.human.motion import HumanMotion
-from kgp.planning.result import Planner
 from kgp.simulate.config import SimulationConfig
 from kgp.simulate.path import advance, sample_along
 

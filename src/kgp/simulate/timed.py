@@ -205,7 +205,7 @@ class _TimedRun:
         return float(self.separation.to_poses(states, self.truth.motion.at(times)).min())
 
     def result(self, status: str, reason: str, reached_s: float = math.nan):
-        from kgp.metrics import ee_path_length, joint_path_length
+        from kgp.robot.metrics import ee_path_length, joint_path_length
         from kgp.simulate.result import EpisodeResult
 
         executed, checker = np.asarray(self.states), self.truth.checker

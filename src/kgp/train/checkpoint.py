@@ -2,7 +2,7 @@
 
 A resumed run restores the model, the optimizer and both random streams, so it ends bit
 for bit where an uninterrupted run would. Every epoch writes ``last.pt`` (and ``best.pt``
-on a validation improvement) atomically; the keys are :data:`kgp.formats.CHECKPOINT_KEYS`.
+on a validation improvement) atomically; the keys are :data:`kgp.files.formats.CHECKPOINT_KEYS`.
 """
 
 from __future__ import annotations

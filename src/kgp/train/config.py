@@ -46,7 +46,7 @@ class TrainConfig:
             (from ``lr`` down to 0 by the last epoch; a function of the epoch, so a
             resumed run follows it exactly).
         clearance: weight [1/m^2 per rad^2] of the clearance penalty on every predicted
-            configuration (:mod:`kgp.clearance`): how deep the robot's collision
+            configuration (:mod:`kgp.learning.clearance`): how deep the robot's collision
             spheres come within ``clearance_margin`` of a box; 0: the paper's loss alone.
         clearance_margin: the clearance [m] below which the penalty starts.
         clearance_relative: measure each prediction's penalty against its own target's: only
@@ -54,7 +54,7 @@ class TrainConfig:
             A label that passes a board closer than the margin (a DAgger label out of a pocket)
             then costs nothing where the prediction follows it; False: the penalty itself.
         self_clearance: weight of the self-collision penalty
-            (:func:`kgp.clearance.self_penetration`, no margin) on every prediction; 0: off.
+            (:func:`kgp.learning.clearance.self_penetration`, no margin) on every prediction; 0: off.
         resampling: how an oracle path becomes targets: ``arc`` (equal arc length over the
             whole path, :func:`kgp.train.targets.resample`; its chords cut the path's corners, a
             few through a box) or ``vertices`` (each segment on its own,

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from kgp.errors import FormatError, InputError
-from kgp.graph import FeatureStats
+from kgp.learning.graph import FeatureStats
 from kgp.model import KGNet, ModelConfig
 from kgp.train.checkpoint import Provenance, Start, restore, save_epoch, starting_point
 from kgp.train.config import TrainConfig

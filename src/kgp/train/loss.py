@@ -4,7 +4,7 @@ The paper's loss over a batch of whole motions,
 
     l = 1/N_p * sum_p sum_t || theta_{p,t+1} - theta_hat_{p,t+1} ||^2,
 
-plus, when asked, a weighted clearance penalty on every prediction (:mod:`kgp.clearance`), either
+plus, when asked, a weighted clearance penalty on every prediction (:mod:`kgp.learning.clearance`), either
 the penalty itself or only what a prediction adds over its own target's (``relative``).
 """
 
@@ -15,8 +15,8 @@ import math
 import numpy as np
 import torch
 
-from kgp.clearance import human_penetration, self_penetration
-from kgp.graph import CORNERS, JOINTS, node_mask
+from kgp.learning.clearance import human_penetration, self_penetration
+from kgp.learning.graph import CORNERS, JOINTS, node_mask
 from kgp.model import KGNet
 from kgp.train.motions import MotionSet
 from kgp.train.penalty import ObstaclePenalty
@@ -28,7 +28,7 @@ class MotionTensors:
     def __init__(self, data: MotionSet, model: KGNet, device: torch.device) -> None:
         f32 = torch.float32
         self.model = model
-        self.robot = model.config.robot  # the clearance spheres are this robot's (kgp.clearance.sphere_model)
+        self.robot = model.config.robot  # the clearance spheres are this robot's (kgp.learning.clearance.sphere_model)
         self.current = torch.as_tensor(data.current, dtype=f32, device=device)
         self.target = torch.as_tensor(data.target, dtype=f32, device=device)
         self.goal = torch.as_tensor(data.goal, dtype=f32, device=device)
@@ -81,7 +81,7 @@ class MotionTensors:
         return error
 
     def penalty(self, pred: torch.Tensor, idx: torch.Tensor, margin: float) -> torch.Tensor:
-        """The clearance penalty [m^2] (:func:`kgp.clearance.penetration`, evaluated sparsely by
+        """The clearance penalty [m^2] (:func:`kgp.learning.clearance.penetration`, evaluated sparsely by
         :class:`kgp.train.penalty.ObstaclePenalty`) of predictions (S, 6) of samples ``idx``, (S,)."""
         value = self.obstacle_penalty(pred, self.workspace[idx], margin)
         if self.human is not None:

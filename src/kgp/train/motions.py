@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kgp.arm import HumanArm
-from kgp.distances import obstacle_arrays
 from kgp.errors import InputError
-from kgp.graph import CORNERS
+from kgp.learning.distances import obstacle_arrays
+from kgp.learning.graph import CORNERS
 from kgp.train.targets import RESAMPLINGS
+from kgp.world.arm import HumanArm
 
 
 @dataclass(frozen=True)
@@ -32,7 +32,7 @@ class MotionSet:
         parent: (M,) the full motion each motion was cut from (itself for a full one).
         corners: (W, K, 8, 3) [m], padded; box_mask: (W, K) bool.
         boxes: per workspace (base, centre, rotation, half-extents, mask, kind), as
-            :func:`kgp.distances.obstacle_arrays` gives them (boxes, cylinders, spheres), for the clearance penalty.
+            :func:`kgp.learning.distances.obstacle_arrays` gives them (boxes, cylinders, spheres), for the clearance penalty.
         human_radii: (W, 3) [m] capsule radii of each workspace's worker (its ``human``
             section, else the default arm's), for the clearance penalty.
         human: (S, H, 3) [m] the worker's arm joints of each sample, or None (a static dataset).

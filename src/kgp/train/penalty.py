@@ -1,6 +1,6 @@
 """The clearance penalty of a training batch, computed only where it can be non-zero.
 
-:func:`kgp.clearance.penetration` evaluates every collision sphere against every obstacle slot of a
+:func:`kgp.learning.clearance.penetration` evaluates every collision sphere against every obstacle slot of a
 padded workspace: (samples x spheres x obstacles) signed distances and their gradients, although in a
 cell of 20 boards a sphere is within its reach of one or two. :class:`ObstaclePenalty` first bounds
 each sphere-obstacle distance from below by the distance to the obstacle's bounding ball (no gradient),
@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import torch
 
-from kgp.clearance import sphere_centres, sphere_radii
-from kgp.distances import BOX, CYLINDER, SPHERE, obstacle_signed_distance
+from kgp.learning.clearance import sphere_centres, sphere_radii
+from kgp.learning.distances import BOX, CYLINDER, SPHERE, obstacle_signed_distance
 
 
 def bounding_radii(half: torch.Tensor, kind: torch.Tensor) -> torch.Tensor:
     """Radius [m] of a ball about each obstacle's centre that holds the whole obstacle, (..., K).
 
-    ``half`` and ``kind`` as :func:`kgp.distances.obstacle_arrays` gives them: a box's half extents,
+    ``half`` and ``kind`` as :func:`kgp.learning.distances.obstacle_arrays` gives them: a box's half extents,
     a cylinder's (radius, radius, half length), a ball's radius three times."""
     box = half.norm(dim=-1)
     cylinder = torch.sqrt(half[..., 0] ** 2 + half[..., 2] ** 2)
@@ -34,7 +34,7 @@ class ObstaclePenalty:
     Args:
         boxes: per workspace (base (W, 3), centre (W, K, 3), rotation (W, K, 3, 3), half (W, K, 3),
             mask (W, K) bool, kind (W, K) int) as tensors on one device.
-        robot: whose collision spheres (:func:`kgp.clearance.sphere_model`).
+        robot: whose collision spheres (:func:`kgp.learning.clearance.sphere_model`).
     """
 
     def __init__(self, boxes: tuple[torch.Tensor, ...], robot) -> None:

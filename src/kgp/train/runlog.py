@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from kgp._io import atomic_path, atomic_write_text
+from kgp.files.atomic import atomic_path, atomic_write_text
 
 #: File names inside a run folder.
 LAST, BEST, LOG_CSV, LOSS_PNG = "last.pt", "best.pt", "train_log.csv", "loss.png"

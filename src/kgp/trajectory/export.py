@@ -1,6 +1,6 @@
 """Trajectory files: CSV, ROS JointTrajectory-shaped JSON, and a URScript program.
 
-Formats are described in docs/formats.md; tags and columns live in kgp.formats.
+Formats are described in docs/formats.md; tags and columns live in kgp.files.formats.
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._io import atomic_write_text
 from kgp.errors import TrajectoryError, shown
-from kgp.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT, TRAJECTORY_SUFFIXES
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import TRAJECTORY_COLUMNS, TRAJECTORY_FORMAT, TRAJECTORY_SUFFIXES
 from kgp.robot import JOINT_NAMES, LINK_NAMES
 from kgp.trajectory.timing import Trajectory
 
@@ -71,7 +71,7 @@ def format_for(path: str | os.PathLike, given: str | None = None) -> str:
 
 
 def csv_text(trajectory: Trajectory, checked: Checked = Checked()) -> str:
-    """The CSV: header :data:`kgp.formats.TRAJECTORY_COLUMNS`, one row per sample, SI units; a path
+    """The CSV: header :data:`kgp.files.formats.TRAJECTORY_COLUMNS`, one row per sample, SI units; a path
     that was not collision-checked gets one comment line before the header that says so."""
     table = np.column_stack([trajectory.times, trajectory.positions, trajectory.velocities, trajectory.accelerations])
     lines = [] if checked.workspace is not None else [f"# kgp: {checked.sentence()}"]

@@ -16,7 +16,7 @@ from kgp.backends.model import collision_model
 from kgp.geometry.scene import Scene
 from kgp.geometry.urdf import read_urdf
 from kgp.robot import Robot, get_robot
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: Densest step of an animated path [rad] (every joint): the slider's samples.
 STEP_RAD = 0.02
@@ -75,7 +75,7 @@ def load_motion(path: str | os.PathLike, workspace: Workspace) -> ViewMotion:
 
 def timed_path(waypoints: np.ndarray, robot: Robot, source: str = "") -> ViewMotion:
     """``waypoints`` (W, dof) [rad] sampled every :data:`STEP_RAD` and timed at ``robot``'s limits, stopping at each."""
-    from kgp.metrics import densify
+    from kgp.robot.metrics import densify
     from kgp.trajectory.limits import Limits, arrival_times
 
     waypoints = np.atleast_2d(np.asarray(waypoints, dtype=float))

@@ -15,7 +15,7 @@ import numpy as np
 
 from kgp.errors import ViewerError
 from kgp.viewer.scene import RobotShapes, ViewMotion, capsule_mesh, clearances
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 log = logging.getLogger(__name__)
 
@@ -140,7 +140,7 @@ def serve(workspace: Workspace, motion: ViewMotion | None, port: int, seconds: f
 
 def _populate(server, workspace: Workspace, shapes: RobotShapes, motion: ViewMotion | None) -> Player:
     """Draw the scene and the motion's ghosts and trace; the GUI; the camera looking at the robot."""
-    from kgp.camera import frame_camera, robot_points
+    from kgp.pictures.camera import frame_camera, robot_points
 
     scene = server.scene
     scene.set_up_direction("+z")

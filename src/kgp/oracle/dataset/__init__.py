@@ -1,8 +1,8 @@
 """The oracle dataset: problems, their outcomes and paths, in one self-contained HDF5 file.
 
 The layout is described in docs/formats.md ("Oracle dataset"); key names live in
-:mod:`kgp.formats`. Paths are stored as the planner's (simplified) waypoints; consumers
-densify them (:func:`kgp.metrics.densify`) as needed. Files are always written whole and
+:mod:`kgp.files.formats`. Paths are stored as the planner's (simplified) waypoints; consumers
+densify them (:func:`kgp.robot.metrics.densify`) as needed. Files are always written whole and
 atomically, so a reader never sees half of one.
 
 - :mod:`~kgp.oracle.dataset.settings`: :class:`OracleSettings` (the root attributes).

@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from kgp.errors import FormatError, InputError, shown
-from kgp.formats import (
+from kgp.files.formats import (
     ORACLE_HUMAN,
     ORACLE_HUMAN_ARRAYS,
     ORACLE_HUMAN_TIME,

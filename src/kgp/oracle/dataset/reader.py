@@ -12,9 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kgp._read import require_regular
 from kgp.errors import FormatError, shown
-from kgp.formats import (
+from kgp.files.formats import (
     ORACLE_FORMAT,
     ORACLE_HUMAN_ARRAYS,
     ORACLE_MOTION,
@@ -31,13 +30,14 @@ from kgp.formats import (
     ORACLE_WORKSPACE_YAML,
     ORACLE_WORKSPACES,
 )
+from kgp.files.reading import require_regular
 from kgp.human import HumanMotion
 from kgp.oracle.dataset.invariants import check_dataset
 from kgp.oracle.dataset.probe import probe
 from kgp.oracle.dataset.records import OracleDataset
 from kgp.oracle.dataset.settings import OracleSettings, plain
 from kgp.oracle.human import OracleMotion
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 
 def read_dataset(path: str | os.PathLike) -> OracleDataset:

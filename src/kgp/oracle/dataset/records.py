@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from kgp.formats import ORACLE_HUMAN_ARRAYS, ORACLE_PROBLEM_ARRAYS
+from kgp.files.formats import ORACLE_HUMAN_ARRAYS, ORACLE_PROBLEM_ARRAYS
 from kgp.oracle.dataset.settings import OracleSettings
 from kgp.oracle.human import OracleMotion
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,8 +96,8 @@ class OracleRecord:
 class OracleDataset:
     """An oracle dataset in memory. Per-problem arrays have length P, in workspace then index order.
 
-    Each per-problem array is named as its key under ``/problems`` (:data:`kgp.formats.ORACLE_PROBLEM_ARRAYS`,
-    :data:`kgp.formats.ORACLE_HUMAN_ARRAYS`), as is the :class:`OracleRecord` field it is made of.
+    Each per-problem array is named as its key under ``/problems`` (:data:`kgp.files.formats.ORACLE_PROBLEM_ARRAYS`,
+    :data:`kgp.files.formats.ORACLE_HUMAN_ARRAYS`), as is the :class:`OracleRecord` field it is made of.
 
     Attributes:
         settings: the run's settings (root attributes).
@@ -208,7 +208,7 @@ def build_dataset(
     )
 
 
-#: The numpy dtype of each way of storing an array (:data:`kgp.formats.ORACLE_PROBLEM_ARRAYS`).
+#: The numpy dtype of each way of storing an array (:data:`kgp.files.formats.ORACLE_PROBLEM_ARRAYS`).
 DTYPES = {"text": str, "int": np.int64, "float": np.float64}
 
 

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from kgp.contract.convergence import OFF, Convergence, ConvergenceError, convergence_spec, parse_convergence
 from kgp.errors import FormatError, SettingsMismatchError
-from kgp.planning.convergence import OFF, Convergence, ConvergenceError, convergence_spec, parse_convergence
 
 
 @dataclass(frozen=True)
@@ -17,7 +17,7 @@ class OracleSettings:
     """Everything that decides what a run computes; a file is only resumed with equal settings.
 
     Attributes:
-        planner: OMPL planner name (see :data:`kgp.planning.ompl.PLANNERS`).
+        planner: OMPL planner name (see :data:`kgp.contract.ompl.PLANNERS`).
         time_limit_s: solve budget per problem [s].
         simplify: whether OMPL's path simplification ran after each solve.
         seed: run seed; problem seeds derive from it.
@@ -30,12 +30,12 @@ class OracleSettings:
         motion_check: ``sampled`` or ``certified`` (see :class:`kgp.collision.CollisionChecker`);
             a file without it was sampled.
         converge: the convergence stop of the anytime planner, ``REL:WINDOW``
-            (:class:`kgp.planning.convergence.Convergence`: stop once the best cost fell by at
+            (:class:`kgp.contract.convergence.Convergence`: stop once the best cost fell by at
             most REL over the last WINDOW seconds, ``time_limit_s`` the upper bound), stored
             in its canonical spelling; ``off`` (the default here, and what a file without the
             attribute was made with): every solve runs for the whole ``time_limit_s``.
             ``kgp oracle``'s own default is :data:`kgp.cli.oracle.DEFAULT_CONVERGE`.
-        queries: how problems are drawn (:data:`kgp.task_queries.QUERY_MODES`): ``uniform`` (what a file
+        queries: how problems are drawn (:data:`kgp.sampling.task_queries.QUERY_MODES`): ``uniform`` (what a file
             without the attribute was made with), ``task`` or ``mixed``.
 
     Raises:

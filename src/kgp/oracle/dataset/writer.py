@@ -8,8 +8,8 @@ from datetime import datetime, timezone
 import numpy as np
 
 from kgp import __version__
-from kgp._io import atomic_path
-from kgp.formats import (
+from kgp.files.atomic import atomic_path
+from kgp.files.formats import (
     ORACLE_FORMAT,
     ORACLE_HUMAN_ARRAYS,
     ORACLE_MOTION,
