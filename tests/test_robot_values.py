@@ -13,18 +13,16 @@ import kgp
 from kgp.robot import SHIPPED, Robot
 
 #: Parameters whose default None means "no robot recorded" (a path file without the line, a trajectory
-#: not checked against limits), not a robot.
+#: not checked against limits; a training run's ModelConfig, which takes its dataset's robot), not a robot.
 NONE_MEANS_UNRECORDED = {
     "kgp.planner.pathfile.path_document",
     "kgp.planner.pathfile.write_path",
     "kgp.trajectory.export.Checked.__init__",
-}
-#: Values read from files whose format defines a default robot (a workspace YAML or an oracle file without
-#: ``robot``: the UR5e, docs/formats.md); the reader applies it, but the value types still carry it.
-FILE_VALUES = {
-    "kgp.world.workspace.Workspace.__init__",
     "kgp.model.config.ModelConfig.__init__",
 }
+#: Values read from files whose format defines a default robot: none since issue #24's item 3 leftovers
+#: (a workspace YAML without ``robot`` is the UR5e: its reader's ``FILE_DEFAULT_ROBOT``, not the value's).
+FILE_VALUES: set[str] = set()
 
 
 def _library_modules():
@@ -74,6 +72,7 @@ def test_the_listed_exceptions_still_exist_and_default_to_no_robot_or_a_file_val
     found = robot_defaults(_library_modules())
     assert NONE_MEANS_UNRECORDED | FILE_VALUES <= set(found)  # a stale entry would hide nothing, but lie
     assert all(found[name].endswith("=None") for name in NONE_MEANS_UNRECORDED)
+    assert "kgp.world.workspace.Workspace.__init__" not in found  # a workspace value names its robot
 
 
 def test_the_scan_sees_a_defaulted_robot(tmp_path, monkeypatch):
