@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from kgp.scenes import TABLE
-from kgp.workspace import Box, Cylinder, Sphere, Workspace
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace
 
 
 def round_workspace(name: str = "round") -> Workspace:
@@ -16,4 +16,4 @@ def round_workspace(name: str = "round") -> Workspace:
         Sphere("ball", (0.3, 0.0, 0.55), 0.1),
         Sphere("knob", (-0.35, -0.35, 0.3), 0.07),
         Box("crate", (-0.1, -0.5, 0.1), (0.2, 0.2, 0.2)),
-    ))
+    ), robot="ur5e")

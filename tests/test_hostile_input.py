@@ -29,7 +29,7 @@ from kgp.errors import FormatError, WorkspaceError
 from kgp.oracle.dataset import read_dataset
 from kgp.oracle.journal import journal_path
 from kgp.robot import UR5E
-from kgp.workspace import MAX_OBSTACLES, Box, Workspace, load_workspace
+from kgp.world.workspace import MAX_OBSTACLES, Box, Workspace, load_workspace
 from learning_data import make_dataset
 
 WS01 = SHIPPED / "train" / "ws01.yaml"
@@ -78,7 +78,7 @@ def tiny_model(tmp_path_factory) -> Path:
     from kgp.model import KGNet, ModelConfig, save_checkpoint
 
     path = tmp_path_factory.mktemp("hostile-model") / "tiny.pt"
-    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(path, KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     return path
 
 
@@ -119,7 +119,7 @@ def test_1_the_largest_allowed_boxes_are_never_dropped_by_the_checker(rng):
     for trial in range(60):
         q = rng.uniform(-np.pi, np.pi, 6)
         point = UR5E.joint_positions(q)[rng.integers(1, 7)]
-        with CollisionChecker(Workspace(name="probe", obstacles=(Box("probe", tuple(point), (0.03, 0.03, 0.03)),))) as checker:
+        with CollisionChecker(Workspace(name="probe", obstacles=(Box("probe", tuple(point), (0.03, 0.03, 0.03)),), robot="ur5e")) as checker:
             if checker.is_valid(q):  # this point is not on the arm's collision model
                 continue
         axis = int(np.argmax(np.abs(point - np.array([0.0, 0.0, 0.1]))))  # the slab stays clear of the base
@@ -132,7 +132,7 @@ def test_1_the_largest_allowed_boxes_are_never_dropped_by_the_checker(rng):
         offset[axis] = 0.0
         slab = Box("slab", center=tuple(point + offset), size=tuple(size))
         try:
-            workspace = Workspace(name="w", obstacles=(slab,))
+            workspace = Workspace(name="w", obstacles=(slab,), robot="ur5e")
         except WorkspaceError:  # swallows the base: refused, never dropped
             continue
         with CollisionChecker(workspace) as checker:
@@ -197,7 +197,7 @@ def test_2_a_huge_name_is_echoed_short(tmp_path, capsys):
 
 
 # -- 3: one writer per output ------------------------------------------------------------------
-HOLD = "import sys, time; from kgp._io import output_lock; cm = output_lock(sys.argv[1], folder=sys.argv[2] == '1'); cm.__enter__(); print('held', flush=True); time.sleep(120)"
+HOLD = "import sys, time; from kgp.files.atomic import output_lock; cm = output_lock(sys.argv[1], folder=sys.argv[2] == '1'); cm.__enter__(); print('held', flush=True); time.sleep(120)"
 
 
 def holder(target: Path, folder: bool) -> subprocess.Popen:
@@ -220,7 +220,7 @@ def test_3_a_second_oracle_writer_is_refused_and_a_dead_holder_leaves_no_stale_l
     finally:
         proc.kill()  # kill -9: the kernel drops the lock
         proc.wait()
-    from kgp._io import output_lock
+    from kgp.files.atomic import output_lock
 
     with output_lock(out):  # not stale
         pass

@@ -9,9 +9,9 @@ import pytest
 import yaml
 
 from conftest import SHIPPED
-from kgp._quiet import import_pybullet
+from kgp.backends.quiet import import_pybullet
 from kgp.errors import MotionError, WorkspaceError
-from kgp.formats import MOTION_COLUMNS
+from kgp.files.formats import MOTION_COLUMNS
 from kgp.human import (
     HumanArm,
     HumanMotion,
@@ -26,7 +26,7 @@ from kgp.human import (
     table_top,
     write_motion_csv,
 )
-from kgp.workspace import Workspace, load_workspace, save_workspace
+from kgp.world.workspace import Workspace, load_workspace, save_workspace
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -233,7 +233,7 @@ def test_v2_round_trip_with_a_relative_motion(tmp_path, cell):
     assert written["format"] == "kgp-workspace/2" and written["human"]["motion"] == "motions/m.csv"
     assert load_workspace(tmp_path / "again.yaml") == loaded
     read_motion_csv(loaded.human.motion)
-    no_human = Workspace(name="x", obstacles=cell.obstacles)
+    no_human = Workspace(name="x", obstacles=cell.obstacles, robot="ur5e")
     assert no_human.to_dict()["format"] == "kgp-workspace/1" and "human" not in no_human.to_dict()
 
 
@@ -297,5 +297,5 @@ def test_arm_values_are_validated():
     with pytest.raises(WorkspaceError, match="human.side"):
         HumanArm(shoulder=(0, 0, 1), side="both")
     with pytest.raises(WorkspaceError, match="human must be a HumanArm"):
-        Workspace(name="w", human={"shoulder": [0, 0, 0]})
+        Workspace(name="w", human={"shoulder": [0, 0, 0]}, robot="ur5e")
     assert math.isclose(float(minimum_jerk(0.5)), 0.5)

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import torch
 
-from kgp.clearance import sphere_centres, sphere_model
 from kgp.collision import CollisionChecker
+from kgp.learning.clearance import sphere_centres, sphere_model
 from kgp.model import KGNet, ModelConfig
 from kgp.model.near import NEAR_RANGE, boxes_from_corners, near_features
-from kgp.obstacles import Box
-from kgp.workspace import Workspace, load_workspace
+from kgp.world.obstacles import Box
+from kgp.world.workspace import Workspace, load_workspace
 
 ASSETS = Path(__file__).resolve().parent / "assets"
 SHELF = ASSETS / "shelf-5.yaml"
@@ -65,7 +65,7 @@ def test_proximity_is_the_least_clearance_of_each_links_spheres():
 def test_a_link_touching_an_obstacle_has_proximity_of_about_one():
     workspace = load_workspace(SHELF)
     checker = CollisionChecker(workspace, backend="fast")
-    alone = CollisionChecker(Workspace(name="alone", obstacles=(), base=workspace.base), backend="fast")
+    alone = CollisionChecker(Workspace(name="alone", obstacles=(), base=workspace.base, robot=workspace.robot), backend="fast")
     rng = np.random.default_rng(2)
     q = rng.uniform(-np.pi, np.pi, (600, 6))
     # refused among the boxes, accepted with none: the arm touches a box
@@ -98,7 +98,7 @@ def test_the_escape_rate_is_the_derivative_of_the_weighted_clearance():
 
 
 def test_far_obstacles_and_padded_slots_leave_the_channels_at_zero():
-    far = Workspace(name="far", obstacles=(Box("far", (5.0, 5.0, 5.0), (0.1, 0.1, 0.1)),))
+    far = Workspace(name="far", obstacles=(Box("far", (5.0, 5.0, 5.0), (0.1, 0.1, 0.1)),), robot="ur5e")
     q = np.random.default_rng(4).uniform(-np.pi, np.pi, (30, 6))
     q_t, corners, mask = _inputs(far, q)
     assert torch.count_nonzero(near_features(q_t, corners, mask, robot="ur5e")) == 0
@@ -113,9 +113,9 @@ def test_a_near_network_started_at_zero_weights_predicts_as_the_plain_one():
     from kgp.train.checkpoint import _widened
 
     torch.manual_seed(0)
-    plain = KGNet(ModelConfig(arch="residual-goal", hidden=16, layers=2))
+    plain = KGNet(ModelConfig(arch="residual-goal", hidden=16, layers=2, robot="ur5e"))
     checkpoint = {"config": plain.config.to_dict(), "state_dict": plain.state_dict()}
-    widened = _widened(checkpoint, ModelConfig(arch="residual-goal-near"))
+    widened = _widened(checkpoint, ModelConfig(arch="residual-goal-near", robot="ur5e"))
     near = KGNet(ModelConfig.from_dict(widened["config"]))
     near.load_state_dict(widened["state_dict"])
     assert near.near and not plain.near
@@ -130,7 +130,7 @@ def test_a_near_network_started_at_zero_weights_predicts_as_the_plain_one():
     assert not np.allclose(near.predict(q, g, workspace.corners(), base=workspace.base), plain.predict(q, g, workspace.corners()),
                            atol=1e-3)
     # any other pair of archs is left as it is
-    assert _widened(checkpoint, ModelConfig(arch="residual")) is checkpoint
+    assert _widened(checkpoint, ModelConfig(arch="residual", robot="ur5e")) is checkpoint
 
 
 @pytest.mark.parametrize("noise", [0.0, 0.05])
@@ -140,7 +140,7 @@ def test_training_a_near_network_reads_the_channels_of_each_sample(tmp_path, noi
 
     data = make_dataset(tmp_path, per=6, seed=4)
     config = TrainConfig(epochs=1, batch_size=4, device="cpu", threads=1, seed=3, noise=noise)
-    result = train(data, tmp_path / "run", ModelConfig(arch="residual-goal-near", hidden=8, layers=2, step=0.2), config)
+    result = train(data, tmp_path / "run", ModelConfig(arch="residual-goal-near", hidden=8, layers=2, step=0.2, robot="ur5e"), config)
     assert np.isfinite(result.best_val_loss)
 
 
@@ -151,7 +151,7 @@ def test_the_training_cache_holds_each_samples_own_channels(tmp_path):
     from learning_data import make_dataset
 
     data = motion_set(read_dataset(make_dataset(tmp_path, per=6, seed=5)), step=0.2, reverse=True)
-    model = KGNet(ModelConfig(arch="residual-goal-near", hidden=8, layers=2, step=0.2))
+    model = KGNet(ModelConfig(arch="residual-goal-near", hidden=8, layers=2, step=0.2, robot="ur5e"))
     tensors = MotionTensors(data, model, torch.device("cpu"))
     current, goal = tensors._all_near()
     at = tensors.workspace
@@ -163,7 +163,7 @@ def test_the_training_cache_holds_each_samples_own_channels(tmp_path):
 
 def test_the_fast_path_computes_the_near_network_as_torch_does():
     torch.manual_seed(1)
-    model = KGNet(ModelConfig(arch="residual-goal-near", hidden=16, layers=3))
+    model = KGNet(ModelConfig(arch="residual-goal-near", hidden=16, layers=3, robot="ur5e"))
     with torch.no_grad():
         model.convs[0].weight[:, 13:] = torch.randn(16, 5)  # the channels matter
     workspace = load_workspace(SHELF)

@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 
 from conftest import SHIPPED
 from kgp.errors import WorkspaceError
-from kgp.formats import WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3
+from kgp.files.formats import WORKSPACE_FORMAT, WORKSPACE_FORMAT_V2, WORKSPACE_FORMAT_V3
 from kgp.human import HumanArm
-from kgp.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
+from kgp.world.workspace import Box, Cylinder, Sphere, Workspace, load_workspace, save_workspace
 
 TABLE = {"name": "table", "center": [0.2, 0.0, -0.03], "size": [1.8, 1.6, 0.06]}
 GOOD = {
@@ -47,11 +47,11 @@ def test_round_trip_and_the_written_format(tmp_path):
     assert "shape" not in data["obstacles"][0] and "shape" not in data["obstacles"][3]  # absent means box
     assert data["obstacles"][2] == {"name": "ball", "shape": "sphere", "center": [0.4, -0.3, 0.3], "radius": 0.08}
     # the same boxes alone go back to /1, with a worker's arm to /2; with a worker and a sphere /3
-    boxes = Workspace("b", obstacles=(workspace.obstacles[0], workspace.obstacles[3]))
+    boxes = Workspace("b", obstacles=(workspace.obstacles[0], workspace.obstacles[3]), robot="ur5e")
     assert boxes.to_dict()["format"] == WORKSPACE_FORMAT
     arm = HumanArm(shoulder=(0.5, -0.9, 0.45))
-    assert Workspace("b", obstacles=boxes.obstacles, human=arm).to_dict()["format"] == WORKSPACE_FORMAT_V2
-    mixed = Workspace("m", obstacles=workspace.obstacles, human=arm)
+    assert Workspace("b", obstacles=boxes.obstacles, human=arm, robot="ur5e").to_dict()["format"] == WORKSPACE_FORMAT_V2
+    mixed = Workspace("m", obstacles=workspace.obstacles, human=arm, robot="ur5e")
     assert mixed.to_dict()["format"] == WORKSPACE_FORMAT_V3
     save_workspace(mixed, tmp_path / "mixed.yaml")
     assert load_workspace(tmp_path / "mixed.yaml") == mixed
@@ -116,9 +116,9 @@ def test_contains_matches_the_definition(rng):
 
 @pytest.mark.parametrize("kind", ["bounding", "inscribed"])
 def test_corners_are_the_box_layout_of_the_chosen_points(rng, monkeypatch, kind):
-    import kgp.obstacles
+    import kgp.world.obstacles
 
-    monkeypatch.setattr(kgp.obstacles, "ROUND_CORNERS", kind)
+    monkeypatch.setattr(kgp.world.obstacles, "ROUND_CORNERS", kind)
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
     for _ in range(30):
         cylinder = _random_cylinder(rng)

@@ -1,13 +1,13 @@
 """RRT* budget and convergence stop vs a stored oracle dataset: re-plan its first problems under several settings.
 
 Run:  python tools/oracle_budget.py data/oracle-800.h5 [--per 4] [--seeds 2] [--jobs 2]
-        [--budgets 1.0 0.2] [--converge 0.01:0.1 0.01:0.1@0.5] [--checker fast|pybullet] [--json out.json]
+        [--budgets 1.0 0.2] [--converge 0.01:0.1 0.01:0.1@0.5] [--backend fast|pybullet] [--json out.json]
         [--reference earlier.json] [--from-json out.json]
 
 For the first ``--per`` problems of every workspace in the dataset, RRT* +
-simplification (the oracle's planner, :func:`kgp.planning.ompl.plan_ompl`) under
+simplification (the oracle's planner, :func:`kgp.contract.ompl.plan_ompl`) under
 each setting, ``--seeds`` runs each: a fixed budget (``--budgets``, seconds), or a
-convergence stop ``REL:WINDOW`` (:class:`kgp.planning.convergence.Convergence`) under
+convergence stop ``REL:WINDOW`` (:class:`kgp.contract.convergence.Convergence`) under
 an upper bound ``@TIME`` (default 1 s, the oracle's ``--time``). Every problem runs
 all settings one after the other in the same worker, so a setting's times see the
 same machine load as the others'. ``--jobs`` worker processes plan problems side by
@@ -24,7 +24,7 @@ runs the convergence rule ended; and the full ``--workspaces 12 --per 800`` run'
 estimate on 2 cores: 9,600 x mean time / 2 / 0.92 efficiency + 30 s of roadmaps.
 Used for docs/oracle.md.
 
-OMPL takes one seed per process (:func:`kgp.planning.ompl.seed_ompl`), so a worker is
+OMPL takes one seed per process (:func:`kgp.contract.ompl.seed_ompl`), so a worker is
 seeded once (``--seed`` + worker number) and its runs are successive draws: the
 problems are reproducible, the paths are not bit-for-bit (wall-clock budgets).
 """
@@ -67,20 +67,20 @@ def parse_settings(budgets: list[float], converge: list[str]) -> list[Setting]:
 _worker: dict = {}
 
 
-def _init(data_path: str, checker: str, seed: int, settings: list[Setting]) -> None:
+def _init(data_path: str, backend: str, seed: int, settings: list[Setting]) -> None:
+    from kgp.contract.ompl import seed_ompl
     from kgp.oracle.dataset import read_dataset
-    from kgp.planning.ompl import seed_ompl
 
     worker = multiprocessing.current_process()._identity
     seed_ompl(seed + (worker[0] if worker else 0))
-    _worker.update(data=read_dataset(data_path), backend=checker, settings=settings, checkers={})
+    _worker.update(data=read_dataset(data_path), backend=backend, settings=settings, checkers={})
 
 
 def _plan(task: tuple[int, int]) -> dict:
     """All settings x seeds on problem ``p`` (row of the dataset), in this worker."""
     from kgp.collision import CollisionChecker
-    from kgp.planning.convergence import parse_convergence
-    from kgp.planning.ompl import plan_ompl
+    from kgp.contract.convergence import parse_convergence
+    from kgp.contract.ompl import plan_ompl
 
     p, seeds = task
     data = _worker["data"]
@@ -162,7 +162,7 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=2, help="runs per setting and problem")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--checker", default="fast")
+    parser.add_argument("--backend", "--checker", default="fast")
     parser.add_argument("--json", help="write every run here")
     parser.add_argument("--reference", help="a --json file of an earlier run on the same problems: its first setting "
                         "is the yardstick of the cost column (e.g. the 1 s runs, without planning them again)")
@@ -181,8 +181,8 @@ def main() -> int:
     settings = parse_settings(args.budgets, args.converge)
     if not settings:
         parser.error("give at least one --budgets or --converge setting")
+    from kgp.contract.convergence import parse_convergence
     from kgp.oracle.dataset import read_dataset
-    from kgp.planning.convergence import parse_convergence
 
     for setting in settings:
         if setting.converge is not None:
@@ -191,7 +191,7 @@ def main() -> int:
     rows = [p for p in range(len(data)) if data.index[p] < args.per]
     load_before = open("/proc/loadavg").read().split()[:3]
     t0 = time.perf_counter()
-    init = (os.fspath(args.data), args.checker, args.seed, settings)
+    init = (os.fspath(args.data), args.backend, args.seed, settings)
     if args.jobs > 1:
         with multiprocessing.get_context("fork").Pool(args.jobs, _init, init) as pool:
             problems = pool.map(_plan, [(p, args.seeds) for p in rows], chunksize=1)
@@ -199,7 +199,7 @@ def main() -> int:
         _init(*init)
         problems = [_plan((p, args.seeds)) for p in rows]
     print(f"{len(settings)} settings x {args.seeds} runs on {len(rows)} problems, {args.jobs} worker(s), "
-          f"{args.checker} checker, {time.perf_counter() - t0:.0f} s, load average {' '.join(load_before)} before, "
+          f"{args.backend} checker, {time.perf_counter() - t0:.0f} s, load average {' '.join(load_before)} before, "
           f"{' '.join(open('/proc/loadavg').read().split()[:3])} after")
     for line in summarise(problems, [s.label for s in settings], reference):
         print(line)
@@ -210,6 +210,6 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    from kgp._quiet import exit_quietly
+    from kgp.backends.quiet import exit_quietly
 
     exit_quietly(main())  # no nanobind "leaked ..." lines after the output

@@ -9,7 +9,7 @@ import pytest
 
 from kgp.collision import CollisionChecker, interpolate
 from kgp.errors import InputError
-from kgp.workspace import Box, Workspace, load_workspace
+from kgp.world.workspace import Box, Workspace, load_workspace
 
 SHIPPED = Path(__file__).resolve().parents[2] / "src" / "kgp" / "assets" / "workspaces"
 WORKSPACES = sorted(SHIPPED.glob("train/*.yaml")) + sorted(SHIPPED.glob("unseen/*.yaml"))
@@ -46,4 +46,4 @@ def test_certified_agrees_with_sampled_away_from_contact_and_is_never_less_stric
 
 def test_certified_needs_the_fast_backend():
     with pytest.raises(InputError, match="certified with the fast checker"):
-        CollisionChecker(Workspace("empty"), backend="pybullet", motion_check="certified")
+        CollisionChecker(Workspace("empty", robot="ur5e"), backend="pybullet", motion_check="certified")

@@ -11,7 +11,7 @@ from kgp.geometry.kernels import BALL, capsule_segments, round_sq, signed_distan
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.rrtconnect_clearance import SLACK, _cylinder_steps, _fewer, clear_steps
-from kgp.workspace import load_workspace
+from kgp.world.workspace import load_workspace
 
 
 @pytest.fixture(scope="module", params=["train/ws04.yaml", "dynamic/ws01-worker.yaml"])

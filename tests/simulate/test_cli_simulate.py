@@ -10,7 +10,7 @@ import pytest
 from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.human import write_motion_csv
-from kgp.workspace import save_workspace
+from kgp.world.workspace import save_workspace
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +21,7 @@ def files(tmp_path_factory):
     root = tmp_path_factory.mktemp("crossing")
     save_workspace(WORKSPACE, root / "crossing.yaml")
     write_motion_csv(crossing_motion(leave_at=2.0), root / "motion.csv")
-    save_checkpoint(root / "tiny.pt", KGNet(ModelConfig(hidden=8, layers=1)))
+    save_checkpoint(root / "tiny.pt", KGNet(ModelConfig(hidden=8, layers=1, robot="ur5e")))
     return root
 
 
@@ -44,7 +44,7 @@ def q(values) -> str:
 
 def test_simulate_writes_the_episode_and_its_gif(files, kgp):
     common = ("simulate", "-w", files / "crossing.yaml", "--human", files / "motion.csv", "--start", q(START),
-              "--goal", q(GOAL), "--model", files / "tiny.pt", "--time-limit", "8",
+              "--goal", q(GOAL), "--model", files / "tiny.pt", "--episode-time", "8",
               "--replan-time", "2")  # the wiring is under test, not whether a re-plan beats 40 ms on a loaded machine
     done = kgp(*common, "--out", files / "run.json", "--render", files / "run.gif", "--fps", "4")
     assert done.returncode == 0, done.stderr
@@ -82,11 +82,11 @@ def test_simulate_from_a_stream_matches_the_file(files, kgp, monkeypatch, tmp_pa
     trajectory, contacts, re-plans)."""
     import io
 
-    from kgp.formats import STREAM_FIELDS
+    from kgp.files.formats import STREAM_FIELDS
     from kgp.human import read_motion_csv
 
     common = ("simulate", "-w", files / "crossing.yaml", "--start", q(START), "--goal", q(GOAL), "--model",
-              files / "tiny.pt", "--time-limit", "3", "--timed", "--replan-time", "2")
+              files / "tiny.pt", "--episode-time", "3", "--timed", "--replan-time", "2")
     from_file = kgp(*common, "--human", files / "motion.csv", "--out", tmp_path / "file.json")
     motion = read_motion_csv(files / "motion.csv")
     lines = [json.dumps(dict(zip(STREAM_FIELDS, [t, *pose.ravel().tolist()]))) for t, pose in zip(motion.times, motion.joints)]
@@ -101,7 +101,7 @@ def test_simulate_from_a_stream_matches_the_file(files, kgp, monkeypatch, tmp_pa
         assert [r["success"] for r in document["replans"]] == [r["success"] for r in documents[0]["replans"]]
     assert documents[0]["contacts"] == 0 and documents[0]["replans"]
     bad = kgp(*common, "--human", files / "motion.csv", "--stream", "-")
-    assert bad.returncode == 2 and "--human" in bad.stderr
+    assert bad.returncode == 2 and "--motion" in bad.stderr
     monkeypatch.setattr("sys.stdin", io.StringIO('{"t": 0}\n'))
     broken = kgp(*common, "--stream", "-")
     assert broken.returncode == 2 and "line 1" in broken.stderr and "Traceback" not in broken.stderr

@@ -33,19 +33,19 @@ from typing import Any
 
 import numpy as np
 
-from kgp._io import atomic_write_text
 from kgp.bench.problems import ROADMAP_NODES
 from kgp.bench.report import _markdown, _num, _stats, write_csv
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import seed_ompl
 from kgp.errors import InputError
-from kgp.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
+from kgp.files.atomic import atomic_write_text
+from kgp.files.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
 from kgp.human import HumanMotion
 from kgp.planner.queries import random_query
 from kgp.planner.registry import make_planner
-from kgp.planning.ompl import seed_ompl
-from kgp.reachability import Roadmap, RoadmapConfig
+from kgp.sampling.reachability import Roadmap, RoadmapConfig
 from kgp.simulate.episode import EpisodeResult, SimulationConfig, simulate
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 #: The paper's simulated success rate of KG-Planner with re-planning (section V-B).
 PAPER_DYNAMIC_SUCCESS = 0.794
@@ -164,14 +164,14 @@ def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: Epi
 def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[DynamicEpisode], rows: list[DynamicRow],
                 config: SimulationConfig, model=None, seed: int = 0,
                 on_result: Callable[[dict[str, Any]], None] | None = None,
-                checker: str = "fast") -> tuple[list[dict], list[dict]]:
-    """Run every row on every episode, sequentially, with the ``checker`` backend; returns (run records, re-plan records)."""
+                backend: str = "fast") -> tuple[list[dict], list[dict]]:
+    """Run every row on every episode, sequentially, with the ``backend``; returns (run records, re-plan records)."""
     if workspace.human is None:
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
     if any(r.needs_model for r in rows) and model is None:
         raise InputError("the neural rows need a model (--model)")
     runs, calls = [], []
-    with CollisionChecker(workspace, backend=checker) as checking:
+    with CollisionChecker(workspace, backend=backend) as checking:
         for row in rows:
             planner = make_planner(row.planner, model=model)
             row_config = replace(config, replan=row.replan)
@@ -199,7 +199,7 @@ def _warm_up(checker: CollisionChecker, motion: HumanMotion, episode: DynamicEpi
     from kgp.planner.warm import warm_up
 
     warm_up(checker, model)
-    simulate(checker, motion, episode.start, episode.goal, planner, replace(config, time_limit_s=min(2.0, config.time_limit_s)),
+    simulate(checker, motion, episode.start, episode.goal, planner, replace(config, episode_time_s=min(2.0, config.episode_time_s)),
              t0=episode.t0, seed=episode.seed)
 
 
@@ -281,7 +281,7 @@ def summary_markdown(summary: dict[str, Any], meta: dict[str, Any]) -> str:
         f"{meta.get('motion', '?')}; seed {meta.get('seed')}; control at {config.get('rate_hz')} Hz, "
         + (f"timed trajectories (UR5e limits x {config.get('velocity_scale')} / {config.get('acceleration_scale')}, "
            f"retreat {config.get('retreat_rad')} rad)" if config.get("timed") else f"joint speed <= {config.get('speed_rad_s')} rad/s")
-        + f", look-ahead {config.get('lookahead_s')} s, time limit {config.get('time_limit_s')} s, "
+        + f", look-ahead {config.get('lookahead_s')} s, episode time {config.get('episode_time_s', config.get('time_limit_s'))} s, "
         f"re-plan budget {config.get('replan_time_s')} s; prediction {config.get('prediction', 'known')}"
         + (f" (body {config.get('body_speed_m_s')} m/s, hand {config.get('hand_speed_m_s')} m/s, sensing noise "
            f"{config.get('sensing_noise_m')} m, latency {config.get('sensing_latency_s')} s)"

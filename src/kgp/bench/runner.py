@@ -29,17 +29,17 @@ from typing import Any
 
 import numpy as np
 
-from kgp._json import json_number
 from kgp.bench.problems import BenchProblem, ProblemSet
 from kgp.bench.protocol import Row, run_row
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import plan_ompl, seed_ompl
 from kgp.errors import FormatError, InputError, SettingsMismatchError
-from kgp.formats import BENCH_JOURNAL_FORMAT
+from kgp.files.formats import BENCH_JOURNAL_FORMAT
+from kgp.files.json_values import json_number
 from kgp.parallel.journal import JournalWriter, read_lines
 from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import open_workers, run_all
-from kgp.planning.ompl import plan_ompl, seed_ompl
-from kgp.workspace import Workspace
+from kgp.world.workspace import Workspace
 
 log = logging.getLogger(__name__)
 
@@ -60,8 +60,9 @@ class BenchSettings:
         reference_time_s: RRT* time [s] for the reference where neither kg-b nor the oracle has a cost.
         source: where the problems came from.
         model: the model's path (or a stand-in's name), recorded for provenance.
-        checker: the collision checker backend of every planner and of validation (``fast`` or
-            ``pybullet``); a journal without it was written before there was a choice, with pybullet.
+        backend: the collision checker backend of every planner and of validation (``fast`` or
+            ``pybullet``); a journal written before the rename has it as ``checker``, one without
+            either was written before there was a choice, with pybullet.
         motion_check: ``sampled`` or ``certified`` motion checks; a journal without it was sampled.
     """
 
@@ -72,7 +73,7 @@ class BenchSettings:
     reference_time_s: float = 8.0
     source: str = ""
     model: str = ""
-    checker: str = "fast"
+    backend: str = "fast"
     motion_check: str = "sampled"
 
     def __post_init__(self) -> None:
@@ -94,7 +95,8 @@ class BenchSettings:
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> BenchSettings:
         values = {k: (tuple(v) if k == "rows" else v) for k, v in data.items()}
-        values.setdefault("checker", "pybullet")  # written before the fast backend existed
+        old = values.pop("checker", "pybullet")  # the old name; absent: written before the fast backend existed
+        values.setdefault("backend", old)
         values.setdefault("motion_check", "sampled")  # written before certified motion checks existed
         return cls(**values)
 
@@ -108,7 +110,7 @@ class BenchSettings:
 
 @dataclass(frozen=True)
 class ProblemOutcome:
-    """A finished problem: one dict per row (keys: :data:`kgp.formats.BENCH_RUN_COLUMNS`), and its wall time [s]."""
+    """A finished problem: one dict per row (keys: :data:`kgp.files.formats.BENCH_RUN_COLUMNS`), and its wall time [s]."""
 
     workspace: str
     problem: int
@@ -171,7 +173,7 @@ def bench_problem(problem: BenchProblem, checker: CollisionChecker, settings: Be
 def run_payload(workspaces: dict[str, Workspace], settings: BenchSettings, model_source) -> WorkerPayload:
     """The benchmark's :class:`~kgp.parallel.payload.WorkerPayload`: the workspaces by name, the settings, the
     model (a checkpoint path or the network itself)."""
-    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.checker, settings.motion_check),
+    return WorkerPayload(dict(workspaces), settings, Checking(settings.resolution_rad, settings.backend, settings.motion_check),
                          model=model_source)
 
 

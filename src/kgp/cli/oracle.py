@@ -10,7 +10,7 @@ import numpy as np
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from kgp.cli._common import Checker, Jobs, MotionCheck, Queries, Seed, console, err_console
+from kgp.cli._common import Backend, Jobs, MotionCheck, Queries, Seed, console, err_console
 from kgp.cli._tables import Rows, key_values, print_rows
 
 #: Default budget per problem [s] of a fixed-budget run (``--converge off``, or a planner that is not anytime);
@@ -64,15 +64,17 @@ def oracle(
     allow_trivial: Annotated[bool, typer.Option("--allow-trivial", help="Keep pairs whose straight motion is already valid.")] = False,
     jobs: Jobs = 0,
     ray: Annotated[str | None, typer.Option("--ray", help="Run as Ray tasks on this cluster: 'auto' or HOST:PORT (pip install 'kgp\\[ray]').")] = None,
-    human: Annotated[
+    motion_csv: Annotated[
         Path | None,
         typer.Option(
+            "--motion",
             "--human",
-            help="Worker's motion CSV (kgp human new): each problem sees the arm at a seeded time of it, as an obstacle.",
+            help="Worker's motion CSV (kgp human new): each problem sees the arm at a seeded time of it, as an obstacle "
+                 "(--human: its old name, kept).",
         ),
     ] = None,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     motion_check: MotionCheck = "sampled",
     queries: Queries = "uniform",
 ) -> None:
@@ -80,11 +82,11 @@ def oracle(
     if ctx.invoked_subcommand is not None:
         return
     from kgp.collision import check_motion_check
+    from kgp.contract.convergence import parse_convergence
+    from kgp.contract.ompl import get_planner
     from kgp.errors import InputError
     from kgp.oracle.dataset import OracleSettings
     from kgp.oracle.run import resolve_workspaces, run_oracle
-    from kgp.planning.convergence import parse_convergence
-    from kgp.planning.ompl import get_planner
 
     spec = get_planner(planner)
     if converge is None:
@@ -92,12 +94,12 @@ def oracle(
     if time_limit is None:
         time_limit = DEFAULT_TIME_S if parse_convergence(converge) is None else DEFAULT_CONVERGE_TIME_S
     motion = None
-    if human is not None:
+    if motion_csv is not None:
         from kgp.human import read_motion_csv
         from kgp.oracle.human import OracleMotion
 
-        motion = OracleMotion(read_motion_csv(human), source=human.as_posix())
-    motion_check = check_motion_check(motion_check, checker)
+        motion = OracleMotion(read_motion_csv(motion_csv), source=motion_csv.as_posix())
+    motion_check = check_motion_check(motion_check, backend)
     parse_convergence(converge)  # a bad rule is refused before any workspace is read, as the settings would
     chosen = resolve_workspaces(workspaces)
     robots = sorted({w.robot for w in chosen})
@@ -105,7 +107,7 @@ def oracle(
         raise InputError(f"the workspaces are for robots {', '.join(robots)}; one dataset holds one robot's problems")
     settings = OracleSettings(
         planner=planner, time_limit_s=float(time_limit), simplify=not no_simplify, seed=seed, allow_trivial=allow_trivial,
-        checker=checker, motion_check=motion_check, converge=converge, queries=queries, robot=robots[0],
+        backend=backend, motion_check=motion_check, converge=converge, queries=queries, robot=robots[0],
     )
     counts = {"solved": 0, "failed": 0}
     # The bar starts once the file is opened and its settings checked, so an error stays one line.
@@ -124,7 +126,7 @@ def oracle(
         progress.update(bar, advance=1, solved=counts["solved"], failed=counts["failed"], rate=f"{rate:.2f} problems/s")
 
     try:
-        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result, human=motion)
+        summary = run_oracle(out, chosen, per, settings, jobs=jobs, ray_address=ray, on_start=on_start, on_result=on_result, motion=motion)
     except KeyboardInterrupt:
         progress.stop()
         err_console.print(f"kgp: interrupted; every finished problem is saved in {out}: rerun the same command to resume", soft_wrap=True)
@@ -183,7 +185,7 @@ def info(path: Annotated[Path, typer.Argument(help="An oracle HDF5 dataset.")]) 
     console.print(
         f"{path}: {data.attrs.get('format')}, planner {s.planner}, {s.time_limit_s:g} s, "
         f"{'fixed budget (converge off)' if s.convergence is None else f'converge {s.converge}'}, "
-        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, checker {s.checker}, "
+        f"simplify {'on' if s.simplify else 'off'}, seed {s.seed}, resolution {s.resolution_rad:g} rad, backend {s.backend}, "
         f"{'trivial pairs kept' if s.allow_trivial else 'trivial pairs rejected'}, queries {s.queries}, created {data.attrs.get('created_utc')}"
     )
     table = Rows("problems", ("workspace", "train", "test", "solved", "success", "cost ee \\[m]", "time \\[s]"))

@@ -8,7 +8,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from kgp.cli._common import Checker, Force, Jobs, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
+from kgp.cli._common import Backend, Force, Jobs, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
@@ -33,7 +33,7 @@ def plan(
     trajectory: Annotated[Path | None, typer.Option("--trajectory", help="Also time the path (UR5e limits, 500 Hz) and write it here: .csv, .json or .script (see kgp trajectory).")] = None,
     trajectory_format: Annotated[str | None, typer.Option("--trajectory-format", help="csv, json or urscript (default: from the --trajectory suffix).")] = None,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     motion_check: MotionCheck = "sampled",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal (and --queries) are in degrees.")] = False,
     queries: Annotated[Path | None, typer.Option("--queries", help="A CSV of queries (start_q1..start_q6,goal_q1..goal_q6 [rad]) planned on all cores into --out, one JSON line per query (kgp-plans/1); a stopped run resumes.")] = None,
@@ -44,7 +44,7 @@ def plan(
     from kgp.collision import CollisionChecker
     from kgp.planner.models import resolve_model
     from kgp.planner.registry import make_planner, needs_model
-    from kgp.workspace import load_workspace
+    from kgp.world.workspace import load_workspace
 
     if queries is not None:
         from kgp.cli.plan_queries import plan_queries
@@ -52,7 +52,7 @@ def plan(
         others = {"--problem": problem is not None, "--start": start != "random", "--goal": goal != "random",
                   "--start-pose": start_pose is not None, "--goal-pose": goal_pose is not None, "--render": render is not None,
                   "--view": view, "--trajectory": trajectory is not None}
-        return plan_queries(queries, workspace, out, planner or "kg-b-fast", model, time_limit, seed, checker, motion_check,
+        return plan_queries(queries, workspace, out, planner or "kg-b-fast", model, time_limit, seed, backend, motion_check,
                             degrees, jobs, force, others)
 
     planner = planner or "kg-b"
@@ -66,7 +66,7 @@ def plan(
         trajectory_format = format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
     network = resolve_model(model, scene.robot) if needs_model(planner) else None
     chosen = make_planner(planner, model=network)
-    with CollisionChecker(scene, backend=checker, motion_check=motion_check) as checker:
+    with CollisionChecker(scene, backend=backend, motion_check=motion_check) as checker:
         from kgp.planner.warm import warm_up
 
         warm_up(checker, network)  # the first query's time limit is not spent loading kernels
@@ -106,7 +106,7 @@ def plan(
 
 def _looks(render_view: str, render_size: str, view: bool, port: int) -> tuple[str, tuple[int, int]]:
     """The GIF's view and size, checked before planning; with ``view``, the viewer's port is refused now if taken."""
-    from kgp.camera import check_view, parse_size
+    from kgp.pictures.camera import check_view, parse_size
 
     look = (check_view(render_view, "--render-view"), parse_size(render_size, "--render-size"))
     if view:
@@ -131,7 +131,7 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
     """The path JSON (always), the trajectory and the GIF (of a solved plan), all or none: each is written
     to a temporary file first and renamed over its output only once every one is written. The path JSON
     names ``workspace_file`` (the workspace YAML), so ``kgp trajectory`` re-checks it there."""
-    from kgp._io import staged_outputs
+    from kgp.files.atomic import staged_outputs
     from kgp.planner.pathfile import write_path
 
     wanted = {"out": out, **({"trajectory": trajectory, "render": render} if result.success else {})}
@@ -149,7 +149,7 @@ def _write_outputs(result, scene, planner: str, query: tuple, out: Path | None, 
             timing, _ = timed(result.waypoints, staged["trajectory"], get_robot(scene.robot), trajectory_format,  # settle() checked it
                               source={"workspace": scene.name, "planner": planner}, checked=Checked(scene.robot, scene.name))
         if "render" in staged:
-            from kgp.render import render_path
+            from kgp.pictures.render import render_path
 
             render_path(scene, result.waypoints, staged["render"], width=look[1][0], height=look[1][1], view=look[0])
     for key, path in wanted.items():
@@ -176,7 +176,7 @@ def _problem(path: Path | None, workspace: Path | None, start: str, goal: str, s
              if value is not None] + [name for name, value in (("--start", start), ("--goal", goal)) if value != "random"]
     if given:
         raise InputError(f"--problem gives the workspace, start and goal; drop {', '.join(given)}")
-    from kgp.problem import load_problem
+    from kgp.world.problem import load_problem
 
     return load_problem(path)
 

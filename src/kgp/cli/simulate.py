@@ -8,16 +8,16 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from kgp._io import staged_outputs
-from kgp.cli._common import Checker, Force, ModelPath, Seed, check_outputs, console, query
+from kgp.cli._common import Backend, Force, ModelPath, Seed, check_outputs, console, query
 from kgp.cli._tables import key_values, print_rows
+from kgp.files.atomic import staged_outputs
 from kgp.planner.catalog import help_list
 
-HumanOption = Annotated[Path | None, typer.Option("--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion).")]
+MotionOption = Annotated[Path | None, typer.Option("--motion", "--human", help="Motion CSV of the worker's arm (default: the workspace's human.motion; --human: its old name, kept).")]
 Rate = Annotated[float, typer.Option("--rate", min=1.0, max=1000.0, help="Control rate [Hz].")]
 Speed = Annotated[float, typer.Option("--speed", min=0.001, max=10.0, help="Largest joint speed [rad/s].")]
 Lookahead = Annotated[float | None, typer.Option("--lookahead", min=0.0, max=10.0, help="Look-ahead of the collision check [s] (default 0.5; with --timed 1.0).")]
-TimeLimit = Annotated[float, typer.Option("--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s].")]
+EpisodeTime = Annotated[float, typer.Option("--episode-time", "--time-limit", min=0.001, max=3600.0, help="Simulated time to reach the goal [s] (--time-limit: its old name, kept).")]
 ReplanTime = Annotated[float | None, typer.Option("--replan-time", min=0.001, max=600.0, help="Wall-clock budget of each re-plan [s] (default 0.04; with --timed 0.02).")]
 Rejoin = Annotated[bool, typer.Option("--rejoin/--no-rejoin", help="Re-plan locally first, to the path past the blocked stretch; then to the goal.")]
 PredictionOption = Annotated[str, typer.Option("--prediction", help="With --timed, what the robot knows of the arm: known (its motion, the future included) or bounded (the sensed pose, and where it can reach at --body-speed / --hand-speed).")]
@@ -47,8 +47,8 @@ def _streamed(stream: Path, wait: float):
 
 def simulate(
     workspace: Annotated[Path, typer.Option("--workspace", "-w", help="Workspace YAML (its human: section gives the arm; else the default worker).")],
-    human: HumanOption = None,
-    stream: Annotated[Path | None, typer.Option("--stream", help="The arm as a sensor streams it, instead of --human: a motion CSV tailed as it grows, or - for JSON lines on standard input (docs/formats.md).")] = None,
+    motion_csv: MotionOption = None,
+    stream: Annotated[Path | None, typer.Option("--stream", help="The arm as a sensor streams it, instead of --motion: a motion CSV tailed as it grows, or - for JSON lines on standard input (docs/formats.md).")] = None,
     stream_wait: Annotated[float, typer.Option("--stream-wait", min=0.0, max=3600.0, help="--stream CSV: the stream ends when the file has not grown for this long [s].")] = 1.0,
     start: Annotated[str, typer.Option("--start", help="q1,...,q6 [rad], or 'random'.")] = "random",
     goal: Annotated[str, typer.Option("--goal", help="q1,...,q6 [rad], or 'random'.")] = "random",
@@ -59,7 +59,7 @@ def simulate(
     rate: Rate = 30.0,
     speed: Speed = 1.0,
     lookahead: Lookahead = None,
-    time_limit: TimeLimit = 30.0,
+    episode_time: EpisodeTime = 30.0,
     replan_time: ReplanTime = None,
     rejoin: Rejoin = True,
     timed: Annotated[bool, typer.Option("--timed", help="Follow the timed trajectory (UR5e limits pi rad/s, 5 rad/s^2; stops at waypoints; brakes before re-plans) instead of --speed.")] = False,
@@ -72,7 +72,7 @@ def simulate(
     render: Annotated[Path | None, typer.Option("--render", help="Write a GIF of the episode here.")] = None,
     fps: Annotated[float, typer.Option("--fps", min=1.0, max=60.0, help="GIF frames per second of simulated time.")] = 10.0,
     seed: Seed = 0,
-    checker: Checker = "fast",
+    backend: Backend = "fast",
     degrees: Annotated[bool, typer.Option("--degrees", help="--start/--goal are in degrees.")] = False,
     force: Force = False,
 ) -> None:
@@ -88,21 +88,21 @@ def simulate(
     from kgp.simulate.config import execution_defaults
     from kgp.simulate.episodefile import write_episode
 
-    if stream is not None and human is not None:
-        raise InputError("give the arm's motion once: --human FILE or --stream FILE|-")
+    if stream is not None and motion_csv is not None:
+        raise InputError("give the arm's motion once: --motion FILE or --stream FILE|-")
     check_outputs({"--out": out, "--render": render}, force)  # before any work
     lookahead, replan_time = execution_defaults(timed, lookahead, replan_time)
-    config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, time_limit_s=time_limit,
+    config = SimulationConfig(rate_hz=rate, speed_rad_s=speed, lookahead_s=lookahead, episode_time_s=episode_time,
                               replan_time_s=replan_time, replan=not no_replan, rejoin=rejoin, timed=timed,
                               **prediction_settings(prediction, body_speed, hand_speed, sensing_noise, sensing_latency))
     if stream is None:
-        scene, motion, motion_path = load_scene_with_arm(workspace, human)
+        scene, motion, motion_path = load_scene_with_arm(workspace, motion_csv)
     else:
         scene = with_arm(workspace)
         motion, motion_path = _streamed(stream, stream_wait)
     network = resolve_model(model, scene.robot) if needs_model(planner) else None
     chosen = make_planner(planner, model=network)
-    with CollisionChecker(scene, backend=checker) as checker:
+    with CollisionChecker(scene, backend=backend) as checker:
         q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
     latencies = result.replan_latencies_s

@@ -14,14 +14,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.ompl import plan_ompl, seed_ompl
 from kgp.dagger.rollout import STREAM, Visit, choose_states, label_seed, roll_out, status_text
 from kgp.dagger.settings import RoundSettings
 from kgp.errors import SettingsMismatchError
-from kgp.metrics import ee_path_length, joint_path_length
 from kgp.oracle.dataset import OracleDataset, OracleRecord
 from kgp.parallel.payload import Checking, WorkerPayload
 from kgp.parallel.pool import open_workers, run_all
-from kgp.planning.ompl import plan_ompl, seed_ompl
+from kgp.robot.metrics import ee_path_length, joint_path_length
 
 #: This worker process's round: its payload and planner (:func:`setup_worker`).
 _worker: dict = {}
@@ -56,7 +56,7 @@ class Outcome:
 def round_payload(source: OracleDataset, settings: RoundSettings, model_path: str) -> WorkerPayload:
     """A round's :class:`~kgp.parallel.payload.WorkerPayload`: the input's workspaces, the round's settings, the
     input's joint resolution [rad] and motion check (labels are checked as the input's paths were), the model file."""
-    checking = Checking(source.settings.resolution_rad, settings.checker, source.settings.motion_check)
+    checking = Checking(source.settings.resolution_rad, settings.backend, source.settings.motion_check)
     return WorkerPayload(dict(source.workspaces), settings, checking, model=model_path)
 
 

@@ -8,7 +8,7 @@ goal-joint node what the robot's geometry knows about its own link at that confi
 guess), computed from the same obstacle corners the graph holds:
 
 * channel 0, ``w``: the link's proximity, ``clamp(1 - c / NEAR_RANGE, 0, 1.5)``, ``c`` the least clearance [m] of
-  the link's collision spheres (:mod:`kgp.clearance`) to any obstacle (negative inside one): 0 beyond
+  the link's collision spheres (:mod:`kgp.learning.clearance`) to any obstacle (negative inside one): 0 beyond
   :data:`NEAR_RANGE`, 1 at contact;
 * channels 1-3: ``w`` times the unit vector (world frame) along which that clearance grows fastest at the nearest
   sphere (away from the obstacle);
@@ -17,7 +17,7 @@ guess), computed from the same obstacle corners the graph holds:
   from their obstacles [m/rad], weighted by their proximity.
 
 Obstacles are read as the oriented boxes their 8 corners span (a cylinder or ball as its bounding box, as the
-graph's corners stand for it: :data:`kgp.obstacles.ROUND_CORNERS`), so training and planning see the same
+graph's corners stand for it: :data:`kgp.world.obstacles.ROUND_CORNERS`), so training and planning see the same
 geometry from the same input. Padded obstacle slots (``mask`` False) are far away.
 """
 
@@ -29,8 +29,8 @@ import numpy as np
 import torch
 from numba import njit
 
-from kgp.clearance import chain_frames, sphere_model
-from kgp.graph import JOINTS
+from kgp.learning.clearance import chain_frames, sphere_model
+from kgp.learning.graph import JOINTS
 
 #: Clearance [m] beyond which a link's proximity is 0.
 NEAR_RANGE = 0.3
@@ -42,7 +42,7 @@ _MOST = 1.5
 
 def boxes_from_corners(corners: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(centre (..., K, 3), rotation (..., K, 3, 3) box to world, half extents (..., K, 3)) of the boxes whose
-    corners (..., K, 8, 3) are in :meth:`kgp.obstacles.Box.corners`' order (x slowest, z fastest)."""
+    corners (..., K, 8, 3) are in :meth:`kgp.world.obstacles.Box.corners`' order (x slowest, z fastest)."""
     centre = corners.mean(dim=-2)
     axes = torch.stack([corners[..., 4, :] - corners[..., 0, :], corners[..., 2, :] - corners[..., 0, :],
                         corners[..., 1, :] - corners[..., 0, :]], dim=-1) / 2  # columns: half axes

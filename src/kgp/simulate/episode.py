@@ -35,7 +35,7 @@ Planning takes no simulated time: the loop is deterministic given its seed,
 whatever the machine; the wall-clock latency of every planner call is
 recorded instead, to check it against the control period.
 
-Success: the goal is reached, exactly, with no contact, within ``time_limit_s``.
+Success: the goal is reached, exactly, with no contact, within ``episode_time_s``.
 """
 
 
@@ -47,10 +47,10 @@ import time
 import numpy as np
 
 from kgp.collision import CollisionChecker
+from kgp.contract.result import Planner
 from kgp.errors import InputError
 from kgp.human.motion import HumanMotion
-from kgp.metrics import ee_path_length, joint_path_length
-from kgp.planning.result import Planner
+from kgp.robot.metrics import ee_path_length, joint_path_length
 from kgp.simulate.config import SimulationConfig
 from kgp.simulate.path import advance, sample_along
 from kgp.simulate.result import COLLISION, PLAN_FAILED, REACHED, STATUSES, TIMEOUT, EpisodeResult, Replan, verdict
@@ -102,7 +102,7 @@ def _run(scene: ArmScene, start: np.ndarray, goal: np.ndarray, planner: Planner,
         )
 
     path, plan_id = start[None], 0  # no plan yet: hold at the start
-    ticks = max(1, math.ceil(config.time_limit_s / dt - 1e-9))
+    ticks = max(1, math.ceil(config.episode_time_s / dt - 1e-9))
     step = config.speed_rad_s * dt
     for tick in range(1, ticks + 1):
         t = t0 + (tick - 1) * dt

@@ -205,7 +205,7 @@ class _TimedRun:
         return float(self.separation.to_poses(states, self.truth.motion.at(times)).min())
 
     def result(self, status: str, reason: str, reached_s: float = math.nan):
-        from kgp.metrics import ee_path_length, joint_path_length
+        from kgp.robot.metrics import ee_path_length, joint_path_length
         from kgp.simulate.result import EpisodeResult
 
         executed, checker = np.asarray(self.states), self.truth.checker
@@ -228,7 +228,7 @@ class _TimedRun:
         from kgp.simulate.scene import initial_plan
 
         config = self.config
-        ticks = max(1, math.ceil(config.time_limit_s / config.dt - 1e-9))
+        ticks = max(1, math.ceil(config.episode_time_s / config.dt - 1e-9))
         for tick in range(1, ticks + 1):
             t = self.t0 + (tick - 1) * config.dt
             self.scene.observe(t)

@@ -2,7 +2,7 @@
 
 A resumed run restores the model, the optimizer and both random streams, so it ends bit
 for bit where an uninterrupted run would. Every epoch writes ``last.pt`` (and ``best.pt``
-on a validation improvement) atomically; the keys are :data:`kgp.formats.CHECKPOINT_KEYS`.
+on a validation improvement) atomically; the keys are :data:`kgp.files.formats.CHECKPOINT_KEYS`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from kgp.errors import InputError, SettingsMismatchError
-from kgp.graph import FEATURES
+from kgp.learning.graph import FEATURES
 from kgp.model import KGNet, ModelConfig, load_checkpoint, save_checkpoint, sha256_file
 from kgp.train.config import RESUME_KEYS, TrainConfig
 from kgp.train.runlog import BEST, LAST, LOG_CSV, LOSS_PNG, EpochRecord
@@ -56,7 +56,7 @@ def starting_point(run_dir: Path, model_config: ModelConfig, config: TrainConfig
         if resume:
             raise InputError("--init starts a run from another checkpoint; --resume continues this run's own: pass one")
         start_from = _widened(load_checkpoint(init, robot=robot), model_config)
-        model_config = ModelConfig.from_dict(start_from["config"])
+        model_config = ModelConfig.from_dict({"robot": start_from["robot"], **start_from["config"]})
     held = [name for name in (LAST, BEST, LOG_CSV, LOSS_PNG) if (run_dir / name).exists()]
     if not resume and not force and held:  # best.pt or a log without last.pt is still someone's run
         raise InputError(f"{run_dir / held[0]} exists; pass --resume to continue that run or --force to start afresh")
@@ -75,7 +75,7 @@ def starting_point(run_dir: Path, model_config: ModelConfig, config: TrainConfig
                 f"{run_dir / LAST} was trained with {key} {getattr(saved, key)!r}, not {getattr(config, key)!r}; "
                 "resume with the run's settings (only --epochs and --device may change)"
             )
-    return Start(ModelConfig.from_dict(checkpoint["config"]), resumed=checkpoint, origin=checkpoint.get("init"))
+    return Start(ModelConfig.from_dict({"robot": checkpoint["robot"], **checkpoint["config"]}), resumed=checkpoint, origin=checkpoint.get("init"))
 
 
 def _widened(checkpoint: dict[str, Any], requested: ModelConfig) -> dict[str, Any]:
