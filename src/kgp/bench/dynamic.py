@@ -164,8 +164,10 @@ def record(row: DynamicRow, workspace: str, episode: DynamicEpisode, result: Epi
 def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[DynamicEpisode], rows: list[DynamicRow],
                 config: SimulationConfig, model=None, seed: int = 0,
                 on_result: Callable[[dict[str, Any]], None] | None = None,
-                checker: str = "fast") -> tuple[list[dict], list[dict]]:
-    """Run every row on every episode, sequentially, with the ``checker`` backend; returns (run records, re-plan records)."""
+                checker: str = "fast", on_episode: Callable[[dict[str, Any], EpisodeResult], None] | None = None,
+                ) -> tuple[list[dict], list[dict]]:
+    """Run every row on every episode, sequentially, with the ``checker`` backend; returns (run records, re-plan records).
+    ``on_result`` gets each run record, ``on_episode`` the record and the episode's result."""
     if workspace.human is None:
         raise InputError(f"{workspace.name} has no human section; the dynamic benchmark needs the worker's arm")
     if any(r.needs_model for r in rows) and model is None:
@@ -187,6 +189,8 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
                            "success": r.success, "scope": r.scope} for r in result.replans]
                 if on_result is not None:
                     on_result(runs[-1])
+                if on_episode is not None:
+                    on_episode(runs[-1], result)
     return runs, calls
 
 
