@@ -138,6 +138,15 @@ class BoundedPrediction:
         hits = np.flatnonzero(reached)
         return int(hits[0]) if len(hits) else None
 
+    def restart_slack(self, states: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """How far [m] each of ``states`` (M, 6) is beyond the restart distance of the heading at its time
+        (M,): the least over the arm's capsules of the distance less ``v_h (L + 3 dt) + e_h``, the reach of
+        the capsule over a step from rest, its stop and a tick at rest; (M,). Where it is <= 0 a robot at rest
+        there with the arm there cannot move (:mod:`kgp.simulate.escape`)."""
+        reach = self.speeds * (self.config.sensing_latency_s + 3 * self.config.dt) + self.margins
+        apart = self.separation.to_poses(states, self.motion.at(np.asarray(times, dtype=float)))
+        return (apart - reach[None]).min(axis=1)
+
     def speed_scale(self, q: np.ndarray, limits, dt: float) -> float:
         """Fraction of the velocity limit for a motion timed from rest at ``q`` (6,), within
         [:data:`SLOWEST_SCALE`, 1]: speed and separation monitoring's speed reduction, so that near the arm

@@ -180,6 +180,7 @@ class _TimedRun:
     """One timed episode: the robot's motion, what it did tick by tick, and the decisions of each tick."""
 
     def __init__(self, scene, start: np.ndarray, goal: np.ndarray, planner, config, t0: float, seed: int) -> None:
+        from kgp.simulate.escape import WayOutLedger
         from kgp.simulate.prediction import make_prediction
         from kgp.simulate.separation import Separation
 
@@ -196,6 +197,7 @@ class _TimedRun:
         self.contact = [scene.first_blocked(start[None], np.array([t0])) is not None]  # the truth
         self.replans: list = []
         self.retreats: list[float] = []
+        self.ledger, self.escaping = WayOutLedger(), None  # ways out counted once left along (escape.py)
         self.initial_s = math.nan
 
     def _separation(self, states: np.ndarray, times: np.ndarray) -> float:
@@ -224,6 +226,7 @@ class _TimedRun:
         return self.k == len(self.motion) - 1 and np.array_equal(self.motion.positions[-1], self.goal)
 
     def run(self):
+        from kgp.simulate.escape import leave_before_trap
         from kgp.simulate.result import PLAN_FAILED, verdict
         from kgp.simulate.scene import initial_plan
 
@@ -244,10 +247,14 @@ class _TimedRun:
             if config.replan and planned:
                 if not self.at_goal():
                     self._react(t)
+                    leave_before_trap(self, t)
                 self._keep_a_way_to_stop(t)
             self._step(t)
+            self.ledger.settle(self)
             if planned and self.at_goal():
+                self.ledger.settle(self, final=True)
                 return verdict(self.result, self.contact, self.initial_s, config, reached_s=tick * config.dt)
+        self.ledger.settle(self, final=True)
         return verdict(self.result, self.contact, self.initial_s, config)
 
     def _timed(self, path: np.ndarray) -> Motion:
@@ -321,6 +328,8 @@ class _TimedRun:
                 self.motion, self.k, self.hold_at = planned, 0, len(planned) - 1
                 self.plan_id += 1
                 self.retreats.append(t)
+                self.escaping = planned
+                self.ledger.taken(len(self.replans) - 1, planned, stop_at, t)
                 return
             way_back = back_along(self.trail + [self.motion.positions[self.k]], stop.positions[-1],
                                   self.config.retreat_rad)
@@ -339,6 +348,7 @@ class _TimedRun:
         if back:
             self.plan_id += 1
             self.retreats.append(t)
+            self.ledger.taken(None, chosen, stop_at, t)
 
     def _end(self) -> int:
         return len(self.motion) - 1 if self.hold_at is None else self.hold_at

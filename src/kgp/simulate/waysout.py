@@ -30,7 +30,7 @@ def joint_moves(run, stop) -> list:
     return [stop.then(run._timed(np.stack([q, target]))) for target in targets[clear]]
 
 
-def _candidates(run, q: np.ndarray) -> np.ndarray:
+def candidates(run, q: np.ndarray) -> np.ndarray:
     """Seeded configurations within ``2 retreat_rad`` of ``q`` per joint, clear of the boxes; (N, 6)."""
     static = run.truth.checker.with_human(None)
     robot = static.robot
@@ -91,7 +91,7 @@ def planned_way_out(run, stop, t: float):
     q = stop.positions[-1]
     t_rest = t + (len(stop) - 1) / timed.rate
     static = run.truth.checker.with_human(None)
-    targets = _candidates(run, q)
+    targets = candidates(run, q)
     chosen = None
     if len(targets) and run.separation is not None:
         straight = static.is_motion_valid_batch(np.repeat(q[None], len(targets), axis=0), targets)
