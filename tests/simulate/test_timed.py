@@ -156,3 +156,19 @@ def test_with_the_braking_rule_no_contact_happens_while_the_robot_moves(checker,
         # its stand-in plans the straight swing, so the blind robot meets the hand while moving; an
         # RRTConnect path may go round the hand's way in by chance
         assert moving_blind > 0
+
+
+def test_the_look_ahead_picks_states_one_resolution_apart(rng):
+    """Seeded random walks: the first and last states are picked, each picked state is at least the resolution
+    (max-norm) from the one picked before it, and every state skipped is within it of the last one picked."""
+    from kgp.simulate.motion import resolution_picks
+
+    for n in (1, 2, 7, 400):
+        positions = np.cumsum(rng.normal(0, 0.006, (n, 6)) * (rng.random((n, 1)) < 0.7), axis=0)
+        picks = resolution_picks(positions, 0.01)
+        assert picks[0] == 0 and picks[-1] == n - 1 and np.all(np.diff(picks) > 0)
+        steps = np.abs(np.diff(positions[picks[:-1]], axis=0)).max(axis=1) if len(picks) > 2 else np.ones(1)
+        assert np.all(steps >= 0.01)
+        for i in np.setdiff1d(np.arange(n), picks):
+            last = picks[picks < i].max()
+            assert np.abs(positions[i] - positions[last]).max() < 0.01

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from kgp.trajectory import Limits, time_parameterise
 
@@ -118,3 +119,24 @@ def stopping_time(motion: Motion, k: int, limits: Limits) -> float:
     """Time [s] to brake to rest from sample ``k`` (0 at rest)."""
     v = np.abs(motion.velocities[k])
     return float(np.max(v / limits.acceleration_array))
+
+
+@njit(cache=True)
+def resolution_picks(positions: np.ndarray, resolution: float) -> np.ndarray:
+    """Indices of ``positions`` (N, 6) one checker ``resolution`` [rad] of max-norm travel apart: the first,
+    each one at least that far from the last kept, and the last (the look-ahead checks these)."""
+    n = positions.shape[0]
+    keep = np.empty(n, dtype=np.int64)
+    count, last = 0, 0
+    for i in range(n):
+        far = count == 0 or i == n - 1
+        if not far:
+            for j in range(positions.shape[1]):
+                if abs(positions[i, j] - positions[last, j]) >= resolution:
+                    far = True
+                    break
+        if far:
+            keep[count] = i
+            count += 1
+            last = i
+    return keep[:count]

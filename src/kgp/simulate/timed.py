@@ -40,7 +40,7 @@ import time
 
 import numpy as np
 
-from kgp.simulate.motion import SAMPLE_RATE_HZ, Motion, back_along, brake, stopping_time
+from kgp.simulate.motion import SAMPLE_RATE_HZ, Motion, back_along, brake, resolution_picks, stopping_time
 from kgp.trajectory import Limits, arrival_times
 
 
@@ -61,13 +61,7 @@ class TimedScene:
 
     def _checked(self, positions: np.ndarray) -> np.ndarray:
         """Indices of ``positions`` to check: one every checker resolution of travel, and the last."""
-        keep, last = [], None
-        resolution = self.scene.checker.resolution
-        for i, q in enumerate(positions):
-            if last is None or np.max(np.abs(q - last)) >= resolution or i == len(positions) - 1:
-                keep.append(i)
-                last = q
-        return np.asarray(keep, dtype=int)
+        return resolution_picks(np.ascontiguousarray(positions, dtype=float), float(self.scene.checker.resolution))
 
     def first_contact(self, motion: Motion, k: int, t: float, hold_at: int | None = None) -> float:
         """How long [s] after ``t`` the motion from sample ``k`` first meets the arm within the
