@@ -28,6 +28,8 @@ from kgp.simulate.motion import brake
 TRAP_MARGIN_M = 0.05
 #: How far ahead [s] of the stop the heading is asked whether the arm comes within the margin.
 TRAP_HORIZON_S = 0.3
+#: How much [m] the arm's heading must close in on the stop over the horizon for the robot to leave.
+CLOSING_M = 0.02
 #: Samples per second of the escape's ranking (coarse: the chosen move is checked at the full rate).
 RANKING_RATE_HZ = 30.0
 #: How many of the best-ranked escapes are timed and checked (timing one takes a few milliseconds).
@@ -51,7 +53,10 @@ def _trapped(run, t: float) -> tuple[bool, object]:
         return bool(slack.min() < TRAP_MARGIN_M), stop
     t_rest = t + (len(stop) - 1) / timed.rate
     times = t_rest + np.linspace(0.0, TRAP_HORIZON_S, 10)
-    return _slack_held(run, stop.positions[-1], times) < TRAP_MARGIN_M, stop
+    slack = run.scene.restart_slack(np.repeat(stop.positions[-1][None], len(times), axis=0), times)
+    # the arm closing in on the stop (a robot that itself nears a still arm is stopped by the braking rule, and
+    # the arm does not come at it)
+    return bool(slack.min() < TRAP_MARGIN_M and slack[-1] < slack[0] - CLOSING_M), stop
 
 
 def leave_before_trap(run, t: float) -> bool:
@@ -93,11 +98,15 @@ def _best_escape(run, stop, t: float):
         states = straight_positions(q, targets, limits.velocity_array * scale, limits.acceleration_array, after)
         slack = run.scene.restart_slack(states.reshape(-1, len(q)), np.tile(t_rest + after, len(targets)))
         slack = slack.reshape(len(targets), len(after))
-        # the robot must stay restartable all along (min), ranked by how far beyond it it ends up
+        # the robot must stay restartable all along (min), and how far beyond it it ends up counts; of those
+        # that end up twice the margin beyond it the shortest move is tried first (the least detour), then the rest
         score = np.where(slack.min(axis=1) > 0, slack[:, len(after) // 2:].min(axis=1), -np.inf)
         held = _slack_held(run, q, t_rest + after)
         static = run.truth.checker.with_human(None)
-        for i in np.argsort(-score, kind="stable")[:ESCAPES_TRIED]:
+        enough = score >= 2 * TRAP_MARGIN_M
+        detour = np.abs(targets - q).max(axis=1)
+        order = np.lexsort((np.where(enough, detour, -score), ~enough))
+        for i in order[:ESCAPES_TRIED]:
             if score[i] <= max(held, TRAP_MARGIN_M) or time.perf_counter() >= began + config.replan_time_s:
                 break
             if not static.is_motion_valid(q, targets[i]):
