@@ -8,11 +8,13 @@ to be taken *before* the robot stops there.
 
 :func:`leave_before_trap` asks, every tick, whether the robot's stop (braking to rest from where it is;
 on an escape, its motion ahead) would have the arm's heading within that distance plus
-:data:`TRAP_MARGIN_M` over :data:`TRAP_HORIZON_S`; if so it takes the straight move, of seeded ones
-around the stop (:func:`kgp.simulate.waysout.candidates`), that keeps the robot farthest beyond the
-restart distance over the look-ahead, clear of the heading all along (recorded as a re-plan of scope
-``escape``). The braking rule still decides every tick: an escape it forbids is not taken
-(:class:`WayOutLedger` then records it as failed).
+:data:`TRAP_MARGIN_M` over :data:`TRAP_HORIZON_S`, the heading closing in on it by :data:`CLOSING_M` (a
+robot that nears a still arm is stopped by the braking rule, and the arm does not come at it); if so it
+takes a straight move to one of the seeded configurations around the stop
+(:func:`kgp.simulate.waysout.candidates`) that stays beyond the restart distance over the look-ahead
+(the shortest of those that end twice the margin beyond it; else the one that ends farthest), clear of
+the heading all along; recorded as a re-plan of scope ``escape``. The braking rule still decides every
+tick: an escape it forbids is not taken (:class:`WayOutLedger` then records it as failed).
 """
 
 from __future__ import annotations
@@ -156,3 +158,4 @@ class WayOutLedger:
             if t in run.retreats:
                 run.retreats.remove(t)
         self.pending = keep
+

@@ -22,8 +22,11 @@ class Replan:
             path, every planner call it made and their own validation.
         success: whether it returned a path (a returned path is always taken).
         scope: ``local`` (a path to a point past the blocked stretch, the rest kept),
-            ``full`` (a path to the goal), ``none`` (failed), or ``way-out`` (timed: a planned
-            way out for a robot the arm will reach where it stops; ``success`` whether one was clear).
+            ``full`` (a path to the goal), ``none`` (failed), ``way-out`` (timed: a planned
+            way out for a robot the arm will reach where it stops) or ``escape`` (the bounded
+            prediction: a move away before the robot would come to rest within the restart distance,
+            :mod:`kgp.simulate.escape`); for these two ``success`` is whether one was found and the
+            robot then left its stop along it (the braking rule may forbid it).
     """
 
     time_s: float
