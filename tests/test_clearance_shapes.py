@@ -85,7 +85,7 @@ def test_no_penalty_with_a_5_mm_margin_means_no_contact_with_a_cylinder_or_spher
 
 def test_the_penalty_has_a_gradient_that_pushes_out_of_cylinders_and_spheres(rng):
     workspace = round_workspace()
-    only_round = type(workspace)("r", obstacles=tuple(o for o in workspace.obstacles if o.shape != "box"))
+    only_round = type(workspace)("r", obstacles=tuple(o for o in workspace.obstacles if o.shape != "box"), robot=workspace.robot)
     q = torch.tensor(rng.uniform(-np.pi, np.pi, (300, 6)), requires_grad=True)
     value = _penalties(only_round, q, 0.02)
     inside = value > 0

@@ -89,7 +89,7 @@ def test_choose_states_takes_failures_first_then_repairs_never_feasible_ones(rng
 def test_roll_out_records_every_frontier_and_each_one_is_valid(files):
     data, model = files
     dataset = read_dataset(data)
-    planner = make_planner("kg-b", model=resolve_model(model, "ur5e"))
+    planner = make_planner("kg-b", model=resolve_model(model, "ur5e"), retreat=0.0)  # rolled out as DAgger does
     seen_repair = False
     for p in np.flatnonzero(dataset.split == "train")[:8]:
         with CollisionChecker(dataset.workspaces[str(dataset.workspace[p])]) as checker:

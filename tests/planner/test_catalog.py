@@ -55,8 +55,9 @@ def test_every_planner_builds_with_its_defaults_and_one_simplify_default():
 def test_the_neural_variants_carry_their_own_defaults():
     """kg-b-paper, kg-a-paper, kg-b-lsc and kg-hybrid are what their classes say, built by the registry or not."""
     expected = {"kg-b-paper": {"repair": False, "max_steps": 50, "shorten": "none"},
-                "kg-a-paper": {"repair": False, "max_steps": 50}, "kg-b-lsc": {"shorten": "contract"},
-                "kg-hybrid": {"max_steps": 50, "repair_budget": 10}, "kg-b": {}, "kg-b-fast": {}, "kg-a": {}}
+                "kg-a-paper": {"repair": False, "max_steps": 50}, "kg-b-lsc": {"retreat": 0.3, "shorten": "contract"},
+                "kg-hybrid": {"max_steps": 50, "repair_budget": 10}, "kg-b": {"retreat": 0.3}, "kg-b-fast": {"retreat": 0.3},
+                "kg-a": {}}
     for name, values in expected.items():
         cls = entry(name).factory
         assert dict(cls.defaults) == values and entry(name).defaults == values

@@ -34,7 +34,7 @@ def test_it_closes_the_gaps_kg_b_fast_leaves_with_valid_paths(cell):
     checker, reference, queries = cell
     model = resolve_model("kg-static", "ur5e")
     hybrid = make_planner("kg-hybrid-fast", model=model)
-    neural = make_planner("kg-b-fast", model=model, max_steps=50, repair_budget=10, keep_branch=True)
+    neural = make_planner("kg-b-fast", model=model, max_steps=50, repair_budget=10, keep_branch=True, retreat=0.0)
     gaps = 0
     for i, (a, b) in enumerate(queries):
         got = hybrid.plan(checker, a, b, time_limit=1.0, seed=i)

@@ -69,7 +69,8 @@ def setup_worker(payload: WorkerPayload, pooled: bool) -> None:
     _worker.clear()
     _worker.update(
         payload=payload,
-        planner=make_planner(payload.settings.planner, model=resolve_model(payload.model, payload.robot)),
+        # the network rolled out from the problem's own ends: kg-b's retreat (kgp.planner.retreat) would move them
+        planner=make_planner(payload.settings.planner, model=resolve_model(payload.model, payload.robot), retreat=0.0),
     )
 
 

@@ -45,6 +45,7 @@ from kgp.contract.query import TIME_LIMIT, Claim, Query, plan_query
 from kgp.contract.result import PlanResult, PlanStatus
 from kgp.errors import InputError
 from kgp.planner.repair import Projector, RepairOptions, repair
+from kgp.planner.retreat import second_attempt
 from kgp.planner.shorten import contract, shortcut
 
 SOLVED, FAILED, TIMEOUT = PlanStatus.SOLVED, PlanStatus.FAILED, PlanStatus.TIMEOUT
@@ -55,6 +56,10 @@ TARGET_MODES = ("frontier", "fixed")
 SHORTEN_MODES = ("none", "contract", "shortcut")
 #: Who closes ``kg-hybrid``'s gap: OMPL's RRTConnect, or rrtconnect-fast (:mod:`kgp.planner.rrtconnect`).
 GAP_PLANNERS = ("ompl", "fast")
+#: kg-b's tool-axis retreat [m] for its second attempt (:mod:`kgp.planner.retreat`), by measurement (docs/results.md,
+#: issue #21, kg-general, idle): the scene families' 1,000 held-out task queries 76.2% -> 86.0% (0.2: 85.4%, 0.45:
+#: 85.8%, 0.6: 84.8%), the 960 hard problems 91.6% -> 93.6%, the unseen cells 91.5% -> 94.3%, medians unchanged.
+RETREAT_M = 0.3
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,10 @@ class KGOptions:
             10 shortcuts after a repaired step bring the flange cost of repaired paths from
             1.06x to 1.015x the oracle's for 0.45 ms median (docs/results.md).
         shortcut_attempts: shortcuts ``shortcut`` tries after a repaired step.
+        retreat: the tool-axis retreat [m] of each end for a second search where the first failed
+            (:mod:`kgp.planner.retreat`); 0: none
+            (the dataclass's default and the paper's planners'; ``kg-b``, ``kg-b-lsc`` and ``kg-b-fast``:
+            :data:`RETREAT_M`).
         gap: ``kg-hybrid`` only: who closes the gap between the frontiers, ``ompl`` (OMPL's RRTConnect and its
             simplifier) or ``fast`` (rrtconnect-fast and kgp's shortcuts; OMPL's where the checker has no kernels).
         neural_share: ``kg-hybrid`` only: the share of the time limit, in (0, 1], its neural
@@ -103,8 +112,11 @@ class KGOptions:
     # fast by measurement (docs/performance.md, 2026-12-25): families' held-out task queries 97.8% -> 99.8% (cage
     # 91.0% -> 99.5%), the 960 hard problems 958 / 957 of 958 either way, flange length within 0.1%
     gap: str = "fast"
+    retreat: float = 0.0
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.retreat <= 1.0:
+            raise InputError(f"retreat must be a distance in [0, 1] m, got {self.retreat}")
         if self.shorten not in SHORTEN_MODES:
             raise InputError(f"shorten must be one of {', '.join(SHORTEN_MODES)}, got {self.shorten!r}")
         if self.gap not in GAP_PLANNERS:
@@ -305,8 +317,15 @@ def bidirectional(planner: NeuralPlanner, checker: CollisionChecker, start: np.n
 
 class KGPlannerB(NeuralPlanner):
     name = "kg-b"
+    defaults = {"retreat": RETREAT_M}
 
     def _plan(self, query: Query) -> Claim:
+        """The search (:meth:`_search`), again between the ends' retreats where it failed and
+        :attr:`KGOptions.retreat` asks (:func:`kgp.planner.retreat.second_attempt`)."""
+        return second_attempt(query, self._search(query), self.options.retreat, self._search)
+
+    def _search(self, query: Query) -> Claim:
+        """Algorithm 1's two branches from ``query``'s ends, with repair, then shortened."""
         checker, tally = query.checker, Tally(self._repairs_left())
         forward, backward, connected, reason = bidirectional(
             self, checker, query.start, query.goal, query.started, query.time_limit, self.options.targets,
@@ -339,7 +358,7 @@ class KGPlannerBContracted(KGPlannerB):
     """kg-b with lazy states contraction only: no shortcuts after a repaired step."""
 
     name = "kg-b-lsc"
-    defaults = {"shorten": "contract"}
+    defaults = {**KGPlannerB.defaults, "shorten": "contract"}
 
 
 #: The step budget delta the paper's planners were measured with before repair (docs/results.md).

@@ -31,6 +31,7 @@ from kgp.planner import kg_kernel as kernel
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner.kg import FAILED, TIMEOUT, KGPlannerB
 from kgp.planner.repair import Projector
+from kgp.planner.retreat import second_attempt
 from kgp.planner.rrtconnect import _limits
 
 #: Units of work (checked states; a forward pass or a gradient call is :data:`kgp.planner.kg_kernel.COSTLY`) one
@@ -73,6 +74,12 @@ class KGPlannerBFast(KGPlannerB):
         arrays = self._arrays(checker)
         if arrays is None:
             return Claim(PlanStatus.REFUSED) if query_problem(checker, query.start, query.goal) else self._solve(query)
+        first = self._kernel_search(query, arrays)  # kg-b's second attempt from the ends' retreats where it failed
+        return second_attempt(query, first, self.options.retreat, lambda inner: self._kernel_search(inner, arrays))
+
+    def _kernel_search(self, query: Query, arrays: tuple) -> Claim:
+        """The kernel's search between ``query``'s ends (its refusal and straight motion included)."""
+        checker = query.checker
         scene, network, penalty, geometry = arrays
         rows = self.options.max_steps + 1
         forward, backward, state = np.empty((rows, 6)), np.empty((rows, 6)), np.zeros(8, dtype=np.int64)

@@ -158,4 +158,3 @@ class WayOutLedger:
             if t in run.retreats:
                 run.retreats.remove(t)
         self.pending = keep
-

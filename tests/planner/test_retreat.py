@@ -1,0 +1,78 @@
+"""kg-b's tool-axis retreat (kgp.planner.retreat) on seeded task goals of the scene families: real IK, real checker."""
+
+import numpy as np
+import pytest
+
+from kgp.collision import CollisionChecker
+from kgp.errors import InputError
+from kgp.planner.kg import RETREAT_M, KGOptions
+from kgp.planner.models import resolve_model
+from kgp.planner.registry import make_planner
+from kgp.planner.retreat import FRACTIONS, MOST_TURN, retreat
+from kgp.sampling.task_queries import stow_start, task_goal
+from kgp.scenes import make_workspace
+
+
+@pytest.fixture(scope="module", params=["shelf", "bin", "table-under"])
+def checker(request):
+    with CollisionChecker(make_workspace(request.param, 1001), backend="fast") as checking:
+        yield checking
+
+
+def test_a_retreat_moves_tool0_back_along_its_axis(checker):
+    rng = np.random.default_rng(3)
+    moved = exact = 0
+    for _ in range(12):
+        q = task_goal(checker, rng)
+        r = retreat(checker, q, RETREAT_M)
+        if np.array_equal(r, q):
+            continue
+        moved += 1
+        before, after = checker.robot.link_frames(q)[7], checker.robot.link_frames(r)[7]
+        back = before[:3, 3] - after[:3, 3]
+        along = float(back @ before[:3, 2])
+        assert along > 0.25 * FRACTIONS[-1] * RETREAT_M  # backwards along the axis
+        assert np.linalg.norm(back - along * before[:3, 2]) < 0.5 * along  # mostly along it
+        if abs(along - RETREAT_M) < 1e-6:  # the whole way: the IK solution itself, the same orientation
+            exact += 1
+            np.testing.assert_allclose(back, along * before[:3, 2], atol=1e-6)
+            np.testing.assert_allclose(after[:3, :3], before[:3, :3], atol=1e-6)
+        assert np.abs(r - q).max() <= MOST_TURN
+        assert checker.is_valid(r) and checker.is_motion_valid(q, r)
+    assert moved >= 6 and exact >= 1  # most task goals have room behind them
+
+
+def test_no_distance_or_no_way_back_leaves_the_end_where_it_is(checker):
+    q = task_goal(checker, np.random.default_rng(4))
+    assert retreat(checker, q, 0.0) is q
+    rng = np.random.default_rng(6)
+    robot = checker.robot
+    buried = next(q for q in rng.uniform(robot.lower_array, robot.upper_array, (500, 6)) if not checker.is_valid(q))
+    assert retreat(checker, buried, RETREAT_M) is buried  # no straight motion out of a collision is valid
+
+
+def test_kg_b_plans_through_the_retreats_and_returns_the_query_s_own_ends(checker):
+    model = resolve_model("kg-general", "ur5e")
+    rng = np.random.default_rng(5)
+    for name in ("kg-b", "kg-b-fast"):
+        planner = make_planner(name, model=model)
+        assert planner.options.retreat == RETREAT_M
+        solved = 0
+        for _ in range(10):
+            start, goal = stow_start(checker, rng), task_goal(checker, rng)
+            result = planner.plan(checker, start, goal, time_limit=1.0, seed=0)
+            if result.success:  # settle() re-validated it
+                solved += 1
+                np.testing.assert_array_equal(result.waypoints[0], start)
+                np.testing.assert_array_equal(result.waypoints[-1], goal)
+                assert all(checker.is_motion_valid(a, b) for a, b in zip(result.waypoints[:-1], result.waypoints[1:]))
+        assert solved >= 4  # of 10 (table-under, the hardest: 68.5% of 200 held-out queries)
+
+
+def test_the_paper_s_planners_do_not_retreat_and_a_bad_distance_is_refused():
+    model = resolve_model("kg-general", "ur5e")
+    for name in ("kg-b-paper", "kg-a-paper", "kg-a", "kg-hybrid"):
+        assert make_planner(name, model=model).options.retreat == 0.0
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(InputError, match="retreat"):
+            KGOptions(retreat=bad)
