@@ -56,9 +56,10 @@ TARGET_MODES = ("frontier", "fixed")
 SHORTEN_MODES = ("none", "contract", "shortcut")
 #: Who closes ``kg-hybrid``'s gap: OMPL's RRTConnect, or rrtconnect-fast (:mod:`kgp.planner.rrtconnect`).
 GAP_PLANNERS = ("ompl", "fast")
-#: kg-b's tool-axis retreat [m] for its second attempt (:mod:`kgp.planner.retreat`), by measurement (docs/results.md,
-#: issue #21, kg-general, idle): the scene families' 1,000 held-out task queries 76.2% -> 86.0% (0.2: 85.4%, 0.45:
-#: 85.8%, 0.6: 84.8%), the 960 hard problems 91.6% -> 93.6%, the unseen cells 91.5% -> 94.3%, medians unchanged.
+#: kg-b's tool-axis retreat [m] after a failed search (:mod:`kgp.planner.retreat`, then at half of it), by
+#: measurement (docs/results.md, issue #21, kg-general, kg-b-fast, idle): the scene families' 1,000 held-out task
+#: queries 76.2% -> 87.3% (one retreat of 0.2 m: 85.4%, 0.3 m: 86.0%, 0.45 m: 85.8%, 0.6 m: 84.8%), the 960 hard
+#: problems 91.6% -> 94.2%, the unseen cells 93.5-95.8%, medians unchanged.
 RETREAT_M = 0.3
 
 

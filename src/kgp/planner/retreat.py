@@ -5,7 +5,7 @@ A goal inside a shelf level, a bin, a cage or under a table is a tool pose a gri
 learns it poorly: its first backward step out of such a pocket is the weakest one it makes (docs/results.md,
 issue #21), while the robot's geometry knows it exactly. So where the search between a query's own ends fails
 before the time limit, each end ``q`` is replaced by its *retreat* and the search runs again between them, in
-the time left: tool0's pose at ``q`` moved back along its z axis by the option's distance (where it is out of
+the time left (and, where that fails too, between the retreats by half the distance, :data:`ATTEMPTS`): tool0's pose at ``q`` moved back along its z axis by the option's distance (where it is out of
 reach, by the first of the smaller :data:`FRACTIONS` of it that is not), solved by the analytic inverse
 kinematics (:func:`kgp.robot.ik.ik`, one call in most queries: ~0.7 ms), the solution nearest ``q`` taken if it
 is within :data:`MOST_TURN` of it on every joint; then the first of the same fractions of the joint motion from
@@ -34,6 +34,9 @@ from kgp.robot.ik import ik
 FRACTIONS = (1.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 #: The largest joint change [rad] a retreat may ask: beyond it the IK solution is another branch of the arm.
 MOST_TURN = 1.0
+#: The retreat distances tried after a failed search, as shares of the option's: the whole, then half (by
+#: measurement, docs/results.md: +1.3 points on the families' held-out queries, +0.6 on the 960 hard problems).
+ATTEMPTS = (1.0, 0.5)
 
 
 def retreat(checker: CollisionChecker, q: np.ndarray, distance: float) -> np.ndarray:
@@ -84,10 +87,19 @@ def spliced(query: Query, inner: Query, claim: Claim) -> Claim:
 
 def second_attempt(query: Query, claim: Claim, distance: float, search: Callable[[Query], Claim]) -> Claim:
     """``claim``, the search between ``query``'s own ends, where it solved the query, ran out of time or
-    ``distance`` is 0; else the claim of ``search`` between the ends' retreats (:func:`retreated`; the straight
-    motion between them first), spliced (:func:`spliced`), with both searches' counts."""
-    if claim.status != PlanStatus.FAILED or distance <= 0 or query.elapsed() >= query.time_limit:
-        return claim
+    ``distance`` is 0; else the searches between the ends' retreats at each of :data:`ATTEMPTS` of ``distance``
+    in turn (:func:`_from_retreats`) until one solves it or the time is out, with every search's counts."""
+    for share in ATTEMPTS:
+        if claim.status != PlanStatus.FAILED or distance <= 0 or query.elapsed() >= query.time_limit:
+            return claim
+        claim = _from_retreats(query, claim, share * distance, search)
+    return claim
+
+
+def _from_retreats(query: Query, claim: Claim, distance: float, search: Callable[[Query], Claim]) -> Claim:
+    """The claim of ``search`` between ``query``'s ends' retreats by ``distance`` (:func:`retreated`; the straight
+    motion between them first), spliced (:func:`spliced`), its counts added to ``claim``'s (the failed search
+    before it); ``claim`` itself where neither end moves."""
     inner = retreated(query, distance)
     if np.array_equal(inner.start, query.start) and np.array_equal(inner.goal, query.goal):
         return claim
