@@ -8,7 +8,7 @@ from kgp.errors import InputError
 from kgp.planner.kg import RETREAT_M, KGOptions
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
-from kgp.planner.retreat import FRACTIONS, MOST_TURN, retreat
+from kgp.planner.retreat import FRACTIONS, LIFT_M, MOST_TURN, moves, retreat
 from kgp.sampling.task_queries import stow_start, task_goal
 from kgp.scenes import make_workspace
 
@@ -40,6 +40,30 @@ def test_a_retreat_moves_tool0_back_along_its_axis(checker):
         assert np.abs(r - q).max() <= MOST_TURN
         assert checker.is_valid(r) and checker.is_motion_valid(q, r)
     assert moved >= 6 and exact >= 1  # most task goals have room behind them
+
+
+def test_the_lifted_move_goes_up_from_the_retreat_and_each_leg_is_a_valid_motion(checker):
+    rng = np.random.default_rng(7)
+    lifted = 0
+    for _ in range(12):
+        q = task_goal(checker, rng)
+        legs = moves(checker, q, RETREAT_M, LIFT_M)
+        assert len(legs) <= 2
+        at = q
+        for leg in legs:
+            assert not np.array_equal(leg, at) and checker.is_motion_valid(at, leg)
+            at = leg
+        if len(legs) == 2:
+            lifted += 1
+            low, high = (checker.robot.link_frames(leg)[7][:3, 3] for leg in legs)
+            assert high[2] - low[2] > 0.25 * FRACTIONS[-1] * LIFT_M  # up
+            assert np.linalg.norm((high - low)[:2]) < high[2] - low[2]  # mostly straight up
+        back = retreat(checker, q, RETREAT_M)
+        no_lift = moves(checker, q, RETREAT_M, 0.0)  # without a lift: the retreat alone, where it moved
+        assert len(no_lift) == (0 if np.array_equal(back, q) else 1)
+        if no_lift:
+            np.testing.assert_array_equal(no_lift[0], back)
+    assert lifted >= 4
 
 
 def test_no_distance_or_no_way_back_leaves_the_end_where_it_is(checker):

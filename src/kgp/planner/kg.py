@@ -56,10 +56,10 @@ TARGET_MODES = ("frontier", "fixed")
 SHORTEN_MODES = ("none", "contract", "shortcut")
 #: Who closes ``kg-hybrid``'s gap: OMPL's RRTConnect, or rrtconnect-fast (:mod:`kgp.planner.rrtconnect`).
 GAP_PLANNERS = ("ompl", "fast")
-#: kg-b's tool-axis retreat [m] after a failed search (:mod:`kgp.planner.retreat`, then at half of it), by
-#: measurement (docs/results.md, issue #21, kg-general, kg-b-fast, idle): the scene families' 1,000 held-out task
-#: queries 76.2% -> 87.3% (one retreat of 0.2 m: 85.4%, 0.3 m: 86.0%, 0.45 m: 85.8%, 0.6 m: 84.8%), the 960 hard
-#: problems 91.6% -> 94.2%, the unseen cells 93.5-95.8%, medians unchanged.
+#: kg-b's tool-axis retreat [m] for its searches after a failed one (:mod:`kgp.planner.retreat`: the retreat, half
+#: of it, the retreat and a lift), by measurement (docs/results.md, issue #21, kg-general, kg-b-fast, idle): the
+#: scene families' 1,000 held-out task queries 76.2% -> 90.6% (one retreat of 0.2 m: 85.4%, 0.3 m: 86.0%, 0.45 m:
+#: 85.8%, 0.6 m: 84.8%), the 960 hard problems 91.6% -> 96.5%, the unseen cells 95.8-98.5%, medians unchanged.
 RETREAT_M = 0.3
 
 
@@ -84,8 +84,8 @@ class KGOptions:
             10 shortcuts after a repaired step bring the flange cost of repaired paths from
             1.06x to 1.015x the oracle's for 0.45 ms median (docs/results.md).
         shortcut_attempts: shortcuts ``shortcut`` tries after a repaired step.
-        retreat: the tool-axis retreat [m] of each end for a second search where the first failed
-            (:mod:`kgp.planner.retreat`); 0: none
+        retreat: the tool-axis retreat [m] of each end for the searches after a failed one
+            (:mod:`kgp.planner.retreat`: the retreat, half of it, the retreat and a lift); 0: none
             (the dataclass's default and the paper's planners'; ``kg-b``, ``kg-b-lsc`` and ``kg-b-fast``:
             :data:`RETREAT_M`).
         gap: ``kg-hybrid`` only: who closes the gap between the frontiers, ``ompl`` (OMPL's RRTConnect and its
@@ -321,7 +321,7 @@ class KGPlannerB(NeuralPlanner):
     defaults = {"retreat": RETREAT_M}
 
     def _plan(self, query: Query) -> Claim:
-        """The search (:meth:`_search`), again between the ends' retreats where it failed and
+        """The search (:meth:`_search`), again between the moved ends where it failed and
         :attr:`KGOptions.retreat` asks (:func:`kgp.planner.retreat.second_attempt`)."""
         return second_attempt(query, self._search(query), self.options.retreat, self._search)
 

@@ -74,7 +74,7 @@ class KGPlannerBFast(KGPlannerB):
         arrays = self._arrays(checker)
         if arrays is None:
             return Claim(PlanStatus.REFUSED) if query_problem(checker, query.start, query.goal) else self._solve(query)
-        first = self._kernel_search(query, arrays)  # kg-b's second attempt from the ends' retreats where it failed
+        first = self._kernel_search(query, arrays)  # where it failed: again from the moved ends (retreat.py)
         return second_attempt(query, first, self.options.retreat, lambda inner: self._kernel_search(inner, arrays))
 
     def _kernel_search(self, query: Query, arrays: tuple) -> Claim:
