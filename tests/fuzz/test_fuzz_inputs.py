@@ -32,7 +32,7 @@ from test_fuzz import EXAMPLES, ODD_NAMES, SEED, check, digest, mutate_yaml, run
 from conftest import REPO, SHIPPED
 
 #: Bound of every run [s], and of the driver's peak memory over what it held before the first case [MiB].
-TIME_BOUND_S = 5.0
+TIME_BOUND_S = 15.0  # a hang guard, not a timing: 5 s failed once (5.06 s) on the 2 cores at load ~4
 MEMORY_GROWTH_MIB = 500.0
 URDF = REPO / "src" / "kgp" / "assets" / "ur5e.urdf"
 MOVEIT = REPO / "tests" / "assets" / "moveit"

@@ -35,7 +35,7 @@ from test_fuzz import EXAMPLES, SEED, check, digest, run_driver
 from conftest import SHIPPED
 
 #: Bound of every run [s], and of the driver's peak memory over what it held after the warm-up [MiB].
-TIME_BOUND_S = 5.0
+TIME_BOUND_S = 15.0  # a hang guard, not a timing: 5 s failed once (5.06 s) on the 2 cores at load ~4
 MEMORY_GROWTH_MIB = 500.0
 WS01 = SHIPPED / "train" / "ws01.yaml"
 START, GOAL = [-1.0, -1.2, 1.0, -1.4, -1.57, 0.0], [1.0, -1.2, 1.0, -1.4, -1.57, 0.0]

@@ -8,7 +8,7 @@ from kgp.errors import InputError
 from kgp.planner.kg import RETREAT_M, KGOptions
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
-from kgp.planner.retreat import FRACTIONS, LIFT_M, MOST_TURN, moves, retreat
+from kgp.planner.retreat import ATTEMPTS, FRACTIONS, LIFT_M, MOST_TURN, TUCK_M, moves, retreat
 from kgp.sampling.task_queries import stow_start, task_goal
 from kgp.scenes import make_workspace
 
@@ -47,7 +47,7 @@ def test_the_lifted_move_goes_up_from_the_retreat_and_each_leg_is_a_valid_motion
     lifted = 0
     for _ in range(12):
         q = task_goal(checker, rng)
-        legs = moves(checker, q, RETREAT_M, LIFT_M)
+        legs = moves(checker, q, RETREAT_M, (("back", 1.0), ("up", LIFT_M)))
         assert len(legs) <= 2
         at = q
         for leg in legs:
@@ -59,11 +59,28 @@ def test_the_lifted_move_goes_up_from_the_retreat_and_each_leg_is_a_valid_motion
             assert high[2] - low[2] > 0.25 * FRACTIONS[-1] * LIFT_M  # up
             assert np.linalg.norm((high - low)[:2]) < high[2] - low[2]  # mostly straight up
         back = retreat(checker, q, RETREAT_M)
-        no_lift = moves(checker, q, RETREAT_M, 0.0)  # without a lift: the retreat alone, where it moved
+        no_lift = moves(checker, q, RETREAT_M, (("back", 1.0),))  # the retreat alone, where it moved
         assert len(no_lift) == (0 if np.array_equal(back, q) else 1)
         if no_lift:
             np.testing.assert_array_equal(no_lift[0], back)
     assert lifted >= 4
+
+
+def test_the_tucked_move_draws_tool0_in_toward_the_base_s_axis_at_its_height(checker):
+    rng = np.random.default_rng(8)
+    tucked = 0
+    for _ in range(12):
+        q = task_goal(checker, rng)
+        legs = moves(checker, q, RETREAT_M, (("back", 1.0), ("in", TUCK_M)))
+        if len(legs) == 2:
+            tucked += 1
+            out, drawn = (checker.robot.link_frames(leg)[7][:3, 3] for leg in legs)
+            inward = np.linalg.norm(out[:2]) - np.linalg.norm(drawn[:2])
+            assert inward > 0  # in (a part of the way where the whole is not free)
+            assert abs(drawn[2] - out[2]) < max(0.5 * inward, 0.02)  # about level
+            assert checker.is_motion_valid(q, legs[0]) and checker.is_motion_valid(legs[0], legs[1])
+    assert tucked >= 3
+    assert [legs[0] for legs in ATTEMPTS] == [("back", 1.0), ("back", 0.5), ("back", 1.0), ("back", 1.0)]
 
 
 def test_no_distance_or_no_way_back_leaves_the_end_where_it_is(checker):

@@ -57,9 +57,10 @@ SHORTEN_MODES = ("none", "contract", "shortcut")
 #: Who closes ``kg-hybrid``'s gap: OMPL's RRTConnect, or rrtconnect-fast (:mod:`kgp.planner.rrtconnect`).
 GAP_PLANNERS = ("ompl", "fast")
 #: kg-b's tool-axis retreat [m] for its searches after a failed one (:mod:`kgp.planner.retreat`: the retreat, half
-#: of it, the retreat and a lift), by measurement (docs/results.md, issue #21, kg-general, kg-b-fast, idle): the
-#: scene families' 1,000 held-out task queries 76.2% -> 90.6% (one retreat of 0.2 m: 85.4%, 0.3 m: 86.0%, 0.45 m:
-#: 85.8%, 0.6 m: 84.8%), the 960 hard problems 91.6% -> 96.5%, the unseen cells 95.8-98.5%, medians unchanged.
+#: of it, the retreat and a lift, the retreat and a tuck), by measurement (docs/results.md, issue #21, kg-general,
+#: kg-b-fast, idle): the scene families' 1,000 held-out task queries 76.2% -> 91.8% (one retreat of 0.2 m: 85.4%,
+#: 0.3 m: 86.0%, 0.45 m: 85.8%, 0.6 m: 84.8%), a fresh validation draw 72.1% -> 90.0%, the 960 hard problems
+#: 91.6% -> 97.0%, the unseen cells 96.5-98.8%; medians up by at most 0.5 ms.
 RETREAT_M = 0.3
 
 

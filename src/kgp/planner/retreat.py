@@ -1,4 +1,4 @@
-"""Out of the pocket, then up: kg-b's further searches where its first fails (``KGOptions.retreat``).
+"""Out of the pocket, then up or in: kg-b's further searches where its first fails (``KGOptions.retreat``).
 
 A goal inside a shelf level, a bin, a cage or under a table is a tool pose a gripper reached along its own axis
 (task regions: :mod:`kgp.sampling.task_queries`), and the way out of it is back along that axis, then up, away
@@ -6,8 +6,9 @@ from the boards, the bin's walls and the table top. The network learns it poorly
 such a pocket is the weakest one it makes (docs/results.md, issue #21), while the robot's geometry knows it. So
 where the search between a query's own ends fails before the time limit, each end ``q`` is *moved* and the
 search runs again between the two moved ends, in the time left, once for each of :data:`ATTEMPTS` until one
-solves it: back along tool0's z axis by the option's distance, by half of it, and by the whole of it followed by
-a lift of :data:`LIFT_M` along the base frame's z axis.
+solves it: back along tool0's z axis by the option's distance, by half of it, by the whole of it followed by a
+lift of :data:`LIFT_M` along the base frame's z axis, and by the whole of it followed by a tuck of
+:data:`TUCK_M` (level, toward the base's axis: the arm drawn in).
 
 A move of tool0 by an offset (:func:`move`): the pose at ``q`` translated by the offset (where it is out of reach,
 by the first of the smaller :data:`FRACTIONS` of it that is not), solved by the analytic inverse kinematics
@@ -37,12 +38,16 @@ from kgp.robot.ik import ik
 FRACTIONS = (1.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 #: The largest joint change [rad] a move may ask: beyond it the IK solution is another branch of the arm.
 MOST_TURN = 1.0
-#: The lift [m] of the last attempt, after the retreat.
+#: The lift [m] along the base frame's z axis after a retreat, in the third search.
 LIFT_M = 0.4
-#: The searches after a failed one, in turn: (share of the retreat distance, lift [m]). By measurement
+#: The tuck [m] after a retreat, in the fourth: tool0 moved level toward the base's z axis (the arm drawn in).
+TUCK_M = 0.3
+#: The searches after a failed one, in turn, each a list of legs: ``("back", share)``: back along tool0's z axis by
+#: that share of the retreat distance; ``("up", m)``: a lift; ``("in", m)``: a tuck. By measurement
 #: (docs/results.md, the families' 1,000 held-out queries, kg-general, kg-b-fast): one retreat 86.0%, and a half
-#: one 87.3%, and the retreat with a lift 90.0% / 89.9% / 90.6% (lift 0.2 / 0.3 / 0.4 m, the same minutes).
-ATTEMPTS = ((1.0, 0.0), (0.5, 0.0), (1.0, LIFT_M))
+#: one 87.3%, and the retreat with a lift 90.0% / 89.9% / 90.6% (lift 0.2 / 0.3 / 0.4 m, the same minutes), and the
+#: retreat with a tuck 91.6% (loaded; 0.45 m: 91.5%).
+ATTEMPTS = ((("back", 1.0),), (("back", 0.5),), (("back", 1.0), ("up", LIFT_M)), (("back", 1.0), ("in", TUCK_M)))
 
 
 def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray) -> np.ndarray:
@@ -77,12 +82,20 @@ def retreat(checker: CollisionChecker, q: np.ndarray, distance: float) -> np.nda
     return move(checker, q, -distance * checker.robot.link_frames(q)[7][:3, 2])
 
 
-def moves(checker: CollisionChecker, q: np.ndarray, distance: float, lift: float) -> list[np.ndarray]:
-    """The configurations ``q`` passes through [rad]: its retreat by ``distance`` [m], then that lifted by ``lift``
-    [m] (base frame z); each kept where it moved."""
+def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs) -> list[np.ndarray]:
+    """The configurations ``q`` passes through [rad] along ``legs`` (:data:`ATTEMPTS`' entries; ``distance`` [m] the
+    retreat's), each kept where it moved."""
     out, at = [], q
-    for step in (lambda a: retreat(checker, a, distance), lambda a: move(checker, a, np.array([0.0, 0.0, lift]))):
-        nxt = step(at)
+    for kind, amount in legs:
+        if kind == "back":
+            nxt = retreat(checker, at, amount * distance)
+        else:
+            p = checker.robot.link_frames(at)[7][:3, 3]
+            toward = np.array([0.0, 0.0, 1.0]) if kind == "up" else -np.array([p[0], p[1], 0.0])
+            norm = float(np.linalg.norm(toward))
+            if kind == "in":  # drawn in, never past the base's axis
+                amount = min(amount, 0.8 * norm)
+            nxt = at if norm < 1e-6 else move(checker, at, amount * toward / norm)
         if not np.array_equal(nxt, at):
             out.append(nxt)
             at = nxt
@@ -93,19 +106,19 @@ def second_attempt(query: Query, claim: Claim, distance: float, search: Callable
     """``claim``, the search between ``query``'s own ends, where it solved the query, ran out of time or
     ``distance`` is 0; else the searches between the moved ends (:data:`ATTEMPTS`, :func:`_from_moved`) in turn
     until one solves it or the time is out, with every search's counts."""
-    for share, lift in ATTEMPTS:
+    for legs in ATTEMPTS:
         if claim.status != PlanStatus.FAILED or distance <= 0 or query.elapsed() >= query.time_limit:
             return claim
-        claim = _from_moved(query, claim, share * distance, lift, search)
+        claim = _from_moved(query, claim, distance, legs, search)
     return claim
 
 
-def _from_moved(query: Query, claim: Claim, distance: float, lift: float, search: Callable[[Query], Claim]) -> Claim:
+def _from_moved(query: Query, claim: Claim, distance: float, legs, search: Callable[[Query], Claim]) -> Claim:
     """The claim of ``search`` between ``query``'s ends moved (:func:`moves`; the straight motion between them
     first), the moves spliced in and the path contracted within the query's time, its counts added to ``claim``'s
     (the failed search before it); ``claim`` itself where neither end moves."""
-    before = moves(query.checker, query.start, distance, lift)
-    after = moves(query.checker, query.goal, distance, lift)
+    before = moves(query.checker, query.start, distance, legs)
+    after = moves(query.checker, query.goal, distance, legs)
     if not before and not after:
         return claim
     inner = replace(query, start=before[-1] if before else query.start, goal=after[-1] if after else query.goal)
