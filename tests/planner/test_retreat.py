@@ -117,3 +117,16 @@ def test_the_paper_s_planners_do_not_retreat_and_a_bad_distance_is_refused():
     for bad in (-0.1, 1.5, float("nan")):
         with pytest.raises(InputError, match="retreat"):
             KGOptions(retreat=bad)
+
+
+def test_moves_shared_between_searches_are_the_moves_made_afresh(checker):
+    rng = np.random.default_rng(9)
+    for _ in range(6):
+        q = task_goal(checker, rng)
+        reached: dict = {}
+        for legs in ATTEMPTS:  # as second_attempt asks them, one cache per end
+            shared, fresh = moves(checker, q, RETREAT_M, legs, reached), moves(checker, q, RETREAT_M, legs)
+            assert len(shared) == len(fresh)
+            for a, b in zip(shared, fresh):
+                np.testing.assert_array_equal(a, b)
+        assert (("back", 1.0),) in reached

@@ -82,43 +82,56 @@ def retreat(checker: CollisionChecker, q: np.ndarray, distance: float) -> np.nda
     return move(checker, q, -distance * checker.robot.link_frames(q)[7][:3, 2])
 
 
-def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs) -> list[np.ndarray]:
+def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs,
+          reached: dict | None = None) -> list[np.ndarray]:
     """The configurations ``q`` passes through [rad] along ``legs`` (:data:`ATTEMPTS`' entries; ``distance`` [m] the
-    retreat's), each kept where it moved."""
+    retreat's), each kept where it moved. ``reached``: where this end's earlier calls got to, by the legs so far,
+    filled as it goes, so that a leg several searches begin with (the 0.3 m retreat) is solved once per query."""
     out, at = [], q
-    for kind, amount in legs:
-        if kind == "back":
-            nxt = retreat(checker, at, amount * distance)
-        else:
-            p = checker.robot.link_frames(at)[7][:3, 3]
-            toward = np.array([0.0, 0.0, 1.0]) if kind == "up" else -np.array([p[0], p[1], 0.0])
-            norm = float(np.linalg.norm(toward))
-            if kind == "in":  # drawn in, never past the base's axis
-                amount = min(amount, 0.8 * norm)
-            nxt = at if norm < 1e-6 else move(checker, at, amount * toward / norm)
+    for i, (kind, amount) in enumerate(legs):
+        key = tuple(legs[: i + 1])
+        nxt = reached.get(key) if reached is not None else None
+        if nxt is None:
+            nxt = _leg(checker, at, kind, amount, distance)
+            if reached is not None:
+                reached[key] = nxt
         if not np.array_equal(nxt, at):
             out.append(nxt)
             at = nxt
     return out
 
 
+def _leg(checker: CollisionChecker, at: np.ndarray, kind: str, amount: float, distance: float) -> np.ndarray:
+    """One leg of :func:`moves` from ``at``: ``back`` (:func:`retreat` by ``amount * distance``), ``up`` or ``in``."""
+    if kind == "back":
+        return retreat(checker, at, amount * distance)
+    p = checker.robot.link_frames(at)[7][:3, 3]
+    toward = np.array([0.0, 0.0, 1.0]) if kind == "up" else -np.array([p[0], p[1], 0.0])
+    norm = float(np.linalg.norm(toward))
+    if kind == "in":  # drawn in, never past the base's axis
+        amount = min(amount, 0.8 * norm)
+    return at if norm < 1e-6 else move(checker, at, amount * toward / norm)
+
+
 def second_attempt(query: Query, claim: Claim, distance: float, search: Callable[[Query], Claim]) -> Claim:
     """``claim``, the search between ``query``'s own ends, where it solved the query, ran out of time or
     ``distance`` is 0; else the searches between the moved ends (:data:`ATTEMPTS`, :func:`_from_moved`) in turn
     until one solves it or the time is out, with every search's counts."""
+    reached: tuple[dict, dict] = ({}, {})  # each end's moves so far (moves' ``reached``)
     for legs in ATTEMPTS:
         if claim.status != PlanStatus.FAILED or distance <= 0 or query.elapsed() >= query.time_limit:
             return claim
-        claim = _from_moved(query, claim, distance, legs, search)
+        claim = _from_moved(query, claim, distance, legs, search, reached)
     return claim
 
 
-def _from_moved(query: Query, claim: Claim, distance: float, legs, search: Callable[[Query], Claim]) -> Claim:
+def _from_moved(query: Query, claim: Claim, distance: float, legs, search: Callable[[Query], Claim],
+                reached: tuple[dict, dict]) -> Claim:
     """The claim of ``search`` between ``query``'s ends moved (:func:`moves`; the straight motion between them
     first), the moves spliced in and the path contracted within the query's time, its counts added to ``claim``'s
     (the failed search before it); ``claim`` itself where neither end moves."""
-    before = moves(query.checker, query.start, distance, legs)
-    after = moves(query.checker, query.goal, distance, legs)
+    before = moves(query.checker, query.start, distance, legs, reached[0])
+    after = moves(query.checker, query.goal, distance, legs, reached[1])
     if not before and not after:
         return claim
     inner = replace(query, start=before[-1] if before else query.start, goal=after[-1] if after else query.goal)
