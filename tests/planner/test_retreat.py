@@ -8,7 +8,7 @@ from kgp.errors import InputError
 from kgp.planner.kg import RETREAT_M, KGOptions
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
-from kgp.planner.retreat import ATTEMPTS, FRACTIONS, LIFT_M, MOST_TURN, TUCK_M, moves, retreat
+from kgp.planner.retreat import ATTEMPTS, DROP_M, HOP_M, LIFT_M, STEP_M, STEP_TURN, TUCK_M, move, moves, retreat
 from kgp.sampling.task_queries import stow_start, task_goal
 from kgp.scenes import make_workspace
 
@@ -19,68 +19,79 @@ def checker(request):
         yield checking
 
 
-def test_a_retreat_moves_tool0_back_along_its_axis(checker):
+def _assert_steps(checker, q, chain):
+    """Every step of a move within STEP_TURN of the one before and a valid straight motion from it."""
+    at = q
+    for step in chain:
+        assert np.abs(step - at).max() <= STEP_TURN and checker.is_motion_valid(at, step)
+        at = step
+
+
+def test_a_retreat_moves_tool0_straight_back_along_its_axis_in_checked_steps(checker):
     rng = np.random.default_rng(3)
-    moved = exact = 0
+    moved = whole = 0
     for _ in range(12):
         q = task_goal(checker, rng)
+        before = checker.robot.link_frames(q)[7]
+        chain = move(checker, q, -RETREAT_M * before[:3, 2])
         r = retreat(checker, q, RETREAT_M)
-        if np.array_equal(r, q):
+        if not chain:
+            assert r is q
             continue
+        np.testing.assert_array_equal(r, chain[-1])
         moved += 1
-        before, after = checker.robot.link_frames(q)[7], checker.robot.link_frames(r)[7]
-        back = before[:3, 3] - after[:3, 3]
-        along = float(back @ before[:3, 2])
-        assert along > 0.25 * FRACTIONS[-1] * RETREAT_M  # backwards along the axis
-        assert np.linalg.norm(back - along * before[:3, 2]) < 0.5 * along  # mostly along it
-        if abs(along - RETREAT_M) < 1e-6:  # the whole way: the IK solution itself, the same orientation
-            exact += 1
+        _assert_steps(checker, q, chain)
+        assert len(chain) <= int(np.ceil(RETREAT_M / STEP_M - 1e-9))
+        for step in chain:  # on the line, the orientation kept
+            after = checker.robot.link_frames(step)[7]
+            back = before[:3, 3] - after[:3, 3]
+            along = float(back @ before[:3, 2])
+            assert 0 < along <= RETREAT_M + 1e-6
             np.testing.assert_allclose(back, along * before[:3, 2], atol=1e-6)
             np.testing.assert_allclose(after[:3, :3], before[:3, :3], atol=1e-6)
-        assert np.abs(r - q).max() <= MOST_TURN
-        assert checker.is_valid(r) and checker.is_motion_valid(q, r)
-    assert moved >= 6 and exact >= 1  # most task goals have room behind them
+        whole += abs(along - RETREAT_M) < 1e-6
+    assert moved >= 6 and whole >= 1  # most task goals have room behind them
 
 
-def test_the_lifted_move_goes_up_from_the_retreat_and_each_leg_is_a_valid_motion(checker):
+def test_the_lifted_move_goes_straight_up_from_the_retreat(checker):
     rng = np.random.default_rng(7)
     lifted = 0
     for _ in range(12):
         q = task_goal(checker, rng)
-        legs = moves(checker, q, RETREAT_M, (("back", 1.0), ("up", LIFT_M)))
-        assert len(legs) <= 2
-        at = q
-        for leg in legs:
-            assert not np.array_equal(leg, at) and checker.is_motion_valid(at, leg)
-            at = leg
-        if len(legs) == 2:
+        back = moves(checker, q, RETREAT_M, (("back", 1.0),))
+        steps = moves(checker, q, RETREAT_M, (("back", 1.0), ("up", LIFT_M)))
+        _assert_steps(checker, q, steps)
+        assert len(steps) >= len(back)
+        for a, b in zip(back, steps):  # the retreat's steps first, the same ones
+            np.testing.assert_array_equal(a, b)
+        if len(steps) > len(back):
             lifted += 1
-            low, high = (checker.robot.link_frames(leg)[7][:3, 3] for leg in legs)
-            assert high[2] - low[2] > 0.25 * FRACTIONS[-1] * LIFT_M  # up
-            assert np.linalg.norm((high - low)[:2]) < high[2] - low[2]  # mostly straight up
-        back = retreat(checker, q, RETREAT_M)
-        no_lift = moves(checker, q, RETREAT_M, (("back", 1.0),))  # the retreat alone, where it moved
-        assert len(no_lift) == (0 if np.array_equal(back, q) else 1)
-        if no_lift:
-            np.testing.assert_array_equal(no_lift[0], back)
+            low = checker.robot.link_frames(back[-1] if back else q)[7][:3, 3]
+            high = checker.robot.link_frames(steps[-1])[7][:3, 3]
+            assert 0 < high[2] - low[2] <= LIFT_M + 1e-6
+            np.testing.assert_allclose(high[:2], low[:2], atol=1e-6)  # straight up
     assert lifted >= 4
 
 
 def test_the_tucked_move_draws_tool0_in_toward_the_base_s_axis_at_its_height(checker):
-    rng = np.random.default_rng(8)
+    rng = np.random.default_rng(7)
     tucked = 0
     for _ in range(12):
         q = task_goal(checker, rng)
-        legs = moves(checker, q, RETREAT_M, (("back", 1.0), ("in", TUCK_M)))
-        if len(legs) == 2:
+        back = moves(checker, q, RETREAT_M, (("back", 1.0),))
+        steps = moves(checker, q, RETREAT_M, (("back", 1.0), ("in", TUCK_M)))
+        _assert_steps(checker, q, steps)
+        if len(steps) > len(back):
             tucked += 1
-            out, drawn = (checker.robot.link_frames(leg)[7][:3, 3] for leg in legs)
+            out = checker.robot.link_frames(back[-1] if back else q)[7][:3, 3]
+            drawn = checker.robot.link_frames(steps[-1])[7][:3, 3]
             inward = np.linalg.norm(out[:2]) - np.linalg.norm(drawn[:2])
-            assert inward > 0  # in (a part of the way where the whole is not free)
-            assert abs(drawn[2] - out[2]) < max(0.5 * inward, 0.02)  # about level
-            assert checker.is_motion_valid(q, legs[0]) and checker.is_motion_valid(legs[0], legs[1])
-    assert tucked >= 3
-    assert [legs[0] for legs in ATTEMPTS] == [("back", 1.0), ("back", 0.5), ("back", 1.0), ("back", 1.0)]
+            assert 0 < inward <= TUCK_M + 1e-6  # in (a part of the way where the whole is not free)
+            assert abs(drawn[2] - out[2]) < 1e-6  # level
+            assert abs(out[0] * drawn[1] - out[1] * drawn[0]) < 1e-6  # toward the axis
+    assert tucked >= 2  # a board beside the retreat's end often blocks the line in (shelf, table-under)
+    assert ATTEMPTS == ((("back", 1.0), ("up", HOP_M), ("in", TUCK_M)), (("back", 1.0),), (("back", 1.0), ("up", LIFT_M)),
+                        (("back", 1.0), ("in", TUCK_M)), (("back", 0.5),), (("back", 1.0), ("up", -DROP_M), ("in", TUCK_M)))
 
 
 def test_no_distance_or_no_way_back_leaves_the_end_where_it_is(checker):

@@ -6,22 +6,24 @@ from the boards, the bin's walls and the table top. The network learns it poorly
 such a pocket is the weakest one it makes (docs/results.md, issue #21), while the robot's geometry knows it. So
 where the search between a query's own ends fails before the time limit, each end ``q`` is *moved* and the
 search runs again between the two moved ends, in the time left, once for each of :data:`ATTEMPTS` until one
-solves it: back along tool0's z axis by the option's distance, by half of it, by the whole of it followed by a
-lift of :data:`LIFT_M` along the base frame's z axis, and by the whole of it followed by a tuck of
-:data:`TUCK_M` (level, toward the base's axis: the arm drawn in).
+solves it: back along tool0's z axis by the option's distance, then a lift of :data:`HOP_M` along the base frame's
+z axis and a tuck of :data:`TUCK_M` (level, toward the base's axis: the arm drawn in); the retreat alone; with a lift
+of :data:`LIFT_M`; with the tuck; half the retreat; the retreat, a drop and the tuck.
 
-A move of tool0 by an offset (:func:`move`): the pose at ``q`` translated by the offset (where it is out of reach,
-by the first of the smaller :data:`FRACTIONS` of it that is not), solved by the analytic inverse kinematics
-(:func:`kgp.robot.ik.ik`, one call in most queries: ~0.7 ms), the solution nearest ``q`` taken if it is within
-:data:`MOST_TURN` of it on every joint; then the first of the same fractions of the joint motion from ``q`` to it
-that is a valid straight motion (the whole of it: exactly the offset; a part: about that part of it); ``q``
-itself where none is (and for a robot without an analytic IK). The path is ``q_start, its moves, ..., the goal's
+A move of tool0 by an offset (:func:`move`) follows the straight line of tool0's positions, its orientation kept,
+in steps of at most :data:`STEP_M`: each step the analytic inverse kinematics solution (:func:`kgp.robot.ik.ik`,
+~0.5 ms) nearest the step before, taken if it is within :data:`STEP_TURN` on every joint and the straight joint
+motion to it is valid, up to the first step that is not (the end moves part of the way, or not at all; a robot
+without an analytic IK does not move). The steps keep tool0 on the line through a cage's window or out from
+under a board, where one joint motion to the line's end (the first version) cut the corner into it.
+The path is ``q_start, its moves, ..., the goal's
 moves backwards, q_goal``, contracted (a move the path does not need goes). A query the first search solves is
 answered as without the option. Every path is re-validated as any other (:func:`kgp.contract.result.settle`).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -34,83 +36,97 @@ from kgp.contract.result import PlanStatus
 from kgp.planner.shorten import contract
 from kgp.robot.ik import ik
 
-#: Fractions of a move tried, in order: the whole move first.
-FRACTIONS = (1.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
-#: The largest joint change [rad] a move may ask: beyond it the IK solution is another branch of the arm.
-MOST_TURN = 1.0
+#: The longest step [m] of tool0 along a move's line: each step one IK solution and one checked straight motion.
+STEP_M = 0.05
+#: The largest joint change [rad] of one step: beyond it the nearest IK solution is another branch of the arm.
+STEP_TURN = 0.5
 #: The lift [m] along the base frame's z axis after a retreat, in the third search.
 LIFT_M = 0.4
 #: The tuck [m] after a retreat, in the fourth: tool0 moved level toward the base's z axis (the arm drawn in).
 TUCK_M = 0.3
+#: The lift [m] of the first further search, between its retreat and its tuck.
+HOP_M = 0.2
+#: The drop [m] of the last, between its retreat and its tuck (under a board that overhangs the retreat's end).
+DROP_M = 0.2
 #: The searches after a failed one, in turn, each a list of legs: ``("back", share)``: back along tool0's z axis by
-#: that share of the retreat distance; ``("up", m)``: a lift; ``("in", m)``: a tuck. By measurement
-#: (docs/results.md, the families' 1,000 held-out queries, kg-general, kg-b-fast): one retreat 86.0%, and a half
-#: one 87.3%, and the retreat with a lift 90.0% / 89.9% / 90.6% (lift 0.2 / 0.3 / 0.4 m, the same minutes), and the
-#: retreat with a tuck 91.6% (loaded; 0.45 m: 91.5%).
-ATTEMPTS = ((("back", 1.0),), (("back", 0.5),), (("back", 1.0), ("up", LIFT_M)), (("back", 1.0), ("in", TUCK_M)))
+#: that share of the retreat distance; ``("up", m)``: a lift (a drop where negative); ``("in", m)``: a tuck. By
+#: measurement (docs/results.md, issue #21, kg-general, kg-b-fast, the families' held-out task queries and two
+#: validation draws): the retreat, a lift of :data:`HOP_M` and a tuck solve the most failures alone, so they run
+#: first; then the retreat alone, with a lift of :data:`LIFT_M`, with a tuck, half of it, and the retreat, a drop
+#: of :data:`DROP_M` and a tuck.
+ATTEMPTS = ((("back", 1.0), ("up", HOP_M), ("in", TUCK_M)), (("back", 1.0),), (("back", 1.0), ("up", LIFT_M)),
+            (("back", 1.0), ("in", TUCK_M)), (("back", 0.5),), (("back", 1.0), ("up", -DROP_M), ("in", TUCK_M)))
 
 
-def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray) -> np.ndarray:
-    """The configuration that moves tool0 by about ``offset`` (3,) [m, base frame] from ``q`` (dof,) [rad], or a
-    part of the way (:data:`FRACTIONS`), reached from ``q`` by a valid straight motion; ``q`` itself where none is."""
+def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray) -> list[np.ndarray]:
+    """The configurations [rad] that carry tool0 from its pose at ``q`` (dof,) along the straight line by ``offset``
+    (3,) [m, base frame], in steps of at most :data:`STEP_M`, each the inverse kinematics solution nearest the one
+    before (at most :data:`STEP_TURN` away on every joint) and reached from it by a valid straight motion, up to the
+    first step that is not: empty where none is (and for a robot without an analytic IK)."""
     robot = checker.robot
     if robot.dh is None or not np.any(offset):
-        return q
+        return []
     pose = robot.link_frames(q)[7]
-    for fraction in FRACTIONS:  # the farthest pose that the arm reaches without changing its branch
+    steps = max(1, math.ceil(float(np.linalg.norm(offset)) / STEP_M - 1e-9))
+    chain: list[np.ndarray] = []
+    at = q
+    for k in range(1, steps + 1):
         target = pose.copy()
-        target[:3, 3] += fraction * offset
+        target[:3, 3] += offset * (k / steps)
         solutions = ik(target, robot)
-        if len(solutions):
-            turn = np.abs(solutions - q).max(axis=1)
-            if turn.min() <= MOST_TURN:
-                away = solutions[int(np.argmin(turn))] - q
-                break
-    else:
-        return q
-    for part in FRACTIONS:  # the farthest part of the way there that is free
-        candidate = q + part * away
-        if checker.is_motion_valid(q, candidate):
-            return candidate
-    return q
+        if not len(solutions):
+            break
+        turn = np.abs(solutions - at).max(axis=1)
+        if turn.min() > STEP_TURN:  # beyond it the nearest solution is another branch of the arm
+            break
+        nxt = solutions[int(np.argmin(turn))]
+        if not checker.is_motion_valid(at, nxt):
+            break
+        chain.append(nxt)
+        at = nxt
+    return chain
 
 
 def retreat(checker: CollisionChecker, q: np.ndarray, distance: float) -> np.ndarray:
-    """:func:`move` by ``distance`` [m] back along tool0's z axis at ``q``."""
+    """Where :func:`move` by ``distance`` [m] back along tool0's z axis at ``q`` ends (``q`` where it does not move)."""
     if distance <= 0 or checker.robot.dh is None:
         return q
-    return move(checker, q, -distance * checker.robot.link_frames(q)[7][:3, 2])
+    chain = move(checker, q, -distance * checker.robot.link_frames(q)[7][:3, 2])
+    return chain[-1] if chain else q
 
 
 def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs,
           reached: dict | None = None) -> list[np.ndarray]:
     """The configurations ``q`` passes through [rad] along ``legs`` (:data:`ATTEMPTS`' entries; ``distance`` [m] the
-    retreat's), each kept where it moved. ``reached``: where this end's earlier calls got to, by the legs so far,
-    filled as it goes, so that a leg several searches begin with (the 0.3 m retreat) is solved once per query."""
-    out, at = [], q
+    retreat's), every step of every leg that moved. ``reached``: the steps this end's earlier calls took, by the legs
+    so far, filled as it goes, so that a leg several searches begin with (the 0.3 m retreat) is solved once per
+    query."""
+    out: list[np.ndarray] = []
+    at = q
     for i, (kind, amount) in enumerate(legs):
         key = tuple(legs[: i + 1])
-        nxt = reached.get(key) if reached is not None else None
-        if nxt is None:
-            nxt = _leg(checker, at, kind, amount, distance)
+        chain = reached.get(key) if reached is not None else None
+        if chain is None:
+            chain = _leg(checker, at, kind, amount, distance)
             if reached is not None:
-                reached[key] = nxt
-        if not np.array_equal(nxt, at):
-            out.append(nxt)
-            at = nxt
+                reached[key] = chain
+        if chain:
+            out.extend(chain)
+            at = chain[-1]
     return out
 
 
-def _leg(checker: CollisionChecker, at: np.ndarray, kind: str, amount: float, distance: float) -> np.ndarray:
-    """One leg of :func:`moves` from ``at``: ``back`` (:func:`retreat` by ``amount * distance``), ``up`` or ``in``."""
+def _leg(checker: CollisionChecker, at: np.ndarray, kind: str, amount: float, distance: float) -> list[np.ndarray]:
+    """One leg of :func:`moves` from ``at``: ``back`` (by ``amount * distance`` along tool0's z axis), ``up`` or ``in``."""
+    frame = checker.robot.link_frames(at)[7]
     if kind == "back":
-        return retreat(checker, at, amount * distance)
-    p = checker.robot.link_frames(at)[7][:3, 3]
+        return move(checker, at, -amount * distance * frame[:3, 2])
+    p = frame[:3, 3]
     toward = np.array([0.0, 0.0, 1.0]) if kind == "up" else -np.array([p[0], p[1], 0.0])
     norm = float(np.linalg.norm(toward))
     if kind == "in":  # drawn in, never past the base's axis
         amount = min(amount, 0.8 * norm)
-    return at if norm < 1e-6 else move(checker, at, amount * toward / norm)
+    return [] if norm < 1e-6 else move(checker, at, amount * toward / norm)
 
 
 def second_attempt(query: Query, claim: Claim, distance: float, search: Callable[[Query], Claim]) -> Claim:
