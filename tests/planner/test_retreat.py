@@ -8,7 +8,20 @@ from kgp.errors import InputError
 from kgp.planner.kg import RETREAT_M, KGOptions
 from kgp.planner.models import resolve_model
 from kgp.planner.registry import make_planner
-from kgp.planner.retreat import ATTEMPTS, DROP_M, HOP_M, LIFT_M, STEP_M, STEP_TURN, TUCK_M, move, moves, retreat
+from kgp.planner.retreat import (
+    ATTEMPTS,
+    CONE_DEG,
+    DROP_M,
+    HOP_M,
+    LIFT_M,
+    STEP_M,
+    STEP_TURN,
+    TUCK_M,
+    back,
+    move,
+    moves,
+    retreat,
+)
 from kgp.sampling.task_queries import stow_start, task_goal
 from kgp.scenes import make_workspace
 
@@ -34,23 +47,55 @@ def test_a_retreat_moves_tool0_straight_back_along_its_axis_in_checked_steps(che
         q = task_goal(checker, rng)
         before = checker.robot.link_frames(q)[7]
         chain = move(checker, q, -RETREAT_M * before[:3, 2])
-        r = retreat(checker, q, RETREAT_M)
-        if not chain:
+        r, cone = retreat(checker, q, RETREAT_M), back(checker, q, RETREAT_M)
+        if cone:  # where it ends: the cone's move (the axis' own where that goes the whole way)
+            np.testing.assert_array_equal(r, cone[-1])
+        else:
             assert r is q
+        if not chain:
             continue
-        np.testing.assert_array_equal(r, chain[-1])
         moved += 1
         _assert_steps(checker, q, chain)
         assert len(chain) <= int(np.ceil(RETREAT_M / STEP_M - 1e-9))
         for step in chain:  # on the line, the orientation kept
             after = checker.robot.link_frames(step)[7]
-            back = before[:3, 3] - after[:3, 3]
-            along = float(back @ before[:3, 2])
+            away = before[:3, 3] - after[:3, 3]
+            along = float(away @ before[:3, 2])
             assert 0 < along <= RETREAT_M + 1e-6
-            np.testing.assert_allclose(back, along * before[:3, 2], atol=1e-6)
+            np.testing.assert_allclose(away, along * before[:3, 2], atol=1e-6)
             np.testing.assert_allclose(after[:3, :3], before[:3, :3], atol=1e-6)
-        whole += abs(along - RETREAT_M) < 1e-6
+        if abs(along - RETREAT_M) < 1e-6:
+            whole += 1
+            assert len(cone) == len(chain) and all(np.array_equal(x, y) for x, y in zip(cone, chain))
     assert moved >= 6 and whole >= 1  # most task goals have room behind them
+
+
+def test_where_the_axis_is_blocked_the_retreat_takes_the_farthest_line_of_the_cone(checker):
+    rng = np.random.default_rng(11)
+    tilted = 0
+    for _ in range(16):
+        q = task_goal(checker, rng)
+        before = checker.robot.link_frames(q)[7]
+        straight = move(checker, q, -RETREAT_M * before[:3, 2])
+        chain = back(checker, q, RETREAT_M)
+        assert len(chain) >= len(straight)
+        _assert_steps(checker, q, chain)
+        if len(chain) == len(straight):
+            continue
+        tilted += 1
+        ends = np.array([checker.robot.link_frames(step)[7][:3, 3] for step in chain]) - before[:3, 3]
+        line = ends[-1] / np.linalg.norm(ends[-1])
+        np.testing.assert_allclose(ends - np.outer(ends @ line, line), 0.0, atol=1e-6)  # one straight line
+        angle = np.degrees(np.arccos(np.clip(-line @ before[:3, 2], -1.0, 1.0)))
+        assert min(abs(angle - deg) for deg in CONE_DEG) < 1e-4  # one of the cone's tilts
+        assert np.linalg.norm(ends[-1]) <= RETREAT_M + 1e-6
+    assert tilted >= 1
+
+
+def test_no_step_of_a_move_begins_after_the_deadline(checker):
+    q = task_goal(checker, np.random.default_rng(12))
+    assert moves(checker, q, RETREAT_M, ATTEMPTS[0], deadline=0.0) == []
+    assert back(checker, q, RETREAT_M, deadline=0.0) == []
 
 
 def test_the_lifted_move_goes_straight_up_from_the_retreat(checker):
@@ -58,15 +103,15 @@ def test_the_lifted_move_goes_straight_up_from_the_retreat(checker):
     lifted = 0
     for _ in range(12):
         q = task_goal(checker, rng)
-        back = moves(checker, q, RETREAT_M, (("back", 1.0),))
+        retreated = moves(checker, q, RETREAT_M, (("back", 1.0),))
         steps = moves(checker, q, RETREAT_M, (("back", 1.0), ("up", LIFT_M)))
         _assert_steps(checker, q, steps)
-        assert len(steps) >= len(back)
-        for a, b in zip(back, steps):  # the retreat's steps first, the same ones
+        assert len(steps) >= len(retreated)
+        for a, b in zip(retreated, steps):  # the retreat's steps first, the same ones
             np.testing.assert_array_equal(a, b)
-        if len(steps) > len(back):
+        if len(steps) > len(retreated):
             lifted += 1
-            low = checker.robot.link_frames(back[-1] if back else q)[7][:3, 3]
+            low = checker.robot.link_frames(retreated[-1] if retreated else q)[7][:3, 3]
             high = checker.robot.link_frames(steps[-1])[7][:3, 3]
             assert 0 < high[2] - low[2] <= LIFT_M + 1e-6
             np.testing.assert_allclose(high[:2], low[:2], atol=1e-6)  # straight up
@@ -78,12 +123,12 @@ def test_the_tucked_move_draws_tool0_in_toward_the_base_s_axis_at_its_height(che
     tucked = 0
     for _ in range(12):
         q = task_goal(checker, rng)
-        back = moves(checker, q, RETREAT_M, (("back", 1.0),))
+        retreated = moves(checker, q, RETREAT_M, (("back", 1.0),))
         steps = moves(checker, q, RETREAT_M, (("back", 1.0), ("in", TUCK_M)))
         _assert_steps(checker, q, steps)
-        if len(steps) > len(back):
+        if len(steps) > len(retreated):
             tucked += 1
-            out = checker.robot.link_frames(back[-1] if back else q)[7][:3, 3]
+            out = checker.robot.link_frames(retreated[-1] if retreated else q)[7][:3, 3]
             drawn = checker.robot.link_frames(steps[-1])[7][:3, 3]
             inward = np.linalg.norm(out[:2]) - np.linalg.norm(drawn[:2])
             assert 0 < inward <= TUCK_M + 1e-6  # in (a part of the way where the whole is not free)

@@ -40,6 +40,11 @@ from kgp.robot.ik import ik
 STEP_M = 0.05
 #: The largest joint change [rad] of one step: beyond it the nearest IK solution is another branch of the arm.
 STEP_TURN = 0.5
+#: Where the line back along tool0's z axis is blocked before its end, the lines tilted from it by these angles
+#: [deg], at :data:`CONE_AZIMUTHS` evenly spaced turns about it, are tried, and the one that gets farthest back is
+#: taken: a pocket's own axis (a cage's window, a shelf level) is up to 30 deg off a tilted tool's.
+CONE_DEG = (20.0, 35.0)
+CONE_AZIMUTHS = 8
 #: The lift [m] along the base frame's z axis after a retreat, in the third search.
 LIFT_M = 0.4
 #: The tuck [m] after a retreat, in the fourth: tool0 moved level toward the base's z axis (the arm drawn in).
@@ -58,11 +63,12 @@ ATTEMPTS = ((("back", 1.0), ("up", HOP_M), ("in", TUCK_M)), (("back", 1.0),), ((
             (("back", 1.0), ("in", TUCK_M)), (("back", 0.5),), (("back", 1.0), ("up", -DROP_M), ("in", TUCK_M)))
 
 
-def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray) -> list[np.ndarray]:
+def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray, deadline: float = math.inf) -> list[np.ndarray]:
     """The configurations [rad] that carry tool0 from its pose at ``q`` (dof,) along the straight line by ``offset``
     (3,) [m, base frame], in steps of at most :data:`STEP_M`, each the inverse kinematics solution nearest the one
     before (at most :data:`STEP_TURN` away on every joint) and reached from it by a valid straight motion, up to the
-    first step that is not: empty where none is (and for a robot without an analytic IK)."""
+    first step that is not: empty where none is (and for a robot without an analytic IK). No step begins after
+    ``deadline`` (a ``time.perf_counter()`` value: the query's)."""
     robot = checker.robot
     if robot.dh is None or not np.any(offset):
         return []
@@ -71,6 +77,8 @@ def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray) -> list[n
     chain: list[np.ndarray] = []
     at = q
     for k in range(1, steps + 1):
+        if time.perf_counter() > deadline:  # the query's time is out: as far as it got
+            break
         target = pose.copy()
         target[:3, 3] += offset * (k / steps)
         solutions = ik(target, robot)
@@ -87,27 +95,51 @@ def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray) -> list[n
     return chain
 
 
+def back(checker: CollisionChecker, q: np.ndarray, distance: float, deadline: float = math.inf) -> list[np.ndarray]:
+    """:func:`move` by ``distance`` [m] back along tool0's z axis at ``q``; where that line is blocked before its end,
+    the longest of the moves back along the lines of the cone about it (:data:`CONE_DEG`, :data:`CONE_AZIMUTHS`),
+    the first found where several go the whole way."""
+    z = checker.robot.link_frames(q)[7][:3, 2]
+    best = move(checker, q, -distance * z, deadline)
+    whole = max(1, math.ceil(distance / STEP_M - 1e-9))
+    if len(best) >= whole:
+        return best
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(z, helper)
+    u /= np.linalg.norm(u)
+    v = np.cross(z, u)
+    for tilt in np.radians(CONE_DEG):
+        for phi in np.linspace(0.0, 2.0 * math.pi, CONE_AZIMUTHS, endpoint=False):
+            line = math.cos(tilt) * z + math.sin(tilt) * (math.cos(phi) * u + math.sin(phi) * v)
+            chain = move(checker, q, -distance * line, deadline)
+            if len(chain) > len(best):
+                best = chain
+                if len(best) >= whole:
+                    return best
+    return best
+
+
 def retreat(checker: CollisionChecker, q: np.ndarray, distance: float) -> np.ndarray:
-    """Where :func:`move` by ``distance`` [m] back along tool0's z axis at ``q`` ends (``q`` where it does not move)."""
+    """Where :func:`back` by ``distance`` [m] ends (``q`` where it does not move)."""
     if distance <= 0 or checker.robot.dh is None:
         return q
-    chain = move(checker, q, -distance * checker.robot.link_frames(q)[7][:3, 2])
+    chain = back(checker, q, distance)
     return chain[-1] if chain else q
 
 
 def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs,
-          reached: dict | None = None) -> list[np.ndarray]:
+          reached: dict | None = None, deadline: float = math.inf) -> list[np.ndarray]:
     """The configurations ``q`` passes through [rad] along ``legs`` (:data:`ATTEMPTS`' entries; ``distance`` [m] the
     retreat's), every step of every leg that moved. ``reached``: the steps this end's earlier calls took, by the legs
     so far, filled as it goes, so that a leg several searches begin with (the 0.3 m retreat) is solved once per
-    query."""
+    query. ``deadline``: :func:`move`'s."""
     out: list[np.ndarray] = []
     at = q
     for i, (kind, amount) in enumerate(legs):
         key = tuple(legs[: i + 1])
         chain = reached.get(key) if reached is not None else None
         if chain is None:
-            chain = _leg(checker, at, kind, amount, distance)
+            chain = _leg(checker, at, kind, amount, distance, deadline)
             if reached is not None:
                 reached[key] = chain
         if chain:
@@ -116,17 +148,17 @@ def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs,
     return out
 
 
-def _leg(checker: CollisionChecker, at: np.ndarray, kind: str, amount: float, distance: float) -> list[np.ndarray]:
+def _leg(checker: CollisionChecker, at: np.ndarray, kind: str, amount: float, distance: float,
+         deadline: float = math.inf) -> list[np.ndarray]:
     """One leg of :func:`moves` from ``at``: ``back`` (by ``amount * distance`` along tool0's z axis), ``up`` or ``in``."""
-    frame = checker.robot.link_frames(at)[7]
     if kind == "back":
-        return move(checker, at, -amount * distance * frame[:3, 2])
-    p = frame[:3, 3]
+        return back(checker, at, amount * distance, deadline) if checker.robot.dh is not None else []
+    p = checker.robot.link_frames(at)[7][:3, 3]
     toward = np.array([0.0, 0.0, 1.0]) if kind == "up" else -np.array([p[0], p[1], 0.0])
     norm = float(np.linalg.norm(toward))
     if kind == "in":  # drawn in, never past the base's axis
         amount = min(amount, 0.8 * norm)
-    return [] if norm < 1e-6 else move(checker, at, amount * toward / norm)
+    return [] if norm < 1e-6 else move(checker, at, amount * toward / norm, deadline)
 
 
 def second_attempt(query: Query, claim: Claim, distance: float, search: Callable[[Query], Claim]) -> Claim:
@@ -146,8 +178,8 @@ def _from_moved(query: Query, claim: Claim, distance: float, legs, search: Calla
     """The claim of ``search`` between ``query``'s ends moved (:func:`moves`; the straight motion between them
     first), the moves spliced in and the path contracted within the query's time, its counts added to ``claim``'s
     (the failed search before it); ``claim`` itself where neither end moves."""
-    before = moves(query.checker, query.start, distance, legs, reached[0])
-    after = moves(query.checker, query.goal, distance, legs, reached[1])
+    before = moves(query.checker, query.start, distance, legs, reached[0], query.deadline)
+    after = moves(query.checker, query.goal, distance, legs, reached[1], query.deadline)
     if not before and not after:
         return claim
     inner = replace(query, start=before[-1] if before else query.start, goal=after[-1] if after else query.goal)
