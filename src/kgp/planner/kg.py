@@ -56,11 +56,11 @@ TARGET_MODES = ("frontier", "fixed")
 SHORTEN_MODES = ("none", "contract", "shortcut")
 #: Who closes ``kg-hybrid``'s gap: OMPL's RRTConnect, or rrtconnect-fast (:mod:`kgp.planner.rrtconnect`).
 GAP_PLANNERS = ("ompl", "fast")
-#: kg-b's tool-axis retreat [m] for its searches after a failed one (:mod:`kgp.planner.retreat`: the retreat, half
-#: of it, the retreat and a lift, the retreat and a tuck), by measurement (docs/results.md, issue #21, kg-general,
-#: kg-b-fast, idle): the scene families' 1,000 held-out task queries 76.2% -> 91.8% (one retreat of 0.2 m: 85.4%,
-#: 0.3 m: 86.0%, 0.45 m: 85.8%, 0.6 m: 84.8%), a fresh validation draw 72.1% -> 90.0%, the 960 hard problems
-#: 91.6% -> 97.0%, the unseen cells 96.5-98.8%; medians up by at most 0.5 ms.
+#: kg-b's tool-axis retreat [m] for its searches after a failed one (:mod:`kgp.planner.retreat`: six searches
+#: between ends moved back along the tool's axis, or a cone about it where that is blocked, then up, in or down), by
+#: measurement (docs/results.md, issue #21, kg-general, kg-b-fast): the scene families' 1,000 held-out task queries
+#: 76.2% -> 96.0% (one retreat of 0.2 m: 85.4%, 0.3 m: 86.0%, 0.45 m: 85.8%, 0.6 m: 84.8%), two validation draws
+#: 72.1% -> 94.3% and 93.9% (the fifth attempt's four searches) -> 96.2%, the 960 hard problems 91.6% -> 98.1%.
 RETREAT_M = 0.3
 
 
@@ -86,7 +86,8 @@ class KGOptions:
             1.06x to 1.015x the oracle's for 0.45 ms median (docs/results.md).
         shortcut_attempts: shortcuts ``shortcut`` tries after a repaired step.
         retreat: the tool-axis retreat [m] of each end for the searches after a failed one
-            (:mod:`kgp.planner.retreat`: the retreat, half of it, the retreat and a lift); 0: none
+            (:mod:`kgp.planner.retreat`: six searches between ends moved out along the tool's axis, up, in
+            or down); 0: none
             (the dataclass's default and the paper's planners'; ``kg-b``, ``kg-b-lsc`` and ``kg-b-fast``:
             :data:`RETREAT_M`).
         gap: ``kg-hybrid`` only: who closes the gap between the frontiers, ``ompl`` (OMPL's RRTConnect and its

@@ -15,9 +15,11 @@ in steps of at most :data:`STEP_M`: each step the analytic inverse kinematics so
 ~0.5 ms) nearest the step before, taken if it is within :data:`STEP_TURN` on every joint and the straight joint
 motion to it is valid, up to the first step that is not (the end moves part of the way, or not at all; a robot
 without an analytic IK does not move). The steps keep tool0 on the line through a cage's window or out from
-under a board, where one joint motion to the line's end (the first version) cut the corner into it.
-The path is ``q_start, its moves, ..., the goal's
-moves backwards, q_goal``, contracted (a move the path does not need goes). A query the first search solves is
+under a board, where one joint motion to the line's end (the first version) cut the corner into it. A retreat
+(:func:`back`) whose line is blocked before its end takes the farthest of the lines of a cone about tool0's axis
+(:data:`CONE_DEG`): a task goal's tool is tilted up to 30 deg from its pocket's own axis, and straight back along
+it the wrist meets the window's edge. The path is ``q_start, its moves, ..., the goal's moves backwards, q_goal``,
+contracted (a move the path does not need goes). A query the first search solves is
 answered as without the option. Every path is re-validated as any other (:func:`kgp.contract.result.settle`).
 """
 
