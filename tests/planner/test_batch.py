@@ -99,3 +99,15 @@ def test_cli_plans_a_csv_into_one_results_file_and_resumes(tmp_path, queries, ca
     out.unlink()
     assert _run(command) == 2
     assert "holds another run" in capsys.readouterr().err
+
+
+def test_cli_records_planner_options_in_the_header(tmp_path, queries):
+    _, starts, goals = queries
+    csv = _csv(tmp_path / "queries.csv", starts[:2], goals[:2])
+    out = tmp_path / "plans.jsonl"
+    command = ["plan", "--queries", str(csv), "-w", str(WS05), "--out", str(out), "--model", "kg-static", "--time", "1",
+               "-j", "1", "--option", "retreat=0", "--option", "max_steps=40"]
+    assert _run(command) == 0
+    header, lines = read_plans(out)
+    assert header["settings"]["planner"] == "kg-b-fast" and header["settings"]["options"] == {"retreat": 0.0, "max_steps": 40}
+    assert len(lines) == 2

@@ -61,10 +61,23 @@ def test_plan_rejects_bad_queries_with_one_line(tmp_path):
         (["--start", "3.1416,0.1,0,0,0,0"], "outside the joint limits"),
         (["--start", "3.14,0.3,0,0,0,0"], "in collision"),
         (["--planner", "astar"], "unknown planner"),
+        (["--option", "foo=1"], "does not take foo"),
+        (["--option", "max_steps=many"], "takes an integer"),
+        (["--option", "retreat"], "KEY=VALUE"),
+        (["--option", "retreat=5"], "retreat must be a distance"),
     ):
         result = kgp("plan", "-w", WS01, *args)
         assert result.returncode == 2, (args, result.stderr)
         assert needle in result.stderr and "Traceback" not in result.stderr
+
+
+def test_planner_options_reach_the_planner_and_the_summary(tmp_path):
+    out = tmp_path / "path.json"
+    result = kgp("plan", "-w", WS01, "--planner", "kg-b", "--option", "retreat=0", "--option", "shorten=contract",
+                 "--seed", "4", "--out", str(out))
+    assert result.returncode in (0, 1), result.stderr  # solved or not: the options were taken
+    assert "retreat=0.0, shorten=contract" in result.stdout
+    assert read_path(out)["planner"] == "kg-b"
 
 
 def test_a_checkpoint_for_another_robot_is_refused(tmp_path):

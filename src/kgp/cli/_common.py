@@ -168,6 +168,7 @@ def query(start: str, goal: str, degrees: bool, checker, seed: int) -> tuple[np.
     return q_start, q_goal
 
 
+PlannerOption = Annotated[list[str] | None, typer.Option("--option", help="KEY=VALUE: one of the planner's options (repeatable; docs/bench.md, 'Planners'), e.g. retreat=0 (kg-b without its searches from moved ends) or max_steps=100.")]
 Port = Annotated[int, typer.Option("--port", min=1, max=65535, help="The viewer's port on 127.0.0.1 (refused if taken).")]
 
 

@@ -8,7 +8,19 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from kgp.cli._common import Backend, Force, Jobs, ModelPath, MotionCheck, Port, Seed, check_outputs, console, query
+from kgp.cli._common import (
+    Backend,
+    Force,
+    Jobs,
+    ModelPath,
+    MotionCheck,
+    PlannerOption,
+    Port,
+    Seed,
+    check_outputs,
+    console,
+    query,
+)
 from kgp.cli._tables import key_values, print_rows
 from kgp.planner.catalog import help_list
 
@@ -22,6 +34,7 @@ def plan(
     goal_pose: Annotated[str | None, typer.Option("--goal-pose", help="x,y,z [m],rx,ry,rz [rad]: tool0 (the TCP where the workspace has a tool) in the robot base frame; instead of --goal.")] = None,
     ik_mode: Annotated[str, typer.Option("--ik", help="closest: plan to the valid IK solution nearest the start; all: try every one, nearest first, each with --time, until one plans.")] = "closest",
     planner: PlannerName = None,
+    option: PlannerOption = None,
     model: ModelPath = None,
     time_limit: Annotated[float, typer.Option("--time", min=0.001, help="Wall-clock limit [s].")] = 2.0,
     out: Annotated[Path | None, typer.Option("--out", help="Write the path JSON here.")] = None,
@@ -43,7 +56,7 @@ def plan(
     """Plan a collision-free motion and print a summary (or every query of --queries FILE.csv)."""
     from kgp.collision import CollisionChecker
     from kgp.planner.models import resolve_model
-    from kgp.planner.registry import make_planner, needs_model
+    from kgp.planner.registry import make_planner, needs_model, parse_options
     from kgp.world.workspace import load_workspace
 
     if queries is not None:
@@ -52,10 +65,12 @@ def plan(
         others = {"--problem": problem is not None, "--start": start != "random", "--goal": goal != "random",
                   "--start-pose": start_pose is not None, "--goal-pose": goal_pose is not None, "--render": render is not None,
                   "--view": view, "--trajectory": trajectory is not None}
-        return plan_queries(queries, workspace, out, planner or "kg-b-fast", model, time_limit, seed, backend, motion_check,
-                            degrees, jobs, force, others)
+        name = planner or "kg-b-fast"
+        return plan_queries(queries, workspace, out, name, parse_options(name, option or []), model, time_limit, seed,
+                            backend, motion_check, degrees, jobs, force, others)
 
     planner = planner or "kg-b"
+    options = parse_options(planner, option or [])  # refused before any work
     posed = _problem(problem, workspace, start, goal, start_pose, goal_pose)
     scene = posed.workspace if posed is not None else load_workspace(workspace)
     check_outputs({"--out": out, "--render": render, "--trajectory": trajectory}, force)  # before any work
@@ -65,7 +80,7 @@ def plan(
 
         trajectory_format = format_for(trajectory, trajectory_format)  # refuse an unknown format before planning
     network = resolve_model(model, scene.robot) if needs_model(planner) else None
-    chosen = make_planner(planner, model=network)
+    chosen = make_planner(planner, model=network, **options)
     with CollisionChecker(scene, backend=backend, motion_check=motion_check) as checker:
         from kgp.planner.warm import warm_up
 
@@ -84,6 +99,8 @@ def plan(
     table.add_row("start \\[rad]", np.array2string(q_start, precision=3, separator=", "))
     table.add_row("goal \\[rad]", np.array2string(q_goal, precision=3, separator=", "))
     table.add_row("planning time", f"{result.planning_time_s * 1000:.1f} ms")
+    if options:
+        table.add_row("options", ", ".join(f"{key}={value}" for key, value in options.items()))
     if start_pose is not None or goal_pose is not None:
         table.add_row("ik", f"pair {attempt} of {len(pairs)} valid start/goal solution pairs, nearest first (--ik {ik_mode})")
     if result.success:

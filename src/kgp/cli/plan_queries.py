@@ -11,7 +11,7 @@ from kgp.cli._common import console
 from kgp.cli._tables import key_values, print_rows
 
 
-def plan_queries(queries: Path, workspace: Path | None, out: Path | None, planner: str, model: Path | None,
+def plan_queries(queries: Path, workspace: Path | None, out: Path | None, planner: str, options: dict, model: Path | None,
                  time_limit: float, seed: int, backend: str, motion_check: str, degrees: bool, jobs: int, force: bool,
                  others: dict[str, bool]) -> None:
     """Plan every row of ``queries`` in ``workspace`` into ``out`` (docs/formats.md "Batch planning"), resuming what
@@ -32,10 +32,11 @@ def plan_queries(queries: Path, workspace: Path | None, out: Path | None, planne
     check_outputs({"--out": out}, force)
     scene = load_workspace(workspace)
     starts, goals, digest = read_queries(queries, degrees)
-    settings = BatchSettings(planner=planner, model=None if model is None else str(model), time_limit=time_limit,
-                             seed=seed, backend=backend, motion_check=motion_check)
+    settings = BatchSettings(planner=planner, model=None if model is None else str(model), options=options,
+                             time_limit=time_limit, seed=seed, backend=backend, motion_check=motion_check)
     header = plans_header(scene.name, str(queries), digest, len(starts),
-                          {"planner": planner, "model": settings.model, "time_limit_s": time_limit, "seed": seed,
+                          {"planner": planner, **({"options": options} if options else {}), "model": settings.model,
+                           "time_limit_s": time_limit, "seed": seed,
                            "backend": backend, "motion_check": motion_check, "degrees": degrees})
     done = resumed(out, header, force)
     t0 = time.perf_counter()

@@ -67,7 +67,7 @@ def _entries() -> tuple[PlannerInfo, ...]:
     rows = (
         ("kg-a", n, False, False, "KG-Planner A (single-directional) with repair of infeasible predictions"),
         ("kg-b", n, False, False,
-         "KG-Planner B (bi-directional) with repair of infeasible predictions, searches again from ends moved out along the tool's axis and up, contraction and shortcuts"),
+         "KG-Planner B (bi-directional) with repair of infeasible predictions, searches again from ends moved out along the tool's axis (or a cone about it), up, in or down, contraction and shortcuts"),
         ("kg-b-fast", n, False, False,
          "kg-b with its query loop compiled (numba, the fast checker's kernels; kg-b's Python loop elsewhere)"),
         ("kg-b-lsc", n, False, False, "kg-b with lazy states contraction only (no shortcuts)"),

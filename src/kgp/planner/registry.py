@@ -128,6 +128,52 @@ def make_planner(name: str, model=None, **options) -> Planner:
     return chosen.factory(model=model, **given)
 
 
+#: Option types a ``KEY=VALUE`` text can set (:func:`parse_options`), by their annotation's name, and their names.
+_TEXT_TYPES: dict[str, Callable[[str], Any]] = {"int": int, "float": float, "str": str}
+_TYPE_WORDS = {"int": "an integer", "float": "a number", "str": "a word", "bool": "true or false"}
+
+
+def _boolean(text: str) -> bool:
+    if text.lower() in ("true", "yes", "1", "on"):
+        return True
+    if text.lower() in ("false", "no", "0", "off"):
+        return False
+    raise ValueError(text)
+
+
+def parse_options(name: str, items) -> dict[str, Any]:
+    """Planner ``name``'s options from ``KEY=VALUE`` texts (``kgp plan --option``), each value read as its field's
+    type (``int``, ``float``, ``bool``: true/false, ``str``; ``none`` where the field may be None); the planner's
+    own checks of the values run when it is built (:func:`make_planner`).
+
+    Raises:
+        InputError: a text without ``=``, an option the planner does not take, a value not of its type.
+    """
+    chosen = entry(name)
+    fields = {f.name: f for f in dataclasses.fields(chosen.options) if f.name not in _IDENTITY}
+    options: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key, text = key.strip(), text.strip()
+        if not sep or not key:
+            raise InputError(f"--option takes KEY=VALUE, got {item!r}")
+        if key not in fields:
+            raise InputError(f"planner {name!r} does not take {key}; allowed: {', '.join(sorted(fields))}")
+        kinds = [kind.strip() for kind in str(fields[key].type).split("|")]
+        if "None" in kinds and text.lower() == "none":
+            options[key] = None
+            continue
+        kind = next(kind for kind in kinds if kind != "None")
+        read = _boolean if kind == "bool" else _TEXT_TYPES.get(kind)
+        if read is None:  # pragma: no cover - every option field is one of the types above
+            raise InputError(f"option {key} cannot be set from text")
+        try:
+            options[key] = read(text)
+        except ValueError:
+            raise InputError(f"option {key} of planner {name!r} takes {_TYPE_WORDS[kind]}, got {text!r}") from None
+    return options
+
+
 for _cls in (kg.KGPlannerA, kg.KGPlannerB, kg_fast.KGPlannerBFast, kg.KGPlannerBContracted, hybrid.KGHybrid,
              hybrid_fast.KGHybridFast, kg.KGPlannerAPaper, kg.KGPlannerBPaper):
     register(_cls.name, _cls, kg.KGOptions)
