@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from kgp.geometry.borrowed import borrowed, borrowed_scene
 from kgp.model.inference import _forward
 from kgp.planner.repair import _penalty_kernel
 from kgp.planner.rrtconnect_kernel import check_motion, free, scratch
@@ -155,6 +156,9 @@ def _aims(forward, backward, state, start, goal, ints):
 def _step(forward, backward, state, start, goal, ints, fractions, projection, geometry, checks, scene, network,
           penalty, counted) -> None:
     """One planning step of :func:`kgp.planner.kg.bidirectional` (the module docstring); updates ``state``."""
+    q, work, fifo, grown, spread = checks
+    checks = (borrowed(q), (borrowed(work[0]), borrowed(work[1]), borrowed(work[2])),
+              (borrowed(fifo[0]), borrowed(fifo[1]), borrowed(fifo[2])), borrowed(grown), borrowed(spread))
     frontiers, aims = _aims(forward, backward, state, start, goal, ints)
     predicted = _forward(frontiers.astype(np.float32), aims.astype(np.float32),
                          np.zeros((frontiers.shape[0], 12, 0), dtype=np.float32), *network)
@@ -215,10 +219,17 @@ def search(start, goal, forward, backward, state, ints, step_rad, fractions, bud
     after the configurations (the plan of a batch of 2 in one workspace); ``root`` .. ``arm_radii`` are
     :func:`kgp.planner.repair._penalty_kernel`'s; ``scene`` the checker's packed scene.
     """
-    network = (near_first, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step)
-    penalty = (root, frames, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
-               self_margin, arm_a, arm_axis, arm_radii)
-    geometry = (lower, upper, resolution, levers, relative)
+    # the arguments travel as views that count no references (the caller holds them for the call; numba counts each
+    # array passed to a helper with two atomic operations, and a step passes some fifty)
+    b = borrowed
+    network = (b(near_first), b(rich), b(first), b(fixed), b(layers), b(mixing), b(offsets), b(head), b(head_offset),
+               b(residual), b(straight), b(step))
+    penalty = (b(root), b(frames), b(links), b(local), b(radii), b(box_centre), b(box_rotation), b(box_half), b(box_kind),
+               b(margin), b(pair_i), b(pair_j), b(self_margin), b(arm_a), b(arm_axis), b(arm_radii))
+    geometry = (b(lower), b(upper), resolution, b(levers), b(relative))
+    start, goal, forward, backward, state, ints, fractions = b(start), b(goal), b(forward), b(backward), b(state), b(ints), b(
+        fractions)
+    scene = borrowed_scene(scene)
     checks = scratch(lower, upper, resolution, relative, scene)
     projection = (ints[REPAIR_STEPS], step_rad, ints[GAUSS_NEWTON] != 0)
     counted = np.zeros(2, dtype=np.int64)  # states checked, forward passes and gradient calls
@@ -242,6 +253,8 @@ def shorten(path, shortcuts, seed, lower, upper, resolution, levers, relative, *
     :mod:`kgp.planner.shorten`); (the path (M, dof), same ends, the states evaluated). The path is a connected
     search's (:data:`CONNECTED`): its straight motion from start to goal was found blocked by :func:`_begin` in the
     same arithmetic, so the contractions do not ask it again (the same answers, fewer states)."""
+    scene = borrowed_scene(scene)
+    lower, upper, levers, relative = borrowed(lower), borrowed(upper), borrowed(levers), borrowed(relative)
     work = scratch(lower, upper, resolution, relative, scene)
     buffer = np.empty((path.shape[0] + 2 * shortcuts, path.shape[1]))
     buffer[:path.shape[0]] = path

@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
+from kgp.geometry.borrowed import borrowed, borrowed_scene
 from kgp.geometry.kernels import capsule_segments, free_at
 from kgp.geometry.motions import order_into
 from kgp.planner.rrtconnect_clearance import clear_steps
@@ -50,8 +51,9 @@ def uniform(rng) -> float:
 def free(q, work, scene) -> bool:
     """Whether the state ``q`` (1, dof) is collision-free; ``work``: (rotations, translations, ends) scratch,
     ``scene``: a Scene's packed arrays (:meth:`kgp.collision.CollisionChecker.kernel_scene`)."""
-    joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
-    rotations, translations, ends = work
+    joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = (
+        borrowed_scene(scene))
+    q, rotations, translations, ends = borrowed(q), borrowed(work[0]), borrowed(work[1]), borrowed(work[2])
     capsule_segments(q, 0, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends)
     return free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad)
 
@@ -61,6 +63,7 @@ def motion(a, b, resolution, q, work, fifo, scene) -> int:
     """The straight motion ``a -> b`` (dof,) checked as :func:`kgp.geometry.motions.motion_one` checks it (the
     ends are inside the limits here), its states written into ``q`` (1, dof); ``fifo``: (order, lows, highs)
     scratch of :func:`kgp.geometry.motions.order_into`. The states checked, negative if one collides."""
+    q, work, scene = borrowed(q), (borrowed(work[0]), borrowed(work[1]), borrowed(work[2])), borrowed_scene(scene)
     dof = a.shape[0]
     largest = 0.0
     for j in range(dof):
@@ -95,7 +98,11 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
     collision ends the test); a stretch of one state is checked exactly (one of two states is the middle of a
     stretch whose proof, one step wide, also covers the other). Every state is thus
     checked or proved free: the answer is the checker's.
-    ``grown`` (C, 9) and ``spread`` (P + Q,): scratch. The states evaluated, negative if one collides."""
+    ``grown`` (C, 9) and ``spread`` (P + Q,): scratch. The states evaluated, negative if one collides.
+    Its arrays go on as :func:`~kgp.geometry.borrowed.borrowed` views: the states' calls count no references."""
+    q, work, scene = borrowed(q), (borrowed(work[0]), borrowed(work[1]), borrowed(work[2])), borrowed_scene(scene)
+    levers, grown, relative, spread = borrowed(levers), borrowed(grown), borrowed(relative), borrowed(spread)
+    lows, highs = borrowed(fifo[1]), borrowed(fifo[2])
     capsules = scene[3]
     dof = a.shape[0]
     largest = 0.0
@@ -113,7 +120,6 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
         for j in range(dof):
             total += relative[p, j] * abs(b[j] - a[j])
         spread[p] = total * step
-    lows, highs = fifo[1], fifo[2]
     lows[0], highs[0] = 1, n
     head, tail, evaluated = 0, 1, 0
     while head < tail:
@@ -283,9 +289,11 @@ def rrtconnect(start, goal, nodes, parents, rng, state, lower, upper, reach, res
     (zeros) starts the trees at ``start`` and ``goal`` (:data:`REFUSED` if either is outside the limits or in
     collision). Returns (the states checked in this call, the path (N, dof) once solved, else (0, dof))."""
     # the scene's arrays come one by one (numba types a tuple argument in Python at every call: ~100 us) and
-    # travel as one tuple from here on
-    scene = (joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human,
-             pad, links)
+    # travel as one tuple from here on; the arguments as views that count no references (the caller holds them)
+    scene = borrowed_scene((joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
+                            boxes, human, pad, links))
+    nodes, parents, rng, state = borrowed(nodes), borrowed(parents), borrowed(rng), borrowed(state)
+    lower, upper, levers, relative = borrowed(lower), borrowed(upper), borrowed(levers), borrowed(relative)
     dof = lower.shape[0]
     capacity = nodes.shape[1]
     q, work, fifo, grown, spread = scratch(lower, upper, resolution, relative, scene)

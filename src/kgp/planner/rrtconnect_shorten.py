@@ -9,6 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
+from kgp.geometry.borrowed import borrowed, borrowed_scene
 from kgp.planner.rrtconnect_kernel import check_motion, scratch, uniform
 
 
@@ -92,8 +93,9 @@ def shorten(path, attempts, seed, lower, upper, resolution, levers, relative, jo
             capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, links):
     """``path`` (N, dof), valid, contracted, shortcut ``attempts`` times (seeded) and contracted again; (the
     shortened path (M, dof), same ends, never longer in joint space; the states evaluated)."""
-    scene = (joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human,
-             pad, links)
+    scene = borrowed_scene((joints_int, joints, base, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs,
+                            boxes, human, pad, links))
+    lower, upper, levers, relative = borrowed(lower), borrowed(upper), borrowed(levers), borrowed(relative)
     work = scratch(lower, upper, resolution, relative, scene)
     rng = np.empty(1, dtype=np.uint64)
     rng[0] = seed
