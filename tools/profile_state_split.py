@@ -29,6 +29,7 @@ from kgp.planner import rrtconnect as fast
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.rrtconnect_clearance import clear_steps
+from kgp.planner.rrtconnect_rates import motion_rates
 
 sys.path.insert(0, os.path.dirname(__file__))
 from eval_planners import dataset_queries
@@ -37,17 +38,14 @@ from eval_planners import dataset_queries
 @njit
 def _record(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spread, log, rates, needs, count) -> None:
     """:func:`kgp.planner.rrtconnect_kernel.swept` on ``a -> b``, each state it evaluates appended to ``log`` with its
-    motion's rates (capsules', then the pairs') and the steps its proof asks (-1: checked exactly) from ``count[0]``."""
+    motion (``rates``: the step, ``a``, ``b``) and the steps its proof asks (-1: checked exactly) from ``count[0]``."""
     capsules = scene[3]
     dof = a.shape[0]
     largest = 0.0
     for j in range(dof):
         largest = max(largest, abs(b[j] - a[j]))
     n = max(1, math.ceil(largest / resolution - 1e-9))
-    for c in range(capsules.shape[0]):
-        grown[c, 8] = np.sum(levers[c] * np.abs(b - a)) / n
-    for p in range(relative.shape[0]):
-        spread[p] = np.sum(relative[p] * np.abs(b - a)) / n
+    motion_rates(a, b, 1.0 / n, levers, relative, scene, grown, spread)
     lows, highs = fifo[1], fifo[2]
     lows[0], highs[0] = 1, n
     head, tail = 0, 1
@@ -59,15 +57,16 @@ def _record(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spr
             q[0, j] = b[j] if mid == n else a[j] + mid / n * (b[j] - a[j])
         k = count[0]
         log[k] = q[0]
-        rates[k, :capsules.shape[0]] = grown[:, 8]
-        rates[k, capsules.shape[0]:] = spread[:relative.shape[0]]
+        rates[k, 0] = 1.0 / n
+        rates[k, 1:1 + dof] = a
+        rates[k, 1 + dof:1 + 2 * dof] = b
         needs[k] = max(mid - lo, hi - mid) if hi > lo else -1
         count[0] = k + 1
         clear = 0
         if hi > lo:
             rotations, translations, ends = work
             capsule_segments(q, 0, scene[0], scene[1], scene[2], capsules, scene[4], rotations, translations, ends)
-            clear = clear_steps(ends, needs[k], scene, grown, spread)
+            clear = clear_steps(work, needs[k], scene, levers, relative, grown, spread)
             if clear < 0:
                 if not free_at(ends, capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11]):
                     return
@@ -83,20 +82,19 @@ def _record(a, b, resolution, q, work, fifo, scene, levers, grown, relative, spr
 
 
 @njit
-def _loop(mode, log, rates, needs, scene, work, grown, spread, reps) -> int:
-    """``reps`` passes over the recorded states: 0 the segments, 1 with the proof, 2 with the exact check."""
+def _loop(mode, log, rates, needs, scene, levers, relative, work, grown, spread, reps) -> int:
+    """``reps`` passes over the recorded states: 0 the segments, 1 with the proof, 2 with the exact check (each state's
+    motion's rates computed first, :func:`kgp.planner.rrtconnect_rates.motion_rates`, in every mode)."""
     rotations, translations, ends = work
-    capsules = scene[3].shape[0]
+    dof = log.shape[1]
     total = 0
     for _ in range(reps):
         for i in range(log.shape[0]):
-            for c in range(capsules):
-                grown[c, 8] = rates[i, c]
-            for p in range(rates.shape[1] - capsules):
-                spread[p] = rates[i, capsules + p]
+            motion_rates(rates[i, 1:1 + dof], rates[i, 1 + dof:1 + 2 * dof], rates[i, 0], levers, relative, scene, grown,
+                         spread)
             capsule_segments(log, i, scene[0], scene[1], scene[2], scene[3], scene[4], rotations, translations, ends)
             if mode == 1 and needs[i] >= 0:
-                total += clear_steps(ends, needs[i], scene, grown, spread)
+                total += clear_steps(work, needs[i], scene, levers, relative, grown, spread)
             elif mode == 2:
                 total += free_at(ends, scene[3], scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11])
     return total
@@ -118,7 +116,7 @@ def main() -> int:
         levers, relative = bounds.levers(checker, scene)
         lower, upper, extent = fast._limits(checker)
         q, work, fifo, grown, spread = kernel.scratch(lower, upper, checker.resolution, relative, scene)
-        log, rates = np.empty((20000, 6)), np.empty((20000, len(levers) + len(relative)))
+        log, rates = np.empty((20000, len(lower))), np.empty((20000, 1 + 2 * len(lower)))
         needs, count = np.empty(20000, dtype=np.int64), np.zeros(1, dtype=np.int64)
         for _, a, b, _ in (q for q in queries if q[0] == name):
             for end in (a, b):
@@ -132,12 +130,12 @@ def main() -> int:
         log, rates, needs = log[:n], rates[:n], needs[:n]
         states, proofs = states + n, proofs + int(np.sum(needs >= 0))
         for mode in times:
-            _loop(mode, log, rates, needs, scene, work, grown, spread, 1)
+            _loop(mode, log, rates, needs, scene, levers, relative, work, grown, spread, 1)
         split = {mode: [] for mode in times}
         for r in range(args.reps):
             for mode in ((0, 1, 2) if r % 2 == 0 else (2, 1, 0)):
                 began = time.perf_counter()
-                _loop(mode, log, rates, needs, scene, work, grown, spread, 3)
+                _loop(mode, log, rates, needs, scene, levers, relative, work, grown, spread, 3)
                 split[mode].append((time.perf_counter() - began) / 3)
         for mode in times:
             times[mode].append(np.median(split[mode]))

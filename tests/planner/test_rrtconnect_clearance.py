@@ -11,6 +11,7 @@ from kgp.geometry.kernels import BALL, capsule_segments, round_sq, signed_distan
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.rrtconnect_clearance import SLACK, _cylinder_steps, _fewer, clear_steps
+from kgp.planner.rrtconnect_rates import motion_rates
 from kgp.world.workspace import load_workspace
 
 
@@ -73,12 +74,11 @@ def test_states_within_the_clear_steps_are_free(checker):
     proved = 0
     for a, b in zip(starts, ends_of):
         n = max(1, int(np.ceil(np.max(np.abs(b - a)) / checker.resolution - 1e-9)))
-        grown[:, 8] = (levers * np.abs(b - a)).sum(axis=1) / n
-        spread[:] = (relative * np.abs(b - a)).sum(axis=1) / n
+        motion_rates(a, b, 1.0 / n, levers, relative, scene, grown, spread)
         mid = int(rng.integers(1, n + 1))
         q[0] = a + mid / n * (b - a)
         capsule_segments(q, 0, scene[0], scene[1], scene[2], scene[3], scene[4], *work)
-        k = clear_steps(work[2], n, scene, grown, spread)
+        k = clear_steps(work, n, scene, levers, relative, grown, spread)
         if k < 0:
             continue
         assert checker.is_valid(q[0])

@@ -57,9 +57,8 @@ def test_motions_answer_and_count_as_the_checker(cell):
     work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((scene[3].shape[0], 4, 3)))
     fifo = tuple(np.empty(1400, dtype=np.int64) for _ in range(3))
     levers, relative = _levers(checker, scene)
-    grown = np.empty((len(scene[3]), 9))
-    grown[:, :8] = scene[3]
-    spread = np.empty(len(relative))
+    *_, grown, spread = kernel.scratch(np.asarray(checker.robot.lower, dtype=float), np.asarray(checker.robot.upper, dtype=float),
+                                       checker.resolution, relative, scene)
     answers, evaluated, states = set(), 0, 0
     for x, y in zip(a, b):
         before = checker.checks
@@ -83,9 +82,8 @@ def test_swept_motions_answer_as_the_checker_near_contact(cell):
     levers, relative = _levers(checker, scene)
     q, fifo = np.empty((1, 6)), tuple(np.empty(1400, dtype=np.int64) for _ in range(3))
     work = (np.empty((scene[12], 3, 3)), np.empty((scene[12], 3)), np.empty((scene[3].shape[0], 4, 3)))
-    grown = np.empty((len(scene[3]), 9))
-    grown[:, :8] = scene[3]
-    spread = np.empty(len(relative))
+    *_, grown, spread = kernel.scratch(np.asarray(checker.robot.lower, dtype=float), np.asarray(checker.robot.upper, dtype=float),
+                                       checker.resolution, relative, scene)
     states = checker.robot.sample(rng, 3000)
     free = states[checker.is_valid_batch(states)]
     hit = states[~checker.is_valid_batch(states)]

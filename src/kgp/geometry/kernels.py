@@ -46,7 +46,7 @@ from kgp.geometry.primitives import (
 BALL = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forward(qs, row, joints_int, joints, base, rotations, translations) -> None:
     """World frames of every link at configuration ``qs[row]`` into ``rotations`` (L, 3, 3) and ``translations`` (L, 3).
 

@@ -17,8 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
-from kgp.geometry.kernels import BALL, capsule_segments, round_sq
+from kgp.geometry.kernels import BALL, _capsules_overlap, _overlap, capsule_segments, round_sq
 from kgp.geometry.primitives import _cylinder_terms, segment_box_sq, segment_segment_sq
+from kgp.planner.rrtconnect_rates import pair_speed, state_speeds
 
 #: Rounding allowance [m] added to every reach (as :func:`kgp.planner.rrtconnect_kernel` has always added).
 SLACK = 1e-9
@@ -38,58 +39,73 @@ def _fewer(sq, base, rate, best) -> int:
     return k
 
 
-@njit(cache=True)
-def clear_steps(ends, need, scene, grown, spread) -> int:
-    """The most step indices ``k <= need`` around the state at ``ends`` (C, 4, 3) within which every state is free
-    (module docstring); -1 when the state itself is not clear by the slack (the caller then checks it exactly).
-    ``grown[:, 8]``: how far each capsule moves per step index [m] (against boxes and the worker's arm);
-    ``spread`` (P + Q,): the same for each self pair, then each round-shape pair (:func:`kgp.planner.rrtconnect_kernel.swept`);
-    negative for a pair no motion can bring into contact (skipped)."""
-    _, _, _, capsules, _, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
+@njit(cache=True, inline="always")
+def clear_steps(work, need, scene, levers, relative, grown, spread) -> int:
+    """The most step indices ``k <= need`` around the state in ``work`` ((rotations, translations, ends (C, 4, 3)) of
+    :func:`kgp.geometry.kernels.capsule_segments`) within which every state is free (module docstring); -1 when the
+    state itself is not clear by the slack (the caller then checks it exactly). Rates: the motion's
+    (:func:`kgp.planner.rrtconnect_rates.motion_rates` into ``grown`` and ``spread``), each lowered to the state's
+    (:mod:`kgp.planner.rrtconnect_rates`: each point's distance from each axis at this state) for the capsules
+    against the shapes and, once a self or round-shape pair is within the chain's reach, for that pair; a pair
+    with a negative rate no motion can bring into contact (skipped). Inlined into :func:`~kgp.planner.rrtconnect_kernel.swept`."""
+    rotations, translations, ends = work
+    joints_int, joints, _, capsules, capsule_link, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad, _ = scene
+    state_speeds(rotations, translations, ends, joints_int, joints, capsule_link, levers, grown, spread)
     best = need
     for p in range(pairs.shape[0]):
-        if spread[p] < 0.0:  # a pair no motion can bring into contact (kgp.planner.rrtconnect_bounds.NEVER)
+        chain = spread[1, p]
+        if chain < 0.0:  # a pair no motion can bring into contact (kgp.planner.rrtconnect_bounds.NEVER)
             continue
         c, d = pairs[p, 0], pairs[p, 1]
         base = capsules[c, 6] + capsules[d, 6] + SLACK
-        reach = base + best * spread[p]
-        if (ends[c, 2, 0] - reach <= ends[d, 3, 0] and ends[c, 3, 0] + reach >= ends[d, 2, 0]
-                and ends[c, 2, 1] - reach <= ends[d, 3, 1] and ends[c, 3, 1] + reach >= ends[d, 2, 1]
-                and ends[c, 2, 2] - reach <= ends[d, 3, 2] and ends[c, 3, 2] + reach >= ends[d, 2, 2]):
+        if not _capsules_overlap(ends, c, d, base + best * chain):
+            continue
+        rate = chain
+        if chain > 0.0:
+            rate = min(chain, pair_speed(p, c, d, best, relative, levers, grown, spread))
+        reach = base + best * rate
+        if _capsules_overlap(ends, c, d, reach):
             sq = segment_segment_sq(ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1],
                                     ends[c, 1, 2], ends[d, 0, 0], ends[d, 0, 1], ends[d, 0, 2], ends[d, 1, 0],
                                     ends[d, 1, 1], ends[d, 1, 2])
             if sq <= reach * reach:
-                best = _fewer(sq, base, spread[p], best)
+                best = _fewer(sq, base, rate, best)
                 if best < 0:
                     return -1
     count = pairs.shape[0]
     for p in range(cylinder_pairs.shape[0]):
-        if spread[count + p] < 0.0:
+        chain = spread[1, count + p]
+        if chain < 0.0:
             continue
         y, c = cylinder_pairs[p, 0], cylinder_pairs[p, 1]
         base = capsules[c, 6] + pad + SLACK
-        radius = base + best * spread[count + p]
-        if (ends[c, 2, 0] - radius <= cylinders[y, 12] and ends[c, 3, 0] + radius >= cylinders[y, 9]
-                and ends[c, 2, 1] - radius <= cylinders[y, 13] and ends[c, 3, 1] + radius >= cylinders[y, 10]
-                and ends[c, 2, 2] - radius <= cylinders[y, 14] and ends[c, 3, 2] + radius >= cylinders[y, 11]):
+        if not _overlap(ends, c, base + best * chain, cylinders, y, 9):
+            continue
+        rate = chain
+        if chain > 0.0:
+            rate = min(chain, pair_speed(count + p, c, -1, best, relative, levers, grown, spread))
+        radius = base + best * rate
+        if _overlap(ends, c, radius, cylinders, y, 9):
             if cylinders[y, 15] == BALL:
                 sq = round_sq(ends, c, cylinders, y, base * base, radius * radius)
                 if sq <= radius * radius:
-                    best = _fewer(sq, base, spread[count + p], best)
+                    best = _fewer(sq, base, rate, best)
             else:
-                best = _cylinder_steps(ends, c, cylinders, y, base, spread[count + p], best)
+                best = _cylinder_steps(ends, c, cylinders, y, base, rate, best)
             if best < 0:
                 return -1
     for c in range(capsules.shape[0]):
         if moving[c]:
-            best = _against_boxes(ends, c, capsules, boxes, human, pad, grown[c, 8], best)
+            rate = grown[c, 9]
+            if rate > 0.0:
+                rate = min(rate, grown[c, 8] + grown[c, 10] * best)  # for every k <= best, as best only falls
+            best = _against_boxes(ends, c, capsules, boxes, human, pad, rate, best)
             if best < 0:
                 return -1
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _against_boxes(ends, c, capsules, boxes, human, pad, rate, best) -> int:
     """:func:`clear_steps` for capsule ``c`` against the boxes and the worker's arm (``rate``: its motion per step)."""
     a0, a1, a2, b0, b1, b2 = ends[c, 0, 0], ends[c, 0, 1], ends[c, 0, 2], ends[c, 1, 0], ends[c, 1, 1], ends[c, 1, 2]

@@ -31,6 +31,7 @@ from kgp.geometry.borrowed import borrowed, borrowed_scene
 from kgp.geometry.kernels import capsule_segments, free_at
 from kgp.geometry.motions import order_into
 from kgp.planner.rrtconnect_clearance import clear_steps
+from kgp.planner.rrtconnect_rates import motion_rates
 
 RUNNING, SOLVED, FULL, CAPPED, REFUSED = 0, 1, 2, 3, 4
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
@@ -96,9 +97,11 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
     round-shape pair, 0 for a joint that turns about the shape's axis), and what is left on either side is
     covered next. Where not even the middle state is clear by the rounding slack it is checked exactly (a
     collision ends the test); a stretch of one state is checked exactly (one of two states is the middle of a
-    stretch whose proof, one step wide, also covers the other). Every state is thus
+    stretch whose proof, one step wide, also covers the other). The rates are the chain's, lowered at each proof's
+    state by each point's distance from each axis there (:mod:`kgp.planner.rrtconnect_rates`). Every state is thus
     checked or proved free: the answer is the checker's.
-    ``grown`` (C, 9) and ``spread`` (P + Q,): scratch. The states evaluated, negative if one collides.
+    ``grown`` (C, 11 + 2 dof) and ``spread`` (4, max(P + Q, dof)): scratch (:mod:`kgp.planner.rrtconnect_rates`). The
+    states evaluated, negative if one collides.
     Its arrays go on as :func:`~kgp.geometry.borrowed.borrowed` views: the states' calls count no references."""
     q, work, scene = borrowed(q), (borrowed(work[0]), borrowed(work[1]), borrowed(work[2])), borrowed_scene(scene)
     levers, grown, relative, spread = borrowed(levers), borrowed(grown), borrowed(relative), borrowed(spread)
@@ -110,16 +113,7 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
         largest = max(largest, abs(b[j] - a[j]))
     n = max(1, math.ceil(largest / resolution - 1e-9))
     step = 1.0 / n
-    for c in range(capsules.shape[0]):  # column 8: how far any point of capsule c moves per step index [m]
-        total = 0.0
-        for j in range(dof):
-            total += levers[c, j] * abs(b[j] - a[j])
-        grown[c, 8] = total * step
-    for p in range(relative.shape[0]):
-        total = 0.0
-        for j in range(dof):
-            total += relative[p, j] * abs(b[j] - a[j])
-        spread[p] = total * step
+    motion_rates(a, b, step, levers, relative, scene, grown, spread)
     lows[0], highs[0] = 1, n
     head, tail, evaluated = 0, 1, 0
     while head < tail:
@@ -134,7 +128,7 @@ def swept(a, b, resolution, q, work, fifo, scene, levers, grown, relative, sprea
         if hi - lo >= 1:  # the stretch around the middle state its distances prove free, else that state checked
             rotations, translations, ends = work
             capsule_segments(q, 0, scene[0], scene[1], scene[2], capsules, scene[4], rotations, translations, ends)
-            clear = clear_steps(ends, max(mid - lo, hi - mid), scene, grown, spread)
+            clear = clear_steps(work, max(mid - lo, hi - mid), scene, levers, relative, grown, spread)
             if clear < 0:
                 if not free_at(ends, capsules, scene[5], scene[6], scene[7], scene[8], scene[9], scene[10], scene[11]):
                     return -evaluated
@@ -219,17 +213,17 @@ def grow(nodes, parents, sizes, tree, target, reach, resolution, q, work, fifo, 
 @njit(cache=True)
 def scratch(lower, upper, resolution, relative, scene):
     """The work arrays of :func:`check_motion`: (q (1, dof), (rotations, translations, ends), (order, lows,
-    highs) long enough for any motion inside the limits, grown (C, 9), spread (P + Q,))."""
+    highs) long enough for any motion inside the limits, grown (C, 11 + 2 dof), spread (4, max(P + Q, dof)))."""
     dof, capsules, links = lower.shape[0], scene[3], scene[12]
     longest = 1
     for j in range(dof):  # the most steps a motion inside the limits can have
         longest = max(longest, math.ceil((upper[j] - lower[j]) / resolution) + 1)
     fifo = (np.empty(longest + 1, dtype=np.int64), np.empty(2 * longest + 3, dtype=np.int64),
             np.empty(2 * longest + 3, dtype=np.int64))
-    grown = np.empty((capsules.shape[0], 9))
+    grown = np.empty((capsules.shape[0], 11 + 2 * dof))
     grown[:, :8] = capsules
     work = (np.empty((links, 3, 3)), np.empty((links, 3)), np.empty((capsules.shape[0], 4, 3)))
-    return np.empty((1, dof)), work, fifo, grown, np.empty(relative.shape[0])
+    return np.empty((1, dof)), work, fifo, grown, np.empty((4, max(relative.shape[0], dof)))
 
 
 @njit(cache=True)
