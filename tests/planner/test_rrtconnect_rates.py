@@ -5,18 +5,31 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import SHIPPED
+from conftest import REPO, SHIPPED
 from kgp.collision import CollisionChecker
 from kgp.geometry.kernels import capsule_segments, signed_distances
 from kgp.planner import rrtconnect_bounds as bounds
 from kgp.planner import rrtconnect_kernel as kernel
 from kgp.planner.rrtconnect_rates import motion_rates, pair_speed, state_speeds
-from kgp.world.workspace import load_workspace
+from kgp.world.workspace import Box, Workspace, load_workspace
 
 
-@pytest.fixture(scope="module", params=["train/ws04.yaml", "dynamic/ws01-worker.yaml"])
+def _cell(robot: str) -> Workspace:
+    """Another robot's cell (the UR5, or a six-joint arm given by URDF) with three boxes."""
+    return Workspace("other-robot", robot=robot, obstacles=(
+        Box("table", (0.0, 0.0, -0.05), (1.6, 1.6, 0.1)),
+        Box("pillar", (0.45, 0.0, 0.35), (0.12, 0.12, 0.7)),
+        Box("shelf", (-0.3, 0.45, 0.4), (0.4, 0.2, 0.05), (0.0, 0.0, 0.5)),
+    ))
+
+
+@pytest.fixture(scope="module", params=["train/ws04.yaml", "dynamic/ws01-worker.yaml", "ur5", "arm6"])
 def checker(request):
-    checker = CollisionChecker(load_workspace(SHIPPED / request.param))
+    if request.param.endswith(".yaml"):
+        workspace = load_workspace(SHIPPED / request.param)
+    else:
+        workspace = _cell(request.param if request.param == "ur5" else str(REPO / "tests" / "assets" / "arm6.urdf"))
+    checker = CollisionChecker(workspace)
     yield checker
     checker.close()
 
@@ -83,3 +96,20 @@ def test_points_move_no_farther_than_the_state_rates_say(checker):
                 rate = min(spread[1, p], pair_speed(p, first, second, int(k), relative, levers, grown, spread))
                 assert abs(distance - distances[0, p]) <= rate * k + 1e-12
     assert tightened > 0  # the state's distances lower some rate below the chain's
+
+
+def test_swept_motions_answer_as_the_checker(checker):
+    """Property (seeded): with the state's rates, every motion's answer is the checker's (random motions, long and short)."""
+    scene = checker.kernel_scene()
+    levers, relative = bounds.levers(checker, scene)
+    lower, upper = np.asarray(checker.robot.lower, dtype=float), np.asarray(checker.robot.upper, dtype=float)
+    q, work, fifo, grown, spread = kernel.scratch(lower, upper, checker.resolution, relative, scene)
+    rng = np.random.default_rng(2)
+    answers = set()
+    for _ in range(300):
+        a, b = checker.robot.sample(rng, 2)
+        b = a + (b - a) * rng.uniform(0.05, 0.6)
+        valid = checker.is_motion_valid(a, b)
+        assert (kernel.swept(a, b, checker.resolution, q, work, fifo, scene, levers, grown, relative, spread) > 0) == valid
+        answers.add(valid)
+    assert answers == {True, False}
