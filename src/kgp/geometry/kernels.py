@@ -103,7 +103,7 @@ def forward(qs, row, joints_int, joints, base, rotations, translations) -> None:
         translations[child, 0], translations[child, 1], translations[child, 2] = tx, ty, tz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def capsule_segments(qs, row, joints_int, joints, base, capsules, capsule_link, rotations, translations, ends) -> None:
     """World segment ends of every capsule at configuration ``qs[row]`` into ``ends`` (C, 4, 3): rows 0 and 1
     the ends, rows 2 and 3 the lower and upper corner of the segment's bounding box."""
@@ -209,7 +209,7 @@ def round_depth(ends, c, cylinders, y) -> float:
     return segment_cylinder_depth(ends[c, 0], ends[c, 1], cylinders[y, 0:3], cylinders[y, 3:6], cylinders[y, 6], cylinders[y, 7])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def free_at(ends, capsules, moving, pairs, cylinders, cylinder_pairs, boxes, human, pad) -> bool:
     """Whether capsules at ``ends`` (C, 4, 3) touch nothing (every signed distance > 0).
 
