@@ -221,14 +221,14 @@ def search(start, goal, forward, backward, state, ints, step_rad, fractions, bud
     """
     # the arguments travel as views that count no references (the caller holds them for the call; numba counts each
     # array passed to a helper with two atomic operations, and a step passes some fifty)
-    b = borrowed
-    network = (b(near_first), b(rich), b(first), b(fixed), b(layers), b(mixing), b(offsets), b(head), b(head_offset),
-               b(residual), b(straight), b(step))
-    penalty = (b(root), b(frames), b(links), b(local), b(radii), b(box_centre), b(box_rotation), b(box_half), b(box_kind),
-               b(margin), b(pair_i), b(pair_j), b(self_margin), b(arm_a), b(arm_axis), b(arm_radii))
-    geometry = (b(lower), b(upper), resolution, b(levers), b(relative))
-    start, goal, forward, backward, state, ints, fractions = b(start), b(goal), b(forward), b(backward), b(state), b(ints), b(
-        fractions)
+    v = borrowed  # a view of each argument (the kgp.geometry.borrowed docstring)
+    network = (v(near_first), v(rich), v(first), v(fixed), v(layers), v(mixing), v(offsets), v(head), v(head_offset),
+               v(residual), v(straight), v(step))
+    penalty = (v(root), v(frames), v(links), v(local), v(radii), v(box_centre), v(box_rotation), v(box_half), v(box_kind),
+               v(margin), v(pair_i), v(pair_j), v(self_margin), v(arm_a), v(arm_axis), v(arm_radii))
+    geometry = (v(lower), v(upper), resolution, v(levers), v(relative))
+    start, goal, forward, backward, state = v(start), v(goal), v(forward), v(backward), v(state)
+    ints, fractions = v(ints), v(fractions)
     scene = borrowed_scene(scene)
     checks = scratch(lower, upper, resolution, relative, scene)
     projection = (ints[REPAIR_STEPS], step_rad, ints[GAUSS_NEWTON] != 0)
