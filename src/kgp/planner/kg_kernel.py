@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from kgp.geometry.borrowed import borrowed, borrowed_scene
 from kgp.model.inference import _forward
 from kgp.planner.repair import _penalty_kernel
 from kgp.planner.rrtconnect_kernel import check_motion, free, scratch
@@ -155,6 +156,9 @@ def _aims(forward, backward, state, start, goal, ints):
 def _step(forward, backward, state, start, goal, ints, fractions, projection, geometry, checks, scene, network,
           penalty, counted) -> None:
     """One planning step of :func:`kgp.planner.kg.bidirectional` (the module docstring); updates ``state``."""
+    q, work, fifo, grown, spread = checks
+    checks = (borrowed(q), (borrowed(work[0]), borrowed(work[1]), borrowed(work[2])),
+              (borrowed(fifo[0]), borrowed(fifo[1]), borrowed(fifo[2])), borrowed(grown), borrowed(spread))
     frontiers, aims = _aims(forward, backward, state, start, goal, ints)
     predicted = _forward(frontiers.astype(np.float32), aims.astype(np.float32),
                          np.zeros((frontiers.shape[0], 12, 0), dtype=np.float32), *network)
@@ -215,10 +219,17 @@ def search(start, goal, forward, backward, state, ints, step_rad, fractions, bud
     after the configurations (the plan of a batch of 2 in one workspace); ``root`` .. ``arm_radii`` are
     :func:`kgp.planner.repair._penalty_kernel`'s; ``scene`` the checker's packed scene.
     """
-    network = (near_first, rich, first, fixed, layers, mixing, offsets, head, head_offset, residual, straight, step)
-    penalty = (root, frames, links, local, radii, box_centre, box_rotation, box_half, box_kind, margin, pair_i, pair_j,
-               self_margin, arm_a, arm_axis, arm_radii)
-    geometry = (lower, upper, resolution, levers, relative)
+    # the arguments travel as views that count no references (the caller holds them for the call; numba counts each
+    # array passed to a helper with two atomic operations, and a step passes some fifty)
+    v = borrowed  # a view of each argument (the kgp.geometry.borrowed docstring)
+    network = (v(near_first), v(rich), v(first), v(fixed), v(layers), v(mixing), v(offsets), v(head), v(head_offset),
+               v(residual), v(straight), v(step))
+    penalty = (v(root), v(frames), v(links), v(local), v(radii), v(box_centre), v(box_rotation), v(box_half), v(box_kind),
+               v(margin), v(pair_i), v(pair_j), v(self_margin), v(arm_a), v(arm_axis), v(arm_radii))
+    geometry = (v(lower), v(upper), resolution, v(levers), v(relative))
+    start, goal, forward, backward, state = v(start), v(goal), v(forward), v(backward), v(state)
+    ints, fractions = v(ints), v(fractions)
+    scene = borrowed_scene(scene)
     checks = scratch(lower, upper, resolution, relative, scene)
     projection = (ints[REPAIR_STEPS], step_rad, ints[GAUSS_NEWTON] != 0)
     counted = np.zeros(2, dtype=np.int64)  # states checked, forward passes and gradient calls
@@ -242,6 +253,8 @@ def shorten(path, shortcuts, seed, lower, upper, resolution, levers, relative, *
     :mod:`kgp.planner.shorten`); (the path (M, dof), same ends, the states evaluated). The path is a connected
     search's (:data:`CONNECTED`): its straight motion from start to goal was found blocked by :func:`_begin` in the
     same arithmetic, so the contractions do not ask it again (the same answers, fewer states)."""
+    scene = borrowed_scene(scene)
+    lower, upper, levers, relative = borrowed(lower), borrowed(upper), borrowed(levers), borrowed(relative)
     work = scratch(lower, upper, resolution, relative, scene)
     buffer = np.empty((path.shape[0] + 2 * shortcuts, path.shape[1]))
     buffer[:path.shape[0]] = path
