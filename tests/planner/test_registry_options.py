@@ -8,7 +8,7 @@ import pytest
 
 from kgp.errors import InputError
 from kgp.planner.models import resolve_model
-from kgp.planner.registry import entry, make_planner, parse_options, planner_names
+from kgp.planner.registry import entry, make_planner, make_replanner, parse_options, planner_names
 
 
 @pytest.mark.parametrize("name", planner_names())
@@ -45,3 +45,13 @@ def test_values_are_read_as_their_field_s_type_and_reach_the_planner():
 def test_bad_texts_are_refused_in_one_line(items, needle):
     with pytest.raises(InputError, match=needle):
         parse_options("kg-b", items)
+
+
+def test_the_replanner_turns_kg_b_s_moved_end_searches_off_unless_asked():
+    model = resolve_model("kg-static", "ur5e")
+    assert make_planner("kg-b", model=model).options.retreat > 0
+    for name in ("kg-b", "kg-b-fast", "kg-b-lsc"):
+        assert make_replanner(name, model=model).options.retreat == 0.0
+    assert make_replanner("kg-b", model=model, retreat=0.2).options.retreat == 0.2
+    assert make_replanner("kg-hybrid", model=model).options.retreat == 0.0
+    assert make_replanner("rrtconnect-fast").name == "rrtconnect-fast"  # a planner without the option as it is

@@ -13,7 +13,7 @@ from kgp.bench.dynamic import make_episodes
 from kgp.collision import CollisionChecker
 from kgp.errors import InputError
 from kgp.human import default_arm, synthesize_motion
-from kgp.planner.registry import make_planner
+from kgp.planner.registry import make_replanner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.episode import advance, sample_along
 from kgp.world.workspace import load_workspace
@@ -29,7 +29,7 @@ def checker():
 
 
 def run(checker, motion, name="kg-b", replan=True, **config):
-    planner = make_planner(name, model=StepToward())
+    planner = make_replanner(name, model=StepToward())
     return simulate(checker, motion, START, GOAL, planner, dataclasses.replace(CONFIG, replan=replan, **config), seed=3)
 
 
@@ -138,7 +138,7 @@ def test_random_episodes_are_deterministic_and_speed_bounded(random_episodes):
     config = SimulationConfig(episode_time_s=6.0, speed_rad_s=1.5, replan_time_s=2.0)
     statuses = []
     for episode in episodes:
-        results = [simulate(checker, motion, episode.start, episode.goal, make_planner("kg-b", model=StepToward()), config,
+        results = [simulate(checker, motion, episode.start, episode.goal, make_replanner("kg-b", model=StepToward()), config,
                             t0=episode.t0, seed=episode.seed) for _ in range(2)]
         assert results[0].status == results[1].status
         assert np.array_equal(results[0].configurations, results[1].configurations)

@@ -11,7 +11,7 @@ import pytest
 from scenario import ARM, GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner
+from kgp.planner.registry import make_replanner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.holds import classify_hold
 from kgp.simulate.prediction import BoundedPrediction
@@ -57,7 +57,7 @@ def test_every_escape_and_way_out_counted_taken_was_left_along(checker, rng):
 
     from kgp.bench.dynamic import contact_classes
 
-    planner = make_planner("kg-b", model=StepToward())
+    planner = make_replanner("kg-b", model=StepToward())
     taken = 0
     for _ in range(4):
         motion = random_crossing(rng)
@@ -81,7 +81,7 @@ def test_a_robot_whose_start_the_arm_sits_on_had_no_way_out(checker):
     times = np.arange(0.0, 4.0, 1 / 30)
     motion = HumanMotion(times, arm_poses(ARM, np.repeat(wrist[None], len(times), axis=0), np.radians(25.0),
                                           np.array([0.0, -1.0, 0.0])))
-    planner = make_planner("kg-b", model=StepToward())
+    planner = make_replanner("kg-b", model=StepToward())
     result = simulate(checker, motion, START, GOAL, planner, BOUNDED, seed=3)
     assert result.contacts > 0 and not result.moving.any()
     kind = classify_hold(result, Separation(checker), motion, BOUNDED)

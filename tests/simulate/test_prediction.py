@@ -11,7 +11,7 @@ import pytest
 from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner
+from kgp.planner.registry import make_replanner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.prediction import BoundedPrediction
 from kgp.simulate.scene import ArmScene
@@ -102,7 +102,7 @@ def test_a_bounded_robot_never_touches_the_arm_while_moving(checker):
     from kgp.bench.dynamic import contact_classes
 
     motion = crossing_motion(leave_at=1.5)
-    planner = make_planner("kg-b", model=StepToward())
+    planner = make_replanner("kg-b", model=StepToward())
     # 5 mm and 30 ms: with 1 cm and 0.1 s the hand resting 0.4 m away already holds the robot still
     config = dataclasses.replace(BOUNDED, sensing_noise_m=0.005, sensing_latency_s=0.03, episode_time_s=3.0,
                                  replan_time_s=0.01)

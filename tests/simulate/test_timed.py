@@ -11,7 +11,7 @@ import pytest
 from scenario import GOAL, START, WORKSPACE, crossing_motion
 
 from kgp.collision import CollisionChecker
-from kgp.planner.registry import make_planner
+from kgp.planner.registry import make_replanner
 from kgp.simulate import SimulationConfig, simulate
 from kgp.simulate.motion import Motion, back_along, brake
 from kgp.trajectory import Limits, distance_to_polyline
@@ -31,7 +31,7 @@ def checker():
 
 
 def run(checker, motion, name="kg-b", **config):
-    planner = make_planner(name, model=StepToward())
+    planner = make_replanner(name, model=StepToward())
     return simulate(checker, motion, START, GOAL, planner, dataclasses.replace(CONFIG, **config), seed=3)
 
 

@@ -42,7 +42,7 @@ from kgp.files.atomic import atomic_write_text
 from kgp.files.formats import DYNAMIC_REPLAN_COLUMNS, DYNAMIC_RUN_COLUMNS, DYNAMIC_SUMMARY_FORMAT
 from kgp.human import HumanMotion
 from kgp.planner.queries import random_query
-from kgp.planner.registry import make_planner
+from kgp.planner.registry import make_replanner
 from kgp.sampling.reachability import Roadmap, RoadmapConfig
 from kgp.simulate.episode import EpisodeResult, SimulationConfig, simulate
 from kgp.world.workspace import Workspace
@@ -175,7 +175,7 @@ def run_dynamic(workspace: Workspace, motion: HumanMotion, episodes: list[Dynami
     runs, calls = [], []
     with CollisionChecker(workspace, backend=backend) as checking:
         for row in rows:
-            planner = make_planner(row.planner, model=model)
+            planner = make_replanner(row.planner, model=model)
             row_config = replace(config, replan=row.replan)
             if episodes:
                 _warm_up(checking, motion, episodes[0], planner, row_config, model)

@@ -82,7 +82,7 @@ def simulate(
     from kgp.human import load_scene_with_arm
     from kgp.human.loader import with_arm
     from kgp.planner.models import resolve_model
-    from kgp.planner.registry import make_planner, needs_model
+    from kgp.planner.registry import make_replanner, needs_model
     from kgp.simulate import SimulationConfig
     from kgp.simulate import simulate as run_episode
     from kgp.simulate.config import execution_defaults
@@ -101,7 +101,7 @@ def simulate(
         scene = with_arm(workspace)
         motion, motion_path = _streamed(stream, stream_wait)
     network = resolve_model(model, scene.robot) if needs_model(planner) else None
-    chosen = make_planner(planner, model=network)
+    chosen = make_replanner(planner, model=network)
     with CollisionChecker(scene, backend=backend) as checker:
         q_start, q_goal = query(start, goal, degrees, checker, seed)
         result = run_episode(checker, motion, q_start, q_goal, chosen, config, t0=t0, seed=seed)
