@@ -20,7 +20,6 @@ from kgp.planner.retreat import (
     back,
     move,
     moves,
-    retreat,
 )
 from kgp.sampling.task_queries import stow_start, task_goal
 from kgp.scenes import make_workspace
@@ -47,11 +46,7 @@ def test_a_retreat_moves_tool0_straight_back_along_its_axis_in_checked_steps(che
         q = task_goal(checker, rng)
         before = checker.robot.link_frames(q)[7]
         chain = move(checker, q, -RETREAT_M * before[:3, 2])
-        r, cone = retreat(checker, q, RETREAT_M), back(checker, q, RETREAT_M)
-        if cone:  # where it ends: the cone's move (the axis' own where that goes the whole way)
-            np.testing.assert_array_equal(r, cone[-1])
-        else:
-            assert r is q
+        cone = back(checker, q, RETREAT_M)  # the axis' own move where that goes the whole way
         if not chain:
             continue
         moved += 1
@@ -98,21 +93,29 @@ def test_no_step_of_a_move_begins_after_the_deadline(checker):
     assert back(checker, q, RETREAT_M, deadline=0.0) == []
 
 
+def _after_the_retreat(checker, q, leg):
+    """tool0's positions where the retreat ends and where ``leg`` after it ends, or None where the leg does not
+    move; every step checked, the retreat's steps the first ones."""
+    retreated = moves(checker, q, RETREAT_M, (("back", 1.0),))
+    steps = moves(checker, q, RETREAT_M, (("back", 1.0), leg))
+    _assert_steps(checker, q, steps)
+    assert len(steps) >= len(retreated)
+    for a, b in zip(retreated, steps):  # the retreat's steps first, the same ones
+        np.testing.assert_array_equal(a, b)
+    if len(steps) == len(retreated):
+        return None
+    return (checker.robot.link_frames(retreated[-1] if retreated else q)[7][:3, 3],
+            checker.robot.link_frames(steps[-1])[7][:3, 3])
+
+
 def test_the_lifted_move_goes_straight_up_from_the_retreat(checker):
     rng = np.random.default_rng(7)
     lifted = 0
     for _ in range(12):
-        q = task_goal(checker, rng)
-        retreated = moves(checker, q, RETREAT_M, (("back", 1.0),))
-        steps = moves(checker, q, RETREAT_M, (("back", 1.0), ("up", LIFT_M)))
-        _assert_steps(checker, q, steps)
-        assert len(steps) >= len(retreated)
-        for a, b in zip(retreated, steps):  # the retreat's steps first, the same ones
-            np.testing.assert_array_equal(a, b)
-        if len(steps) > len(retreated):
+        ends = _after_the_retreat(checker, task_goal(checker, rng), ("up", LIFT_M))
+        if ends is not None:
             lifted += 1
-            low = checker.robot.link_frames(retreated[-1] if retreated else q)[7][:3, 3]
-            high = checker.robot.link_frames(steps[-1])[7][:3, 3]
+            low, high = ends
             assert 0 < high[2] - low[2] <= LIFT_M + 1e-6
             np.testing.assert_allclose(high[:2], low[:2], atol=1e-6)  # straight up
     assert lifted >= 4
@@ -122,14 +125,10 @@ def test_the_tucked_move_draws_tool0_in_toward_the_base_s_axis_at_its_height(che
     rng = np.random.default_rng(7)
     tucked = 0
     for _ in range(12):
-        q = task_goal(checker, rng)
-        retreated = moves(checker, q, RETREAT_M, (("back", 1.0),))
-        steps = moves(checker, q, RETREAT_M, (("back", 1.0), ("in", TUCK_M)))
-        _assert_steps(checker, q, steps)
-        if len(steps) > len(retreated):
+        ends = _after_the_retreat(checker, task_goal(checker, rng), ("in", TUCK_M))
+        if ends is not None:
             tucked += 1
-            out = checker.robot.link_frames(retreated[-1] if retreated else q)[7][:3, 3]
-            drawn = checker.robot.link_frames(steps[-1])[7][:3, 3]
+            out, drawn = ends
             inward = np.linalg.norm(out[:2]) - np.linalg.norm(drawn[:2])
             assert 0 < inward <= TUCK_M + 1e-6  # in (a part of the way where the whole is not free)
             assert abs(drawn[2] - out[2]) < 1e-6  # level
@@ -141,11 +140,11 @@ def test_the_tucked_move_draws_tool0_in_toward_the_base_s_axis_at_its_height(che
 
 def test_no_distance_or_no_way_back_leaves_the_end_where_it_is(checker):
     q = task_goal(checker, np.random.default_rng(4))
-    assert retreat(checker, q, 0.0) is q
+    assert back(checker, q, 0.0) == []
     rng = np.random.default_rng(6)
     robot = checker.robot
     buried = next(q for q in rng.uniform(robot.lower_array, robot.upper_array, (500, 6)) if not checker.is_valid(q))
-    assert retreat(checker, buried, RETREAT_M) is buried  # no straight motion out of a collision is valid
+    assert back(checker, buried, RETREAT_M) == []  # no straight motion out of a collision is valid
 
 
 def test_kg_b_plans_through_the_retreats_and_returns_the_query_s_own_ends(checker):

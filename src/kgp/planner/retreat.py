@@ -100,7 +100,9 @@ def move(checker: CollisionChecker, q: np.ndarray, offset: np.ndarray, deadline:
 def back(checker: CollisionChecker, q: np.ndarray, distance: float, deadline: float = math.inf) -> list[np.ndarray]:
     """:func:`move` by ``distance`` [m] back along tool0's z axis at ``q``; where that line is blocked before its end,
     the longest of the moves back along the lines of the cone about it (:data:`CONE_DEG`, :data:`CONE_AZIMUTHS`),
-    the first found where several go the whole way."""
+    the first found where several go the whole way; empty for a robot without an analytic IK or no distance."""
+    if checker.robot.dh is None or distance <= 0:
+        return []
     z = checker.robot.link_frames(q)[7][:3, 2]
     best = move(checker, q, -distance * z, deadline)
     whole = max(1, math.ceil(distance / STEP_M - 1e-9))
@@ -119,14 +121,6 @@ def back(checker: CollisionChecker, q: np.ndarray, distance: float, deadline: fl
                 if len(best) >= whole:
                     return best
     return best
-
-
-def retreat(checker: CollisionChecker, q: np.ndarray, distance: float) -> np.ndarray:
-    """Where :func:`back` by ``distance`` [m] ends (``q`` where it does not move)."""
-    if distance <= 0 or checker.robot.dh is None:
-        return q
-    chain = back(checker, q, distance)
-    return chain[-1] if chain else q
 
 
 def moves(checker: CollisionChecker, q: np.ndarray, distance: float, legs,
@@ -154,7 +148,7 @@ def _leg(checker: CollisionChecker, at: np.ndarray, kind: str, amount: float, di
          deadline: float = math.inf) -> list[np.ndarray]:
     """One leg of :func:`moves` from ``at``: ``back`` (by ``amount * distance`` along tool0's z axis), ``up`` or ``in``."""
     if kind == "back":
-        return back(checker, at, amount * distance, deadline) if checker.robot.dh is not None else []
+        return back(checker, at, amount * distance, deadline)
     p = checker.robot.link_frames(at)[7][:3, 3]
     toward = np.array([0.0, 0.0, 1.0]) if kind == "up" else -np.array([p[0], p[1], 0.0])
     norm = float(np.linalg.norm(toward))
